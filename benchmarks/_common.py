@@ -11,10 +11,20 @@ Options = TypeVar("Options")
 
 
 def parse_options(options_type: type[Options], description: str | None) -> Options:
-    """``options_type`` (a dataclass whose fields all have int/float/str defaults) from ``--field`` flags."""
+    """``options_type`` (a dataclass with defaults) from ``--field-name`` flags.
+
+    A bool field becomes a switch (its default must be False), a list field takes one or more
+    values of its first default's type, any other field one value of its default's type.
+    """
     parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     for name, default in vars(options_type()).items():
-        parser.add_argument(f"--{name}", type=type(default), default=default)
+        flag = "--" + name.replace("_", "-")
+        if isinstance(default, bool):
+            parser.add_argument(flag, dest=name, action="store_true")
+        elif isinstance(default, list):
+            parser.add_argument(flag, dest=name, type=type(default[0]), nargs="+", default=default)
+        else:
+            parser.add_argument(flag, dest=name, type=type(default), default=default)
     return options_type(**vars(parser.parse_args()))
 
 

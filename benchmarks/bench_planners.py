@@ -11,7 +11,6 @@ point-to-point problem; its figure for home -> ready is the straight joint line)
 
 from __future__ import annotations
 
-import argparse
 import platform
 import subprocess
 import sys
@@ -21,12 +20,13 @@ from datetime import date
 
 import casadi
 import numpy as np
+from _common import parse_options
 
 from puma_gym import Puma, tasks
 from puma_gym.models import keyframes
 from puma_gym.planning import JointPath, PointToPointPlanner, time_optimal_path
+from puma_gym.planning.circle import circle_joint_path
 from puma_gym.planning.toppra_reference import toppra_duration
-from puma_gym.trajectories import circle, to_joint_space
 
 READY = list(keyframes()["ready"])
 COLD = """
@@ -46,13 +46,6 @@ class Args:
     seed: int = 0  # nothing random here; kept for the scripts' common interface
 
 
-def parse_args() -> Args:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeat", type=int, default=Args.repeat)
-    parser.add_argument("--seed", type=int, default=Args.seed)
-    return Args(**vars(parser.parse_args()))
-
-
 def best_of(repeat: int, function) -> tuple[float, object]:
     times, result = [], None
     for _ in range(repeat):
@@ -63,7 +56,7 @@ def best_of(repeat: int, function) -> tuple[float, object]:
 
 
 def main() -> None:
-    args = parse_args()
+    args = parse_options(Args, __doc__)
     robot = Puma()
     rows = []
 
@@ -88,12 +81,13 @@ def main() -> None:
     )
     rows.append(("  toppra, same path, grid and limits", toppra_line[1], toppra_line[0], None))
 
-    geometry = circle(tasks.CIRCLE_CENTER, tasks.CIRCLE_RADIUS, angular_speed=1.0, laps=tasks.BLEND_LAPS)
-    waypoints = to_joint_space(geometry, robot).at(np.linspace(0.0, geometry.duration, 361)).q
-    knots = np.linspace(0.0, 1.0, len(waypoints))
-    laps, laps_plan = best_of(args.repeat, lambda: time_optimal_path(robot, waypoints, knots=knots, gridpoints=1801))
-    rows.append(("circle, 3 laps through IK, 1801 grid points", laps, laps_plan.duration, 1.0))
-    grid = np.linspace(0.0, 1.0, 1801)
+    path = circle_joint_path(robot, tasks.CIRCLE_CENTER, tasks.CIRCLE_RADIUS, tasks.BLEND_LAPS)
+    waypoints, knots = path.waypoints, path.knots
+    laps, laps_plan = best_of(
+        args.repeat, lambda: time_optimal_path(robot, waypoints, knots=knots, gridpoints=path.gridpoints)
+    )
+    rows.append((f"circle, 3 laps through IK, {path.gridpoints} grid points", laps, laps_plan.duration, 1.0))
+    grid = np.linspace(0.0, 1.0, path.gridpoints)
     toppra_laps = min(
         (toppra_duration(robot, JointPath(waypoints, knots), grid) for _ in range(args.repeat)), key=lambda r: r[1]
     )

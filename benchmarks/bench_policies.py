@@ -9,7 +9,6 @@ default) predicting on the same observations in the same run: what a learned pol
 
 from __future__ import annotations
 
-import argparse
 import platform
 import subprocess
 import sys
@@ -19,7 +18,7 @@ from datetime import date
 
 import gymnasium as gym
 import numpy as np
-from _common import per_call_us
+from _common import parse_options, per_call_us
 
 import puma_gym
 from puma_gym.baselines import ControllerPolicy, make_policy
@@ -37,17 +36,8 @@ class Args:
     skip_compare: bool = False
 
 
-def parse_args() -> Args:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--number", type=int, default=Args.number)
-    parser.add_argument("--repeat", type=int, default=Args.repeat)
-    parser.add_argument("--seed", type=int, default=Args.seed)
-    parser.add_argument("--skip-compare", action="store_true")
-    return Args(**vars(parser.parse_args()))
-
-
 def main() -> None:
-    args = parse_args()
+    args = parse_options(Args, __doc__)
 
     # Seeding: observations from one seeded OSC rollout of PumaCircle-v0.
     env = gym.make("PumaCircle-v0")

@@ -9,7 +9,6 @@ the same via-point spline, built and evaluated (position, velocity, acceleration
 
 from __future__ import annotations
 
-import math
 import platform
 from dataclasses import dataclass
 from datetime import date
@@ -41,7 +40,6 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     robot = Puma()
     ready = np.array(keyframes()["ready"])
-    speed = 2 * math.pi / tasks.CIRCLE_PERIOD
 
     def via():
         return tr.cubic_via(tasks.VIA_POINTS, tasks.VIA_TIMES)
@@ -55,9 +53,7 @@ def main() -> None:
         "cubic (home -> ready, 0.85 s)": lambda: tr.cubic(np.zeros(3), ready, 1.0),
         "min_duration_cubic (home -> ready)": reach,
         "cubic_via (seed Table 2)": via,
-        "parabolic_blend (seed proj3 profile)": lambda: tr.parabolic_blend(
-            6 * math.pi, speed, tasks.BLEND_ACCELERATION
-        ),
+        "parabolic_blend (seed proj3 profile)": tasks.seed_blend_law,
         "circle (seed C1, 1 lap)": constant_circle,
         "circle (seed C3, 3 laps, blend)": blend_circle,
         "circle (seed C3) + reachability check": lambda: blend_circle(robot),

@@ -12,7 +12,6 @@ are written to ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import time
@@ -23,6 +22,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from _common import parse_options
 from matplotlib.figure import Figure
 
 import puma_gym  # noqa: F401  (registers the envs)
@@ -44,17 +44,6 @@ class Args:
     docs: str = "docs"
 
 
-def parse_args() -> Args:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--timesteps", type=int, default=Args.timesteps)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--jobs", type=int, default=Args.jobs)
-    parser.add_argument("--eval-every", type=int, default=Args.eval_every)
-    parser.add_argument("--out", default=Args.out)
-    parser.add_argument("--docs", default=Args.docs)
-    return Args(**vars(parser.parse_args()))
-
-
 def rms_on_default_env(friction: bool, model: str | None) -> float:
     """RMS tool position error (m) of a deterministic episode on the default env."""
     condition = "friction" if friction else "nominal"
@@ -66,7 +55,7 @@ def rms_on_default_env(friction: bool, model: str | None) -> float:
 
 
 def main() -> None:
-    args = parse_args()
+    args = parse_options(Args, __doc__)
 
     # Seeding: each run's SAC, env resets and action noise are seeded by its own seed.
     configs = [

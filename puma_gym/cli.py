@@ -89,7 +89,7 @@ def trajectories_report(robot: Puma, out: Path | None) -> str:
     )
 
     speed = 2 * math.pi / tasks.CIRCLE_PERIOD
-    blend = tr.parabolic_blend(2 * math.pi * tasks.BLEND_LAPS, speed, tasks.BLEND_ACCELERATION)
+    blend = tasks.seed_blend_law()
     knots = ", ".join(f"{k:g}" for k in blend.knots)
     lines.append(
         f"parabolic blend ({tasks.BLEND_LAPS} laps, cruise {speed:.4f} rad/s, |beta_ddot| <= "

@@ -27,7 +27,7 @@ CONDITIONS = {"nominal": {}, "friction": {"friction": True}}
 # Per task: the info entry that measures its tracking error, and the unit the table uses for it.
 ERROR_METRIC = {"PumaReach-v0": ("joint_error", "mrad")}
 DEFAULT_ERROR_METRIC = ("position_error", "mm")
-_SCALE = {"mm": 1e3, "mrad": 1e3}
+ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
 
 
 @dataclass
@@ -73,6 +73,20 @@ class Summary:
     extra: dict = field(default_factory=dict)
 
 
+def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
+    """``task`` under ``condition`` (a key of ``CONDITIONS``) with no outer time limit: the env
+    truncates itself at its own length. ``kwargs`` go to ``gymnasium.make``."""
+    if condition not in CONDITIONS:
+        raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
+    return gym.make(task, max_episode_steps=-1, **CONDITIONS[condition], **kwargs)
+
+
+def episode_length(env: gym.Env, max_steps: int | None) -> int:
+    """Control steps to roll out: the env's episode, cut at ``max_steps`` if given."""
+    steps = env.unwrapped.episode_steps
+    return steps if max_steps is None else min(max_steps, steps)
+
+
 def run_episode(
     task: str,
     policy_name: str,
@@ -87,13 +101,11 @@ def run_episode(
     ``policy`` (anything with SB3's ``predict``) replaces the registered one; the name then only
     labels the episode.
     """
-    if condition not in CONDITIONS:
-        raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
-    env = gym.make(task, max_episode_steps=-1, **CONDITIONS[condition])
+    env = make_env(task, condition)
     policy = make_policy(policy_name, env) if policy is None else policy
     limits = env.unwrapped.robot.torque_limits
     metric = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[0]
-    steps = env.unwrapped.episode_steps if max_steps is None else min(max_steps, env.unwrapped.episode_steps)
+    steps = episode_length(env, max_steps)
     observation, _ = env.reset(seed=seed)
     rows, demanded, applied, error = [], [], [], []
     success = diverged = False
@@ -137,7 +149,7 @@ def summarize(episodes: Sequence[Episode]) -> Summary:
     """Aggregate the episodes of one (task, condition, policy)."""
     first = episodes[0]
     unit = ERROR_METRIC.get(first.task, DEFAULT_ERROR_METRIC)[1]
-    scale = _SCALE[unit]
+    scale = ERROR_SCALE[unit]
     finite = [e for e in episodes if not e.diverged and len(e.error)]
     errors = np.concatenate([e.error for e in finite]) if finite else np.array([math.inf])
     demanded = np.concatenate([np.abs(e.demanded_torque) / e.torque_limits for e in episodes])
@@ -232,14 +244,12 @@ def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
 
 
 def seed_independent(task: str) -> bool:
-    """Whether ``task``'s episodes do not depend on the reset seed: no start noise by default.
+    """Whether ``task``'s episodes (by default) do not depend on the reset seed.
 
-    The envs use their seeded generator only for the start noise (and Reach's random goal), and
-    the policies act deterministically, so such a task's seeds give bit-identical episodes.
+    The policies act deterministically, so such a task's seeds give bit-identical episodes.
     """
     env = gym.make(task, max_episode_steps=-1)
-    unwrapped = env.unwrapped
-    independent = unwrapped._reset_noise_scale == 0.0 and not getattr(unwrapped, "_random_goal", False)
+    independent = env.unwrapped.seed_independent
     env.close()
     return independent
 

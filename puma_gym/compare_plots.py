@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from puma_gym.compare import DEFAULT_ERROR_METRIC, ERROR_METRIC, Episode
+from puma_gym.compare import DEFAULT_ERROR_METRIC, ERROR_METRIC, ERROR_SCALE, Episode
 from puma_gym.models import JOINT_NAMES
+from puma_gym.trajectories.plots import save_figure
 
 DPI = 110
 
@@ -17,7 +18,7 @@ DPI = 110
 def _error_axis_label(task: str) -> tuple[float, str]:
     unit = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[1]
     what = "joint error |q - q_ref|" if unit == "mrad" else "tool position error"
-    return 1e3, f"{what} [{unit}]"
+    return ERROR_SCALE[unit], f"{what} [{unit}]"
 
 
 def plot_episode(episode: Episode, path: Path) -> Figure:
@@ -45,9 +46,7 @@ def plot_episode(episode: Episode, path: Path) -> Figure:
     for ax in (angles, torques, plane, errors):
         ax.grid(True, alpha=0.3)
     figure.suptitle(f"{episode.task}, {episode.policy}, {episode.condition} (seed {episode.seed})")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=DPI)
-    return figure
+    return save_figure(figure, path, DPI)
 
 
 def plot_overlay(episodes: Sequence[Episode], path: Path) -> Figure:
@@ -66,6 +65,4 @@ def plot_overlay(episodes: Sequence[Episode], path: Path) -> Figure:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best")
     figure.suptitle(f"{first.task}, {first.condition}: all policies (seed {first.seed})")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=DPI)
-    return figure
+    return save_figure(figure, path, DPI)

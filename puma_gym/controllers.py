@@ -18,14 +18,14 @@ import numpy as np
 from puma_gym import formulas
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, TASK, Space
-from puma_gym.validation import check_number
+from puma_gym.validation import check_number, finite_vector
 
 Values = list[float]
 
 
 def _gains(values: Sequence[float], name: str) -> tuple[float, float, float]:
-    array = np.asarray(values, dtype=np.float64)
-    if array.shape != (3,) or not np.all(np.isfinite(array)) or np.any(array < 0):
+    array = finite_vector(values)
+    if array is None or np.any(array < 0):
         raise ValueError(f"{name} must be 3 finite gains >= 0, got {values!r}")
     return tuple(array.tolist())
 
@@ -38,8 +38,8 @@ def _task_state(robot: Puma, q: Values, qd: Values):
 
 
 def _vector(value: object, name: str) -> Values:
-    array = np.asarray(value, dtype=np.float64) if np.asarray(value).dtype.kind in "iuf" else None
-    if array is None or array.shape != (3,) or not np.all(np.isfinite(array)):
+    array = finite_vector(value)
+    if array is None:
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
     return array.tolist()
 

@@ -227,8 +227,29 @@ def inverse_dynamics_at(
     p: PumaParameters, kin: Kinematics, qd: Sequence[Scalar], qdd: Sequence[Scalar]
 ) -> list[Scalar]:
     """``inverse_dynamics`` from already computed kinematics."""
+    tau = _newton_euler(p, kin, qd, qdd, p.gravity)
+    return [tau[i] + p.armature[i] * qdd[i] for i in range(3)]
+
+
+def coriolis_and_gravity_at(p: PumaParameters, kin: Kinematics, qd: Sequence[Scalar]) -> tuple[list, list]:
+    """C(q, qd) qd and G(q) separately (N m), from already computed kinematics.
+
+    C qd is the Newton-Euler pass of ``inverse_dynamics`` at zero joint acceleration and without
+    gravity; G is projected on its own.
+    """
+    return _newton_euler(p, kin, qd, (0.0, 0.0, 0.0), (0.0, 0.0)), gravity_at(p, kin)
+
+
+def _newton_euler(
+    p: PumaParameters,
+    kin: Kinematics,
+    qd: Sequence[Scalar],
+    qdd: Sequence[Scalar],
+    gravity: tuple[float, float],
+) -> list[Scalar]:
+    """The planar recursive Newton-Euler pass: joint torques of the links alone (no armature), N m."""
     omega, alpha = _link_rates(qd), _link_rates(qdd)
-    gx, gz = p.gravity
+    gx, gz = gravity
     forces, moments = [], []
     ax, az = 0.0, 0.0  # acceleration of the current joint axis; the shoulder axis is fixed
     points = [*kin.joints[1:], kin.tool]
@@ -243,33 +264,7 @@ def inverse_dynamics_at(
         moments.append(p.inertia[k] * alpha[k])
         rx, rz = points[k][0] - ox, points[k][1] - oz
         ax, az = ax + alpha[k] * rz - w2 * rx, az - alpha[k] * rx - w2 * rz
-    tau = _joint_torques(kin, forces, moments)
-    return [tau[i] + p.armature[i] * qdd[i] for i in range(3)]
-
-
-def coriolis_and_gravity_at(p: PumaParameters, kin: Kinematics, qd: Sequence[Scalar]) -> tuple[list, list]:
-    """C(q, qd) qd and G(q) separately (N m), from already computed kinematics.
-
-    The same Newton-Euler pass as ``inverse_dynamics`` at zero joint acceleration, with the
-    gravity forces projected on their own.
-    """
-    omega = _link_rates(qd)
-    forces = []
-    ax, az = 0.0, 0.0
-    points = [*kin.joints[1:], kin.tool]
-    for k in range(3):
-        ox, oz = kin.joints[k]
-        w2 = omega[k] * omega[k]
-        rx, rz = kin.coms[k][0] - ox, kin.coms[k][1] - oz
-        forces.append((p.mass[k] * (ax - w2 * rx), p.mass[k] * (az - w2 * rz)))
-        ax, az = ax - w2 * (points[k][0] - ox), az - w2 * (points[k][1] - oz)
-    return _joint_torques(kin, forces, (0.0, 0.0, 0.0)), gravity_at(p, kin)
-
-
-def determinant_3x3(a: Sequence[Sequence[Scalar]]) -> Scalar:
-    """det a, element-wise on arrays."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
-    return a00 * (a11 * a22 - a12 * a21) + a01 * (a12 * a20 - a10 * a22) + a02 * (a10 * a21 - a11 * a20)
+    return _joint_torques(kin, forces, moments)
 
 
 def inverse_3x3(a: Sequence[Sequence[Scalar]]) -> list[list[Scalar]]:

@@ -16,6 +16,7 @@ import numpy as np
 from puma_gym import formulas
 from puma_gym.models import JOINT_NAMES, ROBOT_XML, load_model
 from puma_gym.parameters import PumaParameters, read_parameters
+from puma_gym.validation import check_vector, finite_vector
 
 ELBOW_BRANCHES = ("up", "down")
 
@@ -56,7 +57,7 @@ class DHTable:
 
     def transform(self, q: np.ndarray) -> np.ndarray:
         """World <- tool homogeneous transform (4, 4) from the product of the link transforms."""
-        q = _joint_vector(q, "q")
+        q = check_vector(q, "q", 3)
         result = self.base.copy()
         for row in self.rows:
             theta = row.theta_offset + (q[JOINT_NAMES.index(row.joint)] if row.joint else 0.0)
@@ -164,6 +165,16 @@ class Puma:
     def acceleration_limits(self) -> np.ndarray:
         """Joint acceleration limits used for trajectory generation, (3,) rad/s^2."""
         return np.array(self._params.acceleration_limits)
+
+    def check_configuration(self, q: object, name: str) -> np.ndarray:
+        """``q`` as 3 finite joint angles (rad) within the joint limits, (3,), or a ValueError naming ``name``."""
+        array = finite_vector(q)
+        if array is None:
+            raise ValueError(f"{name} must be 3 finite joint angles in rad, got {q!r}")
+        limits = self.joint_limits
+        if np.any(array < limits[:, 0]) or np.any(array > limits[:, 1]):
+            raise ValueError(f"{name} {array.tolist()} must lie within the joint limits {limits.tolist()} rad")
+        return array
 
     # ------------------------------------------------------------------ kinematics
     def pose(self, q: np.ndarray) -> np.ndarray:
@@ -296,9 +307,10 @@ class Puma:
         """Joint accelerations qdd = M(q)^-1 (tau - C qd - G), (3,) rad/s^2, for tau in N m."""
         q_list, qd_list = _joint_list(q, "q"), _joint_list(qd, "qd")
         torque = _joint_list(tau, "tau")
-        bias = formulas.inverse_dynamics(self._params, q_list, qd_list, (0.0, 0.0, 0.0), formulas.MATH)
+        kin = formulas.kinematics(self._params, q_list, formulas.MATH)
+        bias = formulas.inverse_dynamics_at(self._params, kin, qd_list, (0.0, 0.0, 0.0))
         rhs = [t - b for t, b in zip(torque, bias)]
-        return np.array(formulas.solve_3x3(formulas.mass_matrix(self._params, q_list, formulas.MATH), rhs))
+        return np.array(formulas.solve_3x3(formulas.mass_matrix_at(self._params, kin), rhs))
 
 
 def _rot_y(angle: float) -> np.ndarray:
@@ -306,23 +318,10 @@ def _rot_y(angle: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def _joint_vector(value: object, name: str) -> np.ndarray:
-    """``value`` as a float64 array of shape (3,), or a ValueError naming ``name``."""
-    array = np.asarray(value)
-    if array.dtype.kind not in "iuf":
-        raise ValueError(f"{name} must be real numbers, got dtype {array.dtype}")
-    if array.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got shape {array.shape}")
-    array = array.astype(np.float64)
-    if not np.isfinite(array).all():
-        raise ValueError(f"{name} must be finite, got {array}")
-    return array
-
-
 def _joint_list(value: object, name: str) -> list[float]:
-    """Like ``_joint_vector`` but as a list of Python floats, the fast path of the formulas."""
+    """``check_vector(value, name, 3)`` as a list of Python floats, the fast path of the formulas."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,):
         values = value.tolist()
         if math.isfinite(values[0]) and math.isfinite(values[1]) and math.isfinite(values[2]):
             return values
-    return _joint_vector(value, name).tolist()
+    return check_vector(value, name, 3).tolist()

@@ -1,8 +1,8 @@
 """The seed report's task parameters: the one place their numbers live.
 
 The envs, the command line and the benchmarks read them from here; the tests write the seed's
-numbers out themselves, so that a wrong value here fails them. ``seed_circle`` and
-``seed_blend_circle`` build the seed's two circle references from these numbers.
+numbers out themselves, so that a wrong value here fails them. ``seed_circle``,
+``seed_blend_circle`` and ``seed_blend_law`` build the seed's circle references from these numbers.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from puma_gym.robot import Puma
-from puma_gym.trajectories import CircleTrajectory, circle
+from puma_gym.trajectories import CircleTrajectory, PiecewisePolynomial, circle, parabolic_blend
 
 # Part B: the via-point spline of Table 2 (rad, s).
 VIA_POINTS = ((0.0, 0.0, 0.0), (-math.pi / 4, math.pi / 2, 0.0), (-math.pi / 2, math.pi / 4, 0.0))
@@ -22,6 +22,11 @@ CIRCLE_RADIUS = 0.2
 CIRCLE_PERIOD = 5.0  # s per lap, i.e. a cruise speed of 2 pi / 5 rad/s
 BLEND_LAPS = 3
 BLEND_ACCELERATION = 2 * math.pi / 25  # rad/s^2, the bound on the path angle's acceleration
+
+
+def seed_blend_law() -> PiecewisePolynomial:
+    """The path angle beta(t) of part C3 (rad): ``BLEND_LAPS`` laps, cruise 2 pi / ``CIRCLE_PERIOD``."""
+    return parabolic_blend(2 * math.pi * BLEND_LAPS, 2 * math.pi / CIRCLE_PERIOD, BLEND_ACCELERATION)
 
 
 def seed_circle(robot: Puma | None = None) -> CircleTrajectory:

@@ -30,6 +30,24 @@ def check_count(value: object, name: str, minimum: int = 1) -> int:
     return int(value)
 
 
+def check_finite(value: object, name: str) -> float:
+    """``value`` as a finite float, or a ValueError naming ``name``."""
+    if not is_real(value):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be finite, got {number}")
+    return number
+
+
+def check_positive(value: object, name: str) -> float:
+    """``value`` as a finite float > 0, or a ValueError naming ``name``."""
+    number = check_finite(value, name)
+    if number <= 0.0:
+        raise ValueError(f"{name} must be > 0, got {number}")
+    return number
+
+
 def check_number(value: object, name: str, *, minimum: float = 0.0, strict: bool = False) -> float:
     """A finite number >= ``minimum`` (> if ``strict``), or a ValueError naming ``name`` and the range."""
     if not is_real(value):
@@ -39,3 +57,26 @@ def check_number(value: object, name: str, *, minimum: float = 0.0, strict: bool
     if not ok:
         raise ValueError(f"{name} must be a finite number {'>' if strict else '>='} {minimum:g}, got {value!r}")
     return number
+
+
+def check_vector(value: object, name: str, dim: int | None = None) -> np.ndarray:
+    """``value`` as a finite float64 array of shape (dim,) (any length if None), or a ValueError naming ``name``."""
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be real numbers, got dtype {array.dtype}")
+    if array.ndim != 1 or (dim is not None and array.shape != (dim,)):
+        expected = f"({dim},)" if dim is not None else "(n,)"
+        raise ValueError(f"{name} must have shape {expected}, got shape {array.shape}")
+    array = array.astype(np.float64)
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {array}")
+    return array
+
+
+def finite_vector(value: object, dim: int = 3) -> np.ndarray | None:
+    """``value`` as a finite float64 array of shape (dim,), or None: for callers that word their own error."""
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf" or array.shape != (dim,):
+        return None
+    array = array.astype(np.float64)
+    return array if np.all(np.isfinite(array)) else None

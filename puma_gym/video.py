@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import gymnasium as gym
 import imageio.v2 as imageio
 import numpy as np
 
 from puma_gym.baselines import make_policy
-from puma_gym.compare import CONDITIONS
+from puma_gym.compare import episode_length, make_env
 
 
 def record_rollout(
@@ -28,16 +27,12 @@ def record_rollout(
 
     Rendering needs an OpenGL context: headless, set ``MUJOCO_GL=egl`` (or ``osmesa``).
     """
-    if condition not in CONDITIONS:
-        raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
     if not isinstance(fps, int) or fps < 1:
         raise ValueError(f"fps must be a positive integer, got {fps!r}")
-    env = gym.make(
-        task, render_mode="rgb_array", width=width, height=height, max_episode_steps=-1, **CONDITIONS[condition]
-    )
+    env = make_env(task, condition, render_mode="rgb_array", width=width, height=height)
     policy = make_policy(policy_name, env)
     every = max(1, round(1.0 / (fps * env.unwrapped.dt)))
-    steps = env.unwrapped.episode_steps if max_steps is None else min(max_steps, env.unwrapped.episode_steps)
+    steps = episode_length(env, max_steps)
     observation, _ = env.reset(seed=seed)
     frames = [env.render()]
     for k in range(1, steps + 1):

@@ -301,14 +301,15 @@ def test_blended_circle_starts_and_ends_at_rest():
     assert_derivatives_consistent(blended, np.concatenate([np.linspace(0.01, 19.99, 200), around([5.0, 15.0])]))
 
 
-def test_task_factories_build_the_seed_circles():
+def test_task_factories_build_the_seed_references():
     # tasks.seed_circle / seed_blend_circle must equal the seed's C1 and C3 written out here.
     written_out = {
         tasks.seed_circle: circle((0.6, 0.35), 0.2, period=5.0),
         tasks.seed_blend_circle: circle((0.6, 0.35), 0.2, period=5.0, laps=3, acceleration=2 * PI / 25),
+        tasks.seed_blend_law: parabolic_blend(6 * PI, 2 * PI / 5, 2 * PI / 25),
     }
     for factory, expected in written_out.items():
-        built = factory(Puma())
+        built = factory() if factory is tasks.seed_blend_law else factory(Puma())
         assert built.duration == pytest.approx(expected.duration, abs=EXACT)
         for t in np.linspace(0.0, expected.duration, 41):
             for ours, theirs in zip(built.at(t), expected.at(t), strict=True):

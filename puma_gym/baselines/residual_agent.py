@@ -23,8 +23,8 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
-from puma_gym.baselines.policies import PRETRAINED  # noqa: F401  (re-exported: the bundled model)
-from puma_gym.baselines.residual_wrapper import ResidualWrapper, combine
+from puma_gym.baselines.policies import PRETRAINED, make_policy  # noqa: F401  (PRETRAINED re-exported)
+from puma_gym.baselines.residual_wrapper import ResidualWrapper, base_action, combine
 from puma_gym.envs.base import OBSERVATION_SLICES
 
 SIDECAR_SUFFIX = ".json"
@@ -155,13 +155,8 @@ class ResidualPolicy:
             self._residual = np.asarray(
                 self.agent.predict(observation, deterministic=deterministic)[0], dtype=np.float64
             )
-        base = (
-            np.zeros(3)
-            if self.base_policy is None
-            else np.asarray(self.base_policy.predict(observation, deterministic=True)[0], dtype=np.float64)
-        )
-        applied, _ = combine(base, self._residual, self.scale)
-        self.last_torque = (base + self.scale * self._residual) * self.torque_limits
+        applied, requested, _ = combine(base_action(self.base_policy, observation), self._residual, self.scale)
+        self.last_torque = requested * self.torque_limits
         return applied, state
 
 
@@ -172,14 +167,12 @@ def residual_policy(path: str | Path, env: gym.Env) -> ResidualPolicy:
         ValueError: when the model was trained on another task than ``env``'s (see ``load_agent``
             for the file checks).
     """
-    from puma_gym.baselines.policies import make_policy
-
     agent, sidecar = load_agent(path)
     task = getattr(getattr(env.unwrapped, "spec", None), "id", None) or type(env.unwrapped).__name__
     trained_on = sidecar.get("env_id")
     if trained_on is not None and task not in (trained_on, _class_of(trained_on)):
         raise ValueError(f"the model at {path} was trained on {trained_on}, not {task}")
-    base = None if sidecar.get("base_policy") in (None, "none") else make_policy(sidecar["base_policy"], env)
+    base = _base_policy(sidecar.get("base_policy"), env)
     unwrapped = env.unwrapped
     return ResidualPolicy(
         agent=agent,
@@ -200,7 +193,9 @@ def _class_of(env_id: str) -> str:
 
 def wrap(env: gym.Env, base: str | None, scale: float, action_repeat: int) -> ResidualWrapper:
     """``env`` with the named base policy (or none) in a ``ResidualWrapper``."""
-    from puma_gym.baselines.policies import make_policy
+    return ResidualWrapper(env, _base_policy(base, env), scale=scale, action_repeat=action_repeat)
 
-    base_policy = None if base in (None, "none") else make_policy(base, env)
-    return ResidualWrapper(env, base_policy, scale=scale, action_repeat=action_repeat)
+
+def _base_policy(name: str | None, env: gym.Env):
+    """The named policy for ``env``, or None for "none" / None (SAC from scratch)."""
+    return None if name in (None, "none") else make_policy(name, env)

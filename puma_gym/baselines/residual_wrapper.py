@@ -29,11 +29,19 @@ def _check_scale(scale: object) -> float:
     return float(scale)
 
 
-def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.ndarray, bool]:
-    """The applied action clip(base + scale * residual, -1, 1) (float32) and whether it clipped."""
+def base_action(base_policy: Any | None, observation: np.ndarray) -> np.ndarray:
+    """``base_policy``'s deterministic action for ``observation`` (zeros without a base), (3,) float64."""
+    if base_policy is None:
+        return np.zeros(3)
+    return np.asarray(base_policy.predict(observation, deterministic=True)[0], dtype=np.float64)
+
+
+def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The applied action clip(base + scale * residual, -1, 1) (float32), the unclipped sum
+    (float64, what was asked for) and whether it clipped."""
     total = np.asarray(base, dtype=np.float64) + scale * np.asarray(residual, dtype=np.float64)
     applied = np.clip(total, -1.0, 1.0)
-    return applied.astype(np.float32), bool(np.any(np.abs(total) > 1.0))
+    return applied.astype(np.float32), total, bool(np.any(np.abs(total) > 1.0))
 
 
 class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -66,9 +74,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def base_action(self, observation: np.ndarray) -> np.ndarray:
         """The base policy's action for ``observation`` (zeros without a base), float64."""
-        if self.base_policy is None:
-            return np.zeros(3)
-        return np.asarray(self.base_policy.predict(observation, deterministic=True)[0], dtype=np.float64)
+        return base_action(self.base_policy, observation)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         observation, info = self.env.reset(**kwargs)
@@ -89,7 +95,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         base = np.zeros(3)
         while steps < self.action_repeat and not (terminated or truncated):
             base = self.base_action(self._observation)
-            applied, clipped = combine(base, residual, self.scale)
+            applied, _, clipped = combine(base, residual, self.scale)
             saturated |= clipped
             self._observation, reward, terminated, truncated, info = self.env.step(applied)
             total += float(reward)

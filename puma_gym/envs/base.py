@@ -21,7 +21,7 @@ from gymnasium.utils import EzPickle
 from puma_gym.models import SCENE_XML, TOOL_SITE, load_model
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, TASK, Space
-from puma_gym.validation import check_count, check_number, is_integer
+from puma_gym.validation import check_count, check_number, finite_vector, is_integer
 
 # Observation layout shared by every task (see each env's docstring for the entry-by-entry table).
 OBSERVATION_BLOCKS = (
@@ -201,8 +201,8 @@ class PumaEnv(MujocoEnv, EzPickle):
 
     @staticmethod
     def _scale(value, default, name: str) -> np.ndarray:
-        scale = np.asarray(default if value is None else value, dtype=np.float64)
-        if scale.shape != (3,) or not np.all(np.isfinite(scale)) or np.any(scale <= 0):
+        scale = finite_vector(default if value is None else value)
+        if scale is None or np.any(scale <= 0):
             raise ValueError(f"{name} must be 3 finite numbers > 0, got {value!r}")
         return scale
 
@@ -218,6 +218,12 @@ class PumaEnv(MujocoEnv, EzPickle):
     def episode_steps(self) -> int:
         """Control steps in one episode (the task truncates itself after this many)."""
         raise NotImplementedError
+
+    @property
+    def seed_independent(self) -> bool:
+        """Whether episodes do not depend on the reset seed: the seeded generator only draws the
+        start noise (and Reach's random goal), so without them every seed gives the same episode."""
+        return self._reset_noise_scale == 0.0
 
     def _references(self, time: float) -> tuple[Reference, Reference]:
         """Joint-space and task-space reference at ``time`` (s): (position, velocity, acceleration) lists."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import Any, ClassVar
 
@@ -11,41 +10,10 @@ from gymnasium.utils import EzPickle
 
 from puma_gym import tasks
 from puma_gym.envs.base import Measurement, PumaEnv, Reference, documented
-from puma_gym.robot import Puma
-from puma_gym.trajectories import PATH, TASK, CircleTrajectory, PiecewisePolynomial, Trajectory, circle, to_joint_space
+from puma_gym.trajectories import TASK, CircleTrajectory, circle, to_joint_space
 from puma_gym.validation import check_number
 
 PROFILES = ("constant", "blend", "time_optimal")
-# Waypoints per lap of the joint path that the time-optimal profile parameterises, and its grid.
-_PLAN_WAYPOINTS_PER_LAP = 120
-_PLAN_GRID_PER_LAP = 600  # the torque between grid points stays within 2 % of the plan's
-
-
-@functools.lru_cache(maxsize=32)
-def time_optimal_law(params, center: tuple[float, float], radius: float, laps: float, direction: str) -> Trajectory:
-    """The fastest time law beta(t) for the circle under the torque and velocity limits, rad.
-
-    The circle is mapped to joint space (elbow down) at evenly spaced angles, parameterised by
-    ``puma_gym.planning.time_optimal_path`` at 95 % of the torque limits with the waypoints at
-    s = beta / sweep, and the resulting s(t) scaled to beta(t). Cached per circle and robot.
-    """
-    # Imported here: the planners pull in CasADi and SciPy, which the other profiles do not need.
-    from puma_gym.planning import time_optimal_path
-
-    robot = Puma.from_parameters(params)
-    geometry = circle(center, radius, angular_speed=1.0, laps=laps, direction=direction)
-    count = max(3, math.ceil(laps * _PLAN_WAYPOINTS_PER_LAP) + 1)
-    waypoints = to_joint_space(geometry, robot).at(np.linspace(0.0, geometry.duration, count)).q
-    plan = time_optimal_path(
-        robot,
-        waypoints,
-        knots=np.linspace(0.0, 1.0, count),
-        gridpoints=max(101, math.ceil(laps * _PLAN_GRID_PER_LAP) + 1),
-    )
-    if not plan.success:
-        raise ValueError(f"no time-optimal profile for this circle: {plan.status.name} ({plan.message})")
-    law = plan.path_parameter()
-    return PiecewisePolynomial(law.knots, law.coefficients * geometry.sweep, PATH)
 
 
 @documented
@@ -162,16 +130,17 @@ class PumaCircleEnv(PumaEnv):
     def _build_circle(self, center, radius, period, laps, direction, profile, acceleration) -> CircleTrajectory:
         if profile not in PROFILES:
             raise ValueError(f"profile must be one of {PROFILES}, got {profile!r}")
-        if profile == "constant" and acceleration is not None:
+        if profile != "blend" and acceleration is not None:
             raise ValueError("acceleration applies to profile='blend' only")
         if profile == "blend" and acceleration is None:
             acceleration = tasks.BLEND_ACCELERATION
         if profile == "time_optimal":
-            if acceleration is not None:
-                raise ValueError("acceleration applies to profile='blend' only")
             # Checks the arguments and the workspace before planning.
             geometry = circle(center, radius, period=period, laps=laps, direction=direction, robot=self.robot)
-            law = time_optimal_law(self._params, geometry.center, geometry.radius, float(laps), direction)
+            # Imported here: the planners pull in CasADi and SciPy, which the other profiles do not need.
+            from puma_gym.planning.circle import time_optimal_circle_law
+
+            law = time_optimal_circle_law(self._params, geometry.center, geometry.radius, float(laps), direction)
             return circle(geometry.center, geometry.radius, laps=laps, direction=direction, path=law)
         return circle(
             center, radius, period=period, laps=laps, direction=direction, acceleration=acceleration, robot=self.robot

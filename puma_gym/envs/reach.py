@@ -168,13 +168,7 @@ class PumaReachEnv(PumaEnv):
             if goal not in names:
                 raise ValueError(f"goal must be 'random', a keyframe name in {names} or 3 joint angles, got {goal!r}")
             goal = self.model.key(goal).qpos.copy()
-        array = np.asarray(goal, dtype=np.float64) if np.asarray(goal).dtype.kind in "iuf" else None
-        limits = self.robot.joint_limits
-        if array is None or array.shape != (3,) or not np.all(np.isfinite(array)):
-            raise ValueError(f"goal must be 3 finite joint angles in rad, got {goal!r}")
-        if np.any(array < limits[:, 0]) or np.any(array > limits[:, 1]):
-            raise ValueError(f"goal {array.tolist()} must lie within the joint limits {limits.tolist()} rad")
-        return array
+        return self.robot.check_configuration(goal, "goal")
 
     def _longest_reference(self) -> float:
         """Longest computeTf duration from any start within the noise to any possible goal, s."""
@@ -192,6 +186,10 @@ class PumaReachEnv(PumaEnv):
     @property
     def episode_steps(self) -> int:
         return self._episode_steps
+
+    @property
+    def seed_independent(self) -> bool:
+        return super().seed_independent and not self._random_goal
 
     @property
     def goal(self) -> np.ndarray:

@@ -20,9 +20,10 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from puma_gym import formulas
-from puma_gym.planning.results import PlanResult, PlanStatus, path_parameter_trajectory, solve_nlp
+from puma_gym.planning.results import PlanResult, PlanStatus, ipopt_options, path_parameter_trajectory, solve_nlp
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, Trajectory
+from puma_gym.validation import check_count, is_real
 
 
 @dataclass(frozen=True)
@@ -41,14 +42,16 @@ class PathOptions:
     tolerance: float = 1e-9
 
     def __post_init__(self) -> None:
-        if self.gridpoints is not None and (not isinstance(self.gridpoints, int) or self.gridpoints < 3):
-            raise ValueError(f"gridpoints must be an integer >= 3, got {self.gridpoints!r}")
-        if not (0.0 < self.torque_margin <= 1.0):
+        if self.gridpoints is not None:
+            object.__setattr__(self, "gridpoints", check_count(self.gridpoints, "gridpoints", 3))
+        if not (is_real(self.torque_margin) and 0.0 < self.torque_margin <= 1.0):
             raise ValueError(f"torque_margin must be in (0, 1], got {self.torque_margin!r}")
-        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
-            raise ValueError(f"max_iterations must be an integer >= 1, got {self.max_iterations!r}")
-        if not (isinstance(self.tolerance, (int, float)) and 0.0 < self.tolerance < 1.0):
+        object.__setattr__(self, "max_iterations", check_count(self.max_iterations, "max_iterations"))
+        if not (is_real(self.tolerance) and 0.0 < self.tolerance < 1.0):
             raise ValueError(f"tolerance must be a number in (0, 1), got {self.tolerance!r}")
+        # Plain floats: the NLP cache is keyed by them.
+        object.__setattr__(self, "torque_margin", float(self.torque_margin))
+        object.__setattr__(self, "tolerance", float(self.tolerance))
 
 
 class JointPath:
@@ -169,14 +172,7 @@ def _path_solver(count: int, max_iterations: int, tolerance: float):
             "f": duration,
             "g": casadi.vertcat(b[1:] - b[:-1] - 2.0 * ds * a, *torque),
         },
-        {
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False,
-            "ipopt.max_iter": max_iterations,
-            "ipopt.tol": tolerance,
-            "error_on_fail": False,
-        },
+        ipopt_options(max_iterations, tolerance),
     )
 
 
@@ -226,7 +222,7 @@ def time_optimal_path(
     guess_b = 0.5 * np.minimum(speed_cap[1:-1], 1.0)
     parameters = np.concatenate([ds, m.T.ravel(), c.T.ravel(), g.T.ravel(), 1.0 / allowed])
     outcome = solve_nlp(
-        _path_solver(count, settings.max_iterations, float(settings.tolerance)),
+        _path_solver(count, settings.max_iterations, settings.tolerance),
         p=parameters,
         x0=np.concatenate([guess_b, np.zeros(intervals)]),
         lbx=np.concatenate([np.zeros(count - 2), np.full(intervals, -np.inf)]),

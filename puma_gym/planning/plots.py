@@ -11,6 +11,7 @@ from puma_gym.models import JOINT_NAMES
 from puma_gym.planning.results import PlanResult
 from puma_gym.robot import Puma
 from puma_gym.trajectories import Trajectory
+from puma_gym.trajectories.plots import save_figure
 
 DPI = 110
 
@@ -55,7 +56,4 @@ def plot_plan(
         ax.grid(True, alpha=0.3)
     note = " (thin: the comparison trajectory)" if compare is not None else ""
     figure.suptitle((title or "time-optimal plan") + f"; limits dotted, plan margin dashed{note}")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=DPI)
-    return figure
+    return save_figure(figure, path, DPI)

@@ -19,7 +19,13 @@ import casadi
 import numpy as np
 
 from puma_gym.parameters import PumaParameters
-from puma_gym.planning.results import PlanResult, PlanStatus, constant_acceleration_trajectory, solve_nlp
+from puma_gym.planning.results import (
+    PlanResult,
+    PlanStatus,
+    constant_acceleration_trajectory,
+    ipopt_options,
+    solve_nlp,
+)
 from puma_gym.robot import Puma
 from puma_gym.symbolic import casadi_model
 from puma_gym.trajectories import cubic, hold, min_duration
@@ -107,14 +113,7 @@ class PointToPointPlanner:
             "min_time_point_to_point",
             "ipopt",
             {"x": variables, "f": objective, "g": casadi.vertcat(*constraints)},
-            {
-                "ipopt.print_level": 0,
-                "ipopt.sb": "yes",
-                "print_time": False,
-                "ipopt.max_iter": options.max_iterations,
-                "ipopt.tol": options.tolerance,
-                "error_on_fail": False,
-            },
+            ipopt_options(options.max_iterations, options.tolerance),
         )
         self._torques = casadi.Function("node_torques", [variables], [tau_start, tau_end])
         limits = robot.joint_limits
@@ -142,7 +141,7 @@ class PointToPointPlanner:
         Raises:
             ValueError: for q0 or qf of the wrong shape, not finite, or outside the joint limits.
         """
-        q0, qf = self._endpoint(q0, "q0"), self._endpoint(qf, "qf")
+        q0, qf = self.robot.check_configuration(q0, "q0"), self.robot.check_configuration(qf, "qf")
         if np.array_equal(q0, qf):
             return _hold_result(self.robot, q0)
         gravity = [np.abs(self.robot.gravity(q)) for q in (q0, qf)]
@@ -173,15 +172,6 @@ class PointToPointPlanner:
         if failure is not None:
             return failure
         return self._result(outcome.values, outcome.message, outcome.iterations, outcome.solve_time)
-
-    def _endpoint(self, value: np.ndarray, name: str) -> np.ndarray:
-        array = np.asarray(value, dtype=np.float64) if np.asarray(value).dtype.kind in "iuf" else None
-        if array is None or array.shape != (3,) or not np.all(np.isfinite(array)):
-            raise ValueError(f"{name} must be 3 finite joint angles in rad, got {value!r}")
-        limits = self.robot.joint_limits
-        if np.any(array < limits[:, 0]) or np.any(array > limits[:, 1]):
-            raise ValueError(f"{name} {array.tolist()} must lie within the joint limits {limits.tolist()} rad")
-        return array
 
     def _result(self, variables: np.ndarray, message: str, iterations: int, elapsed: float) -> PlanResult:
         n = self.options.intervals

@@ -158,6 +158,18 @@ class SolverOutcome:
 VIOLATION_TOLERANCE = 1e-6
 
 
+def ipopt_options(max_iterations: int, tolerance: float) -> dict[str, object]:
+    """The options every planner passes to ``casadi.nlpsol(..., "ipopt", ...)``: quiet, no exception on failure."""
+    return {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": False,
+        "ipopt.max_iter": max_iterations,
+        "ipopt.tol": tolerance,
+        "error_on_fail": False,
+    }
+
+
 def solve_nlp(solver, **arguments: np.ndarray) -> SolverOutcome:
     """Call a CasADi ``nlpsol`` (built with error_on_fail=False) and read its statistics.
 

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 from puma_gym.models import JOINT_NAMES
-from puma_gym.validation import is_real
+from puma_gym.validation import check_positive, is_real
 
 # Default spacing of a trajectory's samples (its t, q, qd, qdd arrays): the envs' control period.
 SAMPLE_PERIOD = 0.002  # s
@@ -119,7 +119,7 @@ class Trajectory(ABC):
 
     def sample(self, period: float = SAMPLE_PERIOD) -> tuple[np.ndarray, TrajectoryPoint]:
         """Times every ``period`` s from 0 to the end (end included) and the values there."""
-        period = positive(period, "period")
+        period = check_positive(period, "period")
         count = math.floor(self._duration / period + 1e-9)
         times = np.arange(count + 1) * period
         if times[-1] < self._duration - 1e-12:
@@ -162,39 +162,6 @@ class Trajectory(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(space={self._space.name}, duration={self._duration:.6g} s)"
-
-
-# ---------------------------------------------------------------- argument checks
-def positive(value: object, name: str) -> float:
-    """``value`` as a finite float > 0, or a ValueError naming ``name``."""
-    number = finite(value, name)
-    if number <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {number}")
-    return number
-
-
-def finite(value: object, name: str) -> float:
-    """``value`` as a finite float, or a ValueError naming ``name``."""
-    if not is_real(value):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {number}")
-    return number
-
-
-def vector(value: object, name: str, dim: int | None = None) -> np.ndarray:
-    """``value`` as a finite float64 array of shape (dim,), or a ValueError naming ``name``."""
-    array = np.asarray(value)
-    if array.dtype.kind not in "iuf":
-        raise ValueError(f"{name} must be real numbers, got dtype {array.dtype}")
-    if array.ndim != 1 or (dim is not None and array.shape != (dim,)):
-        expected = f"({dim},)" if dim is not None else "(n,)"
-        raise ValueError(f"{name} must have shape {expected}, got shape {array.shape}")
-    array = array.astype(np.float64)
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {array}")
-    return array
 
 
 def space_for(dim: int, space: Space | None, name: str) -> Space:

@@ -13,9 +13,10 @@ import math
 import numpy as np
 
 from puma_gym.robot import Puma
-from puma_gym.trajectories.base import PATH, TASK, Trajectory, finite, positive, vector
+from puma_gym.trajectories.base import PATH, TASK, Trajectory
 from puma_gym.trajectories.joint_space import check_reachable
 from puma_gym.trajectories.polynomial import PiecewisePolynomial, parabolic_blend
+from puma_gym.validation import check_finite, check_positive, check_vector
 
 DIRECTIONS = ("counterclockwise", "clockwise")
 # Points per lap at which `circle(robot=...)` checks that the circle stays reachable.
@@ -126,11 +127,11 @@ def circle(
         robot: a ``Puma``; if given, every point of the circle must be reachable on the ``elbow``
             branch within the joint limits, else ValueError naming the first point out of reach.
     """
-    center = tuple(vector(center, "center", 2))
-    radius = positive(radius, "radius")
-    laps = positive(laps, "laps")
-    start_angle = finite(start_angle, "start_angle")
-    alpha = finite(alpha, "alpha")
+    center = tuple(check_vector(center, "center", 2))
+    radius = check_positive(radius, "radius")
+    laps = check_positive(laps, "laps")
+    start_angle = check_finite(start_angle, "start_angle")
+    alpha = check_finite(alpha, "alpha")
     if direction not in DIRECTIONS:
         raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
     sweep = 2.0 * math.pi * laps
@@ -139,7 +140,7 @@ def circle(
         if acceleration is None:
             path = PiecewisePolynomial([0.0, sweep / speed], [[[0.0], [speed]]], PATH)
         else:
-            path = parabolic_blend(sweep, speed, positive(acceleration, "acceleration"))
+            path = parabolic_blend(sweep, speed, check_positive(acceleration, "acceleration"))
     elif not isinstance(path, Trajectory) or path.space is not PATH:
         raise ValueError("path must be a path-parameter Trajectory (e.g. from parabolic_blend)")
     elif period is not None or angular_speed is not None or acceleration is not None:
@@ -159,5 +160,5 @@ def _cruise_speed(period: float | None, angular_speed: float | None) -> float:
     if (period is None) == (angular_speed is None):
         raise ValueError("give exactly one of period (s per lap) and angular_speed (rad/s)")
     if period is not None:
-        return 2.0 * math.pi / positive(period, "period")
-    return positive(angular_speed, "angular_speed")
+        return 2.0 * math.pi / check_positive(period, "period")
+    return check_positive(angular_speed, "angular_speed")

@@ -23,10 +23,11 @@ def _units(trajectory: Trajectory, k: int) -> tuple[str, str, str]:
     return unit, f"{unit}/s", f"{unit}/s$^2$"
 
 
-def _save(figure: Figure, path: str | Path) -> Figure:
+def save_figure(figure: Figure, path: str | Path, dpi: int = DPI) -> Figure:
+    """Write ``figure`` to ``path`` (its folder created if needed) at ``dpi``; return the figure."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=DPI)
+    figure.savefig(path, dpi=dpi)
     return figure
 
 
@@ -59,7 +60,7 @@ def plot_positions(
     axes[0].legend(loc="best")
     axes[-1].set_xlabel("time [s]")
     figure.suptitle(title or f"{trajectory.space.name}-space positions")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_derivatives(trajectory: Trajectory, path: str | Path, *, title: str = "") -> Figure:
@@ -78,7 +79,7 @@ def plot_derivatives(trajectory: Trajectory, path: str | Path, *, title: str = "
             ax.grid(True, alpha=0.3)
         axes[-1, k].set_xlabel("time [s]")
     figure.suptitle(title or f"{trajectory.space.name}-space trajectory")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_path_parameter(
@@ -99,7 +100,7 @@ def plot_path_parameter(
         axes[2].legend(loc="best")
     axes[-1].set_xlabel("time [s]")
     figure.suptitle(title or "path parameter")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_task_path(trajectory: Trajectory, path: str | Path, *, title: str = "") -> Figure:
@@ -125,4 +126,4 @@ def plot_task_path(trajectory: Trajectory, path: str | Path, *, title: str = "")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     ax.set_title(title or "tool path")
-    return _save(figure, path)
+    return save_figure(figure, path)

@@ -12,7 +12,8 @@ from bisect import bisect_right
 
 import numpy as np
 
-from puma_gym.trajectories.base import PATH, Space, Trajectory, finite, positive, space_for, vector
+from puma_gym.trajectories.base import PATH, Space, Trajectory, space_for
+from puma_gym.validation import check_finite, check_positive, check_vector
 
 
 class PiecewisePolynomial(Trajectory):
@@ -132,12 +133,12 @@ def cubic(
         qd0, qdf: start and end velocities, (n,) or 0 (default: rest to rest).
         space: the coordinates' names and units (default: joint space for n = 3).
     """
-    start = vector(q0, "q0")
-    goal = vector(qf, "qf", start.size)
-    v0 = np.zeros(start.size) if np.isscalar(qd0) and qd0 == 0.0 else vector(qd0, "qd0", start.size)
-    v1 = np.zeros(start.size) if np.isscalar(qdf) and qdf == 0.0 else vector(qdf, "qdf", start.size)
+    start = check_vector(q0, "q0")
+    goal = check_vector(qf, "qf", start.size)
+    v0 = np.zeros(start.size) if np.isscalar(qd0) and qd0 == 0.0 else check_vector(qd0, "qd0", start.size)
+    v1 = np.zeros(start.size) if np.isscalar(qdf) and qdf == 0.0 else check_vector(qdf, "qdf", start.size)
     space = space_for(start.size, space, "q0")
-    duration = finite(duration, "duration")
+    duration = check_finite(duration, "duration")
     if duration == 0.0 and np.array_equal(start, goal) and not v0.any() and not v1.any():
         return hold(start, space=space)
     if duration <= 0.0:
@@ -147,7 +148,7 @@ def cubic(
 
 def hold(q: np.ndarray, *, space: Space | None = None) -> PiecewisePolynomial:
     """A zero-duration trajectory that rests at ``q`` (n,) forever."""
-    position = vector(q, "q")
+    position = check_vector(q, "q")
     coefficients = np.zeros((1, 4, position.size))
     coefficients[0, 0] = position
     return PiecewisePolynomial([0.0, 0.0], coefficients, space_for(position.size, space, "q"))
@@ -184,8 +185,8 @@ def cubic_via(
     points = np.asarray(points)
     if points.ndim != 2 or points.shape[0] < 2:
         raise ValueError(f"points must have shape (K >= 2, n), got {points.shape}")
-    points = np.stack([vector(p, f"points[{k}]", points.shape[1]) for k, p in enumerate(points)])
-    times = vector(times, "times", points.shape[0])
+    points = np.stack([check_vector(p, f"points[{k}]", points.shape[1]) for k, p in enumerate(points)])
+    times = check_vector(times, "times", points.shape[0])
     if times[0] != 0.0:
         raise ValueError(f"times must start at 0 s, got {times[0]}")
     if not np.all(np.diff(times) > 0.0):
@@ -215,10 +216,10 @@ def min_duration(q0: np.ndarray, qf: np.ndarray, velocity_limits: np.ndarray, ac
     |qdd| = 6 |D| / tf^2 (at both ends), so tf = max_i max(1.5 |D_i| / qd_max_i,
     sqrt(6 |D_i| / qdd_max_i)); all coordinates then arrive together. A zero-length move gives 0.
     """
-    start = vector(q0, "q0")
-    distance = np.abs(vector(qf, "qf", start.size) - start)
-    speed = vector(velocity_limits, "velocity_limits", start.size)
-    acceleration = vector(acceleration_limits, "acceleration_limits", start.size)
+    start = check_vector(q0, "q0")
+    distance = np.abs(check_vector(qf, "qf", start.size) - start)
+    speed = check_vector(velocity_limits, "velocity_limits", start.size)
+    acceleration = check_vector(acceleration_limits, "acceleration_limits", start.size)
     for name, limit in (("velocity_limits", speed), ("acceleration_limits", acceleration)):
         if np.any(limit <= 0.0):
             raise ValueError(f"{name} must be > 0, got {limit}")
@@ -246,11 +247,11 @@ def parabolic_blend(distance: float, speed: float, acceleration: float) -> Piece
     reach the cruise speed the profile is triangular (peak speed sqrt(acceleration * distance)),
     so it never overshoots. The deceleration is beta = distance - a (T - t)^2 / 2 (errata item 3).
     """
-    distance = finite(distance, "distance")
+    distance = check_finite(distance, "distance")
     if distance < 0.0:
         raise ValueError(f"distance must be >= 0 rad, got {distance}")
-    speed = positive(speed, "speed")
-    acceleration = positive(acceleration, "acceleration")
+    speed = check_positive(speed, "speed")
+    acceleration = check_positive(acceleration, "acceleration")
     if distance == 0.0:
         return hold([0.0], space=PATH)
     half_a = 0.5 * acceleration

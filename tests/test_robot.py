@@ -143,6 +143,20 @@ def test_home_pose(robot):
     np.testing.assert_allclose(robot.pose(np.zeros(3)), [L1 - OFFSET, L2 + L3, 0.0], rtol=0, atol=MUJOCO_TOL)
 
 
+def test_gravity_at_zero_is_the_course_figure(robot, mj_model, mj_data):
+    # The course's gravity model (its Assignment 1): at q = 0 the upper arm's COM is 0.068 m out,
+    # the forearm's COM and the hand (both on the forearm line through the wrist, 0.0203 m behind
+    # the elbow axis) are at L1 - OFFSET = 0.4115 m, and the forearm COM is 0.0203 m behind the
+    # elbow. Masses 17.4, 7.2, 0.09 kg, g = 9.81; a positive angle lowers the arm.
+    g, m1, m2, m3 = 9.81, 17.4, 7.2, 0.09
+    expected = np.array([-g * (m1 * 0.068 + (m2 + m3) * (L1 - OFFSET)), g * (m2 + m3) * OFFSET, 0.0])
+    np.testing.assert_allclose(expected, [-41.03557335, 1.45175247, 0.0], rtol=0, atol=1e-8)  # the written-out sum
+    np.testing.assert_allclose(robot.gravity(np.zeros(3)), expected, rtol=0, atol=MUJOCO_TOL)
+    assert round(float(robot.gravity(np.zeros(3))[0]), 3) == -41.036
+    mujoco_state(mj_model, mj_data, np.zeros(3))
+    np.testing.assert_allclose(mj_data.qfrc_bias, expected, rtol=0, atol=MUJOCO_TOL)
+
+
 def test_gravity_compensation_holds_the_arm_at_ready(robot, mj_model):
     data = mujoco.MjData(mj_model)
     mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("ready").id)

@@ -63,7 +63,7 @@
         material="link_orange"/>
       <body name="forearm" pos="0.4318 0 0">
         <joint name="elbow" class="elbow"/>
-        <inertial pos="0 0 0.189738" mass="7.2" diaginertia="0.212 0.212 0.02"/>
+        <inertial pos="-0.0203 0 0.189738" mass="7.2" diaginertia="0.212 0.212 0.02"/>
         <geom name="elbow_housing" class="visual" type="cylinder" size="0.06 0.06"
           zaxis="0 1 0" material="joint_grey"/>
         <geom name="forearm_link" class="visual" size="0.04" fromto="0 0 0 -0.0203 0 0.4331"

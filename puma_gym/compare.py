@@ -109,9 +109,11 @@ def run_episode(
     observation, _ = env.reset(seed=seed)
     rows, demanded, applied, error = [], [], [], []
     success = diverged = False
+    state, episode_start = None, True  # SB3's recurrent-policy protocol, for stateful policies
     start = time.perf_counter()
     for _ in range(steps):
-        action, _ = policy.predict(observation, deterministic=True)
+        action, state = policy.predict(observation, state, np.array([episode_start]), deterministic=True)
+        episode_start = False
         # What the policy asked for before the motors clip it: analytic policies report it.
         wanted = getattr(policy, "last_torque", None)
         demanded.append(wanted if wanted is not None else np.clip(action, -1, 1) * limits)

@@ -35,8 +35,10 @@ def record_rollout(
     steps = episode_length(env, max_steps)
     observation, _ = env.reset(seed=seed)
     frames = [env.render()]
+    state = None
     for k in range(1, steps + 1):
-        observation, _, terminated, truncated, _ = env.step(policy.predict(observation, deterministic=True)[0])
+        action, state = policy.predict(observation, state, np.array([k == 1]), deterministic=True)
+        observation, _, terminated, truncated, _ = env.step(action)
         if k % every == 0:
             frames.append(env.render())
         if terminated or truncated:

@@ -217,6 +217,43 @@ def test_predict_takes_batches_like_sb3():
         np.testing.assert_array_equal(row, policy.predict(observation)[0])
 
 
+def manual_returns(name, seeds, episodes_per_seed, **env_kwargs):
+    """Episode returns of policy ``name`` in a plain loop: one env per seed, state passed back."""
+    returns = []
+    for seed in seeds:
+        env = gym.make("PumaCircle-v0", **env_kwargs)
+        policy = make_policy(name, env)
+        for episode in range(episodes_per_seed):
+            observation, _ = env.reset(seed=seed if episode == 0 else None)
+            state, total, done, start = None, 0.0, False, True
+            while not done:
+                action, state = policy.predict(observation, state, np.array([start]), deterministic=True)
+                observation, reward, terminated, truncated, _ = env.step(action)
+                total, start, done = total + reward, False, terminated or truncated
+            returns.append(total)
+    return sorted(returns)
+
+
+@pytest.mark.parametrize("name", sorted(POLICIES))
+def test_every_policy_runs_under_sb3_evaluate_policy_on_a_vector_env(name):
+    # SB3 always passes a batch, (n_envs, 37), and threads a stateful policy's state through
+    # state / episode_start; every registered policy must take it and give the same episodes.
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    if not POLICIES[name].available():
+        pytest.skip(f"{name} needs the rl extra and its model file")
+    kwargs = {"reset_noise_scale": 0.01}  # so that the two envs' episodes differ
+    venv = make_vec_env("PumaCircle-v0", n_envs=2, seed=7, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
+    policy = make_policy(name, venv.envs[0])
+    rewards, lengths = evaluate_policy(policy, venv, n_eval_episodes=4, return_episode_rewards=True)
+    assert lengths == [2500] * 4
+    np.testing.assert_allclose(sorted(rewards), manual_returns(name, [7, 8], 2, **kwargs), rtol=1e-6)
+    venv.close()
+
+
 def test_bad_observations_are_refused():
     policy = make_policy("joint_pd", gym.make("PumaCircle-v0"))
     with pytest.raises(ValueError, match=r"observation must have shape \(37,\)"):

@@ -16,7 +16,7 @@ import platform
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -25,7 +25,7 @@ from stable_baselines3 import SAC
 
 from puma_gym.baselines.policies import PRETRAINED, make_policy  # noqa: F401  (PRETRAINED re-exported)
 from puma_gym.baselines.residual_wrapper import ResidualWrapper, base_action, combine
-from puma_gym.envs.base import OBSERVATION_SLICES
+from puma_gym.envs.base import OBSERVATION_SIZE
 
 SIDECAR_SUFFIX = ".json"
 
@@ -119,45 +119,74 @@ def load_agent(path: str | Path) -> tuple[SAC, dict[str, Any]]:
     return SAC.load(path, device="cpu"), sidecar
 
 
+class ResidualState(NamedTuple):
+    """What a ``ResidualPolicy`` carries from one control step to the next, one row per env.
+
+    steps: (n,) control steps since each env's episode started; residual: (n, 3) the agent's
+    latest residual, held between its decisions.
+    """
+
+    steps: np.ndarray
+    residual: np.ndarray
+
+
 @dataclass
 class ResidualPolicy:
     """A trained residual agent and its base, run control step by control step as in the wrapper.
 
-    The agent decides every ``action_repeat`` control steps (counted from the episode's start,
-    read off the observation's time left) and its residual is held in between; the base acts
-    on every observation: exactly what ``ResidualWrapper`` does during training.
+    The agent decides on an env's first control step and every ``action_repeat`` steps after,
+    and its residual is held in between; the base acts on every observation: exactly what
+    ``ResidualWrapper`` does during training. Like SB3's recurrent policies it is stateful
+    through ``predict``'s ``state`` and ``episode_start``: pass back the state it returns, and
+    mark new episodes in ``episode_start`` (``evaluate_policy`` does both); ``state=None``
+    starts every row's episode.
     """
 
     agent: Any
     base_policy: Any | None
     scale: float
     action_repeat: int
-    episode_steps: int
-    dt: float
     torque_limits: np.ndarray
 
     def __post_init__(self) -> None:
-        self._residual = np.zeros(3)
         self.last_torque: np.ndarray | None = None
 
-    def _step_index(self, observation: np.ndarray) -> int:
-        remaining = float(observation[OBSERVATION_SLICES["time_remaining"]][0])
-        return self.episode_steps - round(remaining / self.dt)
+    def initial_state(self, count: int) -> ResidualState:
+        """The state of ``count`` envs at the start of their episodes."""
+        return ResidualState(np.zeros(count, dtype=np.int64), np.zeros((count, 3)))
 
     def predict(
-        self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
-    ):
-        """The applied action clip(base + scale * residual, -1, 1) for one observation (float32)."""
+        self,
+        observation: np.ndarray,
+        state: ResidualState | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, ResidualState]:
+        """clip(base + scale * residual, -1, 1) (float32) for one observation (37,) or a batch (n, 37)."""
         observation = np.asarray(observation, dtype=np.float64)
-        if observation.ndim != 1:
-            raise ValueError("ResidualPolicy acts on one observation at a time (it holds the agent's residual)")
-        if self._step_index(observation) % self.action_repeat == 0:
-            self._residual = np.asarray(
-                self.agent.predict(observation, deterministic=deterministic)[0], dtype=np.float64
+        if observation.shape[-1:] != (OBSERVATION_SIZE,) or observation.ndim not in (1, 2):
+            raise ValueError(
+                f"observation must have shape ({OBSERVATION_SIZE},) or (n, {OBSERVATION_SIZE}), got {observation.shape}"
             )
-        applied, requested, _ = combine(base_action(self.base_policy, observation), self._residual, self.scale)
-        self.last_torque = requested * self.torque_limits
-        return applied, state
+        batch = np.atleast_2d(observation)
+        count = len(batch)
+        if state is None:
+            state = self.initial_state(count)
+        elif not isinstance(state, ResidualState) or state.steps.shape != (count,):
+            raise ValueError(f"state must be the ResidualState that predict returned for these {count} observations")
+        steps, residual = state.steps.copy(), state.residual.copy()
+        if episode_start is not None:
+            starting = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (count,))
+            steps[starting], residual[starting] = 0, 0.0
+        deciding = steps % self.action_repeat == 0
+        if deciding.any():
+            decided = self.agent.predict(batch[deciding], deterministic=deterministic)[0]
+            residual[deciding] = np.asarray(decided, dtype=np.float64).reshape(-1, 3)
+        applied, requested, _ = combine(base_action(self.base_policy, batch), residual, self.scale)
+        torque = requested * self.torque_limits
+        single = observation.ndim == 1
+        self.last_torque = torque[0] if single else torque
+        return (applied[0] if single else applied), ResidualState(steps + 1, residual)
 
 
 def residual_policy(path: str | Path, env: gym.Env) -> ResidualPolicy:
@@ -173,15 +202,12 @@ def residual_policy(path: str | Path, env: gym.Env) -> ResidualPolicy:
     if trained_on is not None and task not in (trained_on, _class_of(trained_on)):
         raise ValueError(f"the model at {path} was trained on {trained_on}, not {task}")
     base = _base_policy(sidecar.get("base_policy"), env)
-    unwrapped = env.unwrapped
     return ResidualPolicy(
         agent=agent,
         base_policy=base,
         scale=float(sidecar["scale"]),
         action_repeat=int(sidecar["action_repeat"]),
-        episode_steps=unwrapped.episode_steps,
-        dt=unwrapped.dt,
-        torque_limits=unwrapped.robot.torque_limits,
+        torque_limits=env.unwrapped.robot.torque_limits,
     )
 
 

@@ -30,18 +30,19 @@ def _check_scale(scale: object) -> float:
 
 
 def base_action(base_policy: Any | None, observation: np.ndarray) -> np.ndarray:
-    """``base_policy``'s deterministic action for ``observation`` (zeros without a base), (3,) float64."""
+    """``base_policy``'s deterministic action for ``observation`` (37,) or (n, 37): (3,) or (n, 3)
+    float64, zeros without a base."""
     if base_policy is None:
-        return np.zeros(3)
+        return np.zeros((*np.shape(observation)[:-1], 3))
     return np.asarray(base_policy.predict(observation, deterministic=True)[0], dtype=np.float64)
 
 
-def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, bool]:
+def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The applied action clip(base + scale * residual, -1, 1) (float32), the unclipped sum
-    (float64, what was asked for) and whether it clipped."""
+    (float64, what was asked for) and whether it clipped (a bool per row), for (3,) or (n, 3)."""
     total = np.asarray(base, dtype=np.float64) + scale * np.asarray(residual, dtype=np.float64)
     applied = np.clip(total, -1.0, 1.0)
-    return applied.astype(np.float32), total, bool(np.any(np.abs(total) > 1.0))
+    return applied.astype(np.float32), total, np.any(np.abs(total) > 1.0, axis=-1)
 
 
 class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -96,7 +97,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         while steps < self.action_repeat and not (terminated or truncated):
             base = self.base_action(self._observation)
             applied, _, clipped = combine(base, residual, self.scale)
-            saturated |= clipped
+            saturated |= bool(clipped)
             self._observation, reward, terminated, truncated, info = self.env.step(applied)
             total += float(reward)
             steps += 1

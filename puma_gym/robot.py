@@ -210,8 +210,10 @@ class Puma:
                 x > 0), "down" below it. ``home``, ``ready`` and the circle tasks are elbow-down;
                 the branches meet at the stretched arm, elbow = ``stretched_elbow``.
 
-        Each angle is returned as the representative (mod 2 pi) inside its joint limits, so the
-        returned configuration matches alpha modulo 2 pi.
+        Each angle is returned as the representative (mod 2 pi) inside its joint limits: the
+        limits pick the turn. So ``pose(ik(p))`` equals ``p`` in x and z, and in alpha modulo
+        2 pi only: ``pose(ik(p))[2]`` can differ from ``p[2]`` by a multiple of 2 pi (for example
+        alpha = 2 pi asks for the hand upright, which ``ik`` returns with alpha = 0).
 
         Raises:
             ValueError: when the wrist point is out of reach (the message gives its distance from

@@ -212,6 +212,21 @@ def test_home_and_ready_are_elbow_down(robot):
         np.testing.assert_allclose(robot.ik(robot.pose(q)), q, rtol=0, atol=1e-12)
 
 
+def test_ik_returns_the_in_limits_turn_and_matches_alpha_modulo_2_pi(robot, random_states):
+    rng = np.random.default_rng(5)
+    limits = robot.joint_limits
+    for q, _, _ in random_states:
+        target = robot.pose(q)
+        target[2] += 2 * math.pi * rng.integers(-3, 4)  # the same hand orientation, another turn
+        solution = robot.ik(target, elbow=elbow_branch(q))
+        assert np.all(solution >= limits[:, 0]) and np.all(solution <= limits[:, 1])
+        reached = closed_form_pose(solution)
+        np.testing.assert_allclose(reached[:2], target[:2], rtol=0, atol=1e-9)
+        assert abs(math.remainder(reached[2] - target[2], 2 * math.pi)) < 1e-9
+    upright = robot.ik([0.8, 0.35, 2 * math.pi])
+    assert robot.pose(upright)[2] == pytest.approx(0.0, abs=1e-12)  # the in-limits turn of alpha = 2 pi
+
+
 def test_ik_of_an_unreachable_pose_reports_the_distance(robot):
     with pytest.raises(ValueError, match=r"unreachable: its wrist point is 1\.200000 m from the shoulder"):
         robot.ik([1.2, 0.16, 0.0])

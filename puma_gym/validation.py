@@ -6,6 +6,7 @@ A bool is never accepted as a number (``True`` is an ``int`` in Python, but neve
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -80,3 +81,33 @@ def finite_vector(value: object, dim: int = 3) -> np.ndarray | None:
         return None
     array = array.astype(np.float64)
     return array if np.all(np.isfinite(array)) else None
+
+
+@dataclass(frozen=True)
+class Interval:
+    """The accepted range of a numeric argument, stated once and used for the check and the docs.
+
+    ``str(Interval(0, 10, "kg"))`` is "[0, 10] kg"; ``open_low`` excludes the lower end
+    ("(0, 1] m"); ``integer`` accepts integers only (a bool is never a number).
+    """
+
+    low: float
+    high: float
+    unit: str = ""
+    open_low: bool = False
+    integer: bool = False
+
+    def __str__(self) -> str:
+        text = f"{'(' if self.open_low else '['}{self.low:g}, {self.high:g}]"
+        return f"{text} {self.unit}" if self.unit else text
+
+    def contains(self, value: float) -> bool:
+        above = value > self.low if self.open_low else value >= self.low
+        return above and value <= self.high
+
+    def check(self, value: object, name: str) -> float | int:
+        """``value`` (float, or int if ``integer``) if it lies in the interval, else a ValueError naming ``name``."""
+        kind_ok = is_integer(value) if self.integer else is_real(value)
+        if not kind_ok or not math.isfinite(value) or not self.contains(value):
+            raise ValueError(f"{name} must be {'an integer' if self.integer else 'a number'} in {self}, got {value!r}")
+        return int(value) if self.integer else float(value)

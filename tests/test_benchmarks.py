@@ -47,3 +47,8 @@ def test_train_residual(tmp_path):
     )  # fmt: skip
     assert "| friction | residual |" in out
     assert (tmp_path / "docs" / "residual_learning_curves.png").stat().st_size > 10_000
+
+
+def test_bench_render(tmp_path):
+    out = run("bench_render.py", "--frames", "2", "--repeat", "1", "--size", "64", "--out", str(tmp_path))
+    assert "| fast |" in out and (tmp_path / "rendering.md").read_text().startswith("## Rendering")

@@ -62,6 +62,25 @@ def test_sb3_checker_passes(env_id):
     assert undocumented_warnings(lambda: sb3_check_env(env.unwrapped, warn=True)) == []
 
 
+def test_sb3_subprocess_workers_find_the_ids_in_the_module_form():
+    # SB3's workers start fresh (forkserver) and never ran `import puma_gym`: the bare id is
+    # unknown there, "puma_gym:PumaCircle-v0" imports the package first (documented).
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = make_vec_env("puma_gym:PumaCircle-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    observations = venv.reset()
+    assert observations.shape == (2, 37)
+    _, rewards, dones, infos = venv.step(np.zeros((2, 3), dtype=np.float32))
+    single = make("PumaCircle-v0")
+    single.reset(seed=0)
+    _, reward, *_ = single.step(np.zeros(3, dtype=np.float32))
+    np.testing.assert_allclose(rewards, [reward, reward], rtol=1e-6)  # float32 rewards in SB3's buffers
+    assert not dones.any() and "reward_tracking" in infos[0]
+    venv.close()
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_reset_restores_the_full_mujoco_state(env_id):
     env = make(env_id)
@@ -433,28 +452,59 @@ def test_circle_kwargs_shape_the_reference():
 @pytest.mark.parametrize(
     ("env_id", "kwargs", "message"),
     [
-        ("PumaCircle-v0", {"frame_skip": 0}, "frame_skip must be an integer >= 1"),
+        ("PumaCircle-v0", {"frame_skip": 0}, r"frame_skip must be an integer in \[1, 20\] physics steps"),
+        ("PumaCircle-v0", {"frame_skip": 2.0}, r"frame_skip must be an integer in \[1, 20\]"),
         ("PumaCircle-v0", {"friction": "yes"}, "friction must be True or False"),
-        ("PumaCircle-v0", {"payload": -1.0}, "payload must be a finite mass"),
-        ("PumaCircle-v0", {"reset_noise_scale": -0.1}, "reset_noise_scale must be a finite number >= 0"),
-        ("PumaCircle-v0", {"control_weight": math.nan}, "control_weight must be a finite number"),
-        ("PumaCircle-v0", {"tracking_scale": (1.0, 0.0, 1.0)}, "tracking_scale must be 3 finite numbers > 0"),
+        ("PumaCircle-v0", {"payload": -1.0}, r"payload must be a number in \[0, 10\] kg, got -1.0"),
+        ("PumaCircle-v0", {"payload": 11.0}, r"payload must be a number in \[0, 10\] kg, got 11.0"),
+        ("PumaCircle-v0", {"reset_noise_scale": -0.1}, "reset_noise_scale must be a number >= 0 rad"),
+        # The outside-clients issue: 1e8 used to build an episode of 3.75e10 steps and exhaust memory.
+        ("PumaReach-v0", {"reset_noise_scale": 1e8}, r"reset_noise_scale must be in \[0, 0.6981\] rad for this task"),
+        ("PumaCircle-v0", {"reset_noise_scale": 1.0}, r"reset_noise_scale must be in \[0, 0.6771\] rad for this task"),
+        ("PumaCircle-v0", {"control_weight": math.nan}, r"control_weight must be a number in \[0, 100\]"),
+        ("PumaCircle-v0", {"tracking_weight": 1e6}, r"tracking_weight must be a number in \[0, 100\]"),
+        (
+            "PumaCircle-v0",
+            {"tracking_scale": (1.0, 0.0, 1.0)},
+            r"tracking_scale must be 3 finite numbers in \(0, 100\]",
+        ),
         ("PumaCircle-v0", {"render_mode": "ascii"}, "render_mode must be None or one of"),
-        ("PumaCircle-v0", {"width": 0}, "width must be a positive integer"),
+        ("PumaCircle-v0", {"render_quality": "ultra"}, "render_quality must be one of"),
+        ("PumaCircle-v0", {"width": 0}, r"width must be an integer in \[1, 4096\] px"),
+        ("PumaCircle-v0", {"height": 100_000}, r"height must be an integer in \[1, 4096\] px"),
+        (
+            "PumaCircle-v0",
+            {"camera_id": 99},
+            r"camera_id must be an integer in \[-1, 0\] \(-1: the free camera; 0: 'side'\)",
+        ),
+        (
+            "PumaCircle-v0",
+            {"camera_name": "no_such_camera"},
+            r"camera_name must be one of the model's cameras \['side'\]",
+        ),
         ("PumaCircle-v0", {"radius": -0.2}, "radius must be > 0"),
         ("PumaCircle-v0", {"radius": 0.5}, r"leaves the workspace: the point \(x, z\) = \(1\.1000, 0\.3500\) m"),
         ("PumaCircle-v0", {"center": (0.6,)}, r"center must have shape \(2,\)"),
         ("PumaCircle-v0", {"profile": "fast"}, "profile must be one of"),
         ("PumaCircle-v0", {"acceleration": 0.1}, "acceleration applies to profile='blend' only"),
-        ("PumaCircleBlend-v0", {"acceleration": -1.0}, "acceleration must be > 0"),
-        ("PumaCircle-v0", {"laps": 0}, "laps must be > 0"),
+        ("PumaCircleBlend-v0", {"acceleration": -1.0}, r"acceleration must be a number in \(0, 1000\] rad/s\^2"),
+        (
+            "PumaCircleBlend-v0",
+            {"acceleration": 1e-9},
+            r"lasts 274587 s, longer than the longest episode, 600 s",
+        ),
+        ("PumaCircle-v0", {"laps": 0}, r"laps must be a number in \(0, 100\]"),
+        ("PumaCircle-v0", {"laps": 1e9}, r"laps must be a number in \(0, 100\]"),
+        ("PumaCircle-v0", {"period": 1e6}, r"period must be a number in \(0, 600\] s"),
+        ("PumaCircle-v0", {"laps": 100, "period": 10.0}, r"lasts 1000 s, longer than the longest episode, 600 s"),
         ("PumaCircle-v0", {"direction": "up"}, "direction must be one of"),
-        ("PumaCircle-v0", {"success_tolerance": 0.0}, "success_tolerance must be a finite number > 0"),
+        ("PumaCircle-v0", {"success_tolerance": 0.0}, r"success_tolerance must be a number in \(0, 1\] m"),
         ("PumaReach-v0", {"goal": [0.0, 5.0, 0.0]}, "must lie within the joint limits"),
         ("PumaReach-v0", {"goal": [0.0, 0.5]}, "goal must be 3 finite joint angles"),
         ("PumaReach-v0", {"goal": "dance"}, "goal must be 'random', a keyframe name"),
         ("PumaReach-v0", {"reference": "magic"}, "reference must be one of"),
-        ("PumaReach-v0", {"hold_time": -1.0}, "hold_time must be a finite number >= 0"),
+        ("PumaReach-v0", {"hold_time": -1.0}, r"hold_time must be a number in \[0, 60\] s"),
+        ("PumaReach-v0", {"hold_time": 1e9}, r"hold_time must be a number in \[0, 60\] s"),
         ("PumaReach-v0", {"xml_file": "/nonexistent.xml"}, "does not exist|xml_path must name"),
     ],
 )
@@ -463,6 +513,54 @@ def test_invalid_kwargs_fail_at_make_with_a_clear_message(env_id, kwargs, messag
         warnings.simplefilter("ignore")  # gymnasium.make warns of an unknown render_mode before we raise
         with pytest.raises((ValueError, OSError), match=message):
             gym.make(env_id, **kwargs)
+
+
+def documented_arguments(env_id):
+    """{kwarg: (default, accepts)} from the Arguments table of the env's docstring."""
+    cls = gym.spec(env_id).entry_point
+    module, name = cls.split(":")
+    import importlib
+
+    doc = getattr(importlib.import_module(module), name).__doc__
+    table = doc.split("## Arguments")[1]
+    rows = [line.strip().strip("|").split(" | ") for line in table.splitlines() if line.strip().startswith("| `")]
+    return {row[0].strip(" `"): (row[2].strip("`"), row[3]) for row in rows}
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_every_kwarg_is_documented_with_its_default(env_id):
+    import inspect
+
+    documented = documented_arguments(env_id)
+    env = make(env_id).unwrapped
+    for cls in type(env).__mro__:
+        if "__init__" in vars(cls) and cls.__module__.startswith("puma_gym"):
+            for name, parameter in inspect.signature(cls.__init__).parameters.items():
+                named = parameter.kind in (parameter.KEYWORD_ONLY, parameter.POSITIONAL_OR_KEYWORD)
+                if named and name != "self":
+                    assert name in documented, f"{name} is not in the Arguments table of {env_id}"
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_documented_ranges_are_the_checked_ones(env_id):
+    from puma_gym.envs.arguments import RANGES
+
+    documented = documented_arguments(env_id)
+    ranges = dict(RANGES)
+    if env_id != "PumaReach-v0":
+        from puma_gym.envs.circle import RANGES as CIRCLE_RANGES
+
+        ranges.update(CIRCLE_RANGES)
+    for name, interval in ranges.items():
+        assert documented[name][1] == str(interval)
+        outside = interval.high + (1 if interval.integer else 0.001 * max(1.0, interval.high))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            with pytest.raises(ValueError, match=re.escape(f"{name} must be")):
+                gym.make(env_id, **{name: outside})
+            if name in RANGES:  # the ends of the shared ranges are accepted (the circle's combine into a duration)
+                for end in (interval.low, interval.high):
+                    gym.make(env_id, **{name: end}).close()
 
 
 # ---------------------------------------------------------------- rendering
@@ -485,6 +583,73 @@ def test_depth_array_renders_headless():
     depth = env.render()
     assert depth.shape == (120, 160) and depth.dtype == np.float32 and np.ptp(depth) > 0
     env.close()
+
+
+@pytest.mark.parametrize("quality", ["fast", "pretty"])
+def test_a_frame_is_a_function_of_the_state_first_frame_included(quality):
+    # The infinite floor plane made the very first frame differ from later ones (47 of 12288 values).
+    env = make("PumaCircle-v0", render_mode="rgb_array", width=64, height=64, render_quality=quality)
+    env.reset(seed=0)
+    first, second = env.render(), env.render()
+    np.testing.assert_array_equal(first, second)
+    for _ in range(5):
+        env.step(np.full(3, 0.3, dtype=np.float32))
+    moved = env.render()
+    assert np.any(moved != first)
+    env.reset(seed=0)
+    np.testing.assert_array_equal(env.render(), first)
+    env.close()
+
+
+def test_check_environments_match_with_rendering():
+    from gymnasium.utils.env_match import check_environments_match
+
+    envs = [
+        make("PumaCircle-v0", render_mode="rgb_array", width=64, height=64, render_quality="pretty") for _ in range(2)
+    ]
+    check_environments_match(*envs, num_steps=5, seed=3)
+    for env in envs:
+        env.close()
+
+
+def test_closing_one_env_leaves_the_frames_of_another_intact():
+    # Under EGL, Gymnasium's renderer makes its context current once; closing another env's
+    # renderer released it and blanked every later frame.
+    a, b = (make("PumaCircle-v0", render_mode="rgb_array", width=64, height=64) for _ in range(2))
+    for env in (a, b):
+        env.reset(seed=0)
+    before = b.render()
+    a.render()
+    a.close()
+    after = b.render()
+    np.testing.assert_array_equal(after, before)
+    assert after.std() > 10  # a scene, not a blank frame
+    b.close()
+
+
+def test_fast_and_pretty_quality_render_the_same_scene():
+    frames = {}
+    for quality in ("fast", "pretty"):
+        env = make("PumaCircle-v0", render_mode="rgb_array", width=96, height=96, render_quality=quality)
+        env.reset(seed=0)
+        frames[quality] = env.render().astype(float)
+        env.close()
+    # Shadows, reflections and antialiasing change a minority of pixels, not the picture.
+    changed = np.abs(frames["fast"] - frames["pretty"]).max(axis=2) > 40
+    assert 0 < changed.mean() < 0.2
+
+
+def test_cameras_by_id_and_name():
+    by_name = make("PumaCircle-v0", render_mode="rgb_array", width=64, height=64, camera_name="side")
+    by_id = make("PumaCircle-v0", render_mode="rgb_array", width=64, height=64, camera_id=0)
+    free = make("PumaCircle-v0", render_mode="rgb_array", width=64, height=64, camera_id=-1)
+    frames = []
+    for env in (by_name, by_id, free):
+        env.reset(seed=0)
+        frames.append(env.render())
+        env.close()
+    np.testing.assert_array_equal(frames[0], frames[1])
+    assert np.any(frames[2] != frames[0])
 
 
 # ---------------------------------------------------------------- other model files

@@ -18,10 +18,12 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.spaces import Box
 from gymnasium.utils import EzPickle
 
+from puma_gym.envs.arguments import MAX_EPISODE_TIME, RANGES, SCALE_RANGE, Argument, arguments_table
+from puma_gym.envs.rendering import RENDER_QUALITIES, FrameRenderer, camera_index, human_markers
 from puma_gym.models import SCENE_XML, TOOL_SITE, load_model
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, TASK, Space
-from puma_gym.validation import check_count, check_number, finite_vector, is_integer
+from puma_gym.validation import Interval, finite_vector, is_real
 
 # Observation layout shared by every task (see each env's docstring for the entry-by-entry table).
 OBSERVATION_BLOCKS = (
@@ -43,6 +45,7 @@ OBSERVATION_SLICES = {
     )
 }
 DEFAULT_SIZE = 480
+
 
 # The documented entries (description, name, unit): the tests compute each by name independently.
 _JOINTS, _TASK = ("shoulder", "elbow", "wrist"), (("x", "tool x"), ("z", "tool z"), ("alpha", "hand angle"))
@@ -88,11 +91,17 @@ def observation_table(error_space: Space) -> str:
 
 
 def documented(cls: type) -> type:
-    """Fill the shared tables into an env's docstring (the ACTION_TABLE and OBSERVATION_TABLE lines)."""
+    """Fill the generated tables into an env's docstring (its ACTION_TABLE, OBSERVATION_TABLE and
+    ARGUMENTS_TABLE lines)."""
     if cls.__doc__ is None:  # python -OO strips docstrings
         return cls
     indent = "    "
-    for marker, table in (("ACTION_TABLE", _ACTION_TABLE), ("OBSERVATION_TABLE", observation_table(cls.primary_space))):
+    tables = {
+        "ACTION_TABLE": _ACTION_TABLE,
+        "OBSERVATION_TABLE": observation_table(cls.primary_space),
+        "ARGUMENTS_TABLE": arguments_table(cls),
+    }
+    for marker, table in tables.items():
         cls.__doc__ = cls.__doc__.replace(f"{indent}{marker}", "\n".join(indent + line for line in table.splitlines()))
     return cls
 
@@ -129,6 +138,8 @@ class PumaEnv(MujocoEnv, EzPickle):
     primary_space: ClassVar[Space] = TASK
     default_tracking_scale: ClassVar[tuple[float, float, float]] = (0.05, 0.05, 0.5)
     default_velocity_scale: ClassVar[tuple[float, float, float]] = (0.25, 0.25, 2.5)
+    # The task's own kwargs, documented before the common ones in its Arguments table.
+    task_arguments: ClassVar[tuple[Argument, ...]] = ()
 
     def __init__(
         self,
@@ -146,22 +157,27 @@ class PumaEnv(MujocoEnv, EzPickle):
         render_mode: str | None = None,
         width: int = DEFAULT_SIZE,
         height: int = DEFAULT_SIZE,
-        camera_name: str | None = "side",
+        camera_name: str | None = None,
         camera_id: int | None = None,
+        render_quality: str = "fast",
     ) -> None:
-        check_count(frame_skip, "frame_skip")
+        frame_skip = RANGES["frame_skip"].check(frame_skip, "frame_skip")
         if not isinstance(friction, bool):
             raise ValueError(f"friction must be True or False, got {friction!r}")
+        payload = RANGES["payload"].check(payload, "payload")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        for name, value in (("width", width), ("height", height)):
-            if not (is_integer(value) and value >= 1):
-                raise ValueError(f"{name} must be a positive integer number of pixels, got {value!r}")
-        self._reset_noise_scale = check_number(reset_noise_scale, "reset_noise_scale")
+        if render_quality not in RENDER_QUALITIES:
+            raise ValueError(f"render_quality must be one of {RENDER_QUALITIES}, got {render_quality!r}")
+        width, height = RANGES["width"].check(width, "width"), RANGES["height"].check(height, "height")
+        # Checked against the task's start by _check_reset_noise, once the task knows it.
+        if not (is_real(reset_noise_scale) and reset_noise_scale >= 0.0):
+            raise ValueError(f"reset_noise_scale must be a number >= 0 rad, got {reset_noise_scale!r}")
+        self._reset_noise_scale = float(reset_noise_scale)
         self._weights = {
-            "tracking": check_number(tracking_weight, "tracking_weight"),
-            "velocity": check_number(velocity_weight, "velocity_weight"),
-            "control": check_number(control_weight, "control_weight"),
+            "tracking": RANGES["tracking_weight"].check(tracking_weight, "tracking_weight"),
+            "velocity": RANGES["velocity_weight"].check(velocity_weight, "velocity_weight"),
+            "control": RANGES["control_weight"].check(control_weight, "control_weight"),
         }
         self._tracking_scale = self._scale(tracking_scale, self.default_tracking_scale, "tracking_scale").tolist()
         self._velocity_scale = self._scale(velocity_scale, self.default_velocity_scale, "velocity_scale").tolist()
@@ -172,14 +188,20 @@ class PumaEnv(MujocoEnv, EzPickle):
         MujocoEnv.__init__(
             self,
             str(SCENE_XML if self.xml_file is None else self.xml_file),
-            int(frame_skip),
+            frame_skip,
             observation_space=Box(-np.inf, np.inf, (OBSERVATION_SIZE,), np.float64),
             render_mode=render_mode,
-            width=int(width),
-            height=int(height),
-            camera_name=camera_name if camera_id is None else None,
-            camera_id=camera_id,
+            width=width,
+            height=height,
+            # Validated and resolved below, once the model is loaded (Gymnasium's renderer takes
+            # an unknown name for the free camera, and an id out of range ends the process).
+            camera_name=None,
+            camera_id=-1,
         )
+        self._camera = camera_index(self.model, camera_name if camera_id is None else None, camera_id)
+        self.mujoco_renderer.camera_id = self._camera  # the "human" window's view
+        self._render_quality = render_quality
+        self._frame_renderer: FrameRenderer | None = None
         self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}
         self._dt = self.dt  # the property reads model.opt through the bindings each time
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
@@ -202,9 +224,25 @@ class PumaEnv(MujocoEnv, EzPickle):
     @staticmethod
     def _scale(value, default, name: str) -> np.ndarray:
         scale = finite_vector(default if value is None else value)
-        if scale is None or np.any(scale <= 0):
-            raise ValueError(f"{name} must be 3 finite numbers > 0, got {value!r}")
+        if scale is None or not all(SCALE_RANGE.contains(s) for s in scale):
+            raise ValueError(f"{name} must be 3 finite numbers in {SCALE_RANGE}, got {value!r}")
         return scale
+
+    def _check_reset_noise(self, start: np.ndarray) -> None:
+        """Refuse start noise that could put the arm outside its joint limits from ``start`` (3,) rad."""
+        limits = self.robot.joint_limits
+        room = float(np.min(np.minimum(start - limits[:, 0], limits[:, 1] - start)))
+        allowed = Interval(0, max(0.0, math.floor(room * 1e4) / 1e4), "rad")  # stated to 0.1 mrad, rounded down
+        if not allowed.contains(self._reset_noise_scale):
+            raise ValueError(
+                f"reset_noise_scale must be in {allowed} for this task: the start {np.round(start, 4).tolist()} rad "
+                f"is that far from its nearest joint limit, got {self._reset_noise_scale!r}"
+            )
+
+    @staticmethod
+    def _check_episode_time(duration: float, what: str) -> None:
+        if duration > MAX_EPISODE_TIME:
+            raise ValueError(f"{what} lasts {duration:.6g} s, longer than the longest episode, {MAX_EPISODE_TIME:g} s")
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         # The variants (friction, payload) are applied to the model file, never to a copy of it.
@@ -364,15 +402,28 @@ class PumaEnv(MujocoEnv, EzPickle):
         return info
 
     # ---------------------------------------------------------------- rendering
-    def render(self):
-        """Render the scene with the reference path (blue dots) and the current target (green)."""
+    def render(self) -> np.ndarray | None:
+        """The frame in ``render_mode``, with the reference path (blue) and the current target (green).
+
+        "rgb_array": (height, width, 3) uint8; "depth_array": (height, width) float32, m; "human"
+        draws in a window (needs a display) and returns None.
+        """
         if self.render_mode is None:
             return None
-        viewer = self.mujoco_renderer._get_viewer(self.render_mode)
-        for x, z, _ in self._path_markers:
-            viewer.add_marker(pos=np.array([x, -0.05, z]), size=np.full(3, 0.006), rgba=np.array([0.2, 0.5, 1.0, 0.8]))
         target = self._references(self.data.time)[1][0]
-        viewer.add_marker(
-            pos=np.array([target[0], -0.06, target[1]]), size=np.full(3, 0.018), rgba=np.array([0.1, 0.9, 0.2, 1])
-        )
-        return super().render()
+        if self.render_mode == "human":
+            viewer = self.mujoco_renderer._get_viewer(self.render_mode)
+            for marker in human_markers(self._path_markers[:, :2], target):
+                viewer.add_marker(**marker)
+            return self.mujoco_renderer.render(self.render_mode)
+        if self._frame_renderer is None:
+            quality = self._render_quality
+            self._frame_renderer = FrameRenderer(self.model, self.width, self.height, self._camera, quality)
+        depth = self.render_mode == "depth_array"
+        return self._frame_renderer.render(self.data, self._path_markers[:, :2], target, depth=depth)
+
+    def close(self) -> None:
+        if self._frame_renderer is not None:
+            self._frame_renderer.close()
+            self._frame_renderer = None
+        super().close()

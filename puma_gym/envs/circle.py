@@ -9,11 +9,18 @@ import numpy as np
 from gymnasium.utils import EzPickle
 
 from puma_gym import tasks
+from puma_gym.envs.arguments import MAX_EPISODE_TIME, Argument
 from puma_gym.envs.base import Measurement, PumaEnv, Reference, documented
 from puma_gym.trajectories import TASK, CircleTrajectory, circle, to_joint_space
-from puma_gym.validation import check_number
+from puma_gym.validation import Interval
 
 PROFILES = ("constant", "blend", "time_optimal")
+RANGES = {
+    "period": Interval(0, 600, "s", open_low=True),
+    "laps": Interval(0, 100, open_low=True),
+    "acceleration": Interval(0, 1000, "rad/s^2", open_low=True),
+    "success_tolerance": Interval(0, 1, "m", open_low=True),
+}
 
 
 @documented
@@ -73,24 +80,25 @@ class PumaCircleEnv(PumaEnv):
     episode; its value at the last step is the episode's success.
 
     ## Arguments
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `center` | 2 floats | `(0.6, 0.35)` | m, (x, z) |
-    | `radius` | float | `0.2` | m |
-    | `period` | float | `5.0` | s per lap at cruise speed |
-    | `laps` | float | `1` | laps in an episode |
-    | `direction` | str | `"counterclockwise"` | or `"clockwise"` (z up, seen from the `side` camera) |
-    | `profile` | str | `"constant"` | `"constant"`, `"blend"` or `"time_optimal"` (which ignores `period`) |
-    | `acceleration` | float | `None` | `"blend"` only: bound on beta_ddot, rad/s^2 (default 2 pi / 25) |
-    | `success_tolerance` | float | `0.005` | m |
-    | `reset_noise_scale` | float | `0.0` | rad |
-    | `frame_skip`, `friction`, `payload`, reward weights and scales, rendering, `xml_file` | | | as in `PumaReach-v0` |
+    ARGUMENTS_TABLE
 
     Circles that leave the workspace (out of reach, or outside the joint limits on the elbow-down
     branch) are refused at construction with a `ValueError` naming the first such point.
     """
 
     primary_space: ClassVar = TASK
+    task_arguments: ClassVar = (
+        Argument("center", "2 floats", "inside the workspace (see below)", "m, (x, z)"),
+        Argument("radius", "float", "> 0, inside the workspace", "m"),
+        Argument("period", "float", str(RANGES["period"]), "s per lap at cruise speed (`time_optimal` ignores it)"),
+        Argument("laps", "float", str(RANGES["laps"]), f"laps in an episode (at most {MAX_EPISODE_TIME:g} s in all)"),
+        Argument("direction", "str", '`"counterclockwise"`, `"clockwise"`', "z up, seen from the `side` camera"),
+        Argument("profile", "str", ", ".join(f"`{p!r}`" for p in PROFILES), "the time law of the path angle"),
+        Argument(
+            "acceleration", "float", str(RANGES["acceleration"]), "`blend` only: bound on beta_ddot (`None`: 2 pi / 25)"
+        ),
+        Argument("success_tolerance", "float", str(RANGES["success_tolerance"]), "position error bound for success"),
+    )
     settle_time: ClassVar[float] = 0.2  # s excluded from the success test (the start transient)
 
     def __init__(
@@ -120,11 +128,16 @@ class PumaCircleEnv(PumaEnv):
             reset_noise_scale=reset_noise_scale,
             **kwargs,
         )
-        self._success_tolerance = check_number(success_tolerance, "success_tolerance", strict=True)
+        self._success_tolerance = RANGES["success_tolerance"].check(success_tolerance, "success_tolerance")
+        period, laps = RANGES["period"].check(period, "period"), RANGES["laps"].check(laps, "laps")
+        if acceleration is not None:
+            acceleration = RANGES["acceleration"].check(acceleration, "acceleration")
         self.circle = self._build_circle(center, radius, period, laps, direction, profile, acceleration)
+        self._check_episode_time(self.circle.duration, f"the circle ({laps:g} laps, profile {profile!r})")
         self.joint_reference = to_joint_space(self.circle, self.robot, elbow="down")
+        self._check_reset_noise(self.joint_reference.start)
         self._episode_steps = math.ceil(self.circle.duration / self.dt - 1e-9)
-        self._path_markers = self.circle.points(120)
+        self._path_markers = self.circle.outline()
         self._worst_error = 0.0
 
     def _build_circle(self, center, radius, period, laps, direction, profile, acceleration) -> CircleTrajectory:

@@ -66,18 +66,7 @@ class PumaCircleBlendEnv(PumaCircleEnv):
     episode; its value at the last step is the episode's success.
 
     ## Arguments
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `center` | 2 floats | `(0.6, 0.35)` | m, (x, z) |
-    | `radius` | float | `0.2` | m |
-    | `period` | float | `5.0` | s per lap at cruise speed |
-    | `laps` | float | `3` | laps in an episode |
-    | `direction` | str | `"counterclockwise"` | or `"clockwise"` (z up, seen from the `side` camera) |
-    | `profile` | str | `"blend"` | `"blend"`, `"constant"` or `"time_optimal"` (which ignores `period`) |
-    | `acceleration` | float | `2 pi / 25` | bound on the path angle's acceleration, rad/s^2 |
-    | `success_tolerance` | float | `0.005` | m |
-    | `reset_noise_scale` | float | `0.0` | rad |
-    | `frame_skip`, `friction`, `payload`, reward weights and scales, rendering, `xml_file` | | | as in `PumaReach-v0` |
+    ARGUMENTS_TABLE
 
     Circles that leave the workspace (out of reach, or outside the joint limits on the elbow-down
     branch) are refused at construction with a `ValueError` naming the first such point.

@@ -11,10 +11,11 @@ import numpy as np
 from gymnasium.utils import EzPickle
 
 from puma_gym import formulas
+from puma_gym.envs.arguments import Argument
 from puma_gym.envs.base import Measurement, PumaEnv, Reference, documented
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, Trajectory, min_duration, min_duration_cubic
-from puma_gym.validation import check_number
+from puma_gym.validation import Interval
 
 ReferenceBuilder = Callable[[Puma, np.ndarray, np.ndarray], Trajectory]
 
@@ -53,6 +54,7 @@ REFERENCES: dict[str, ReferenceBuilder] = {
 }
 # Random goals keep this far from the joint limits, rad.
 RANDOM_GOAL_MARGIN = 0.1
+HOLD_TIME_RANGE = Interval(0, 60, "s")
 
 
 @documented
@@ -113,23 +115,25 @@ class PumaReachEnv(PumaEnv):
     its value at the last step is the episode's success.
 
     ## Arguments
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `goal` | str or (3,) array | `"ready"` | a keyframe name, joint angles (rad) inside the limits, or `"random"` |
-    | `reference` | str or callable | `"min_duration_cubic"` | or `"time_optimal"`, or `f(robot, start, goal)` |
-    | `hold_time` | float | `1.0` | s to hold the goal after the longest reference |
-    | `reset_noise_scale` | float | `0.01` | rad, half-width of the start noise |
-    | `frame_skip` | int | `2` | physics steps (1 ms) per control step |
-    | `friction` | bool | `False` | turn on the documented joint friction (model mismatch) |
-    | `payload` | float | `0.0` | kg at the tool point (model mismatch) |
-    | `tracking_weight`, `velocity_weight`, `control_weight` | float | `1, 0.1, 0.05` | reward weights |
-    | `tracking_scale`, `velocity_scale` | 3 floats | `0.1 rad`, `1 rad/s` | reward normalisers |
-    | `render_mode` | str | `None` | `"human"`, `"rgb_array"` or `"depth_array"` |
-    | `width`, `height`, `camera_name` | | `480, 480, "side"` | rendering |
-    | `xml_file` | str | bundled scene | another MJCF file with the Puma names |
+    ARGUMENTS_TABLE
     """
 
     primary_space: ClassVar = JOINT
+    task_arguments: ClassVar = (
+        Argument(
+            "goal",
+            "str or 3 floats",
+            '`"random"`, a keyframe name, joint angles inside the limits',
+            "the joint goal, rad",
+        ),
+        Argument(
+            "reference",
+            "str or callable",
+            f"{', '.join(f'`{name!r}`' for name in REFERENCES)}, `f(robot, start, goal)`",
+            "the rest-to-rest reference from the start to the goal",
+        ),
+        Argument("hold_time", "float", str(HOLD_TIME_RANGE), "time to hold the goal after the longest reference"),
+    )
     default_tracking_scale: ClassVar = (0.1, 0.1, 0.1)
     default_velocity_scale: ClassVar = (1.0, 1.0, 1.0)
     success_position_tolerance: ClassVar[float] = 0.01  # rad
@@ -147,7 +151,7 @@ class PumaReachEnv(PumaEnv):
         EzPickle.__init__(
             self, goal=goal, reference=reference, hold_time=hold_time, reset_noise_scale=reset_noise_scale, **kwargs
         )
-        self._hold_time = check_number(hold_time, "hold_time")
+        self._hold_time = HOLD_TIME_RANGE.check(hold_time, "hold_time")
         if isinstance(reference, str):
             if reference not in REFERENCES:
                 raise ValueError(f"reference must be one of {sorted(REFERENCES)} or a callable, got {reference!r}")
@@ -156,6 +160,7 @@ class PumaReachEnv(PumaEnv):
             raise ValueError(f"reference must be a name in {sorted(REFERENCES)} or a callable, got {reference!r}")
         self._build_reference = reference
         self._home = self.model.key("home").qpos.copy()
+        self._check_reset_noise(self._home)
         self._random_goal = isinstance(goal, str) and goal == "random"
         self._episode_goal: np.ndarray | None = None
         self._goal = None if self._random_goal else self._fixed_goal(goal)

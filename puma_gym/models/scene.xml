@@ -22,8 +22,10 @@
 
   <worldbody>
     <light name="key_light" pos="0.3 -1.5 2.5" dir="0 0.5 -1" directional="true"/>
-    <!-- The arm reaches 1.03 m from the shoulder, so the floor sits just below its reach. -->
-    <geom name="floor" type="plane" pos="0 0 -1.05" size="0 0 0.05" material="floor"
+    <!-- The arm reaches 1.03 m from the shoulder, so the floor sits just below its reach. It is
+         finite (8 m x 8 m): MuJoCo renders an infinite plane's first frame differently from the
+         later frames of the same state. -->
+    <geom name="floor" type="plane" pos="0 0 -1.05" size="4 4 0.05" material="floor"
       contype="0" conaffinity="0"/>
     <geom name="pedestal" type="cylinder" fromto="0 0.12 -1.05 0 0.12 -0.05" size="0.09"
       material="pedestal" contype="0" conaffinity="0"/>

@@ -87,7 +87,14 @@ class CircleTrajectory(Trajectory):
 
     def points(self, count: int) -> np.ndarray:
         """``count`` poses (count, 3) evenly spread over the swept arc, start and end included."""
-        phi = self.start_angle + self.direction * np.linspace(0.0, self.sweep, count)
+        return self._poses(np.linspace(0.0, self.sweep, count))
+
+    def outline(self, count: int = 121) -> np.ndarray:
+        """``count`` poses (count, 3) over the first lap (or the whole arc if shorter): what to draw."""
+        return self._poses(np.linspace(0.0, min(self.sweep, 2.0 * math.pi), count))
+
+    def _poses(self, swept: np.ndarray) -> np.ndarray:
+        phi = self.start_angle + self.direction * swept
         x, z = self.center[0] + self.radius * np.cos(phi), self.center[1] + self.radius * np.sin(phi)
         return np.stack([x, z, np.full_like(phi, self.alpha)], axis=1)
 

@@ -1,0 +1,105 @@
+"""Rendering speed: an env's rgb_array frame beside MuJoCo's bare renderer on the same scene.
+
+Target (outside-clients issue): at most 20 ms per 480x480 frame with ``render_quality="fast"``.
+The anchor is ``mujoco.Renderer`` (update_scene + render, nothing else) on the same scene,
+state and camera, with the scene's shadows (4096) and 4x multisampling (what the env's
+"pretty" uses) and with neither (what "fast" uses), measured in the same run; the gap between
+the env and its anchor is what the env adds (the reference path, the target, its bookkeeping).
+
+    python benchmarks/bench_render.py [--frames 30] [--repeat 5] [--size 480]
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from _common import parse_options, write_results
+
+import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym.models import load_model
+
+TARGET_MS = 20.0
+
+
+@dataclass
+class Args:
+    frames: int = 30  # frames per timing
+    repeat: int = 5  # timings; the best is reported
+    size: int = 480  # px, square frames
+    seed: int = 0
+    out: str = ""  # folder for the results page (default docs/results)
+
+
+def best_ms(render, args: Args) -> float:
+    """Milliseconds per frame: the best of ``repeat`` timings of ``frames`` frames (after a warm-up frame)."""
+    render()
+    times = []
+    for _ in range(args.repeat):
+        start = time.perf_counter()
+        for _ in range(args.frames):
+            render()
+        times.append((time.perf_counter() - start) / args.frames)
+    return 1e3 * min(times)
+
+
+def bare_renderer(data: mujoco.MjData, args: Args, pretty: bool):
+    """``mujoco.Renderer`` on the bundled scene: the anchor."""
+    model = load_model()
+    model.vis.quality.offsamples = 4 if pretty else 0
+    renderer = mujoco.Renderer(model, height=args.size, width=args.size)
+
+    def render() -> np.ndarray:
+        renderer.update_scene(data, "side")
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = pretty
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = pretty
+        return renderer.render()
+
+    return render, renderer
+
+
+def main() -> None:
+    args = parse_options(Args, __doc__)
+    rows = []
+    for quality in ("fast", "pretty"):
+        env = gym.make(
+            "PumaCircle-v0", render_mode="rgb_array", width=args.size, height=args.size, render_quality=quality
+        )
+        # Seeding: one seeded reset and a few steps, so the arm is off its start pose.
+        env.reset(seed=args.seed)
+        for _ in range(200):
+            env.step(np.zeros(3, dtype=np.float32))
+        bare, renderer = bare_renderer(env.unwrapped.data, args, pretty=quality == "pretty")
+        env_ms, bare_ms = best_ms(env.render, args), best_ms(bare, args)
+        rows.append((quality, env_ms, bare_ms))
+        renderer.close()
+        env.close()
+
+    settings = {"fast": "no shadows, no reflections, no multisampling", "pretty": "shadows 4096, reflections, 4x MSAA"}
+    lines = [
+        f'`PumaCircle-v0`, `render_mode="rgb_array"`, {args.size}x{args.size}, best of {args.repeat} timings '
+        f"of {args.frames} frames; MuJoCo's bare renderer on the same scene, state and camera in the same run.",
+        "",
+        "| render_quality | scene settings | env (ms/frame) | MuJoCo bare renderer (ms/frame) | env adds (ms) "
+        "| target |",
+        "|---|---|---|---|---|---|",
+    ]
+    for quality, env_ms, bare_ms in rows:
+        target = f"{TARGET_MS:g} ms ({'ok' if env_ms <= TARGET_MS else 'missed'})" if quality == "fast" else "-"
+        lines.append(
+            f"| {quality} | {settings[quality]} | {env_ms:.1f} | {bare_ms:.1f} | {env_ms - bare_ms:+.1f} | {target} |"
+        )
+    fast = rows[0][1]
+    lines += [
+        "",
+        f"A `RecordVideo` of one 2500-step episode at every step renders 2500 frames: {2.5 * fast:.0f} s in fast mode.",
+    ]
+    path = write_results("rendering", "Rendering", "\n".join(lines), args.out or None)
+    print(path.read_text())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,36 +1,26 @@
-"""What the benchmark scripts share: dataclass options on the command line, per-call timing, results pages."""
+"""What the benchmark scripts share: per-call timing, the machine line, and the results pages.
+
+Each script measures, then ``write_results`` writes its table to ``docs/results/<name>.md`` under
+the date and this machine, and its one-line headline into README.md between the markers
+``<!-- results:<name> -->`` and ``<!-- /results:<name> -->``: the figures are only ever written by
+the script that measured them (a test keeps README and pages in agreement).
+"""
 
 from __future__ import annotations
 
-import argparse
 import os
 import platform
+import re
 import timeit
 from collections.abc import Callable
 from datetime import date
 from importlib import metadata
 from pathlib import Path
-from typing import TypeVar
 
-Options = TypeVar("Options")
-
-
-def parse_options(options_type: type[Options], description: str | None) -> Options:
-    """``options_type`` (a dataclass with defaults) from ``--field-name`` flags.
-
-    A bool field becomes a switch (its default must be False), a list field takes one or more
-    values of its first default's type, any other field one value of its default's type.
-    """
-    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name, default in vars(options_type()).items():
-        flag = "--" + name.replace("_", "-")
-        if isinstance(default, bool):
-            parser.add_argument(flag, dest=name, action="store_true")
-        elif isinstance(default, list):
-            parser.add_argument(flag, dest=name, type=type(default[0]), nargs="+", default=default)
-        else:
-            parser.add_argument(flag, dest=name, type=type(default), default=default)
-    return options_type(**vars(parser.parse_args()))
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS_DIR = ROOT / "docs" / "results"
+README = ROOT / "README.md"
+HEADLINE = "Headline: "
 
 
 def per_call_us(function: Callable[[], object], number: int, repeat: int) -> float:
@@ -38,11 +28,8 @@ def per_call_us(function: Callable[[], object], number: int, repeat: int) -> flo
     return min(timeit.repeat(function, number=number, repeat=repeat)) / number * 1e6
 
 
-RESULTS_DIR = Path(__file__).resolve().parents[1] / "docs" / "results"
-
-
 def machine() -> str:
-    """This machine, as a results table states it: CPU, cores, OS, Python and the key libraries."""
+    """This machine, as a results page states it: CPU, cores, OS, Python and the key libraries."""
     cpu = platform.processor() or "unknown CPU"
     cpuinfo = Path("/proc/cpuinfo")
     if cpuinfo.is_file():
@@ -51,19 +38,36 @@ def machine() -> str:
     installed = {d.metadata["Name"].lower() for d in metadata.distributions()}
     versions = [f"{name} {metadata.version(name)}" for name in ("numpy", "mujoco", "gymnasium") if name in installed]
     return (
-        f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}, Python {platform.python_version()}, "
-        + ", ".join(versions)
+        f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}, "
+        f"Python {platform.python_version()}, " + ", ".join(versions)
     )
 
 
-def write_results(name: str, title: str, body: str, out: Path | None = None) -> Path:
-    """Write ``body`` (Markdown) as ``docs/results/<name>.md`` under a heading with the date and machine.
+def write_results(name: str, title: str, body: str, headline: str, out: str | Path | None = None) -> Path:
+    """Write ``docs/results/<name>.md`` (or into ``out``) and, for docs/results, README's headline.
 
-    The page is what the docs include; it is only ever written by the script that measured it.
+    ``headline`` is one sentence with the figures a reader needs first, the anchor beside them.
     """
-    folder = RESULTS_DIR if out is None else Path(out)
+    folder = RESULTS_DIR if not out else Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.md"
-    header = f"## {title}\n\nMeasured {date.today().isoformat()} on {machine()}.\n\n"
-    path.write_text(header + body.rstrip() + "\n")
+    stamp = f"Measured {date.today().isoformat()} on {machine()}."
+    page = f"## {title}\n\n{stamp}\n\n{HEADLINE}{headline}\n\n{body.rstrip()}\n"
+    if not out:  # README first: a page is never left without its headline
+        update_readme(name, readme_line(name, headline))
+    path.write_text(page)
     return path
+
+
+def readme_line(name: str, headline: str) -> str:
+    """What README.md shows between the ``results:<name>`` markers."""
+    return f"{headline} ({date.today().isoformat()}, [details](docs/results/{name}.md))"
+
+
+def update_readme(name: str, line: str) -> None:
+    """Replace README's text between the ``results:<name>`` markers with ``line``."""
+    text = README.read_text()
+    pattern = re.compile(rf"(<!-- results:{name} -->)(.*?)(<!-- /results:{name} -->)", re.S)
+    if not pattern.search(text):
+        raise ValueError(f"README.md has no <!-- results:{name} --> ... <!-- /results:{name} --> block")
+    README.write_text(pattern.sub(lambda m: f"{m.group(1)}{line}{m.group(3)}", text))

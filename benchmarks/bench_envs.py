@@ -10,17 +10,16 @@ physics alone, frame_skip steps per control step), so the Python overhead is vis
 
 from __future__ import annotations
 
-import platform
 import time
 from dataclasses import dataclass
-from datetime import date
 
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _common import parse_options
+from _common import write_results
 
 import puma_gym
+from puma_gym.config import parse
 
 
 @dataclass
@@ -28,6 +27,7 @@ class Args:
     steps: int = 20000  # control steps per timing
     repeat: int = 5  # interleaved timing rounds
     seed: int = 0
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
 def steps_per_second(env: gym.Env, actions: np.ndarray, args: Args) -> float:
@@ -70,7 +70,7 @@ def mj_step_ceiling(env: gym.Env, args: Args) -> float:
 
 
 def main() -> None:
-    args = parse_options(Args, __doc__)
+    args = parse(Args, description=__doc__)
 
     # Seeding: the same pre-drawn uniform actions for every env (drawing them is not timed).
     rng = np.random.default_rng(args.seed)
@@ -91,17 +91,25 @@ def main() -> None:
         for name, (env, _) in envs.items()
     ]
 
-    print(
-        f"# Environment throughput ({date.today().isoformat()}, Python {platform.python_version()}, "
-        f"gymnasium {gym.__version__}, MuJoCo {mujoco.__version__})"
-    )
-    print(f"gymnasium.make, random actions, frame_skip 2, {args.repeat} interleaved rounds of {args.steps} steps\n")
-    print("| env | steps/s (best) | vs Reacher-v5 (median of rounds) | mj_step ceiling (control steps/s) |")
-    print("|---|---|---|---|")
-    for name, rate, ratio, ceiling in rows:
-        print(f"| {name} | {rate:,.0f} | {ratio:.2f}x | {ceiling:,.0f} |")
     vector = vector_steps_per_second("PumaCircle-v0", 8, args)
-    print(f"| PumaCircle-v0, make_vec sync x 8 (total) | {vector:,.0f} | {vector / np.median(anchor_rates):.2f}x | - |")
+    lines = [
+        f"`gymnasium.make`, random actions (pre-drawn), frame_skip 2, {args.repeat} interleaved rounds of "
+        f"{args.steps} steps with auto-reset (anchor and tasks timed alternately, so the shared machine's load "
+        "hits both); the anchor is Gymnasium's Reacher-v5 with the same frame_skip, the ceiling `mj_step` alone.",
+        "",
+        "| env | steps/s (best) | vs Reacher-v5 (median of rounds) | mj_step ceiling (control steps/s) |",
+        "|---|---|---|---|",
+    ]
+    for name, rate, ratio, ceiling in rows:
+        lines.append(f"| {name} | {rate:,.0f} | {ratio:.2f}x | {ceiling:,.0f} |")
+    anchor = float(np.median(anchor_rates))
+    lines.append(f"| PumaCircle-v0, make_vec sync x 8 (total) | {vector:,.0f} | {vector / anchor:.2f}x | - |")
+    circle = next(r for r in rows if r[0] == "PumaCircle-v0")
+    headline = (
+        f"PumaCircle-v0 steps at {circle[1]:,.0f} steps/s, {circle[2]:.2f}x Gymnasium's Reacher-v5 "
+        f"({max(anchor_rates):,.0f} steps/s)"
+    )
+    print(write_results("envs", "Environments", "\n".join(lines), headline, args.out).read_text())
 
 
 if __name__ == "__main__":

@@ -11,22 +11,22 @@ point-to-point problem; its figure for home -> ready is the straight joint line)
 
 from __future__ import annotations
 
-import platform
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
-from datetime import date
 
 import casadi
 import numpy as np
-from _common import parse_options
+from _common import write_results
 
-from puma_gym import Puma, tasks
+from puma_gym import Puma
+from puma_gym.config import parse
 from puma_gym.models import keyframes
 from puma_gym.planning import JointPath, PointToPointPlanner, time_optimal_path
 from puma_gym.planning.circle import circle_joint_path
 from puma_gym.planning.toppra_reference import toppra_duration
+from puma_gym.trajectories import seed as tasks
 
 READY = list(keyframes()["ready"])
 COLD = """
@@ -44,6 +44,7 @@ print(time.perf_counter() - start, result.duration, result.status.name)
 class Args:
     repeat: int = 5
     seed: int = 0  # nothing random here; kept for the scripts' common interface
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
 def best_of(repeat: int, function) -> tuple[float, object]:
@@ -56,7 +57,7 @@ def best_of(repeat: int, function) -> tuple[float, object]:
 
 
 def main() -> None:
-    args = parse_options(Args, __doc__)
+    args = parse(Args, description=__doc__)
     robot = Puma()
     rows = []
 
@@ -93,13 +94,21 @@ def main() -> None:
     )
     rows.append(("  toppra, same path, grid and limits", toppra_laps[1], toppra_laps[0], None))
 
-    print(f"# Planners ({date.today().isoformat()}, Python {platform.python_version()}, CasADi {casadi.__version__} "
-          f"with IPOPT; torque margin 0.95; best of {args.repeat})\n")  # fmt: skip
-    print("| problem | solve time (s) | target (s) | duration found (s) |")
-    print("|---|---|---|---|")
+    lines = [
+        f"CasADi {casadi.__version__} with IPOPT, torque margin 0.95, best of {args.repeat}; toppra on the same "
+        "path, grid and limits in the same run.",
+        "",
+        "| problem | solve time (s) | target (s) | duration found (s) |",
+        "|---|---|---|---|",
+    ]
     for name, elapsed, duration, target in rows:
-        verdict = "-" if target is None else f"{target:g} ({'ok' if elapsed <= target else 'MISSED'})"
-        print(f"| {name} | {elapsed:.3f} | {verdict} | {duration:.4f} |")
+        verdict = "-" if target is None else f"{target:g} ({'ok' if elapsed <= target else 'missed'})"
+        lines.append(f"| {name} | {elapsed:.3f} | {verdict} | {duration:.4f} |")
+    headline = (
+        f"minimum time home -> ready {plan.duration:.4f} s, warm solve {warm:.3f} s; TOPP of 3 circle laps "
+        f"{laps_plan.duration:.4f} s in {laps:.3f} s (toppra: {toppra_laps[0]:.4f} s in {toppra_laps[1]:.3f} s)"
+    )
+    print(write_results("planners", "Planners", "\n".join(lines), headline, args.out).read_text())
 
 
 if __name__ == "__main__":

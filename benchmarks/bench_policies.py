@@ -1,28 +1,29 @@
-"""Cost of a policy's predict, and the wall time of the bare `puma-gym compare`.
+"""Cost of a policy's predict per observation, one at a time and in a batch of 256, and of `puma-gym compare`.
 
-Targets (issue 5): predict at most 30 us per call; the bare `puma-gym compare` under 60 s on this
-2-core machine. The anchor for predict is a stable-baselines3 SAC MlpPolicy (2 x 256, the SB3
+Targets: predict at most 30 us per call on one observation; the bare `puma-gym compare` under 60 s on
+this 2-core machine. A batch of n observations goes through one vectorised call (the analytic
+controllers evaluate numpy over the batch axis), so the per-observation figure for n = 256 is
+the batch's time / 256. The anchor is a stable-baselines3 SAC MlpPolicy (2 x 256, the SB3
 default) predicting on the same observations in the same run: what a learned policy costs.
 
-    python benchmarks/bench_policies.py [--number 5000] [--skip-compare]
+    python benchmarks/bench_policies.py [--number 2000] [--batch 256] [--skip-compare]
 """
 
 from __future__ import annotations
 
-import platform
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
-from datetime import date
 
 import gymnasium as gym
 import numpy as np
-from _common import parse_options, per_call_us
+from _common import per_call_us, write_results
 
 import puma_gym
 from puma_gym.baselines import ControllerPolicy, make_policy
 from puma_gym.compare import default_policies, runs_for
+from puma_gym.config import parse
 
 TARGET_US = 30.0
 COMPARE_TARGET_S = 60.0
@@ -30,58 +31,98 @@ COMPARE_TARGET_S = 60.0
 
 @dataclass
 class Args:
-    number: int = 5000  # calls per timing
+    number: int = 2000  # single-observation calls per timing (batches: number // 20)
     repeat: int = 5
+    batch: int = 256
     seed: int = 0
     skip_compare: bool = False
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def main() -> None:
-    args = parse_options(Args, __doc__)
-
-    # Seeding: observations from one seeded OSC rollout of PumaCircle-v0.
+def observations(args: Args) -> np.ndarray:
+    """(500, 37) observations of one seeded OSC rollout of PumaCircle-v0."""
     env = gym.make("PumaCircle-v0")
     observation, _ = env.reset(seed=args.seed)
     tracker = make_policy("osc", env)
-    observations = []
+    rows = []
     for _ in range(500):
         observation, *_ = env.step(tracker.predict(observation)[0])
-        observations.append(observation)
+        rows.append(observation)
+    return np.array(rows)
 
-    def predict_us(policy) -> float:
-        samples = iter(observations * (args.number * args.repeat // len(observations) + 2))
-        return per_call_us(lambda: policy.predict(next(samples), deterministic=True), args.number, args.repeat)
 
-    print(f"# Policy cost ({date.today().isoformat()}, Python {platform.python_version()}, numpy {np.__version__})")
-    print(f"predict on one PumaCircle-v0 observation, minimum of {args.repeat} timings of {args.number} calls\n")
-    print("| policy | predict (us) | target (us) |")
-    print("|---|---|---|")
-    for name in default_policies():
-        policy = make_policy(name, env)
-        cost = predict_us(policy)
-        if isinstance(policy, ControllerPolicy):
-            print(f"| {name} | {cost:.1f} | {TARGET_US:.0f} ({'ok' if cost <= TARGET_US else 'MISSED'}) |")
-        else:  # a learned policy: the analytic policies' target does not apply
-            print(f"| {name} (agent every {policy.action_repeat} calls, base every call) | {cost:.1f} | - |")
+def per_observation_us(policy, samples: np.ndarray, count: int, args: Args) -> float:
+    """Microseconds per observation of ``predict`` on ``count`` observations at a time (state passed back)."""
+    batches = [samples[k : k + count] for k in range(0, len(samples) - count + 1, max(1, count // 4))]
+    if count == 1:
+        batches = [row for row in samples]
+    state = [None]
+    index = [0]
+
+    def call():
+        batch = batches[index[0] % len(batches)]
+        index[0] += 1
+        _, state[0] = policy.predict(batch, state[0], deterministic=True)
+
+    number = args.number if count == 1 else max(5, args.number // 20)
+    return per_call_us(call, number, args.repeat) / count
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    # Seeding: observations from one seeded rollout; batches are windows of it.
+    samples = observations(args)
+    tiled = np.concatenate([samples] * (args.batch // len(samples) + 2))
+    env = gym.make("PumaCircle-v0")
+    rows, figures = [], {}
+    policies = {name: make_policy(name, env) for name in default_policies()}
     try:
         import torch
         from stable_baselines3 import SAC
 
         torch.set_num_threads(1)
-        sac = SAC("MlpPolicy", env, seed=args.seed, device="cpu")
-        print(f"| anchor: SB3 {sac.__class__.__name__} MlpPolicy (torch {torch.__version__}, 1 thread) | "
-              f"{predict_us(sac):.1f} | - |")  # fmt: skip
+        policies[f"anchor: SB3 SAC MlpPolicy (torch {torch.__version__}, 1 thread)"] = SAC(
+            "MlpPolicy", env, seed=args.seed, device="cpu"
+        )
     except ImportError:
-        print("| anchor: stable-baselines3 not installed | - | - |")
-
+        rows.append("| anchor: stable-baselines3 not installed | - | - | - |")
+    for name, policy in policies.items():
+        one = per_observation_us(policy, samples, 1, args)
+        many = per_observation_us(policy, tiled, args.batch, args)
+        figures[name] = (one, many)
+        analytic = isinstance(policy, ControllerPolicy)
+        target = f"{TARGET_US:.0f} ({'ok' if one <= TARGET_US else 'missed'})" if analytic else "-"
+        label = name if analytic or name.startswith("anchor") else f"{name} (agent every 10 steps, base every step)"
+        rows.append(f"| {label} | {one:.1f} | {many:.2f} | {target} |")
+    lines = [
+        f"`predict` on PumaCircle-v0 observations: one at a time, and {args.batch} at a time in one call "
+        f"(time per observation); minimum of {args.repeat} timings.",
+        "",
+        f"| policy | one observation (us) | batch of {args.batch} (us per observation) | target, one (us) |",
+        "|---|---|---|---|",
+        *rows,
+    ]
+    compare_text = ""
     if not args.skip_compare:
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "puma_gym.cli", "compare", "--out", "out/compare"], check=True,
-                       capture_output=True)  # fmt: skip
+        subprocess.run(
+            [sys.executable, "-m", "puma_gym.cli", "compare", "--out", "out/compare"], check=True, capture_output=True
+        )
         elapsed = time.perf_counter() - start
         runs = len(runs_for(puma_gym.ENV_IDS, ("nominal", "friction"), default_policies(), (0, 1, 2)))
-        print(f"\nbare `puma-gym compare` ({runs} episodes, tables and figures): {elapsed:.1f} s "
-              f"(target {COMPARE_TARGET_S:.0f} s: {'ok' if elapsed <= COMPARE_TARGET_S else 'MISSED'})")  # fmt: skip
+        verdict = "ok" if elapsed <= COMPARE_TARGET_S else "missed"
+        compare_text = f"; the bare `puma-gym compare` takes {elapsed:.1f} s"
+        lines += [
+            "",
+            f"Bare `puma-gym compare` ({runs} episodes, tables and figures, 2 processes): {elapsed:.1f} s "
+            f"(target {COMPARE_TARGET_S:.0f} s: {verdict}).",
+        ]
+    osc, sac = figures.get("osc", (0, 0)), next((v for k, v in figures.items() if k.startswith("anchor")), None)
+    headline = (
+        f"OSC predicts in {osc[0]:.1f} us on one observation and {osc[1]:.2f} us per observation in a batch of "
+        f"{args.batch}" + (f" (SB3 SAC: {sac[0]:.0f} and {sac[1]:.1f} us)" if sac else "") + compare_text
+    )
+    print(write_results("policies", "Policies", "\n".join(lines), headline, args.out).read_text())
 
 
 if __name__ == "__main__":

@@ -17,9 +17,10 @@ from dataclasses import dataclass
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _common import parse_options, write_results
+from _common import write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym.config import parse
 from puma_gym.models import load_model
 
 TARGET_MS = 20.0
@@ -62,7 +63,7 @@ def bare_renderer(data: mujoco.MjData, args: Args, pretty: bool):
 
 
 def main() -> None:
-    args = parse_options(Args, __doc__)
+    args = parse(Args, description=__doc__)
     rows = []
     for quality in ("fast", "pretty"):
         env = gym.make(
@@ -97,7 +98,11 @@ def main() -> None:
         "",
         f"A `RecordVideo` of one 2500-step episode at every step renders 2500 frames: {2.5 * fast:.0f} s in fast mode.",
     ]
-    path = write_results("rendering", "Rendering", "\n".join(lines), args.out or None)
+    headline = (
+        f"a {args.size}x{args.size} rgb_array frame takes {fast:.1f} ms in fast mode (target {TARGET_MS:g} ms), "
+        f"{rows[1][1]:.1f} ms pretty (MuJoCo's bare renderer: {rows[0][2]:.1f} and {rows[1][2]:.1f} ms)"
+    )
+    path = write_results("rendering", "Rendering", "\n".join(lines), headline, args.out)
     print(path.read_text())
 
 

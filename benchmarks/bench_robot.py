@@ -10,15 +10,14 @@ cheapest MuJoCo pipeline that still yields it (e.g. ``mj_kinematics`` only for t
 
 from __future__ import annotations
 
-import platform
 from dataclasses import dataclass
-from datetime import date
 
 import mujoco
 import numpy as np
-from _common import parse_options, per_call_us
+from _common import per_call_us, write_results
 
 from puma_gym import Puma
+from puma_gym.config import parse
 from puma_gym.models import load_model
 
 TARGETS_US = {"pose": 10.0, "jacobian": 10.0, "gravity": 10.0, "mass_matrix": 25.0, "bias": 25.0}
@@ -29,21 +28,11 @@ class Args:
     number: int = 20000  # calls per timing
     repeat: int = 7  # timings; the minimum is reported (least disturbed by other load)
     seed: int = 0
-
-
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as cpuinfo:
-            for line in cpuinfo:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
 def main() -> None:
-    args = parse_options(Args, __doc__)
+    args = parse(Args, description=__doc__)
 
     # Seeding: one random state, fixed by --seed.
     rng = np.random.default_rng(args.seed)
@@ -123,18 +112,28 @@ def main() -> None:
         ("bias", lambda: robot.bias(q, qd), mj_bias_forward(qd), mj_bias_minimal(qd), "..+comVel+mj_rne"),
     ]
 
-    print(f"# Puma analytic model vs MuJoCo {mujoco.__version__} Python bindings")
-    print(f"{date.today().isoformat()}, {cpu_name()}, Python {platform.python_version()}, numpy {np.__version__}")
-    print(f"per call, minimum of {args.repeat} timings of {args.number} calls\n")
-    print("| quantity | Puma (us) | target (us) | MuJoCo mj_forward + read (us) | MuJoCo minimal pipeline (us) |")
-    print("|---|---|---|---|---|")
+    lines = [
+        f"Per call, minimum of {args.repeat} timings of {args.number} calls; MuJoCo {mujoco.__version__}'s "
+        "Python bindings in the same run: `mj_forward` plus reading the result, and the cheapest pipeline "
+        "that still yields it.",
+        "",
+        "| quantity | Puma (us) | target (us) | MuJoCo mj_forward + read (us) | MuJoCo minimal pipeline (us) |",
+        "|---|---|---|---|---|",
+    ]
+    measured = {}
     for name, ours, forward, minimal, pipeline in rows:
         t_ours, t_forward, t_minimal = (per_call_us(f, args.number, args.repeat) for f in (ours, forward, minimal))
-        verdict = "ok" if t_ours <= TARGETS_US[name] else "MISSED"
-        print(
+        measured[name] = (t_ours, t_forward)
+        verdict = "ok" if t_ours <= TARGETS_US[name] else "missed"
+        lines.append(
             f"| {name} | {t_ours:.2f} | {TARGETS_US[name]:.0f} ({verdict}) | {t_forward:.2f} | "
             f"{t_minimal:.2f} ({pipeline}) |"
         )
+    headline = (
+        f"gravity {measured['gravity'][0]:.1f} us, mass matrix {measured['mass_matrix'][0]:.1f} us per call "
+        f"(MuJoCo mj_forward + read: {measured['gravity'][1]:.1f}, {measured['mass_matrix'][1]:.1f} us)"
+    )
+    print(write_results("robot", "Analytic model", "\n".join(lines), headline, args.out).read_text())
 
 
 if __name__ == "__main__":

@@ -9,18 +9,18 @@ the same via-point spline, built and evaluated (position, velocity, acceleration
 
 from __future__ import annotations
 
-import platform
 from dataclasses import dataclass
-from datetime import date
 
 import numpy as np
 import scipy
-from _common import parse_options, per_call_us
+from _common import per_call_us, write_results
 from scipy.interpolate import CubicHermiteSpline
 
-from puma_gym import Puma, tasks
+from puma_gym import Puma
 from puma_gym import trajectories as tr
+from puma_gym.config import parse
 from puma_gym.models import keyframes
+from puma_gym.trajectories import seed as tasks
 
 BUILD_TARGET_US = 1000.0
 EVALUATE_TARGET_US = 10.0
@@ -31,10 +31,11 @@ class Args:
     number: int = 2000  # calls per timing
     repeat: int = 7  # timings; the minimum is reported
     seed: int = 0
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
 def main() -> None:
-    args = parse_options(Args, __doc__)
+    args = parse(Args, description=__doc__)
 
     # Seeding: the evaluation times are drawn once, from --seed.
     rng = np.random.default_rng(args.seed)
@@ -77,27 +78,25 @@ def main() -> None:
     scipy_spline = scipy_build()
     first, second = scipy_spline.derivative(), scipy_spline.derivative(2)
 
-    print(
-        f"# Trajectory references ({date.today().isoformat()}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}, SciPy {scipy.__version__})"
-    )
-    print(f"per call, minimum of {args.repeat} timings\n")
-    print("| build | time (us) | target (us) |")
-    print("|---|---|---|")
+    lines = [f"Per call, minimum of {args.repeat} timings; SciPy {scipy.__version__}'s splines in the same run.", ""]
+    emit = lines.append
+    evaluated = {}
+    emit("| build | time (us) | target (us) |")
+    emit("|---|---|---|")
     for name, build in builds.items():
         cost = per_call_us(build, max(20, args.number // 10), args.repeat)
-        print(f"| {name} | {cost:.1f} | {BUILD_TARGET_US:.0f} ({'ok' if cost <= BUILD_TARGET_US else 'MISSED'}) |")
+        emit(f"| {name} | {cost:.1f} | {BUILD_TARGET_US:.0f} ({'ok' if cost <= BUILD_TARGET_US else 'missed'}) |")
     cost = per_call_us(scipy_build, max(20, args.number // 10), args.repeat)
-    print(f"| anchor: SciPy CubicHermiteSpline (seed Table 2) | {cost:.1f} | - |")
+    emit(f"| anchor: SciPy CubicHermiteSpline (seed Table 2) | {cost:.1f} | - |")
 
-    print("\n| evaluate q, qd, qdd at one time | time (us) | target (us) |")
-    print("|---|---|---|")
+    emit("")
+    emit("| evaluate q, qd, qdd at one time | time (us) | target (us) |")
+    emit("|---|---|---|")
     for name, (trajectory, duration) in evaluations.items():
         samples = iter(rng.uniform(0.0, duration, 10**6).tolist())
         cost = per_call_us(lambda t=trajectory, s=samples: t.at(next(s)), args.number * 10, args.repeat)
-        print(
-            f"| {name} | {cost:.2f} | {EVALUATE_TARGET_US:.0f} ({'ok' if cost <= EVALUATE_TARGET_US else 'MISSED'}) |"
-        )
+        evaluated[name] = cost
+        emit(f"| {name} | {cost:.2f} | {EVALUATE_TARGET_US:.0f} ({'ok' if cost <= EVALUATE_TARGET_US else 'missed'}) |")
     samples = iter(rng.uniform(0.0, 5.0, 10**6).tolist())
 
     def scipy_evaluate():
@@ -105,13 +104,24 @@ def main() -> None:
         return scipy_spline(t), first(t), second(t)
 
     cost = per_call_us(scipy_evaluate, args.number * 10, args.repeat)
-    print(f"| anchor: SciPy CubicHermiteSpline q, qd, qdd at one time | {cost:.2f} | - |")
+    evaluated["scipy"] = cost
+    emit(f"| anchor: SciPy CubicHermiteSpline q, qd, qdd at one time | {cost:.2f} | - |")
 
-    print("\n| sample the whole reference every 2 ms | time (us) | samples |")
-    print("|---|---|---|")
+    emit("")
+    emit("| sample the whole reference every 2 ms | time (us) | samples |")
+    emit("|---|---|---|")
     for name, trajectory in (("circle (blend), 20 s", blended), ("joint-space circle (IK), 20 s", joint)):
         cost = per_call_us(lambda trajectory=trajectory: trajectory.sample(), 20, args.repeat)
-        print(f"| {name} | {cost:.0f} | {len(trajectory.t)} |")
+        emit(f"| {name} | {cost:.0f} | {len(trajectory.t)} |")
+    ik, spline_us, scipy_us = (
+        evaluated[k] for k in ("joint-space circle (IK) at one time", "cubic_via at one time", "scipy")
+    )
+    headline = (
+        f"evaluating the joint-space circle (through IK) at one time takes {ik:.1f} us, the via-point spline "
+        f"{spline_us:.1f} us (SciPy CubicHermiteSpline: {scipy_us:.1f} us)"
+    )
+    page = write_results("trajectories", "References", "\n".join(lines), headline, args.out)
+    print(page.read_text())
 
 
 if __name__ == "__main__":

@@ -1,8 +1,9 @@
 """The comparison run: every policy on every task, nominal and with joint friction, over seeds.
 
-``compare(...)`` rolls out each (task, condition, policy, seed) with the policy's
-``predict(observation, deterministic=True)``, records what happened, and summarises it in one
-table (also written as CSV and Markdown) and the seed report's figures (``puma_gym.compare_plots``).
+``compare(CompareConfig(...))`` rolls out each (task, condition, policy, seed) with
+``puma_gym.rollout.run_episode``, summarises the episodes in one table (also written as CSV and
+Markdown) and draws the seed report's figures (``puma_gym.compare_plots``); ``puma-gym compare``
+is this function with the config's fields as its flags.
 """
 
 from __future__ import annotations
@@ -10,46 +11,20 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
-import time
+import os
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from puma_gym.baselines import POLICIES, make_policy
-from puma_gym.envs.base import OBSERVATION_SLICES
-
-CONDITIONS = {"nominal": {}, "friction": {"friction": True}}
-# Per task: the info entry that measures its tracking error, and the unit the table uses for it.
-ERROR_METRIC = {"PumaReach-v0": ("joint_error", "mrad")}
-DEFAULT_ERROR_METRIC = ("position_error", "mm")
-ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
-
-
-@dataclass
-class Episode:
-    """One rollout. Arrays have one row per control step (after each step), SI units."""
-
-    task: str
-    condition: str
-    policy: str
-    seed: int
-    time: np.ndarray  # (N,) s
-    q: np.ndarray  # (N, 3) rad
-    q_reference: np.ndarray  # (N, 3) rad
-    x: np.ndarray  # (N, 3) tool pose, m m rad
-    x_reference: np.ndarray  # (N, 3)
-    demanded_torque: np.ndarray  # (N, 3) N m, the policy's torque before the motors clip it
-    applied_torque: np.ndarray  # (N, 3) N m
-    error: np.ndarray  # (N,) the task's tracking error (m or rad, see ERROR_METRIC)
-    torque_limits: np.ndarray  # (3,) N m
-    success: bool
-    diverged: bool
-    wall_time: float  # s, policy and env together
+from puma_gym.baselines import POLICIES
+from puma_gym.config import option
+from puma_gym.registration import ENV_IDS
+from puma_gym.rollout import CONDITIONS, DEFAULT_ERROR_METRIC, ERROR_METRIC, ERROR_SCALE, Episode, run_episode
+from puma_gym.validation import check_count
 
 
 @dataclass
@@ -71,80 +46,6 @@ class Summary:
     wall_time: float  # s for all episodes of the row
     diverged: int = 0
     extra: dict = field(default_factory=dict)
-
-
-def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
-    """``task`` under ``condition`` (a key of ``CONDITIONS``) with no outer time limit: the env
-    truncates itself at its own length. ``kwargs`` go to ``gymnasium.make``."""
-    if condition not in CONDITIONS:
-        raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
-    return gym.make(task, max_episode_steps=-1, **CONDITIONS[condition], **kwargs)
-
-
-def episode_length(env: gym.Env, max_steps: int | None) -> int:
-    """Control steps to roll out: the env's episode, cut at ``max_steps`` if given."""
-    steps = env.unwrapped.episode_steps
-    return steps if max_steps is None else min(max_steps, steps)
-
-
-def run_episode(
-    task: str,
-    policy_name: str,
-    seed: int,
-    *,
-    condition: str = "nominal",
-    max_steps: int | None = None,
-    policy: Any | None = None,
-) -> Episode:
-    """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed)``.
-
-    ``policy`` (anything with SB3's ``predict``) replaces the registered one; the name then only
-    labels the episode.
-    """
-    env = make_env(task, condition)
-    policy = make_policy(policy_name, env) if policy is None else policy
-    limits = env.unwrapped.robot.torque_limits
-    metric = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[0]
-    steps = episode_length(env, max_steps)
-    observation, _ = env.reset(seed=seed)
-    rows, demanded, applied, error = [], [], [], []
-    success = diverged = False
-    state, episode_start = None, True  # SB3's recurrent-policy protocol, for stateful policies
-    start = time.perf_counter()
-    for _ in range(steps):
-        action, state = policy.predict(observation, state, np.array([episode_start]), deterministic=True)
-        episode_start = False
-        # What the policy asked for before the motors clip it: analytic policies report it.
-        wanted = getattr(policy, "last_torque", None)
-        demanded.append(wanted if wanted is not None else np.clip(action, -1, 1) * limits)
-        observation, _, terminated, truncated, info = env.step(action)
-        rows.append(observation)
-        applied.append(info["torque"])
-        error.append(info[metric])
-        success, diverged = info["is_success"], info["diverged"]
-        if terminated or truncated:
-            break
-    wall_time = time.perf_counter() - start
-    env.close()
-    states = np.array(rows)
-    return Episode(
-        task=task,
-        condition=condition,
-        policy=policy_name,
-        seed=seed,
-        time=(np.arange(len(rows)) + 1) * env.unwrapped.dt,
-        q=states[:, OBSERVATION_SLICES["q"]],
-        q_reference=states[:, OBSERVATION_SLICES["joint_reference"]][:, :3],
-        x=states[:, OBSERVATION_SLICES["x"]],
-        x_reference=states[:, OBSERVATION_SLICES["task_reference"]][:, :3],
-        demanded_torque=np.array(demanded),
-        applied_torque=np.array(applied),
-        error=np.array(error),
-        torque_limits=limits,
-        success=bool(success),
-        diverged=bool(diverged),
-        wall_time=wall_time,
-    )
 
 
 def summarize(episodes: Sequence[Episode]) -> Summary:
@@ -250,7 +151,7 @@ def seed_independent(task: str) -> bool:
 
     The policies act deterministically, so such a task's seeds give bit-identical episodes.
     """
-    env = gym.make(task, max_episode_steps=-1)
+    env = gym.make(task)
     independent = env.unwrapped.seed_independent
     env.close()
     return independent
@@ -295,6 +196,7 @@ def run_all(
 
 
 def check_names(values: Sequence[str], allowed: Iterable[str], what: str) -> list[str]:
+    """``values`` as a list if it is a non-empty selection of ``allowed``, else a ValueError naming ``what``."""
     allowed = list(allowed)
     unknown = [v for v in values if v not in allowed]
     if unknown or not values:
@@ -317,3 +219,81 @@ def runs_for(tasks: Sequence[str], conditions: Sequence[str], policies: Sequence
         if POLICIES[p].tasks is None or t in POLICIES[p].tasks
         for s in seeds
     ]
+
+
+@dataclass
+class CompareConfig:
+    """One comparison run: what ``puma-gym compare`` takes as flags."""
+
+    tasks: list[str] | None = option(None, "env ids (default: all of puma_gym.ENV_IDS)")
+    policies: list[str] | None = option(None, "policy names (default: all registered that can run here)")
+    conditions: list[str] = option(lambda: ["nominal", "friction"], "nominal and/or friction", factory=True)
+    seeds: list[int] = option(lambda: [0, 1, 2], "reset seeds", factory=True)
+    episodes: int = option(1, "episodes per seed (seeds s, s + 1000, ...)")
+    max_steps: int | None = option(None, "cut every episode after this many steps")
+    out: str = option("out/compare", "folder for comparison.csv/.md and the figures")
+    jobs: int = option(min(2, os.cpu_count() or 1), "processes for the rollouts")
+    plots: bool = option(True, "only the tables")
+    video: bool = option(False, "also write a GIF per task and policy (first seed)")
+
+    def __post_init__(self) -> None:
+        self.tasks = check_names(self.tasks or list(ENV_IDS), ENV_IDS, "tasks")
+        self.policies = check_names(self.policies or default_policies(), default_policies(), "policies")
+        self.conditions = check_names(self.conditions, CONDITIONS, "conditions")
+        self.episodes = check_count(self.episodes, "episodes")
+        self.jobs = check_count(self.jobs, "jobs")
+        if self.max_steps is not None:
+            self.max_steps = check_count(self.max_steps, "max_steps")
+        if not self.seeds:
+            raise ValueError("seeds must name at least one seed")
+
+    @property
+    def runs(self) -> list[tuple[str, str, str, int]]:
+        """Every (task, condition, policy, seed) of this run."""
+        seeds = [seed + 1000 * k for seed in self.seeds for k in range(self.episodes)]
+        return runs_for(self.tasks, self.conditions, self.policies, seeds)
+
+
+@dataclass
+class Comparison:
+    """What ``compare`` produced: the episodes by (task, condition, policy), their summaries, the files."""
+
+    episodes: dict[tuple[str, str, str], list[Episode]]
+    summaries: list[Summary]
+    out: Path
+
+    def table(self) -> str:
+        return text_table(self.summaries)
+
+
+def compare(config: CompareConfig, progress=None) -> Comparison:
+    """Run ``config``; write tables and figures to ``config.out``. ``progress`` wraps the rollouts (tqdm)."""
+    from puma_gym.compare_plots import plot_episode, plot_overlay
+
+    runs = config.runs
+    if not runs:
+        raise ValueError(f"none of the policies {config.policies} is for the tasks {config.tasks}")
+    out = Path(config.out)
+    episodes: dict[tuple[str, str, str], list[Episode]] = {}
+    for episode in run_all(runs, config.max_steps, min(config.jobs, len(runs)), progress):
+        episodes.setdefault((episode.task, episode.condition, episode.policy), []).append(episode)
+    summaries = [summarize(group) for group in episodes.values()]
+    write_tables(summaries, out)
+    if config.plots:
+        for task in config.tasks:
+            for condition in config.conditions:
+                firsts = [
+                    episodes[(task, condition, p)][0] for p in config.policies if (task, condition, p) in episodes
+                ]
+                if not firsts:
+                    continue
+                plot_overlay(firsts, out / f"{task}_{condition}_overlay.png")
+                if condition == "nominal":
+                    for episode in firsts:
+                        plot_episode(episode, out / f"{task}_{condition}_{episode.policy}.png")
+    if config.video:
+        from puma_gym.video import record_rollout
+
+        for task, policy in sorted({(t, p) for t, _, p, _ in runs}):
+            record_rollout(task, policy, out / f"{task}_{policy}.gif", seed=config.seeds[0], max_steps=config.max_steps)
+    return Comparison(episodes, summaries, out)

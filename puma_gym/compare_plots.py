@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from puma_gym.compare import DEFAULT_ERROR_METRIC, ERROR_METRIC, ERROR_SCALE, Episode
 from puma_gym.models import JOINT_NAMES
+from puma_gym.rollout import DEFAULT_ERROR_METRIC, ERROR_METRIC, ERROR_SCALE, Episode
 from puma_gym.trajectories.plots import save_figure
 
 DPI = 110

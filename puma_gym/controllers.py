@@ -2,9 +2,11 @@
 
 Each controller is an immutable object holding its gains and the nominal ``Puma`` model; its
 ``torque(q, qd, reference)`` is a pure function of the joint state and a reference point
-(position, velocity, acceleration) in the controller's ``space``. They know nothing about
-Gymnasium: ``puma_gym.baselines.policies`` reads those inputs from an observation. Torques are in
-N m and are NOT clipped here (the policy adapter clips them to the motors' limits).
+(position, velocity, acceleration) in the controller's ``space``, and ``torques`` evaluates a
+batch of n states in one vectorised call (numpy over the batch axis, the same formulas). They
+know nothing about Gymnasium: ``puma_gym.baselines.policies`` reads those inputs from an
+observation. Torques are in N m and are NOT clipped here (the policy adapter clips them to the
+motors' limits).
 """
 
 from __future__ import annotations
@@ -18,30 +20,21 @@ import numpy as np
 from puma_gym import formulas
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, TASK, Space
-from puma_gym.validation import check_number, finite_vector
+from puma_gym.validation import check_number, check_rows, check_vector
 
-Values = list[float]
+Values = list  # three scalars: floats (one state) or (n,) arrays (a batch), per formulas' backends
+Ops = formulas.Backend
 
 
 def _gains(values: Sequence[float], name: str) -> tuple[float, float, float]:
-    array = finite_vector(values)
-    if array is None or np.any(array < 0):
-        raise ValueError(f"{name} must be 3 finite gains >= 0, got {values!r}")
-    return tuple(array.tolist())
+    return tuple(check_vector(values, name, 3, low=0.0).tolist())
 
 
-def _task_state(robot: Puma, q: Values, qd: Values):
+def _task_state(robot: Puma, q: Values, qd: Values, ops: Ops):
     """Kinematics, pose Jacobian, tool pose x and tool velocity xd = J qd at (q, qd)."""
-    kin = formulas.kinematics(robot.params, q, formulas.MATH)
+    kin = formulas.kinematics(robot.params, q, ops)
     jacobian = formulas.jacobian_at(kin)
     return kin, jacobian, (kin.tool[0], kin.tool[1], kin.alpha), formulas.matvec_3x3(jacobian, qd)
-
-
-def _vector(value: object, name: str) -> Values:
-    array = finite_vector(value)
-    if array is None:
-        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
-    return array.tolist()
 
 
 @dataclass(frozen=True)
@@ -64,11 +57,34 @@ class Controller:
         if len(reference) != 3:
             raise ValueError("reference must be (position, velocity, acceleration)")
         names = ("reference position", "reference velocity", "reference acceleration")
-        values = [_vector(r, name) for r, name in zip(reference, names)]
-        return np.array(self.torque_values(_vector(q, "q"), _vector(qd, "qd"), *values))
+        values = [check_vector(r, name, 3).tolist() for r, name in zip(reference, names)]
+        return np.array(
+            self.torque_values(check_vector(q, "q", 3).tolist(), check_vector(qd, "qd", 3).tolist(), *values)
+        )
 
-    def torque_values(self, q: Values, qd: Values, position: Values, velocity: Values, acceleration: Values) -> Values:
-        """``torque`` on lists of floats, unchecked: the fast path of the policies."""
+    def torques(self, q: np.ndarray, qd: np.ndarray, reference: Sequence[np.ndarray]) -> np.ndarray:
+        """``torque`` for a batch: q, qd and each reference entry (n, 3); torques (n, 3) N m, one vectorised call."""
+        if len(reference) != 3:
+            raise ValueError("reference must be (position, velocity, acceleration)")
+        names = ("q", "qd", "reference position", "reference velocity", "reference acceleration")
+        arrays = [check_rows(value, name, 3)[0] for value, name in zip((q, qd, *reference), names)]
+        if len({len(a) for a in arrays}) != 1:
+            raise ValueError(
+                f"q, qd and the reference must have the same number of rows, got {[len(a) for a in arrays]}"
+            )
+        return self.batch_values(*arrays)
+
+    def batch_values(self, q, qd, position, velocity, acceleration) -> np.ndarray:
+        """``torques`` on (n, 3) arrays, unchecked: the batch path of the policies."""
+        columns = [list(a.T) for a in (q, qd, position, velocity, acceleration)]
+        tau = self.torque_values(*columns, ops=formulas.NUMPY)
+        return np.stack(np.broadcast_arrays(*tau), axis=1)
+
+    def torque_values(
+        self, q: Values, qd: Values, position: Values, velocity: Values, acceleration: Values, ops: Ops = formulas.MATH
+    ) -> Values:
+        """``torque`` on three scalars per argument, unchecked: floats with ``MATH`` (one state, the
+        fast path), (n,) arrays with ``NUMPY`` (a batch)."""
         raise NotImplementedError
 
 
@@ -84,8 +100,8 @@ class JointPD(Controller):
     kv: tuple[float, float, float] = (300.0, 150.0, 50.0)
     space: ClassVar[Space] = JOINT
 
-    def torque_values(self, q, qd, position, velocity, acceleration):
-        g = formulas.gravity(self.robot.params, q, formulas.MATH)
+    def torque_values(self, q, qd, position, velocity, acceleration, ops=formulas.MATH):
+        g = formulas.gravity(self.robot.params, q, ops)
         kp, kv = self.kp, self.kv
         return [g[i] - kp[i] * (q[i] - position[i]) - kv[i] * (qd[i] - velocity[i]) for i in range(3)]
 
@@ -114,8 +130,8 @@ class TaskPD(Controller):
     kv: tuple[float, float, float] = (500.0, 250.0, 100.0)
     space: ClassVar[Space] = TASK
 
-    def torque_values(self, q, qd, position, velocity, acceleration):
-        kin, jacobian, x, xd = _task_state(self.robot, q, qd)
+    def torque_values(self, q, qd, position, velocity, acceleration, ops=formulas.MATH):
+        kin, jacobian, x, xd = _task_state(self.robot, q, qd, ops)
         kp, kv = self.kp, self.kv
         force = [-kp[i] * (x[i] - position[i]) - kv[i] * (xd[i] - velocity[i]) for i in range(3)]
         gravity = formulas.gravity_at(self.robot.params, kin)
@@ -156,26 +172,41 @@ class OperationalSpace(Controller):
         (l1, _), (l2, _), _ = self.robot.params.dh_links
         object.__setattr__(self, "_max_det", l1 * l2)
 
-    def torque_values(self, q, qd, position, velocity, acceleration):
+    def torque_values(self, q, qd, position, velocity, acceleration, ops=formulas.MATH):
         p = self.robot.params
-        kin, jacobian, x, xd = _task_state(self.robot, q, qd)
+        kin, jacobian, x, xd = _task_state(self.robot, q, qd, ops)
         kp, kv = self.kp, self.kv
         command = [acceleration[i] - kp[i] * (x[i] - position[i]) - kv[i] * (xd[i] - velocity[i]) for i in range(3)]
         jdot_qd = formulas.jacobian_dot_qd_at(kin, qd)
         ratio = abs(formulas.jacobian_determinant(kin)) / self._max_det
-        if ratio >= self.singular_margin:
-            # For this non-redundant arm Lambda = J^-T M J^-1, so J^T (Lambda xdd* + mu) + G is
-            # exactly M J^-1 (xdd* - Jdot qd) + C qd + G: one 3x3 solve and one Newton-Euler pass.
-            qdd = formulas.solve_3x3(jacobian, [c - b for c, b in zip(command, jdot_qd)])
-            return formulas.inverse_dynamics_at(p, kin, qd, qdd)
+        if ops is formulas.MATH:
+            if ratio >= self.singular_margin:
+                return self._regular(p, kin, jacobian, qd, command, jdot_qd)
+            return self._damped(p, kin, jacobian, qd, command, jdot_qd, ratio)
+        # A batch: the exact form where the arm is regular, the damped one where any row is near singular.
+        regular = self._regular(p, kin, jacobian, qd, command, jdot_qd)
+        near = ratio < self.singular_margin
+        if not np.any(near):
+            return regular
+        damped = self._damped(p, kin, jacobian, qd, command, jdot_qd, ratio)
+        return [np.where(near, d, r) for d, r in zip(damped, regular)]
+
+    @staticmethod
+    def _regular(p, kin, jacobian, qd, command, jdot_qd):
+        # For this non-redundant arm Lambda = J^-T M J^-1, so J^T (Lambda xdd* + mu) + G is
+        # exactly M J^-1 (xdd* - Jdot qd) + C qd + G: one 3x3 solve and one Newton-Euler pass.
+        qdd = formulas.solve_3x3(jacobian, [c - b for c, b in zip(command, jdot_qd)])
+        return formulas.inverse_dynamics_at(p, kin, qd, qdd)
+
+    def _damped(self, p, kin, jacobian, qd, command, jdot_qd, ratio):
         coriolis, gravity = formulas.coriolis_and_gravity_at(p, kin, qd)
         # J M^-1 and the task-space mobility J M^-1 J^T (the inverse of Lambda), damped.
         jm = formulas.matmul_3x3(jacobian, formulas.inverse_3x3(formulas.mass_matrix_at(p, kin)))
         mobility = formulas.matmul_3x3(jm, [list(column) for column in zip(*jacobian)])
         rho = self.damping * (mobility[0][0] + mobility[1][1] + mobility[2][2]) / 3.0
-        rho *= (1.0 - ratio / self.singular_margin) ** 2
+        rho = rho * (1.0 - ratio / self.singular_margin) ** 2
         for i in range(3):
-            mobility[i][i] += rho
+            mobility[i][i] = mobility[i][i] + rho
         drift = [a - b for a, b in zip(formulas.matvec_3x3(jm, coriolis), jdot_qd)]
         force = formulas.matvec_3x3(formulas.inverse_3x3(mobility), [c + d for c, d in zip(command, drift)])
         return [g + f for g, f in zip(gravity, formulas.transpose_matvec_3x3(jacobian, force))]
@@ -194,7 +225,7 @@ class ComputedTorque(Controller):
     kv: tuple[float, float, float] = (60.0, 60.0, 60.0)
     space: ClassVar[Space] = JOINT
 
-    def torque_values(self, q, qd, position, velocity, acceleration):
+    def torque_values(self, q, qd, position, velocity, acceleration, ops=formulas.MATH):
         kp, kv = self.kp, self.kv
         command = [acceleration[i] - kp[i] * (q[i] - position[i]) - kv[i] * (qd[i] - velocity[i]) for i in range(3)]
-        return formulas.inverse_dynamics(self.robot.params, q, qd, command, formulas.MATH)
+        return formulas.inverse_dynamics(self.robot.params, q, qd, command, ops)

@@ -16,7 +16,7 @@ import numpy as np
 from puma_gym import formulas
 from puma_gym.models import JOINT_NAMES, ROBOT_XML, load_model
 from puma_gym.parameters import PumaParameters, read_parameters
-from puma_gym.validation import check_vector, finite_vector
+from puma_gym.validation import check_triple, check_vector
 
 ELBOW_BRANCHES = ("up", "down")
 
@@ -168,9 +168,7 @@ class Puma:
 
     def check_configuration(self, q: object, name: str) -> np.ndarray:
         """``q`` as 3 finite joint angles (rad) within the joint limits, (3,), or a ValueError naming ``name``."""
-        array = finite_vector(q)
-        if array is None:
-            raise ValueError(f"{name} must be 3 finite joint angles in rad, got {q!r}")
+        array = check_vector(q, name, 3)
         limits = self.joint_limits
         if np.any(array < limits[:, 0]) or np.any(array > limits[:, 1]):
             raise ValueError(f"{name} {array.tolist()} must lie within the joint limits {limits.tolist()} rad")
@@ -321,9 +319,5 @@ def _rot_y(angle: float) -> np.ndarray:
 
 
 def _joint_list(value: object, name: str) -> list[float]:
-    """``check_vector(value, name, 3)`` as a list of Python floats, the fast path of the formulas."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,):
-        values = value.tolist()
-        if math.isfinite(values[0]) and math.isfinite(values[1]) and math.isfinite(values[2]):
-            return values
-    return check_vector(value, name, 3).tolist()
+    """``value`` as 3 finite floats (the fast path of the formulas), or a ValueError naming ``name``."""
+    return check_triple(value, name)

@@ -60,8 +60,18 @@ def check_number(value: object, name: str, *, minimum: float = 0.0, strict: bool
     return number
 
 
-def check_vector(value: object, name: str, dim: int | None = None) -> np.ndarray:
-    """``value`` as a finite float64 array of shape (dim,) (any length if None), or a ValueError naming ``name``."""
+def check_vector(
+    value: object,
+    name: str,
+    dim: int | None = None,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    strict_low: bool = False,
+    unit: str = "",
+) -> np.ndarray:
+    """``value`` as a finite float64 array of shape (dim,) (any length if None), each entry within
+    [low, high] (``strict_low``: > low) where given; else a ValueError naming ``name`` and the range."""
     array = np.asarray(value)
     if array.dtype.kind not in "iuf":
         raise ValueError(f"{name} must be real numbers, got dtype {array.dtype}")
@@ -71,16 +81,43 @@ def check_vector(value: object, name: str, dim: int | None = None) -> np.ndarray
     array = array.astype(np.float64)
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be finite, got {array}")
+    _check_bounds(array, name, low, high, strict_low, unit)
     return array
 
 
-def finite_vector(value: object, dim: int = 3) -> np.ndarray | None:
-    """``value`` as a finite float64 array of shape (dim,), or None: for callers that word their own error."""
+def check_rows(value: object, name: str, width: int) -> tuple[np.ndarray, bool]:
+    """``value`` of shape (width,) or (n, width), finite, as a float64 (n, width) array and whether it
+    was a single row; else a ValueError naming ``name``. The batch form of ``check_vector``."""
     array = np.asarray(value)
-    if array.dtype.kind not in "iuf" or array.shape != (dim,):
-        return None
-    array = array.astype(np.float64)
-    return array if np.all(np.isfinite(array)) else None
+    if array.dtype.kind not in "iuf" or array.ndim not in (1, 2) or array.shape[-1:] != (width,):
+        raise ValueError(f"{name} must have shape ({width},) or (n, {width}), got {array.shape} {array.dtype}")
+    array = array.astype(np.float64, copy=False)
+    if not np.all(np.isfinite(array)):
+        bad = np.flatnonzero(~np.all(np.isfinite(np.atleast_2d(array)), axis=1))
+        raise ValueError(f"{name} must be finite" + (f" (rows {bad.tolist()} are not)" if array.ndim == 2 else ""))
+    return np.atleast_2d(array), array.ndim == 1
+
+
+def check_triple(value: object, name: str) -> list[float]:
+    """``value`` as 3 finite Python floats, or a ValueError naming ``name``: the per-step fast path."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,):
+        values = value.tolist()
+        if math.isfinite(values[0]) and math.isfinite(values[1]) and math.isfinite(values[2]):
+            return values
+    return check_vector(value, name, 3).tolist()
+
+
+def _check_bounds(array: np.ndarray, name: str, low, high, strict_low: bool, unit: str) -> None:
+    below = (array <= low if strict_low else array < low) if low is not None else np.zeros(array.shape, bool)
+    above = array > high if high is not None else np.zeros(array.shape, bool)
+    if np.any(below | above):
+        if high is None:
+            wanted = f"{'>' if strict_low else '>='} {low:g}"
+        elif low is None:
+            wanted = f"<= {high:g}"
+        else:
+            wanted = f"in {'(' if strict_low else '['}{low:g}, {high:g}]"
+        raise ValueError(f"{name} must be finite numbers {wanted}{' ' + unit if unit else ''}, got {array.tolist()}")
 
 
 @dataclass(frozen=True)

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import gymnasium as gym
 import imageio.v2 as imageio
 import numpy as np
 
-from puma_gym.baselines import make_policy
-from puma_gym.compare import episode_length, make_env
+from puma_gym.rollout import run_episode
+from puma_gym.validation import check_count
 
 
 def record_rollout(
@@ -27,24 +28,23 @@ def record_rollout(
 
     Rendering needs an OpenGL context: headless, set ``MUJOCO_GL=egl`` (or ``osmesa``).
     """
-    if not isinstance(fps, int) or fps < 1:
-        raise ValueError(f"fps must be a positive integer, got {fps!r}")
-    env = make_env(task, condition, render_mode="rgb_array", width=width, height=height)
-    policy = make_policy(policy_name, env)
-    every = max(1, round(1.0 / (fps * env.unwrapped.dt)))
-    steps = episode_length(env, max_steps)
-    observation, _ = env.reset(seed=seed)
-    frames = [env.render()]
-    state = None
-    for k in range(1, steps + 1):
-        action, state = policy.predict(observation, state, np.array([k == 1]), deterministic=True)
-        observation, _, terminated, truncated, _ = env.step(action)
-        if k % every == 0:
-            frames.append(env.render())
-        if terminated or truncated:
-            break
-    env.close()
+    fps = check_count(fps, "fps")
+    frames: list[np.ndarray] = []
+    timing = {}  # control steps per frame and ms per frame, known once the env is made
+
+    def keep_frame(env: gym.Env, step: int) -> None:
+        if step == 0:
+            dt = env.unwrapped.dt
+            timing["every"] = max(1, round(1.0 / (fps * dt)))
+            timing["ms"] = 1000 * timing["every"] * dt
+        if step % timing["every"] == 0:
+            frames.append(np.asarray(env.render()))
+
+    env_kwargs = {"render_mode": "rgb_array", "width": width, "height": height}
+    run_episode(
+        task, policy_name, seed, condition=condition, max_steps=max_steps, env_kwargs=env_kwargs, on_step=keep_frame
+    )
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    imageio.mimsave(path, [np.asarray(frame) for frame in frames], duration=1000 * every * env.unwrapped.dt, loop=0)
+    imageio.mimsave(path, frames, duration=timing["ms"], loop=0)
     return path

@@ -1,4 +1,7 @@
-"""Every benchmark script runs end to end on a tiny budget (the figures themselves are not tested)."""
+"""Every benchmark and experiment script runs end to end on a tiny budget (the figures are not tested).
+
+Each writes its results page into a temporary folder here; only a full run writes docs/results/.
+"""
 
 import subprocess
 import sys
@@ -6,49 +9,70 @@ from pathlib import Path
 
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(script, *args, cwd=None):
+def run(script, *args, folder="benchmarks"):
     result = subprocess.run(
-        [sys.executable, str(BENCHMARKS / script), *args], capture_output=True, text=True, cwd=cwd, timeout=300
+        [sys.executable, str(ROOT / folder / script), *args], capture_output=True, text=True, timeout=300
     )
     assert result.returncode == 0, result.stderr[-2000:]
     return result.stdout
 
 
-def test_bench_robot():
-    assert "| mass_matrix |" in run("bench_robot.py", "--number", "200", "--repeat", "1")
+def page(tmp_path, name):
+    text = (tmp_path / f"{name}.md").read_text()
+    assert text.startswith("## ") and "\nMeasured " in text and "\nHeadline: " in text
+    return text
 
 
-def test_bench_trajectories():
-    assert "joint-space circle" in run("bench_trajectories.py", "--number", "50", "--repeat", "1")
+def test_bench_robot(tmp_path):
+    run("bench_robot.py", "--number", "200", "--repeat", "1", "--out", str(tmp_path))
+    assert "| mass_matrix |" in page(tmp_path, "robot")
 
 
-def test_bench_envs():
-    assert "Reacher-v5 (anchor)" in run("bench_envs.py", "--steps", "300", "--repeat", "1")
+def test_bench_trajectories(tmp_path):
+    run("bench_trajectories.py", "--number", "50", "--repeat", "1", "--out", str(tmp_path))
+    assert "joint-space circle" in page(tmp_path, "trajectories")
 
 
-def test_bench_policies():
+def test_bench_envs(tmp_path):
+    run("bench_envs.py", "--steps", "300", "--repeat", "1", "--out", str(tmp_path))
+    assert "Reacher-v5 (anchor)" in page(tmp_path, "envs")
+
+
+def test_bench_policies(tmp_path):
     pytest.importorskip("stable_baselines3")
-    assert "| osc |" in run("bench_policies.py", "--number", "100", "--repeat", "1", "--skip-compare")
+    run("bench_policies.py", "--number", "100", "--repeat", "1", "--skip-compare", "--out", str(tmp_path))
+    assert "| osc |" in page(tmp_path, "policies") and "batch of 256" in page(tmp_path, "policies")
 
 
-def test_bench_planners():
+def test_bench_planners(tmp_path):
     pytest.importorskip("toppra")
-    assert "circle, 3 laps" in run("bench_planners.py", "--repeat", "1")
-
-
-def test_train_residual(tmp_path):
-    pytest.importorskip("stable_baselines3")
-    out = run(
-        "train_residual.py", "--timesteps", "100", "--eval-every", "50", "--seeds", "0", "--jobs", "2",
-        "--out", str(tmp_path / "runs"), "--docs", str(tmp_path / "docs"),
-    )  # fmt: skip
-    assert "| friction | residual |" in out
-    assert (tmp_path / "docs" / "residual_learning_curves.png").stat().st_size > 10_000
+    run("bench_planners.py", "--repeat", "1", "--out", str(tmp_path))
+    assert "circle, 3 laps" in page(tmp_path, "planners")
 
 
 def test_bench_render(tmp_path):
-    out = run("bench_render.py", "--frames", "2", "--repeat", "1", "--size", "64", "--out", str(tmp_path))
-    assert "| fast |" in out and (tmp_path / "rendering.md").read_text().startswith("## Rendering")
+    run("bench_render.py", "--frames", "2", "--repeat", "1", "--size", "64", "--out", str(tmp_path))
+    assert "| fast |" in page(tmp_path, "rendering")
+
+
+def test_residual_experiment(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    args = ["--timesteps", "100", "--eval-every", "50", "--seeds", "0", "--jobs", "2"]
+    run("train_residual.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
+    assert "| friction | residual |" in page(tmp_path, "residual")
+    assert (tmp_path / "residual_learning_curves.png").stat().st_size > 10_000
+    # The page can be rewritten from the saved runs alone.
+    (tmp_path / "residual.md").unlink()
+    run(
+        "train_residual.py",
+        "--report-only",
+        "--out",
+        str(tmp_path / "runs"),
+        "--docs",
+        str(tmp_path),
+        folder="experiments",
+    )
+    assert "| friction | residual |" in page(tmp_path, "residual")

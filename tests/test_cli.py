@@ -49,4 +49,4 @@ def test_plan_command_prints_durations_side_by_side(capsys, tmp_path):
 
 def test_plan_command_reports_bad_names(capsys):
     assert main(["plan", "--goal", "moon", "--no-plots"]) == 2
-    assert "--start and --goal must be one of" in capsys.readouterr().err
+    assert "start and goal must be one of ['home', 'ready'], got 'home', 'moon'" in capsys.readouterr().err

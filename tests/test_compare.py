@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from puma_gym.cli import main
-from puma_gym.compare import Episode, run_episode, summarize
+from puma_gym.compare import summarize
+from puma_gym.rollout import Episode, run_episode
 
 
 def synthetic_episode(error, demanded, applied, success=True):
@@ -74,12 +75,12 @@ def test_compare_writes_a_video_headless(tmp_path):
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--tasks", "Pong-v0"], "--tasks must be a non-empty selection"),
-        (["--policies", "magic"], "--policies must be a non-empty selection"),
-        (["--conditions", "icy"], "--conditions must be a non-empty selection"),
-        (["--episodes", "0"], "--episodes must be >= 1"),
-        (["--max-steps", "0"], "--max-steps must be >= 1"),
-        (["--jobs", "0"], "--jobs must be >= 1"),
+        (["--tasks", "Pong-v0"], "tasks must be a non-empty selection"),
+        (["--policies", "magic"], "policies must be a non-empty selection"),
+        (["--conditions", "icy"], "conditions must be a non-empty selection"),
+        (["--episodes", "0"], "episodes must be an integer >= 1, got 0"),
+        (["--max-steps", "0"], "max_steps must be an integer >= 1, got 0"),
+        (["--jobs", "0"], "jobs must be an integer >= 1, got 0"),
     ],
 )
 def test_compare_reports_bad_options_without_a_traceback(tmp_path, capsys, extra, message):
@@ -109,3 +110,19 @@ def test_seed_independent_tasks_give_identical_episodes_for_every_seed():
     np.testing.assert_array_equal(first.applied_torque, second.applied_torque)
     reach = [run_episode("PumaReach-v0", "joint_pd", seed, max_steps=20) for seed in (0, 7)]
     assert not np.array_equal(reach[0].q, reach[1].q)
+
+
+def test_the_redesign_left_the_comparison_unchanged_to_the_last_digit(tmp_path):
+    # The fixture was written by the code before the redesign (tests/fixtures/README.md names the commit).
+    import csv
+    from pathlib import Path
+
+    fixture = Path(__file__).parent / "fixtures" / "compare_before_redesign.csv"
+    argv = ["compare", "--max-steps", "400", "--seeds", "0", "1", "--no-plots", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    with fixture.open() as before, (tmp_path / "comparison.csv").open() as after:
+        old, new = list(csv.DictReader(before)), list(csv.DictReader(after))
+    assert len(new) == len(old) == 26
+    for row_before, row_after in zip(old, new):
+        del row_before["wall_time_s"], row_after["wall_time_s"]
+        assert row_after == row_before

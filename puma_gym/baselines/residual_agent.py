@@ -23,9 +23,9 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
-from puma_gym.baselines.policies import PRETRAINED, make_policy  # noqa: F401  (PRETRAINED re-exported)
-from puma_gym.baselines.residual_wrapper import ResidualWrapper, base_action, combine
-from puma_gym.envs.base import OBSERVATION_SIZE
+from puma_gym.baselines.residual_wrapper import base_action, combine
+from puma_gym.envs.observation import OBSERVATION_SIZE
+from puma_gym.validation import check_rows
 
 SIDECAR_SUFFIX = ".json"
 
@@ -163,12 +163,7 @@ class ResidualPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, ResidualState]:
         """clip(base + scale * residual, -1, 1) (float32) for one observation (37,) or a batch (n, 37)."""
-        observation = np.asarray(observation, dtype=np.float64)
-        if observation.shape[-1:] != (OBSERVATION_SIZE,) or observation.ndim not in (1, 2):
-            raise ValueError(
-                f"observation must have shape ({OBSERVATION_SIZE},) or (n, {OBSERVATION_SIZE}), got {observation.shape}"
-            )
-        batch = np.atleast_2d(observation)
+        batch, single = check_rows(observation, "observation", OBSERVATION_SIZE)
         count = len(batch)
         if state is None:
             state = self.initial_state(count)
@@ -182,46 +177,8 @@ class ResidualPolicy:
         if deciding.any():
             decided = self.agent.predict(batch[deciding], deterministic=deterministic)[0]
             residual[deciding] = np.asarray(decided, dtype=np.float64).reshape(-1, 3)
-        applied, requested, _ = combine(base_action(self.base_policy, batch), residual, self.scale)
-        torque = requested * self.torque_limits
-        single = observation.ndim == 1
-        self.last_torque = torque[0] if single else torque
-        return (applied[0] if single else applied), ResidualState(steps + 1, residual)
-
-
-def residual_policy(path: str | Path, env: gym.Env) -> ResidualPolicy:
-    """The policy of a saved residual agent for ``env`` (its base rebuilt by name for that env).
-
-    Raises:
-        ValueError: when the model was trained on another task than ``env``'s (see ``load_agent``
-            for the file checks).
-    """
-    agent, sidecar = load_agent(path)
-    task = getattr(getattr(env.unwrapped, "spec", None), "id", None) or type(env.unwrapped).__name__
-    trained_on = sidecar.get("env_id")
-    if trained_on is not None and task not in (trained_on, _class_of(trained_on)):
-        raise ValueError(f"the model at {path} was trained on {trained_on}, not {task}")
-    base = _base_policy(sidecar.get("base_policy"), env)
-    return ResidualPolicy(
-        agent=agent,
-        base_policy=base,
-        scale=float(sidecar["scale"]),
-        action_repeat=int(sidecar["action_repeat"]),
-        torque_limits=env.unwrapped.robot.torque_limits,
-    )
-
-
-def _class_of(env_id: str) -> str:
-    """The env class name registered for ``env_id`` (for envs made without gymnasium.make)."""
-    entry_point = gym.spec(env_id).entry_point
-    return entry_point.split(":")[-1] if isinstance(entry_point, str) else getattr(entry_point, "__name__", "")
-
-
-def wrap(env: gym.Env, base: str | None, scale: float, action_repeat: int) -> ResidualWrapper:
-    """``env`` with the named base policy (or none) in a ``ResidualWrapper``."""
-    return ResidualWrapper(env, _base_policy(base, env), scale=scale, action_repeat=action_repeat)
-
-
-def _base_policy(name: str | None, env: gym.Env):
-    """The named policy for ``env``, or None for "none" / None (SAC from scratch)."""
-    return None if name in (None, "none") else make_policy(name, env)
+        # One observation takes the base's float path, a batch its vectorised one.
+        base = base_action(self.base_policy, batch[0] if single else batch)
+        applied, requested, _ = combine(base, residual[0] if single else residual, self.scale)
+        self.last_torque = requested * self.torque_limits
+        return applied, ResidualState(steps + 1, residual)

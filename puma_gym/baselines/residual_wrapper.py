@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.spaces import Box
 
-from puma_gym.validation import check_count, is_real
+from puma_gym.validation import check_count, check_vector, is_real
 
 # Per-step info entries the wrapper aggregates over a repeat: averaged, and as RMS.
 _AVERAGED = ("reward_tracking", "reward_velocity", "reward_control")
@@ -85,10 +85,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._observation is None:
             raise RuntimeError("call reset() before step()")
-        residual = np.asarray(action)
-        if residual.shape != (3,) or residual.dtype.kind not in "iuf" or not np.all(np.isfinite(residual)):
-            raise ValueError(f"action must be 3 finite numbers in [-1, 1], got {action!r}")
-        residual = np.clip(residual.astype(np.float64), -1.0, 1.0)
+        residual = np.clip(check_vector(action, "action", 3), -1.0, 1.0)
         total, saturated, steps = 0.0, False, 0
         terminated = truncated = False
         info: dict[str, Any] = {}

@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -20,51 +20,8 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
-import puma_gym
-from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent, wrap
-from puma_gym.validation import check_count
-
-# Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
-TRAIN_RESET_NOISE = 0.01
-
-
-@dataclass
-class TrainConfig:
-    """One training run. ``base`` is a policy name, or "none" for SAC from scratch."""
-
-    env_id: str = "PumaCircle-v0"
-    base: str = "task_pd"
-    friction: bool = False
-    timesteps: int = 100_000  # agent steps
-    seed: int = 0
-    scale: float | None = None  # action bound, fraction of the torque limits: 0.2 residual, 1 from scratch
-    action_repeat: int = 10  # control steps per agent step: the agent acts at 50 Hz
-    eval_every: int = 5_000  # agent steps
-    eval_seeds: tuple[int, ...] = (1000, 1001, 1002)
-    out: str = "runs/residual"
-    progress_bar: bool = False
-    env_kwargs: dict[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if self.env_id not in puma_gym.ENV_IDS:
-            raise ValueError(f"env_id must be one of {puma_gym.ENV_IDS}, got {self.env_id!r}")
-        for name in ("timesteps", "eval_every"):
-            setattr(self, name, check_count(getattr(self, name), name))
-        if not self.eval_seeds:
-            raise ValueError("eval_seeds must name at least one seed")
-        if self.scale is None:
-            # A residual corrects the base; from scratch the agent needs the whole torque range.
-            self.scale = 1.0 if self.base == "none" else 0.2
-
-    @property
-    def run_name(self) -> str:
-        kind = "pure_sac" if self.base == "none" else f"residual_{self.base}"
-        return f"{self.env_id}_{'friction' if self.friction else 'nominal'}_{kind}_seed{self.seed}"
-
-    def make_env(self) -> gym.Env:
-        kwargs = {"friction": self.friction, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
-        env = gym.make(self.env_id, max_episode_steps=-1, **kwargs)
-        return wrap(env, self.base, self.scale, self.action_repeat)
+from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
+from puma_gym.baselines.train_config import TRAIN_RESET_NOISE, TrainConfig
 
 
 def evaluate(model: Any, env: gym.Env, seeds: tuple[int, ...]) -> dict[str, float]:
@@ -141,7 +98,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
     }
     callback = TrackingEvalCallback(config, config.make_env(), out / "best_model.zip", info)
     start = time.perf_counter()
-    model.learn(total_timesteps=config.timesteps, callback=callback, progress_bar=config.progress_bar)
+    model.learn(total_timesteps=config.timesteps, callback=callback, progress_bar=config.progress)
     minutes = (time.perf_counter() - start) / 60
     if callback.history[-1]["steps"] != model.num_timesteps:
         callback._evaluate()

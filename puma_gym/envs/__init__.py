@@ -1,8 +1,7 @@
-"""The Gymnasium tasks: one module per task plus the shared base env."""
+"""The Gymnasium env: one ``PumaEnv`` running a task, its registered ids, its observation layout."""
 
-from puma_gym.envs.base import OBSERVATION_SIZE, PumaEnv
-from puma_gym.envs.circle import PumaCircleEnv
-from puma_gym.envs.circle_blend import PumaCircleBlendEnv
-from puma_gym.envs.reach import REFERENCES, PumaReachEnv
+from puma_gym.envs.env import PumaEnv
+from puma_gym.envs.observation import OBSERVATION_SIZE, OBSERVATION_SLICES
+from puma_gym.registration import ENV_IDS, REGISTRATIONS
 
-__all__ = ["OBSERVATION_SIZE", "REFERENCES", "PumaCircleBlendEnv", "PumaCircleEnv", "PumaEnv", "PumaReachEnv"]
+__all__ = ["ENV_IDS", "OBSERVATION_SIZE", "OBSERVATION_SLICES", "REGISTRATIONS", "PumaEnv"]

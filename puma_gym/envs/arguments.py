@@ -1,15 +1,14 @@
-"""Every env kwarg's accepted range and meaning: checked from here, documented from here.
+"""The env's own kwargs: each one's accepted range and meaning, checked from here, documented from here.
 
-The envs check their numeric kwargs against ``RANGES`` and the docstrings' Arguments tables are
-generated from ``COMMON_ARGUMENTS`` and each task's own list (defaults read from the signatures),
-so what is accepted, what is documented and what is checked cannot drift apart.
+``PumaEnv`` checks its numeric kwargs against ``RANGES`` and the env pages' Arguments tables are
+generated from ``COMMON_ARGUMENTS`` (defaults read from the signature), so what is accepted, what
+is documented and what is checked cannot drift apart. A task's own kwargs are documented by the
+task (``puma_gym.tasks.TASK_DOCS``).
 """
 
 from __future__ import annotations
 
-import inspect
-from dataclasses import dataclass
-
+from puma_gym.tasks import Argument
 from puma_gym.validation import Interval
 
 # Beyond 10 kg the shoulder cannot hold the stretched arm (about 157 N m of its 156.4).
@@ -24,20 +23,6 @@ RANGES = {
 }
 # Each entry of tracking_scale and velocity_scale, in the units of the task's error.
 SCALE_RANGE = Interval(0, 100, open_low=True)
-# Longest episode, s: a longer reference is refused (an episode's path is sampled for drawing).
-MAX_EPISODE_TIME = 600.0
-NOISE_RANGE_TEXT = "[0, distance from the start to the nearest joint limit] rad"
-
-
-@dataclass(frozen=True)
-class Argument:
-    """One row of an Arguments table: the kwarg, its type, what it accepts and what it does."""
-
-    name: str
-    kind: str
-    accepts: str
-    meaning: str
-
 
 COMMON_ARGUMENTS = (
     Argument("frame_skip", "int", str(RANGES["frame_skip"]), "physics steps per control step (2: 500 Hz)"),
@@ -48,7 +33,6 @@ COMMON_ARGUMENTS = (
         str(RANGES["payload"]),
         "mass at the tool point (model mismatch); 10 kg is all the arm holds",
     ),
-    Argument("reset_noise_scale", "float", NOISE_RANGE_TEXT, "half-width of the uniform start noise on each joint"),
     Argument("tracking_weight", "float", str(RANGES["tracking_weight"]), "weight of reward_tracking"),
     Argument("velocity_weight", "float", str(RANGES["velocity_weight"]), "weight of reward_velocity"),
     Argument("control_weight", "float", str(RANGES["control_weight"]), "weight of reward_control"),
@@ -69,26 +53,3 @@ COMMON_ARGUMENTS = (
     Argument("camera_id", "int", "[-1, cameras - 1]", "overrides camera_name; -1 is MuJoCo's free camera"),
     Argument("xml_file", "str", "an MJCF file with the Puma names", "`None`: the bundled scene"),
 )
-
-
-def arguments_table(env_class: type) -> str:
-    """The Markdown Arguments table of ``env_class``: its ``task_arguments``, then the common ones.
-
-    Each default is read from the signature of the most derived ``__init__`` that names it.
-    """
-    defaults = {}
-    for cls in reversed(env_class.__mro__):
-        if "__init__" in vars(cls) and cls.__module__.startswith("puma_gym"):
-            for name, parameter in inspect.signature(cls.__init__).parameters.items():
-                if parameter.default is not inspect.Parameter.empty:
-                    defaults[name] = parameter.default
-    task_arguments = env_class.task_arguments
-    lines = ["| Parameter | Type | Default | Accepts | Description |", "|---|---|---|---|---|"]
-    task_names = {argument.name for argument in task_arguments}
-    rows = [*task_arguments, *(a for a in COMMON_ARGUMENTS if a.name not in task_names)]
-    for argument in rows:
-        default = defaults[argument.name]
-        lines.append(
-            f"| `{argument.name}` | {argument.kind} | `{default!r}` | {argument.accepts} | {argument.meaning} |"
-        )
-    return "\n".join(lines)

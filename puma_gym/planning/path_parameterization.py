@@ -23,7 +23,7 @@ from puma_gym import formulas
 from puma_gym.planning.results import PlanResult, PlanStatus, ipopt_options, path_parameter_trajectory, solve_nlp
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, Trajectory
-from puma_gym.validation import check_count, is_real
+from puma_gym.validation import check_count, check_rows, is_real
 
 
 @dataclass(frozen=True)
@@ -62,12 +62,9 @@ class JointPath:
     """
 
     def __init__(self, waypoints: np.ndarray, knots: np.ndarray | None = None) -> None:
-        points = np.asarray(waypoints)
-        if points.dtype.kind not in "iuf" or points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 2:
-            raise ValueError(f"path_q must be (N >= 2, 3) joint angles, got shape {points.shape}")
-        points = points.astype(np.float64)
-        if not np.all(np.isfinite(points)):
-            raise ValueError("path_q must be finite")
+        points, single = check_rows(waypoints, "path_q", 3)
+        if single or len(points) < 2:
+            raise ValueError(f"path_q must be (N >= 2, 3) joint angles, got shape {np.shape(waypoints)}")
         chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         if not np.all(np.diff(chord) > 0.0):
             raise ValueError("path_q must not repeat a waypoint (the path would stop and reverse there)")

@@ -12,7 +12,6 @@ from the computeTf cubic.
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import casadi
@@ -29,7 +28,7 @@ from puma_gym.planning.results import (
 from puma_gym.robot import Puma
 from puma_gym.symbolic import casadi_model
 from puma_gym.trajectories import cubic, hold, min_duration
-from puma_gym.validation import check_count, is_real
+from puma_gym.validation import check_count, check_finite
 
 
 @dataclass(frozen=True)
@@ -55,7 +54,7 @@ class PointToPointOptions:
         for name, minimum in (("intervals", 2), ("max_iterations", 1)):
             object.__setattr__(self, name, check_count(getattr(self, name), name, minimum))
         margin, weight, tolerance = (
-            _number(getattr(self, name), name) for name in ("torque_margin", "torque_rate_weight", "tolerance")
+            check_finite(getattr(self, name), name) for name in ("torque_margin", "torque_rate_weight", "tolerance")
         )
         if not 0.0 < margin <= 1.0:
             raise ValueError(f"torque_margin must be in (0, 1], got {margin!r}")
@@ -65,12 +64,6 @@ class PointToPointOptions:
             raise ValueError(f"tolerance must be in (0, 1), got {tolerance!r}")
         for name, value in (("torque_margin", margin), ("torque_rate_weight", weight), ("tolerance", tolerance)):
             object.__setattr__(self, name, value)
-
-
-def _number(value: object, name: str) -> float:
-    if not (is_real(value) and math.isfinite(value)):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
 
 
 class PointToPointPlanner:

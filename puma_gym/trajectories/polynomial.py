@@ -13,7 +13,7 @@ from bisect import bisect_right
 import numpy as np
 
 from puma_gym.trajectories.base import PATH, Space, Trajectory, space_for
-from puma_gym.validation import check_finite, check_positive, check_vector
+from puma_gym.validation import check_finite, check_positive, check_rows, check_vector
 
 
 class PiecewisePolynomial(Trajectory):
@@ -196,10 +196,10 @@ def cubic_via(
             raise ValueError(f"via_velocity must be 'heuristic' or an array, got {via_velocity!r}")
         interior = heuristic_via_velocities(points, times)
     else:
-        interior = np.asarray(via_velocity, dtype=np.float64)
         expected = (points.shape[0] - 2, points.shape[1])
-        if interior.shape != expected or not np.all(np.isfinite(interior)):
-            raise ValueError(f"via_velocity must be a finite array of shape {expected}, got {interior.shape}")
+        if np.shape(via_velocity) != expected:
+            raise ValueError(f"via_velocity must be a finite array of shape {expected}, got {np.shape(via_velocity)}")
+        interior = check_rows(via_velocity, "via_velocity", points.shape[1])[0]
     rest = np.zeros((1, points.shape[1]))
     velocities = np.concatenate([rest, interior, rest])
     coefficients = [

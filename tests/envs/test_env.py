@@ -15,6 +15,7 @@ from gymnasium.utils.env_checker import check_env
 
 import puma_gym
 from puma_gym import Puma
+from puma_gym.envs.docs import environment_page
 from puma_gym.trajectories import circle, min_duration_cubic, to_joint_space
 
 ENV_IDS = puma_gym.ENV_IDS
@@ -204,11 +205,8 @@ def independent_references(env_id, env, kwargs):
 
 
 def documented_layout(env_id):
-    """(index, name, unit) rows of the observation table in the env's docstring."""
-    doc = gym.spec(env_id).entry_point
-    module, name = doc.split(":")
-    cls = getattr(__import__(module, fromlist=[name]), name)
-    section = cls.__doc__.split("## Observation Space")[1].split("## Rewards")[0]
+    """(index, name, unit) rows of the observation table on the id's page."""
+    section = environment_page(env_id).split("## Observation Space")[1].split("## Rewards")[0]
     rows = re.findall(
         r"^\s*\|\s*(\d+)\s*\|[^|]*\|\s*-Inf\s*\|\s*Inf\s*\|\s*(\w+)\s*\|\s*([^|]+?)\s*\|\s*$", section, re.M
     )
@@ -320,11 +318,25 @@ def test_out_of_range_actions_saturate_at_the_limits():
 
 
 # ---------------------------------------------------------------- episodes
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_registered_episode_length_is_the_task_duration(env_id):
+@pytest.mark.parametrize(
+    ("env_id", "steps"), [("PumaReach-v0", 929), ("PumaCircle-v0", 2500), ("PumaCircleBlend-v0", 10_000)]
+)
+def test_the_env_owns_its_episode_length(env_id, steps):
+    # One owner: the env truncates itself; the ids carry no TimeLimit that could cut it short.
+    assert gym.spec(env_id).max_episode_steps is None
     env = make(env_id)
-    assert gym.spec(env_id).max_episode_steps == env.unwrapped.episode_steps
+    assert not isinstance(env, gym.wrappers.TimeLimit) and env.unwrapped.episode_steps == steps
     assert env.unwrapped.dt == pytest.approx(0.002) and env.metadata["render_fps"] == 500
+
+
+def test_longer_configurations_run_to_their_end_without_extra_arguments():
+    env = make("PumaCircle-v0", laps=3)  # 3 laps of 5 s: 7500 control steps
+    env.reset(seed=0)
+    steps, truncated = 0, False
+    while not truncated:
+        *_, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        steps += 1
+    assert steps == 7500 and info["time"] == pytest.approx(15.0)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -345,7 +357,7 @@ def test_zero_action_rollout_under_gravity_does_not_diverge_and_truncates_on_tim
 
 
 def test_the_env_truncates_itself_when_the_task_is_longer_than_registered():
-    env = make("PumaCircle-v0", laps=2, max_episode_steps=-1)
+    env = make("PumaCircle-v0", laps=2)
     env.reset(seed=0)
     steps, truncated = 0, False
     while not truncated:
@@ -371,7 +383,7 @@ def test_divergence_terminates_with_a_finite_observation(env_id, tmp_path, monke
 
 
 def test_ten_thousand_random_steps_allocate_no_growing_memory():
-    env = make("PumaCircle-v0", max_episode_steps=-1)
+    env = make("PumaCircle-v0")
     env.reset(seed=0)
     actions = random_actions(1000)
     for action in actions:
@@ -388,7 +400,7 @@ def test_ten_thousand_random_steps_allocate_no_growing_memory():
 
 # ---------------------------------------------------------------- task specifics
 def test_reach_reference_starts_from_the_actual_state_and_random_goals_vary():
-    env = make("PumaReach-v0", goal="random", max_episode_steps=-1)
+    env = make("PumaReach-v0", goal="random")
     goals = []
     for seed in range(5):
         observation, _ = env.reset(seed=seed)
@@ -398,7 +410,7 @@ def test_reach_reference_starts_from_the_actual_state_and_random_goals_vary():
         limits = env.unwrapped.robot.joint_limits
         assert np.all(goals[-1] >= limits[:, 0] + 0.1) and np.all(goals[-1] <= limits[:, 1] - 0.1)
     assert len({tuple(g) for g in goals}) == 5
-    assert env.unwrapped.episode_steps > gym.spec("PumaReach-v0").max_episode_steps
+    assert env.unwrapped.episode_steps == 2038 > make("PumaReach-v0").unwrapped.episode_steps
 
 
 def test_reach_success_is_reached_by_holding_the_goal():
@@ -436,12 +448,12 @@ def test_model_mismatch_kwargs_change_the_dynamics():
 
 
 def test_frame_skip_sets_the_control_period():
-    env = make("PumaCircle-v0", frame_skip=4, max_episode_steps=-1).unwrapped
+    env = make("PumaCircle-v0", frame_skip=4).unwrapped
     assert env.dt == pytest.approx(0.004) and env.episode_steps == 1250 and env.metadata["render_fps"] == 250
 
 
 def test_circle_kwargs_shape_the_reference():
-    env = make("PumaCircle-v0", radius=0.1, period=4.0, direction="clockwise", max_episode_steps=-1)
+    env = make("PumaCircle-v0", radius=0.1, period=4.0, direction="clockwise")
     env.reset(seed=0)
     observation, *_ = env.step(np.zeros(3, dtype=np.float32))
     ring = circle((0.6, 0.35), 0.1, period=4.0, direction="clockwise")
@@ -500,7 +512,7 @@ def test_circle_kwargs_shape_the_reference():
         ("PumaCircle-v0", {"direction": "up"}, "direction must be one of"),
         ("PumaCircle-v0", {"success_tolerance": 0.0}, r"success_tolerance must be a number in \(0, 1\] m"),
         ("PumaReach-v0", {"goal": [0.0, 5.0, 0.0]}, "must lie within the joint limits"),
-        ("PumaReach-v0", {"goal": [0.0, 0.5]}, "goal must be 3 finite joint angles"),
+        ("PumaReach-v0", {"goal": [0.0, 0.5]}, r"goal must have shape \(3,\)"),
         ("PumaReach-v0", {"goal": "dance"}, "goal must be 'random', a keyframe name"),
         ("PumaReach-v0", {"reference": "magic"}, "reference must be one of"),
         ("PumaReach-v0", {"hold_time": -1.0}, r"hold_time must be a number in \[0, 60\] s"),
@@ -516,13 +528,8 @@ def test_invalid_kwargs_fail_at_make_with_a_clear_message(env_id, kwargs, messag
 
 
 def documented_arguments(env_id):
-    """{kwarg: (default, accepts)} from the Arguments table of the env's docstring."""
-    cls = gym.spec(env_id).entry_point
-    module, name = cls.split(":")
-    import importlib
-
-    doc = getattr(importlib.import_module(module), name).__doc__
-    table = doc.split("## Arguments")[1]
+    """{kwarg: (default, accepts)} from the Arguments tables of the id's page."""
+    table = environment_page(env_id).split("## Arguments")[1]
     rows = [line.strip().strip("|").split(" | ") for line in table.splitlines() if line.strip().startswith("| `")]
     return {row[0].strip(" `"): (row[2].strip("`"), row[3]) for row in rows}
 
@@ -531,14 +538,17 @@ def documented_arguments(env_id):
 def test_every_kwarg_is_documented_with_its_default(env_id):
     import inspect
 
+    from puma_gym.registration import REGISTRATIONS
+    from puma_gym.tasks import TASKS
+
     documented = documented_arguments(env_id)
-    env = make(env_id).unwrapped
-    for cls in type(env).__mro__:
-        if "__init__" in vars(cls) and cls.__module__.startswith("puma_gym"):
-            for name, parameter in inspect.signature(cls.__init__).parameters.items():
-                named = parameter.kind in (parameter.KEYWORD_ONLY, parameter.POSITIONAL_OR_KEYWORD)
-                if named and name != "self":
-                    assert name in documented, f"{name} is not in the Arguments table of {env_id}"
+    registration = REGISTRATIONS[env_id]
+    for function in (TASKS[registration.task], puma_gym.envs.PumaEnv.__init__):
+        for name, parameter in inspect.signature(function).parameters.items():
+            if parameter.kind is parameter.KEYWORD_ONLY:
+                assert name in documented, f"{name} is not in the Arguments tables of {env_id}"
+                default = registration.kwargs.get(name, parameter.default)
+                assert documented[name][0] == repr(default), name
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -548,7 +558,7 @@ def test_documented_ranges_are_the_checked_ones(env_id):
     documented = documented_arguments(env_id)
     ranges = dict(RANGES)
     if env_id != "PumaReach-v0":
-        from puma_gym.envs.circle import RANGES as CIRCLE_RANGES
+        from puma_gym.tasks.circle import RANGES as CIRCLE_RANGES
 
         ranges.update(CIRCLE_RANGES)
     for name, interval in ranges.items():
@@ -688,6 +698,6 @@ def test_envs_work_without_docstrings():
 
 
 def test_random_goal_before_the_first_reset_is_explained():
-    env = gym.make("PumaReach-v0", goal="random", max_episode_steps=-1).unwrapped
+    env = gym.make("PumaReach-v0", goal="random").unwrapped
     with pytest.raises(RuntimeError, match="call reset"):
         _ = env.goal

@@ -10,17 +10,15 @@ import pytest
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import Puma
 from puma_gym.baselines import (
-    POLICIES,
     ComputedTorque,
     ControllerPolicy,
     JointPD,
     OperationalSpace,
     TaskPD,
-    make_policy,
 )
-from puma_gym.compare import run_episode
 from puma_gym.controllers import SEED_TASK_KP, SEED_TASK_KV
 from puma_gym.models import load_model
+from puma_gym.rollout import run_episode
 from puma_gym.trajectories import circle, to_joint_space
 
 TOL = 1e-9
@@ -153,8 +151,8 @@ def test_computed_torque_imposes_the_error_dynamics(robot, model, states):
 @pytest.mark.parametrize(
     ("build", "message"),
     [
-        (lambda r: JointPD(r, kp=(1, 2)), "kp must be 3 finite gains >= 0"),
-        (lambda r: TaskPD(r, kv=(1, -2, 3)), "kv must be 3 finite gains >= 0"),
+        (lambda r: JointPD(r, kp=(1, 2)), r"kp must have shape \(3,\)"),
+        (lambda r: TaskPD(r, kv=(1, -2, 3)), "kv must be finite numbers >= 0"),
         (lambda r: OperationalSpace(r, damping=math.nan), "damping must be a finite number >= 0"),
         (lambda r: ComputedTorque("robot"), "robot must be a Puma"),
     ],
@@ -165,116 +163,10 @@ def test_bad_gains_are_refused(robot, build, message):
 
 
 def test_controller_inputs_are_checked(robot):
-    with pytest.raises(ValueError, match="q must be 3 finite numbers"):
+    with pytest.raises(ValueError, match="q must be finite"):
         JointPD(robot).torque([0, np.nan, 0], np.zeros(3), (np.zeros(3),) * 3)
     with pytest.raises(ValueError, match="reference must be"):
         JointPD(robot).torque(np.zeros(3), np.zeros(3), (np.zeros(3),))
-
-
-# ---------------------------------------------------------------- the policy adapters
-@pytest.mark.parametrize("name", ANALYTIC)
-def test_policy_action_is_the_controller_torque_over_the_limits(name):
-    env = gym.make("PumaCircle-v0")
-    policy = make_policy(name, env)
-    observation, _ = env.reset(seed=0)
-    robot = Puma()
-    for _ in range(30):
-        action, state = policy.predict(observation, deterministic=True)
-        assert state is None and action.dtype == np.float32 and action.shape == (3,)
-        space = policy.controller.space.name
-        reference = observation[12:21] if space == "joint" else observation[21:30]
-        tau = policy.controller.torque(
-            observation[:3], observation[3:6], (reference[:3], reference[3:6], reference[6:])
-        )
-        np.testing.assert_allclose(action, np.clip(tau / robot.torque_limits, -1, 1), rtol=1e-6, atol=1e-7)
-        np.testing.assert_allclose(policy.torque(observation), tau, atol=1e-12)
-        observation, *_ = env.step(action)
-
-
-def test_policies_read_the_observation_only():
-    env = gym.make("PumaReach-v0")
-    observation, _ = env.reset(seed=3)
-    for name in ANALYTIC:
-        policy = make_policy(name, env)
-        first = policy.predict(observation.copy())[0]
-        env.unwrapped.data.qpos[:] = 1.0  # changing the env behind the policy's back changes nothing
-        np.testing.assert_array_equal(policy.predict(observation.copy())[0], first)
-        env.reset(seed=3)
-
-
-def test_predict_takes_batches_like_sb3():
-    env = gym.make("PumaCircle-v0")
-    policy = make_policy("osc", env)
-    rng = np.random.default_rng(0)
-    observations = []
-    observation, _ = env.reset(seed=0)
-    for _ in range(4):
-        observation, *_ = env.step(rng.uniform(-0.2, 0.2, 3).astype(np.float32))
-        observations.append(observation)
-    batch, _ = policy.predict(np.array(observations))
-    assert batch.shape == (4, 3)
-    for row, observation in zip(batch, observations):
-        np.testing.assert_array_equal(row, policy.predict(observation)[0])
-
-
-def manual_returns(name, seeds, episodes_per_seed, **env_kwargs):
-    """Episode returns of policy ``name`` in a plain loop: one env per seed, state passed back."""
-    returns = []
-    for seed in seeds:
-        env = gym.make("PumaCircle-v0", **env_kwargs)
-        policy = make_policy(name, env)
-        for episode in range(episodes_per_seed):
-            observation, _ = env.reset(seed=seed if episode == 0 else None)
-            state, total, done, start = None, 0.0, False, True
-            while not done:
-                action, state = policy.predict(observation, state, np.array([start]), deterministic=True)
-                observation, reward, terminated, truncated, _ = env.step(action)
-                total, start, done = total + reward, False, terminated or truncated
-            returns.append(total)
-    return sorted(returns)
-
-
-@pytest.mark.parametrize("name", sorted(POLICIES))
-def test_every_policy_runs_under_sb3_evaluate_policy_on_a_vector_env(name):
-    # SB3 always passes a batch, (n_envs, 37), and threads a stateful policy's state through
-    # state / episode_start; every registered policy must take it and give the same episodes.
-    pytest.importorskip("stable_baselines3")
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    if not POLICIES[name].available():
-        pytest.skip(f"{name} needs the rl extra and its model file")
-    kwargs = {"reset_noise_scale": 0.01}  # so that the two envs' episodes differ
-    venv = make_vec_env("PumaCircle-v0", n_envs=2, seed=7, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
-    policy = make_policy(name, venv.envs[0])
-    rewards, lengths = evaluate_policy(policy, venv, n_eval_episodes=4, return_episode_rewards=True)
-    assert lengths == [2500] * 4
-    np.testing.assert_allclose(sorted(rewards), manual_returns(name, [7, 8], 2, **kwargs), rtol=1e-6)
-    venv.close()
-
-
-def test_bad_observations_are_refused():
-    policy = make_policy("joint_pd", gym.make("PumaCircle-v0"))
-    with pytest.raises(ValueError, match=r"observation must have shape \(37,\)"):
-        policy.predict(np.zeros(36))
-    bad = np.zeros(37)
-    bad[5] = np.nan
-    with pytest.raises(ValueError, match="observation must be finite"):
-        policy.predict(bad)
-
-
-def test_registry_and_nominal_model():
-    assert set(POLICIES) >= set(ANALYTIC)
-    with pytest.raises(ValueError, match="policy must be one of"):
-        make_policy("magic", gym.make("PumaCircle-v0"))
-    heavy = gym.make("PumaCircle-v0", payload=3.0, friction=True)
-    policy = make_policy("computed_torque", heavy)
-    assert policy.controller.robot.params.mass[2] == pytest.approx(0.09)  # the controller does not know
-    assert heavy.unwrapped.robot.params.mass[2] == pytest.approx(3.09)
-    with pytest.raises(ValueError, match="env must be a puma_gym env"):
-        make_policy("osc", gym.make("Reacher-v5"))
-    assert isinstance(policy, ControllerPolicy)
 
 
 # ---------------------------------------------------------------- floors on the nominal model
@@ -306,7 +198,7 @@ def test_task_pd_stays_within_the_torque_limits_on_the_blended_circle():
 
 def seed_task_pd_peak(frame_skip):
     """Peak demanded |tau| / limit of TaskPD with the seed's exact gains on PumaCircleBlend-v0."""
-    env = gym.make("PumaCircleBlend-v0", frame_skip=frame_skip, max_episode_steps=-1)
+    env = gym.make("PumaCircleBlend-v0", frame_skip=frame_skip)
     policy = ControllerPolicy(TaskPD(Puma(), kp=SEED_TASK_KP, kv=SEED_TASK_KV))
     observation, _ = env.reset(seed=0)
     peak = np.zeros(3)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from puma_gym import Puma, tasks
+from puma_gym import Puma
 from puma_gym.trajectories import (
     JOINT,
     PATH,
@@ -18,6 +18,7 @@ from puma_gym.trajectories import (
     min_duration,
     min_duration_cubic,
     parabolic_blend,
+    seed,
     to_joint_space,
 )
 
@@ -302,14 +303,14 @@ def test_blended_circle_starts_and_ends_at_rest():
 
 
 def test_task_factories_build_the_seed_references():
-    # tasks.seed_circle / seed_blend_circle must equal the seed's C1 and C3 written out here.
+    # seed.seed_circle / seed_blend_circle must equal the seed's C1 and C3 written out here.
     written_out = {
-        tasks.seed_circle: circle((0.6, 0.35), 0.2, period=5.0),
-        tasks.seed_blend_circle: circle((0.6, 0.35), 0.2, period=5.0, laps=3, acceleration=2 * PI / 25),
-        tasks.seed_blend_law: parabolic_blend(6 * PI, 2 * PI / 5, 2 * PI / 25),
+        seed.seed_circle: circle((0.6, 0.35), 0.2, period=5.0),
+        seed.seed_blend_circle: circle((0.6, 0.35), 0.2, period=5.0, laps=3, acceleration=2 * PI / 25),
+        seed.seed_blend_law: parabolic_blend(6 * PI, 2 * PI / 5, 2 * PI / 25),
     }
     for factory, expected in written_out.items():
-        built = factory() if factory is tasks.seed_blend_law else factory(Puma())
+        built = factory() if factory is seed.seed_blend_law else factory(Puma())
         assert built.duration == pytest.approx(expected.duration, abs=EXACT)
         for t in np.linspace(0.0, expected.duration, 41):
             for ours, theirs in zip(built.at(t), expected.at(t), strict=True):

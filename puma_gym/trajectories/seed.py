@@ -1,6 +1,6 @@
-"""The seed report's task parameters: the one place their numbers live.
+"""The seed report's references: the one place their numbers live.
 
-The envs, the command line and the benchmarks read them from here; the tests write the seed's
+The tasks, the reports and the benchmarks read them from here; the tests write the seed's
 numbers out themselves, so that a wrong value here fails them. ``seed_circle``,
 ``seed_blend_circle`` and ``seed_blend_law`` build the seed's circle references from these numbers.
 """
@@ -10,7 +10,8 @@ from __future__ import annotations
 import math
 
 from puma_gym.robot import Puma
-from puma_gym.trajectories import CircleTrajectory, PiecewisePolynomial, circle, parabolic_blend
+from puma_gym.trajectories.circle import CircleTrajectory, circle
+from puma_gym.trajectories.polynomial import PiecewisePolynomial, parabolic_blend
 
 # Part B: the via-point spline of Table 2 (rad, s).
 VIA_POINTS = ((0.0, 0.0, 0.0), (-math.pi / 4, math.pi / 2, 0.0), (-math.pi / 2, math.pi / 4, 0.0))

@@ -14,21 +14,15 @@ pytest.importorskip("stable_baselines3")  # the rl extra; the rest of the suite 
 
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from puma_gym.baselines.residual_agent import (
-    PRETRAINED,
-    ResidualPolicy,
-    load_agent,
-    make_agent,
-    residual_policy,
-    save_agent,
-    wrap,
-)
+from puma_gym.baselines.registry import PRETRAINED, residual_policy
+from puma_gym.baselines.residual_agent import ResidualPolicy, load_agent, make_agent, save_agent
+from puma_gym.baselines.train_config import wrap
 from puma_gym.cli import main
-from puma_gym.compare import run_episode
+from puma_gym.rollout import run_episode
 
 
 def circle_env(**kwargs):
-    return gym.make("PumaCircle-v0", max_episode_steps=-1, **kwargs)
+    return gym.make("PumaCircle-v0", **kwargs)
 
 
 class FixedPolicy:
@@ -130,7 +124,7 @@ def test_wrapper_arguments_are_checked(kwargs, message):
 def test_bad_agent_actions_raise():
     env = wrap(circle_env(), "task_pd", 0.2, 1)
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="action must be 3 finite numbers"):
+    with pytest.raises(ValueError, match="action must be finite"):
         env.step(np.array([np.nan, 0.0, 0.0]))
 
 
@@ -222,7 +216,7 @@ def test_train_command_smoke_run(tmp_path, capsys):
 
 
 def test_bundled_residual_sac_is_registered_for_the_circle():
-    if not PRETRAINED.is_file():
+    if not PRETRAINED["residual_sac"].present():
         pytest.skip("no bundled model in this checkout")
     assert POLICIES["residual_sac"].available()
     policy = make_policy("residual_sac", circle_env(friction=True))

@@ -102,7 +102,7 @@ def test_zero_length_move_holds(robot):
 def test_infeasible_requests_give_a_status_or_a_clear_error(robot):
     with pytest.raises(ValueError, match=r"qf .* must lie within the joint limits"):
         min_time_point_to_point(robot, HOME, np.array([0.0, 5.0, 0.0]))
-    with pytest.raises(ValueError, match="q0 must be 3 finite joint angles"):
+    with pytest.raises(ValueError, match="q0 must be finite"):
         min_time_point_to_point(robot, np.array([0.0, np.nan, 0.0]), READY)
     weak = min_time_point_to_point(robot, HOME, READY, torque_margin=0.2)
     assert weak.status is PlanStatus.INFEASIBLE and "cannot hold the arm" in weak.message
@@ -141,7 +141,7 @@ def test_torque_rate_penalty_smooths_without_slowing_much(robot, plan):
 def test_time_optimal_reach_executes_in_mujoco_within_the_limits(robot):
     env = gym.make("PumaReach-v0", reference="time_optimal", reset_noise_scale=0.0)
     observation, _ = env.reset(seed=0)
-    plan, dt = env.unwrapped.reference, env.unwrapped.dt
+    plan, dt = env.unwrapped.joint_reference, env.unwrapped.dt
     kp, kv = np.array([750.0, 450.0, 250.0]), np.array([300.0, 150.0, 50.0])  # JointPD's seed gains
     peak = np.zeros(3)
     while True:
@@ -161,7 +161,7 @@ def test_time_optimal_reach_executes_in_mujoco_within_the_limits(robot):
 
 
 def test_reach_plans_are_cached_per_start_and_goal():
-    from puma_gym.envs.reach import _time_optimal_plan
+    from puma_gym.planning.references import _time_optimal_plan
 
     env = gym.make("PumaReach-v0", reference="time_optimal", reset_noise_scale=0.0)
     env.reset(seed=0)
@@ -227,8 +227,9 @@ def test_path_requests_that_cannot_be_planned(robot):
 
 
 def test_time_optimal_circle_env_runs_faster_than_the_blend_within_the_limits():
-    env = gym.make("PumaCircle-v0", profile="time_optimal", laps=3, max_episode_steps=-1)
-    ring = env.unwrapped.circle
+    env = gym.make("PumaCircle-v0", profile="time_optimal", laps=3)
+    env.reset(seed=0)
+    ring = env.unwrapped.task_reference
     assert ring.duration < 10.0  # the blend takes 20 s, the constant-speed laps 15 s
     robot = Puma()
     joint = env.unwrapped.joint_reference

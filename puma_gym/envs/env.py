@@ -1,14 +1,14 @@
-"""The shared base of the puma_gym tasks: stepping, observation, reward terms, divergence, rendering.
+"""``PumaEnv``: the planar PUMA 560 in MuJoCo running any ``puma_gym.tasks.Task``.
 
-A task subclass provides its starting state and its references (``reset_model``,
-``_references``), the space its tracking error is measured in, and its success test; everything
-else is common, so the three tasks observe, reward and end the same way.
+The registered ids are this class with a task and its keyword arguments (``puma_gym.ENV_IDS``);
+each id's page, with its generated tables, is ``puma_gym.envs.docs.environment_page(env_id)``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -18,94 +18,16 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.spaces import Box
 from gymnasium.utils import EzPickle
 
-from puma_gym.envs.arguments import MAX_EPISODE_TIME, RANGES, SCALE_RANGE, Argument, arguments_table
+from puma_gym.envs.arguments import RANGES, SCALE_RANGE
+from puma_gym.envs.observation import OBSERVATION_SIZE
 from puma_gym.envs.rendering import RENDER_QUALITIES, FrameRenderer, camera_index, human_markers
 from puma_gym.models import SCENE_XML, TOOL_SITE, load_model
 from puma_gym.robot import Puma
-from puma_gym.trajectories import JOINT, TASK, Space
-from puma_gym.validation import Interval, finite_vector, is_real
+from puma_gym.tasks import TASKS, EpisodeReferences, Task, TaskContext
+from puma_gym.trajectories import JOINT, Trajectory
+from puma_gym.validation import check_vector
 
-# Observation layout shared by every task (see each env's docstring for the entry-by-entry table).
-OBSERVATION_BLOCKS = (
-    ("q", 3),  # joint angles, rad
-    ("qd", 3),  # joint velocities, rad/s
-    ("x", 3),  # tool pose (x, z, alpha), m m rad
-    ("xd", 3),  # tool pose velocity, m/s m/s rad/s
-    ("joint_reference", 9),  # q_ref, qd_ref, qdd_ref
-    ("task_reference", 9),  # x_ref, xd_ref, xdd_ref
-    ("error", 3),  # tracking error in the task's own space
-    ("error_rate", 3),
-    ("time_remaining", 1),  # s
-)
-OBSERVATION_SIZE = sum(size for _, size in OBSERVATION_BLOCKS)
-OBSERVATION_SLICES = {
-    name: slice(start, start + size)
-    for (name, size), start in zip(
-        OBSERVATION_BLOCKS, np.cumsum([0] + [size for _, size in OBSERVATION_BLOCKS]).tolist()
-    )
-}
 DEFAULT_SIZE = 480
-
-
-# The documented entries (description, name, unit): the tests compute each by name independently.
-_JOINTS, _TASK = ("shoulder", "elbow", "wrist"), (("x", "tool x"), ("z", "tool z"), ("alpha", "hand angle"))
-_STATE_ROWS = (
-    [(f"{j} angle", f"q_{j}", "rad") for j in _JOINTS]
-    + [(f"{j} velocity", f"qd_{j}", "rad/s") for j in _JOINTS]
-    + [("tool x", "tool_x", "m"), ("tool z", "tool_z", "m"), ("hand angle alpha = q1 + q2 + q3", "tool_alpha", "rad")]
-    + [("tool x velocity", "tool_vx", "m/s"), ("tool z velocity", "tool_vz", "m/s")]
-    + [("hand angular velocity", "tool_valpha", "rad/s")]
-    + [(f"reference {j} angle", f"ref_q_{j}", "rad") for j in _JOINTS]
-    + [(f"reference {j} velocity", f"ref_qd_{j}", "rad/s") for j in _JOINTS]
-    + [(f"reference {j} acceleration", f"ref_qdd_{j}", "rad/s^2") for j in _JOINTS]
-    + [
-        ("reference tool x", "ref_x", "m"),
-        ("reference tool z", "ref_z", "m"),
-        ("reference hand angle", "ref_alpha", "rad"),
-    ]
-    + [("reference tool x velocity", "ref_vx", "m/s"), ("reference tool z velocity", "ref_vz", "m/s")]
-    + [("reference hand angular velocity", "ref_valpha", "rad/s")]
-    + [("reference tool x acceleration", "ref_ax", "m/s^2"), ("reference tool z acceleration", "ref_az", "m/s^2")]
-    + [("reference hand angular acceleration", "ref_aalpha", "rad/s^2")]
-)
-_ERROR_ROWS = {
-    "joint": [(f"{j} error q - q_ref", f"err_{j}", "rad") for j in _JOINTS]
-    + [(f"{j} velocity error qd - qd_ref", f"err_rate_{j}", "rad/s") for j in _JOINTS],
-    "task": [(f"{label} error x - x_ref", f"err_{c}", "rad" if c == "alpha" else "m") for c, label in _TASK]
-    + [(f"{label} velocity error", f"err_rate_{c}", "rad/s" if c == "alpha" else "m/s") for c, label in _TASK],
-}
-_ACTION_TABLE = """| Num | Action | Min | Max | Name (in the XML file) | Joint | Unit |
-|---|---|---|---|---|---|---|
-| 0 | shoulder torque / 156.4 N m | -1 | 1 | shoulder_motor | hinge | torque (N m) / limit |
-| 1 | elbow torque / 89.4 N m | -1 | 1 | elbow_motor | hinge | torque (N m) / limit |
-| 2 | wrist torque / 20.1 N m | -1 | 1 | wrist_motor | hinge | torque (N m) / limit |"""
-
-
-def observation_table(error_space: Space) -> str:
-    """The observation table of an env whose tracking error is measured in ``error_space``."""
-    rows = [*_STATE_ROWS, *_ERROR_ROWS[error_space.name], ("time left in the episode", "time_remaining", "s")]
-    assert len(rows) == OBSERVATION_SIZE
-    lines = ["| Num | Observation | Min | Max | Name | Unit |", "|---|---|---|---|---|---|"]
-    lines += [f"| {i} | {what} | -Inf | Inf | {name} | {unit} |" for i, (what, name, unit) in enumerate(rows)]
-    return "\n".join(lines)
-
-
-def documented(cls: type) -> type:
-    """Fill the generated tables into an env's docstring (its ACTION_TABLE, OBSERVATION_TABLE and
-    ARGUMENTS_TABLE lines)."""
-    if cls.__doc__ is None:  # python -OO strips docstrings
-        return cls
-    indent = "    "
-    tables = {
-        "ACTION_TABLE": _ACTION_TABLE,
-        "OBSERVATION_TABLE": observation_table(cls.primary_space),
-        "ARGUMENTS_TABLE": arguments_table(cls),
-    }
-    for marker, table in tables.items():
-        cls.__doc__ = cls.__doc__.replace(f"{indent}{marker}", "\n".join(indent + line for line in table.splitlines()))
-    return cls
-
-
 Values = list[float]
 Reference = tuple[Values, Values, Values]  # position, velocity, acceleration
 
@@ -130,25 +52,61 @@ class Measurement:
 
 
 class PumaEnv(MujocoEnv, EzPickle):
-    """Common machinery of the puma_gym tasks; see ``PumaReachEnv`` and ``PumaCircleEnv``."""
+    r"""The planar PUMA 560 (shoulder, elbow, wrist in the x-z plane) driven by joint torques.
+
+    ## Description
+    The arm follows the reference of its ``task``: a name in ``puma_gym.tasks.TASKS`` ("reach",
+    "circle") built with the task's keyword arguments, a builder ``f(context, **kwargs)``, or a
+    ready ``Task``. The registered ids are tasks with keyword arguments; each id's page (its
+    description, starting state, episode end and arguments) is generated by
+    ``puma_gym.envs.docs.environment_page``.
+
+    ## Action Space
+    `Box(-1, 1, (3,), float32)`: the joint torques divided by the torque limits (156.4, 89.4,
+    20.1) N m, applied for one control period (``frame_skip`` physics steps of 1 ms). Finite
+    actions outside [-1, 1] are clipped (the motors saturate); NaN, inf or a wrong shape raise
+    `ValueError` and leave the environment usable.
+
+    ## Observation Space
+    `Box(-Inf, Inf, (37,), float64)`: q, qd, the tool pose and its velocity, the joint-space AND
+    the task-space reference (position, velocity, acceleration), the tracking error and its rate
+    in the task's error space (joint space for reach, task space for the circle) and the time
+    left. Each id's page lists the 37 entries with their units.
+
+    ## Rewards
+    reward = reward_tracking + reward_velocity + reward_control, each in `info`:
+    - reward_tracking = -w_tracking tanh(|e / s_e|), e the tracking error, s_e = `tracking_scale`;
+    - reward_velocity = -w_velocity tanh(|edot / s_v|), s_v = `velocity_scale`;
+    - reward_control = -w_control mean(action^2).
+    Each term lies in [-w, 0]: with the default weights (1, 0.1, 0.05) a controller that tracks
+    well earns about -0.03 to 0 per step, a poor one about -1.
+
+    ## Episode End
+    ### Termination
+    Only when the simulation diverges (a non-finite state or a MuJoCo warning): then
+    `info["diverged"]` is True, the observation is the last finite one and the reward the worst
+    possible, -(sum of the weights).
+    ### Truncation
+    After the task's ``steps`` control steps (``episode_steps``). The env owns its episode length,
+    so every configuration (``laps=3``, ``goal="random"``) runs to its end; the ids are registered
+    with ``max_episode_steps=None``.
+
+    ## Info
+    `reward_*` (the terms), `position_error` (m), `orientation_error` (rad), `joint_error` (rad),
+    `reference` (the position reference in the error space), `torque` (applied, N m),
+    `is_success`, `diverged`, `time` (s).
+    """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array", "depth_array"]}
-    # The task's own space (where its error and reward are measured) and the scales that
-    # normalise that error and its rate in the reward (units of that space).
-    primary_space: ClassVar[Space] = TASK
-    default_tracking_scale: ClassVar[tuple[float, float, float]] = (0.05, 0.05, 0.5)
-    default_velocity_scale: ClassVar[tuple[float, float, float]] = (0.25, 0.25, 2.5)
-    # The task's own kwargs, documented before the common ones in its Arguments table.
-    task_arguments: ClassVar[tuple[Argument, ...]] = ()
 
     def __init__(
         self,
+        task: str | Task | Any = "circle",
         *,
         xml_file: str | None = None,
         frame_skip: int = 2,
         friction: bool = False,
         payload: float = 0.0,
-        reset_noise_scale: float = 0.0,
         tracking_weight: float = 1.0,
         velocity_weight: float = 0.1,
         control_weight: float = 0.05,
@@ -160,27 +118,12 @@ class PumaEnv(MujocoEnv, EzPickle):
         camera_name: str | None = None,
         camera_id: int | None = None,
         render_quality: str = "fast",
+        **task_kwargs: Any,
     ) -> None:
-        frame_skip = RANGES["frame_skip"].check(frame_skip, "frame_skip")
-        if not isinstance(friction, bool):
-            raise ValueError(f"friction must be True or False, got {friction!r}")
-        payload = RANGES["payload"].check(payload, "payload")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if render_quality not in RENDER_QUALITIES:
-            raise ValueError(f"render_quality must be one of {RENDER_QUALITIES}, got {render_quality!r}")
-        width, height = RANGES["width"].check(width, "width"), RANGES["height"].check(height, "height")
-        # Checked against the task's start by _check_reset_noise, once the task knows it.
-        if not (is_real(reset_noise_scale) and reset_noise_scale >= 0.0):
-            raise ValueError(f"reset_noise_scale must be a number >= 0 rad, got {reset_noise_scale!r}")
-        self._reset_noise_scale = float(reset_noise_scale)
-        self._weights = {
-            "tracking": RANGES["tracking_weight"].check(tracking_weight, "tracking_weight"),
-            "velocity": RANGES["velocity_weight"].check(velocity_weight, "velocity_weight"),
-            "control": RANGES["control_weight"].check(control_weight, "control_weight"),
-        }
-        self._tracking_scale = self._scale(tracking_scale, self.default_tracking_scale, "tracking_scale").tolist()
-        self._velocity_scale = self._scale(velocity_scale, self.default_velocity_scale, "velocity_scale").tolist()
+        # Everything but the task's own kwargs, for pickling (EzPickle rebuilds the env from them).
+        arguments = {name: value for name, value in locals().items() if name not in ("self", "task", "task_kwargs")}
+        EzPickle.__init__(self, task, **arguments, **task_kwargs)
+        frame_skip, payload, width, height = self._check_arguments(arguments)
         # None: the bundled scene. Resolved now: Gymnasium would look a relative path up in its own assets.
         self.xml_file = None if xml_file is None else str(Path(xml_file).expanduser().resolve())
         self._friction, self._payload = friction, payload
@@ -206,7 +149,9 @@ class PumaEnv(MujocoEnv, EzPickle):
         self._dt = self.dt  # the property reads model.opt through the bindings each time
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
         self.robot = Puma.from_model(self.model)
-        self._params = self.robot.params
+        self.task = self._build_task(task, task_kwargs)
+        self._tracking_scale = self._scale(tracking_scale, self.task.tracking_scale, "tracking_scale")
+        self._velocity_scale = self._scale(velocity_scale, self.task.velocity_scale, "velocity_scale")
         self._torque_limit_list = self.robot.torque_limits.tolist()
         # ctrl per unit of normalised action: the torque limit over the motor's gear.
         self._ctrl_per_action = (self.robot.torque_limits / self.model.actuator_gear[:, 0]).tolist()
@@ -215,34 +160,55 @@ class PumaEnv(MujocoEnv, EzPickle):
         self._warning_stats = self.data.warning
         self._tool_xpos = self.data.site_xpos[self.model.site(TOOL_SITE).id]
         self._joint_anchors = self.data.xanchor  # the model's only joints, in JOINT_NAMES order
-        self._alpha_offset = self._params.link_angle_at_zero[2] + self._params.tool_angle
+        params = self.robot.params
+        self._alpha_offset = params.link_angle_at_zero[2] + params.tool_angle
+        self._joint_errors = self.task.error_space is JOINT
         self._steps = 0
         self._warnings = 0
+        self._success_memory = self.task.success.initial()
         self._last_observation = np.zeros(OBSERVATION_SIZE)
-        self._path_markers = np.zeros((0, 3))
+        self._episode: EpisodeReferences | None = None
+        self._goal_values: Values | None = None
+
+    def _check_arguments(self, arguments: dict[str, Any]) -> tuple[int, float, int, int]:
+        """Check the env's own kwargs against their ranges (``puma_gym.envs.arguments``); keep the
+        reward weights; return frame_skip, payload, width and height as checked."""
+        if not isinstance(arguments["friction"], bool):
+            raise ValueError(f"friction must be True or False, got {arguments['friction']!r}")
+        modes = self.metadata["render_modes"]
+        if arguments["render_mode"] is not None and arguments["render_mode"] not in modes:
+            raise ValueError(f"render_mode must be None or one of {modes}, got {arguments['render_mode']!r}")
+        if arguments["render_quality"] not in RENDER_QUALITIES:
+            raise ValueError(f"render_quality must be one of {RENDER_QUALITIES}, got {arguments['render_quality']!r}")
+        self._weights = {
+            name: RANGES[f"{name}_weight"].check(arguments[f"{name}_weight"], f"{name}_weight")
+            for name in ("tracking", "velocity", "control")
+        }
+        return tuple(RANGES[name].check(arguments[name], name) for name in ("frame_skip", "payload", "width", "height"))
+
+    def _build_task(self, task: str | Task | Any, kwargs: dict[str, Any]) -> Task:
+        if isinstance(task, Task):
+            if kwargs:
+                raise ValueError(f"a ready Task takes no task arguments, got {sorted(kwargs)}")
+            return task
+        if isinstance(task, str):
+            if task not in TASKS:
+                raise ValueError(f"task must be one of {sorted(TASKS)}, a task builder or a Task, got {task!r}")
+            task = TASKS[task]
+        if not callable(task):
+            raise ValueError(f"task must be one of {sorted(TASKS)}, a task builder or a Task, got {task!r}")
+        keyframes = {self.model.key(k).name: tuple(self.model.key(k).qpos.tolist()) for k in range(self.model.nkey)}
+        built = task(TaskContext(self.robot, self._dt, keyframes), **kwargs)
+        if not isinstance(built, Task):
+            raise ValueError(f"a task builder must return a Task, got {type(built).__name__}")
+        return built
 
     @staticmethod
-    def _scale(value, default, name: str) -> np.ndarray:
-        scale = finite_vector(default if value is None else value)
-        if scale is None or not all(SCALE_RANGE.contains(s) for s in scale):
+    def _scale(value: object, default: tuple[float, float, float], name: str) -> Values:
+        scale = check_vector(default if value is None else value, name, 3)
+        if not all(SCALE_RANGE.contains(s) for s in scale):
             raise ValueError(f"{name} must be 3 finite numbers in {SCALE_RANGE}, got {value!r}")
-        return scale
-
-    def _check_reset_noise(self, start: np.ndarray) -> None:
-        """Refuse start noise that could put the arm outside its joint limits from ``start`` (3,) rad."""
-        limits = self.robot.joint_limits
-        room = float(np.min(np.minimum(start - limits[:, 0], limits[:, 1] - start)))
-        allowed = Interval(0, max(0.0, math.floor(room * 1e4) / 1e4), "rad")  # stated to 0.1 mrad, rounded down
-        if not allowed.contains(self._reset_noise_scale):
-            raise ValueError(
-                f"reset_noise_scale must be in {allowed} for this task: the start {np.round(start, 4).tolist()} rad "
-                f"is that far from its nearest joint limit, got {self._reset_noise_scale!r}"
-            )
-
-    @staticmethod
-    def _check_episode_time(duration: float, what: str) -> None:
-        if duration > MAX_EPISODE_TIME:
-            raise ValueError(f"{what} lasts {duration:.6g} s, longer than the longest episode, {MAX_EPISODE_TIME:g} s")
+        return scale.tolist()
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         # The variants (friction, payload) are applied to the model file, never to a copy of it.
@@ -251,24 +217,44 @@ class PumaEnv(MujocoEnv, EzPickle):
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
 
-    # ---------------------------------------------------------------- what a task provides
+    # ---------------------------------------------------------------- what a policy may read
     @property
     def episode_steps(self) -> int:
-        """Control steps in one episode (the task truncates itself after this many)."""
-        raise NotImplementedError
+        """Control steps in one episode; the env truncates after this many."""
+        return self.task.steps
 
     @property
     def seed_independent(self) -> bool:
-        """Whether episodes do not depend on the reset seed: the seeded generator only draws the
-        start noise (and Reach's random goal), so without them every seed gives the same episode."""
-        return self._reset_noise_scale == 0.0
+        """Whether every reset gives the same episode (no start noise, no random goal)."""
+        return self.task.seed_independent
 
-    def _references(self, time: float) -> tuple[Reference, Reference]:
-        """Joint-space and task-space reference at ``time`` (s): (position, velocity, acceleration) lists."""
-        raise NotImplementedError
+    @cached_property
+    def nominal_robot(self) -> Puma:
+        """The analytic model a controller designer has: this env's model file without friction or payload."""
+        return Puma(self.xml_file)
 
-    def _is_success(self, state: Measurement) -> bool:
-        raise NotImplementedError
+    @property
+    def episode(self) -> EpisodeReferences:
+        """The current episode's start and references (drawn at reset)."""
+        if self._episode is None:
+            raise RuntimeError("call reset() first: an episode's start and references are drawn at reset")
+        return self._episode
+
+    @property
+    def joint_reference(self) -> Trajectory:
+        """The current episode's joint-space reference."""
+        return self.episode.joint_reference
+
+    @property
+    def task_reference(self) -> Trajectory:
+        """The current episode's task-space reference (the tool's pose)."""
+        return self.episode.task_reference
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        """The current episode's joint goal (3,) rad, or None for a tracking task."""
+        goal = self.episode.goal
+        return None if goal is None else goal.copy()
 
     # ---------------------------------------------------------------- the step
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -284,10 +270,13 @@ class PumaEnv(MujocoEnv, EzPickle):
         observation = self._get_obs(state)
         reward, reward_info = self._get_rew(state, action)
         torque = np.array([a * limit for a, limit in zip(action, self._torque_limit_list)])
-        info = {**reward_info, **self._get_info(state), "torque": torque}
+        success, self._success_memory = self.task.success.update(
+            self._success_memory, state.time, state.error, q, qd, self._goal_values
+        )
+        info = {**reward_info, **self._get_info(state, success), "torque": torque}
         if self.render_mode == "human":
             self.render()
-        return observation, reward, False, self._steps >= self.episode_steps, info
+        return observation, reward, False, self._steps >= self.task.steps, info
 
     def _validated_action(self, action: np.ndarray) -> Values:
         """The action as 3 floats clipped to [-1, 1]; ValueError for a wrong shape or NaN/inf."""
@@ -326,8 +315,8 @@ class PumaEnv(MujocoEnv, EzPickle):
             (o0x - tx) * qd[0] + (o1x - tx) * qd[1] + (o2x - tx) * qd[2],
             qd[0] + qd[1] + qd[2],
         ]
-        joint_reference, task_reference = self._references(self.data.time)
-        if self.primary_space is JOINT:
+        joint_reference, task_reference = self._episode.values_at(self.data.time)
+        if self._joint_errors:
             (reference, rate, _), actual, actual_rate = joint_reference, q, qd
         else:
             (reference, rate, _), actual, actual_rate = task_reference, x, xd
@@ -337,7 +326,7 @@ class PumaEnv(MujocoEnv, EzPickle):
 
     def _get_obs(self, state: Measurement) -> np.ndarray:
         (jq, jqd, jqdd), (tq, tqd, tqdd) = state.joint_reference, state.task_reference
-        remaining = (self.episode_steps - self._steps) * self._dt
+        remaining = (self.task.steps - self._steps) * self._dt
         observation = np.array(
             state.q + state.qd + state.x + state.xd + jq + jqd + jqdd + tq + tqd + tqdd
             + state.error + state.error_rate + [remaining]
@@ -345,8 +334,8 @@ class PumaEnv(MujocoEnv, EzPickle):
         self._last_observation = observation
         return observation.copy()
 
-    def _get_info(self, state: Measurement) -> dict[str, Any]:
-        reference = state.joint_reference if self.primary_space is JOINT else state.task_reference
+    def _get_info(self, state: Measurement, success: bool) -> dict[str, Any]:
+        reference = state.joint_reference if self._joint_errors else state.task_reference
         (tx, tz, talpha), (jq0, jq1, jq2) = state.task_reference[0], state.joint_reference[0]
         q0, q1, q2 = state.q
         return {
@@ -354,7 +343,7 @@ class PumaEnv(MujocoEnv, EzPickle):
             "orientation_error": abs(state.x[2] - talpha),
             "joint_error": math.hypot(q0 - jq0, q1 - jq1, q2 - jq2),
             "reference": np.array(reference[0]),
-            "is_success": self._is_success(state),
+            "is_success": success,
             "diverged": False,
             "time": state.time,
         }
@@ -385,21 +374,21 @@ class PumaEnv(MujocoEnv, EzPickle):
         return self._last_observation.copy(), float(sum(terms.values())), True, False, info
 
     # ---------------------------------------------------------------- reset
-    def _noisy(self, qpos: np.ndarray) -> np.ndarray:
-        """``qpos`` plus seeded uniform noise of half-width ``reset_noise_scale`` on each joint."""
-        return qpos + self.np_random.uniform(-self._reset_noise_scale, self._reset_noise_scale, size=3)
-
-    def _start(self, qpos: np.ndarray) -> np.ndarray:
-        """Put the arm at rest at ``qpos`` and start the episode; return the first observation."""
-        self.set_state(qpos, np.zeros(3))
+    def reset_model(self) -> np.ndarray:
+        """Draw the episode (start, references) from the seeded generator; put the arm at rest at its start."""
+        self._episode = self.task.reset(self.np_random)
+        goal = self._episode.goal
+        if goal is None and self.task.success.needs_goal:
+            raise ValueError(f"the success rule {type(self.task.success).__name__} needs the episode's goal")
+        self._goal_values = None if goal is None else goal.tolist()
+        self.set_state(self._episode.start, np.zeros(3))
         self._steps = 0
         self._warnings = self._warning_count()
+        self._success_memory = self.task.success.initial()
         return self._get_obs(self._measure(self._qpos.tolist(), self._qvel.tolist()))
 
     def _get_reset_info(self) -> dict[str, Any]:
-        info = self._get_info(self._measure(self._qpos.tolist(), self._qvel.tolist()))
-        info["is_success"] = False
-        return info
+        return self._get_info(self._measure(self._qpos.tolist(), self._qvel.tolist()), False)
 
     # ---------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:
@@ -410,17 +399,18 @@ class PumaEnv(MujocoEnv, EzPickle):
         """
         if self.render_mode is None:
             return None
-        target = self._references(self.data.time)[1][0]
+        outline = self.episode.outline
+        target = self._episode.values_at(self.data.time)[1][0]
         if self.render_mode == "human":
             viewer = self.mujoco_renderer._get_viewer(self.render_mode)
-            for marker in human_markers(self._path_markers[:, :2], target):
+            for marker in human_markers(outline, target):
                 viewer.add_marker(**marker)
             return self.mujoco_renderer.render(self.render_mode)
         if self._frame_renderer is None:
             quality = self._render_quality
             self._frame_renderer = FrameRenderer(self.model, self.width, self.height, self._camera, quality)
         depth = self.render_mode == "depth_array"
-        return self._frame_renderer.render(self.data, self._path_markers[:, :2], target, depth=depth)
+        return self._frame_renderer.render(self.data, outline, target, depth=depth)
 
     def close(self) -> None:
         if self._frame_renderer is not None:

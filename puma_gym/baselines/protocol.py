@@ -1,0 +1,41 @@
+"""What a policy is here: stable-baselines3's ``predict``, on one observation or a batch.
+
+``action, state = policy.predict(observation, state=None, episode_start=None, deterministic=True)``
+serves analytic and learned policies alike: an SB3 model is a ``Policy`` as it is. A
+``TorquePolicy`` also says which joint torques it asked for before the motors clipped them,
+which the comparison's saturation figures need.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """SB3's calling convention.
+
+    ``observation`` is one observation (37,) or a batch (n, 37); the action has the matching
+    shape, (3,) or (n, 3), float32 in [-1, 1] (torque over its limit). A stateful policy (one
+    that holds something between control steps) takes back the ``state`` it returned and
+    restarts the rows marked in ``episode_start`` (n,) bools, as SB3's recurrent policies do;
+    ``state=None`` starts every row.
+    """
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+@runtime_checkable
+class TorquePolicy(Policy, Protocol):
+    """A ``Policy`` that knows its demand: ``last_torque`` is the torque the latest ``predict``
+    asked for before clipping, (3,) or (n, 3) N m (None before the first call)."""
+
+    last_torque: np.ndarray | None

@@ -1,0 +1,136 @@
+"""The registered policies by name (``POLICIES``, ``make_policy``) and the bundled trained models.
+
+Importing this module imports neither CasADi, SciPy nor torch: a learned policy's libraries are
+imported when it is built.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.util import find_spec
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from puma_gym.baselines.policies import ControllerPolicy
+from puma_gym.baselines.protocol import Policy
+from puma_gym.controllers import ComputedTorque, Controller, JointPD, OperationalSpace, TaskPD
+from puma_gym.envs.env import PumaEnv
+from puma_gym.registration import REGISTRATIONS
+from puma_gym.robot import Puma
+
+PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
+
+
+@dataclass(frozen=True)
+class Pretrained:
+    """A bundled model: an SB3 zip with its sidecar JSON (sha256-checked when loaded)."""
+
+    path: Path
+    description: str
+
+    def present(self) -> bool:
+        return self.path.is_file() and self.path.with_suffix(".json").is_file()
+
+
+# Trained by experiments/train_residual.py; the seed-0 run with friction.
+PRETRAINED = {
+    "residual_sac": Pretrained(
+        PRETRAINED_DIR / "residual_sac_circle_friction.zip",
+        "SAC residual on TaskPD, trained on PumaCircle-v0 with joint friction, 30k agent steps, seed 0",
+    ),
+}
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """A registered policy: how to build it for an env, what it is, and the tasks it is for.
+
+    ``tasks`` None means every task; ``available`` says whether it can be built here (a learned
+    policy needs the ``rl`` extra and its model file).
+    """
+
+    build: Callable[[gym.Env], Policy]
+    description: str
+    tasks: tuple[str, ...] | None = None
+    available: Callable[[], bool] = lambda: True
+
+
+def _puma_env(env: gym.Env) -> PumaEnv:
+    unwrapped = env.unwrapped
+    if not isinstance(unwrapped, PumaEnv):
+        raise ValueError(f"env must be a puma_gym env, got {type(unwrapped).__name__}")
+    return unwrapped
+
+
+def nominal_robot(env: gym.Env) -> Puma:
+    """The analytic model a controller designer has: the env's model file without friction or payload."""
+    return _puma_env(env).nominal_robot
+
+
+def _analytic(controller_type: type[Controller]) -> Callable[[gym.Env], ControllerPolicy]:
+    def build(env: gym.Env) -> ControllerPolicy:
+        return ControllerPolicy(controller_type(nominal_robot(env)))
+
+    return build
+
+
+def residual_policy(path: str | Path, env: gym.Env) -> Any:
+    """The policy of a saved residual agent for ``env``: its base policy built by name for ``env``.
+
+    Raises:
+        ValueError: when the model was trained on another task than ``env``'s, or the rl extra is
+            missing (see ``residual_agent.load_agent`` for the file checks).
+    """
+    try:
+        from puma_gym.baselines.residual_agent import ResidualPolicy, load_agent
+    except ImportError as error:
+        raise ValueError(f"a residual agent needs the rl extra (pip install -e '.[rl]'): {error}") from None
+    puma_env = _puma_env(env)
+    agent, sidecar = load_agent(path)
+    trained_on = sidecar.get("env_id")
+    if trained_on in REGISTRATIONS and REGISTRATIONS[trained_on].task != puma_env.task.name:
+        raise ValueError(f"the model at {path} was trained on {trained_on}, not the {puma_env.task.name} task")
+    base_name = sidecar.get("base_policy")
+    base = None if base_name in (None, "none") else make_policy(base_name, env)
+    return ResidualPolicy(
+        agent=agent,
+        base_policy=base,
+        scale=float(sidecar["scale"]),
+        action_repeat=int(sidecar["action_repeat"]),
+        torque_limits=puma_env.robot.torque_limits,
+    )
+
+
+def _pretrained(name: str) -> PolicySpec:
+    model = PRETRAINED[name]
+    return PolicySpec(
+        build=lambda env: residual_policy(model.path, env),
+        description=model.description + " (bundled model)",
+        tasks=("PumaCircle-v0",),
+        available=lambda: find_spec("stable_baselines3") is not None and model.present(),
+    )
+
+
+POLICIES: dict[str, PolicySpec] = {
+    "joint_pd": PolicySpec(_analytic(JointPD), "joint PD + gravity compensation (seed gains)"),
+    "task_pd": PolicySpec(
+        _analytic(TaskPD), "task-space J^T PD + gravity compensation (seed gains, hand damping 100 for 500 Hz)"
+    ),
+    "osc": PolicySpec(_analytic(OperationalSpace), "operational-space control (Khatib), damped near singularities"),
+    "computed_torque": PolicySpec(_analytic(ComputedTorque), "joint-space computed torque"),
+    "residual_sac": _pretrained("residual_sac"),
+}
+
+
+def make_policy(name: str, env: gym.Env) -> Policy:
+    """A ready policy ``name`` (a key of ``POLICIES``) for ``env``; its ``predict`` follows SB3."""
+    if name not in POLICIES:
+        raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
+    spec = POLICIES[name]
+    task = getattr(getattr(env.unwrapped, "spec", None), "id", None)
+    if spec.tasks is not None and task is not None and task not in spec.tasks:
+        raise ValueError(f"policy {name!r} is for {spec.tasks}, not {task!r}")
+    return spec.build(env)

@@ -1,0 +1,66 @@
+"""One training run's options (``puma-gym train``) and its env: no torch needed to build either.
+
+``TrainConfig`` is the run; ``puma_gym.baselines.training.train`` runs it (that module needs the
+``rl`` extra).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+
+from puma_gym.baselines.registry import make_policy
+from puma_gym.baselines.residual_wrapper import ResidualWrapper
+from puma_gym.config import option
+from puma_gym.registration import ENV_IDS
+from puma_gym.validation import check_count
+
+# Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
+TRAIN_RESET_NOISE = 0.01
+
+
+@dataclass
+class TrainConfig:
+    """One training run. ``base`` is a policy name, or "none" for SAC from scratch."""
+
+    env_id: str = option("PumaCircle-v0", "env id", flag="--env")
+    base: str = option("task_pd", "base policy name, or 'none' for SAC from scratch")
+    friction: bool = option(False, "train with the joint friction on")
+    timesteps: int = option(100_000, "agent steps")
+    seed: int = option(0, "seed of SAC, the env resets and the action noise")
+    scale: float | None = option(None, "action bound, fraction of the torque limits (0.2; 1 with --base none)")
+    action_repeat: int = option(10, "control steps per agent step: 10 = the agent acts at 50 Hz")
+    eval_every: int = option(5_000, "agent steps between evaluations")
+    eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
+    out: str = option("runs/residual", "folder for the model, sidecar and learning curve")
+    progress: bool = option(True, "no progress bar")
+    env_kwargs: dict[str, Any] = option(dict, "further env kwargs", cli=False, factory=True)
+
+    def __post_init__(self) -> None:
+        if self.env_id not in ENV_IDS:
+            raise ValueError(f"env_id must be one of {ENV_IDS}, got {self.env_id!r}")
+        for name in ("timesteps", "eval_every", "action_repeat"):
+            setattr(self, name, check_count(getattr(self, name), name))
+        if not self.eval_seeds:
+            raise ValueError("eval_seeds must name at least one seed")
+        if self.scale is None:
+            # A residual corrects the base; from scratch the agent needs the whole torque range.
+            self.scale = 1.0 if self.base == "none" else 0.2
+
+    @property
+    def run_name(self) -> str:
+        kind = "pure_sac" if self.base == "none" else f"residual_{self.base}"
+        return f"{self.env_id}_{'friction' if self.friction else 'nominal'}_{kind}_seed{self.seed}"
+
+    def make_env(self) -> ResidualWrapper:
+        """The training env: ``env_id`` with start noise, in a ``ResidualWrapper`` around ``base``."""
+        kwargs = {"friction": self.friction, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
+        return wrap(gym.make(self.env_id, **kwargs), self.base, self.scale, self.action_repeat)
+
+
+def wrap(env: gym.Env, base: str | None, scale: float, action_repeat: int) -> ResidualWrapper:
+    """``env`` with the named base policy (or none, SAC from scratch) in a ``ResidualWrapper``."""
+    base_policy = None if base in (None, "none") else make_policy(base, env)
+    return ResidualWrapper(env, base_policy, scale=scale, action_repeat=action_repeat)

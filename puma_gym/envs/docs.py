@@ -1,0 +1,140 @@
+"""Each registered id's page in Gymnasium's MuJoCo v5 layout, generated from the code.
+
+The tables (actions, the 37 observation entries, the arguments with their defaults and ranges)
+come from the model, ``puma_gym.envs.observation``, the task's ``TaskDoc`` and the signatures, so
+they cannot drift from what the env does; ``docs/environments.md`` is these pages, and a test
+keeps it equal to them. ``python -m puma_gym.envs.docs`` prints them.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+from puma_gym.envs.arguments import COMMON_ARGUMENTS
+from puma_gym.envs.env import PumaEnv
+from puma_gym.envs.observation import OBSERVATION_SIZE, observation_rows
+from puma_gym.models import ACTUATOR_NAMES, JOINT_NAMES
+from puma_gym.registration import REGISTRATIONS
+from puma_gym.robot import Puma
+from puma_gym.tasks import TASK_DOCS, TASKS
+from puma_gym.tasks.documentation import arguments_table, defaults_of
+from puma_gym.trajectories import Space
+
+
+def action_table(robot: Puma) -> str:
+    """The action table: one row per motor, torque over its limit."""
+    lines = ["| Num | Action | Min | Max | Name (in the XML file) | Joint | Unit |", "|---|---|---|---|---|---|---|"]
+    for k, (joint, motor, limit) in enumerate(zip(JOINT_NAMES, ACTUATOR_NAMES, robot.torque_limits)):
+        lines.append(f"| {k} | {joint} torque / {limit:g} N m | -1 | 1 | {motor} | hinge | torque (N m) / limit |")
+    return "\n".join(lines)
+
+
+def observation_table(error_space: Space) -> str:
+    """The observation table of a task whose tracking error is measured in ``error_space``."""
+    lines = ["| Num | Observation | Min | Max | Name | Unit |", "|---|---|---|---|---|---|"]
+    rows = observation_rows(error_space)
+    lines += [f"| {i} | {what} | -Inf | Inf | {name} | {unit} |" for i, (what, name, unit) in enumerate(rows)]
+    return "\n".join(lines)
+
+
+def environment_page(env_id: str) -> str:
+    """The Markdown page of a registered id."""
+    registration = REGISTRATIONS[env_id]
+    doc = TASK_DOCS[registration.task]
+    builder = TASKS[registration.task]
+    task_defaults = {**defaults_of(builder), **registration.kwargs}
+    robot = Puma()
+    env = PumaEnv(registration.task, **registration.kwargs)
+    task, dt = env.task, env.dt
+    env.close()
+    (s0, s1, s2), (v0, v1, v2) = task.tracking_scale, task.velocity_scale
+    units = task.error_space.units
+    kwargs = ", ".join(f"{k}={v!r}" for k, v in registration.kwargs.items())
+    constructor = f'PumaEnv("{registration.task}"{", " + kwargs if kwargs else ""})'
+    sections = [
+        f"# {env_id}",
+        "",
+        f'`gym.make("{env_id}")` is `{constructor}`: {doc.summary}; {registration.summary}.',
+        "",
+        "## Description",
+        doc.description,
+        "",
+        "## Action Space",
+        "`Box(-1, 1, (3,), float32)`: the joint torques divided by the torque limits, applied for one "
+        "control period. Finite actions outside [-1, 1] are clipped (the motors saturate); NaN, inf "
+        "or a wrong shape raise `ValueError` and leave the environment usable.",
+        "",
+        action_table(robot),
+        "",
+        "## Observation Space",
+        f"`Box(-Inf, Inf, ({OBSERVATION_SIZE},), float64)`. Both references are given, so that "
+        "joint-space and task-space controllers can run on the observation alone. The bounds are "
+        "infinite because the state of a torque-driven arm is not bounded a priori (the joint limits "
+        "are soft constraints).",
+        "",
+        observation_table(task.error_space),
+        "",
+        "## Rewards",
+        "reward = reward_tracking + reward_velocity + reward_control, each in `info`:",
+        f"- reward_tracking = -w_tracking tanh(|e / s_e|), e the tracking error in {task.error_space.name} "
+        f"space, s_e = `tracking_scale` (default ({s0:g} {units[0]}, {s1:g} {units[1]}, {s2:g} {units[2]}));",
+        f"- reward_velocity = -w_velocity tanh(|edot / s_v|), s_v = `velocity_scale` (default ({v0:g}, {v1:g}, "
+        f"{v2:g}) per s);",
+        "- reward_control = -w_control mean(action^2).",
+        "",
+        "Each term lies in [-w, 0]: with the default weights (1, 0.1, 0.05) a controller that tracks "
+        "well earns about -0.03 to 0 per step, a poor one about -1.",
+        "",
+        "## Starting State",
+        doc.starting_state,
+        "",
+        "## Episode End",
+        "### Termination",
+        "Only when the simulation diverges (a non-finite state or a MuJoCo warning): then "
+        '`info["diverged"]` is True, the observation is the last finite one and the reward the worst '
+        "possible, -(sum of the weights).",
+        "",
+        "### Truncation",
+        f"{doc.length} With the defaults: {task.steps} control steps of {1e3 * dt:g} ms "
+        f"({task.steps * dt:g} s). The env truncates itself (registered with `max_episode_steps=None`), "
+        "so every configuration runs to its end.",
+        "",
+        doc.success,
+        "",
+        "## Arguments",
+        "The task's:",
+        "",
+        arguments_table(doc.arguments, task_defaults),
+        "",
+        "The env's, common to every id:",
+        "",
+        arguments_table(COMMON_ARGUMENTS, defaults_of(PumaEnv.__init__)),
+    ]
+    if doc.notes:
+        sections += ["", doc.notes]
+    return "\n".join(sections) + "\n"
+
+
+def environments_document() -> str:
+    """``docs/environments.md``: every registered id's page."""
+    intro = (
+        "<!-- Generated by `python -m puma_gym.envs.docs > docs/environments.md`; "
+        "tests/envs/test_docs.py keeps it equal to the code. -->\n"
+    )
+    return intro + "\n".join(environment_page(env_id) for env_id in REGISTRATIONS)
+
+
+def undocumented_arguments(env_id: str) -> list[str]:
+    """Keyword arguments of the id's task builder and of ``PumaEnv`` that its page does not list."""
+    registration = REGISTRATIONS[env_id]
+    documented = {a.name for a in TASK_DOCS[registration.task].arguments} | {a.name for a in COMMON_ARGUMENTS}
+    names = []
+    for function in (TASKS[registration.task], PumaEnv.__init__):
+        for name, parameter in inspect.signature(function).parameters.items():
+            if parameter.kind is parameter.KEYWORD_ONLY and name not in documented:
+                names.append(name)
+    return names
+
+
+if __name__ == "__main__":
+    print(environments_document(), end="")

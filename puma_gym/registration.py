@@ -1,0 +1,53 @@
+"""The registered ids: ``PumaEnv`` with a task and its keyword arguments, and what each one is."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import gymnasium
+
+from puma_gym.trajectories.seed import BLEND_LAPS
+
+ENTRY_POINT = "puma_gym.envs.env:PumaEnv"
+
+
+@dataclass(frozen=True)
+class Registration:
+    """One id: its task, the task's keyword arguments, and the seed report's part it is."""
+
+    task: str
+    kwargs: dict = field(default_factory=dict)
+    summary: str = ""
+
+
+REGISTRATIONS = {
+    "PumaReach-v0": Registration(
+        "reach", {}, "seed part B (njtrack, proj1): home to `ready` along the computeTf cubic, then hold"
+    ),
+    "PumaCircle-v0": Registration(
+        "circle",
+        {},
+        "seed part C1 (proj2): one lap in 5 s at constant speed; the reference jumps from rest to "
+        "0.25 m/s at t = 0, the transient the blend of PumaCircleBlend-v0 removes",
+    ),
+    "PumaCircleBlend-v0": Registration(
+        "circle",
+        {"laps": BLEND_LAPS, "profile": "blend"},
+        "seed part C3 (proj3): the same circle, 3 laps under a parabolic blend (2 pi / 25 rad/s^2 to "
+        "2 pi / 5 rad/s, cruise, brake), 20 s with no velocity step at either end (deceleration "
+        "corrected, errata item 3)",
+    ),
+}
+ENV_IDS = tuple(REGISTRATIONS)
+
+
+def register_all() -> None:
+    """Register every id with Gymnasium (once). The env owns its episode length: no TimeLimit."""
+    for env_id, registration in REGISTRATIONS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(
+                env_id,
+                entry_point=ENTRY_POINT,
+                kwargs={"task": registration.task, **registration.kwargs},
+                max_episode_steps=None,
+            )

@@ -1,0 +1,128 @@
+"""One episode of a policy on a task, recorded: what the comparison, its figures and the videos share.
+
+``run_episode`` makes the env (a task under a condition: nominal or with the model mismatch),
+rolls the policy out with SB3's ``predict`` protocol (state and episode_start threaded through
+for stateful policies) and records states, references, torques and the task's tracking error.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from puma_gym.baselines import TorquePolicy, make_policy
+from puma_gym.envs.observation import OBSERVATION_SLICES
+
+CONDITIONS = {"nominal": {}, "friction": {"friction": True}}
+# Per task: the info entry that measures its tracking error, and the unit the table uses for it.
+ERROR_METRIC = {"PumaReach-v0": ("joint_error", "mrad")}
+DEFAULT_ERROR_METRIC = ("position_error", "mm")
+ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
+
+
+@dataclass
+class Episode:
+    """One rollout. Arrays have one row per control step (after each step), SI units."""
+
+    task: str
+    condition: str
+    policy: str
+    seed: int
+    time: np.ndarray  # (N,) s
+    q: np.ndarray  # (N, 3) rad
+    q_reference: np.ndarray  # (N, 3) rad
+    x: np.ndarray  # (N, 3) tool pose, m m rad
+    x_reference: np.ndarray  # (N, 3)
+    demanded_torque: np.ndarray  # (N, 3) N m, the policy's torque before the motors clip it
+    applied_torque: np.ndarray  # (N, 3) N m
+    error: np.ndarray  # (N,) the task's tracking error (m or rad, see ERROR_METRIC)
+    torque_limits: np.ndarray  # (3,) N m
+    success: bool
+    diverged: bool
+    wall_time: float  # s, policy and env together
+
+
+def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
+    """``task`` (an env id) under ``condition`` (a key of ``CONDITIONS``); ``kwargs`` go to
+    ``gymnasium.make``. The env truncates itself at its own length."""
+    if condition not in CONDITIONS:
+        raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
+    return gym.make(task, **CONDITIONS[condition], **kwargs)
+
+
+def episode_length(env: gym.Env, max_steps: int | None) -> int:
+    """Control steps to roll out: the env's episode, cut at ``max_steps`` if given."""
+    steps = env.unwrapped.episode_steps
+    return steps if max_steps is None else min(max_steps, steps)
+
+
+def run_episode(
+    task: str,
+    policy_name: str,
+    seed: int,
+    *,
+    condition: str = "nominal",
+    max_steps: int | None = None,
+    policy: Any | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    on_step: Callable[[gym.Env, int], None] | None = None,
+) -> Episode:
+    """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed)``.
+
+    ``policy`` (anything with SB3's ``predict``) replaces the registered one; the name then only
+    labels the episode. ``env_kwargs`` go to ``gymnasium.make``; ``on_step(env, k)`` is called
+    after the reset (k = 0) and after every step k (to render frames, say).
+    """
+    env = make_env(task, condition, **(env_kwargs or {}))
+    policy = make_policy(policy_name, env) if policy is None else policy
+    reports_demand = isinstance(policy, TorquePolicy)
+    limits = env.unwrapped.robot.torque_limits
+    metric = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[0]
+    steps = episode_length(env, max_steps)
+    observation, _ = env.reset(seed=seed)
+    if on_step is not None:
+        on_step(env, 0)
+    rows, demanded, applied, error = [], [], [], []
+    success = diverged = False
+    state = None  # SB3's recurrent-policy protocol, for stateful policies
+    start = time.perf_counter()
+    for k in range(1, steps + 1):
+        action, state = policy.predict(observation, state, np.array([k == 1]), deterministic=True)
+        # What the policy asked for before the motors clip it: a TorquePolicy reports it.
+        wanted = policy.last_torque if reports_demand else None
+        demanded.append(wanted if wanted is not None else np.clip(action, -1, 1) * limits)
+        observation, _, terminated, truncated, info = env.step(action)
+        rows.append(observation)
+        applied.append(info["torque"])
+        error.append(info[metric])
+        success, diverged = info["is_success"], info["diverged"]
+        if on_step is not None:
+            on_step(env, k)
+        if terminated or truncated:
+            break
+    wall_time = time.perf_counter() - start
+    env.close()
+    states = np.array(rows)
+    return Episode(
+        task=task,
+        condition=condition,
+        policy=policy_name,
+        seed=seed,
+        time=(np.arange(len(rows)) + 1) * env.unwrapped.dt,
+        q=states[:, OBSERVATION_SLICES["q"]],
+        q_reference=states[:, OBSERVATION_SLICES["joint_reference"]][:, :3],
+        x=states[:, OBSERVATION_SLICES["x"]],
+        x_reference=states[:, OBSERVATION_SLICES["task_reference"]][:, :3],
+        demanded_torque=np.array(demanded),
+        applied_torque=np.array(applied),
+        error=np.array(error),
+        torque_limits=limits,
+        success=bool(success),
+        diverged=bool(diverged),
+        wall_time=wall_time,
+    )

@@ -1,0 +1,190 @@
+"""Tasks as data: what an episode asks of the arm, with no Gymnasium and no simulator in it.
+
+A ``Task`` is a reset rule (the start and the references of an episode, drawn from the env's
+seeded generator), the space its tracking error is measured in, a success rule, a length in
+control steps and the reward's default normalisers. ``PumaEnv`` runs any task; the registered
+ids are tasks built with keyword arguments (``puma_gym.tasks.TASKS``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import ClassVar, Protocol
+
+import numpy as np
+
+from puma_gym.robot import Puma
+from puma_gym.trajectories import JOINT, TASK, Space, Trajectory
+from puma_gym.trajectories.joint_space import JointSpaceTrajectory
+from puma_gym.trajectories.task_space import TaskSpaceTrajectory
+from puma_gym.validation import Interval, is_real
+
+# Longest episode, s: a longer reference is refused (an episode's path is sampled for drawing).
+MAX_EPISODE_TIME = 600.0
+
+Values = list[float]
+ReferenceValues = tuple[Values, Values, Values]  # position, velocity, acceleration
+
+
+@dataclass(frozen=True)
+class EpisodeReferences:
+    """What one reset produces: where the arm starts and what it must follow.
+
+    Attributes:
+        start: joint angles the arm starts from, at rest, (3,) rad.
+        joint_reference: the joint-space reference (q, qd, qdd in rad, rad/s, rad/s^2).
+        task_reference: the tool's pose reference (x, z, alpha in m, m, rad), the image of the
+            joint reference or the one it was mapped from.
+        goal: the joint configuration to reach and hold, (3,) rad, or None for a tracking task.
+        outline: the tool path to draw, (n, 2) x, z in m.
+    """
+
+    start: np.ndarray
+    joint_reference: Trajectory
+    task_reference: Trajectory
+    goal: np.ndarray | None
+    outline: np.ndarray
+
+    def values_at(self, time: float) -> tuple[ReferenceValues, ReferenceValues]:
+        """Joint-space and task-space reference at ``time`` (s) as lists of floats.
+
+        Whichever reference the other is mapped from is evaluated once and mapped, not both.
+        """
+        joint, task = self.joint_reference, self.task_reference
+        if isinstance(joint, JointSpaceTrajectory) and joint.task is task:
+            values = task.values_at(time)
+            return joint.map_values(*values), values
+        if isinstance(task, TaskSpaceTrajectory) and task.joint is joint:
+            values = joint.values_at(time)
+            return values, task.map_values(*values)
+        return joint.values_at(time), task.values_at(time)
+
+
+class SuccessRule(Protocol):
+    """Whether an episode is succeeding, from its state and a memory the rule keeps per episode.
+
+    ``needs_goal``: the rule reads the episode's goal (its reset must draw one).
+    """
+
+    needs_goal: bool
+
+    def initial(self) -> float:
+        """The memory at the start of an episode."""
+        ...
+
+    def update(self, memory: float, time: float, error: Values, q: Values, qd: Values, goal) -> tuple[bool, float]:
+        """(success so far, new memory) after a step: ``error`` in the task's error space, ``q``, ``qd``."""
+        ...
+
+
+@dataclass(frozen=True)
+class StayWithin:
+    """Success while the tool's position error has stayed within ``tolerance`` (m) since ``settle_time`` (s).
+
+    The memory is the worst position error seen after the settling time.
+    """
+
+    tolerance: float
+    settle_time: float
+    needs_goal: ClassVar[bool] = False
+
+    def initial(self) -> float:
+        return 0.0
+
+    def update(self, memory, time, error, q, qd, goal):
+        if time >= self.settle_time - 1e-12:
+            memory = max(memory, math.hypot(error[0], error[1]))
+        return memory <= self.tolerance, memory
+
+
+@dataclass(frozen=True)
+class ReachAndHold:
+    """Success while every joint is within ``position_tolerance`` (rad) and ``velocity_tolerance``
+    (rad/s) of the goal at rest. Needs no memory."""
+
+    position_tolerance: float
+    velocity_tolerance: float
+    needs_goal: ClassVar[bool] = True
+
+    def initial(self) -> float:
+        return 0.0
+
+    def update(self, memory, time, error, q, qd, goal):
+        (q0, q1, q2), (g0, g1, g2), (v0, v1, v2) = q, goal, qd
+        close = max(abs(q0 - g0), abs(q1 - g1), abs(q2 - g2)) <= self.position_tolerance
+        return close and max(abs(v0), abs(v1), abs(v2)) <= self.velocity_tolerance, memory
+
+
+ResetRule = Callable[[np.random.Generator], EpisodeReferences]
+
+
+@dataclass(frozen=True)
+class TaskContext:
+    """What a task is built for: the arm's analytic model (from the env's model file, with any
+    payload), the control period in s, and the model's named configurations (rad)."""
+
+    robot: Puma
+    dt: float
+    keyframes: dict[str, tuple[float, ...]]
+
+
+@dataclass(frozen=True)
+class Task:
+    """An episode's rules, everything ``PumaEnv`` needs beyond the arm.
+
+    Attributes:
+        name: the task family ("reach", "circle"), what a learned policy was trained for.
+        reset: draws an episode's start and references from the env's generator.
+        error_space: where the tracking error (observation, reward) is measured: ``JOINT`` or ``TASK``.
+        success: the success rule (``StayWithin``, ``ReachAndHold``).
+        steps: control steps in an episode; the env truncates after them.
+        tracking_scale, velocity_scale: default reward normalisers of the error and its rate, in
+            the error space's units.
+        seed_independent: whether every reset gives the same episode (no random start or goal).
+    """
+
+    name: str
+    reset: ResetRule
+    error_space: Space
+    success: SuccessRule
+    steps: int
+    tracking_scale: tuple[float, float, float]
+    velocity_scale: tuple[float, float, float]
+    seed_independent: bool
+
+    def __post_init__(self) -> None:
+        if self.error_space not in (JOINT, TASK):
+            raise ValueError(f"error_space must be JOINT or TASK, got {self.error_space!r}")
+        if not (isinstance(self.steps, int) and self.steps >= 1):
+            raise ValueError(f"steps must be a positive number of control steps, got {self.steps!r}")
+
+
+def episode_steps(duration: float, dt: float, what: str) -> int:
+    """Control steps of ``dt`` s that cover ``duration`` s; ValueError beyond ``MAX_EPISODE_TIME``."""
+    if duration > MAX_EPISODE_TIME:
+        raise ValueError(f"{what} lasts {duration:.6g} s, longer than the longest episode, {MAX_EPISODE_TIME:g} s")
+    return math.ceil(duration / dt - 1e-9)
+
+
+def noisy_start(rng: np.random.Generator, start: np.ndarray, noise: float) -> np.ndarray:
+    """``start`` plus seeded uniform noise of half-width ``noise`` (rad) on each joint.
+
+    Drawn even for zero noise, so that a task's draws from the generator do not depend on it.
+    """
+    return start + rng.uniform(-noise, noise, size=3)
+
+
+def check_reset_noise(noise: object, start: np.ndarray, joint_limits: np.ndarray) -> float:
+    """``noise`` (rad) if ``start`` +- noise stays within the joint limits (3, 2), else a ValueError with the range."""
+    if not (is_real(noise) and noise >= 0.0):
+        raise ValueError(f"reset_noise_scale must be a number >= 0 rad, got {noise!r}")
+    room = float(np.min(np.minimum(start - joint_limits[:, 0], joint_limits[:, 1] - start)))
+    allowed = Interval(0, max(0.0, math.floor(room * 1e4) / 1e4), "rad")  # stated to 0.1 mrad, rounded down
+    if not allowed.contains(noise):
+        raise ValueError(
+            f"reset_noise_scale must be in {allowed} for this task: the start {np.round(start, 4).tolist()} rad "
+            f"is that far from its nearest joint limit, got {noise!r}"
+        )
+    return float(noise)

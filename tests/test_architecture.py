@@ -1,0 +1,124 @@
+"""The package's imports: no circle anywhere, and no module imports a higher layer (DESIGN.md section 2).
+
+Read from the source with ``ast`` (every import, at module level or inside a function), so the
+test sees what the code says, not what happened to be imported first.
+"""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "puma_gym"
+
+# Data flows one way, low to high: a module may import its own layer and the ones below.
+LAYERS = [
+    ["validation", "config"],
+    ["models"],
+    ["parameters", "formulas", "robot", "symbolic", "robot_report"],
+    ["trajectories"],
+    ["controllers"],
+    ["planning"],
+    ["registration", "tasks"],
+    ["envs"],
+    ["baselines"],
+    ["rollout", "compare_plots", "video", "compare"],
+    ["cli"],
+]
+LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports_of(path: Path) -> set[str]:
+    """The puma_gym modules ``path`` imports: ``from puma_gym.x import y`` is puma_gym.x.y when y is a
+    module, else puma_gym.x."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names if alias.name.startswith("puma_gym")}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("puma_gym"):
+            for alias in node.names:
+                candidate = f"{node.module}.{alias.name}"
+                path = PACKAGE.parent / candidate.replace(".", "/")
+                if path.with_suffix(".py").is_file() or (path / "__init__.py").is_file():
+                    found.add(candidate)  # a submodule: `from puma_gym import formulas`
+                else:
+                    found.add(node.module)  # a name defined in (or handed on by) the module
+    return found
+
+
+@pytest.fixture(scope="module")
+def graph():
+    modules = {module_name(path): path for path in PACKAGE.rglob("*.py")}
+    return {name: {m for m in imports_of(path) if m in modules and m != name} for name, path in modules.items()}
+
+
+def test_no_import_circle(graph):
+    # Tarjan's strongly connected components: any of more than one module is a circle.
+    index, low, stack, on_stack, circles = {}, {}, [], set(), []
+
+    def visit(node):
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for child in graph[node]:
+            if child not in index:
+                visit(child)
+                low[node] = min(low[node], low[child])
+            elif child in on_stack:
+                low[node] = min(low[node], index[child])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                circles.append(sorted(component))
+
+    for node in graph:
+        if node not in index:
+            visit(node)
+    assert circles == []
+
+
+def layer_of(module: str) -> int | None:
+    parts = module.split(".")
+    return LAYER.get(parts[1]) if len(parts) > 1 else None
+
+
+def test_every_module_has_a_layer(graph):
+    assert [m for m in graph if m != "puma_gym" and layer_of(m) is None] == []
+
+
+def test_no_module_imports_a_higher_layer(graph):
+    upward = [
+        (module, imported)
+        for module, imported_modules in graph.items()
+        if module != "puma_gym"  # the package's face registers the ids and hands names on
+        for imported in imported_modules
+        if layer_of(imported) is not None and layer_of(imported) > layer_of(module)
+    ]
+    assert upward == []
+
+
+@pytest.mark.parametrize(
+    ("statement", "forbidden"),
+    [
+        ("from puma_gym.baselines import make_policy", ("casadi", "scipy", "torch")),
+        ("import puma_gym", ("casadi", "scipy", "torch", "stable_baselines3")),
+        ("import gymnasium as gym, puma_gym; gym.make('PumaCircle-v0')", ("casadi", "torch")),
+    ],
+)
+def test_light_imports_stay_light(statement, forbidden):
+    code = f"import sys; {statement}; print(sorted(m for m in {forbidden!r} if m in sys.modules))"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]"

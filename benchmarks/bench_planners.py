@@ -104,6 +104,10 @@ def main() -> None:
     for name, elapsed, duration, target in rows:
         verdict = "-" if target is None else f"{target:g} ({'ok' if elapsed <= target else 'missed'})"
         lines.append(f"| {name} | {elapsed:.3f} | {verdict} | {duration:.4f} |")
+    from puma_gym.planning.report import PlanConfig, plan_report
+
+    lines += ["", "`puma-gym plan --no-plots` in the same run (wall time of each whole call):", "", "```"]
+    lines += [plan_report(PlanConfig(plots=False)), "```"]
     headline = (
         f"minimum time home -> ready {plan.duration:.4f} s, warm solve {warm:.3f} s; TOPP of 3 circle laps "
         f"{laps_plan.duration:.4f} s in {laps:.3f} s (toppra: {toppra_laps[0]:.4f} s in {toppra_laps[1]:.3f} s)"

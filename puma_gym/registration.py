@@ -22,18 +22,18 @@ class Registration:
 
 REGISTRATIONS = {
     "PumaReach-v0": Registration(
-        "reach", {}, "seed part B (njtrack, proj1): home to `ready` along the computeTf cubic, then hold"
+        "reach", {}, "course part B (njtrack, proj1): home to `ready` along the computeTf cubic, then hold"
     ),
     "PumaCircle-v0": Registration(
         "circle",
         {},
-        "seed part C1 (proj2): one lap in 5 s at constant speed; the reference jumps from rest to "
+        "course part C1 (proj2): one lap in 5 s at constant speed; the reference jumps from rest to "
         "0.25 m/s at t = 0, the transient the blend of PumaCircleBlend-v0 removes",
     ),
     "PumaCircleBlend-v0": Registration(
         "circle",
         {"laps": BLEND_LAPS, "profile": "blend"},
-        "seed part C3 (proj3): the same circle, 3 laps under a parabolic blend (2 pi / 25 rad/s^2 to "
+        "course part C3 (proj3): the same circle, 3 laps under a parabolic blend (2 pi / 25 rad/s^2 to "
         "2 pi / 5 rad/s, cruise, brake), 20 s with no velocity step at either end (deceleration "
         "corrected, errata item 3)",
     ),

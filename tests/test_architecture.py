@@ -1,4 +1,4 @@
-"""The package's imports: no circle anywhere, and no module imports a higher layer (DESIGN.md section 2).
+"""The package's imports: no circle anywhere, no module importing a higher layer (docs/architecture.md).
 
 Read from the source with ``ast`` (every import, at module level or inside a function), so the
 test sees what the code says, not what happened to be imported first.

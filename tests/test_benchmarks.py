@@ -76,3 +76,8 @@ def test_residual_experiment(tmp_path):
         folder="experiments",
     )
     assert "| friction | residual |" in page(tmp_path, "residual")
+
+
+def test_compare_table(tmp_path):
+    run("compare_table.py", "--max-steps", "50", "--out", str(tmp_path))
+    assert "| PumaCircle-v0 | friction | osc |" in page(tmp_path, "compare")

@@ -1,4 +1,4 @@
-"""Puma's analytic model against MuJoCo, finite differences and the closed forms of DESIGN.md."""
+"""Puma's analytic model against MuJoCo, finite differences and the closed forms of docs/robot.md."""
 
 import math
 import pickle
@@ -10,7 +10,7 @@ from conftest import MUJOCO_TOL
 
 from puma_gym import Puma
 
-# DESIGN.md's robot table, written out here independently of the MJCF.
+# The robot table of docs/robot.md, written out here independently of the MJCF.
 L1, L2, OFFSET, L3 = 0.4318, 0.4331, 0.0203, 0.16
 DELTA = math.atan2(OFFSET, L2)  # forearm-offset angle
 FD_STEP = 1e-6
@@ -135,7 +135,7 @@ def test_ready_lands_on_the_circle_start(robot):
     x, z, alpha = robot.pose(READY)
     assert math.hypot(x - 0.8, z - 0.35) < 0.004
     assert abs(alpha) < 0.003
-    # errata.md: (0.7987, 0.3469) with alpha = 0.002.
+    # docs/errata.md: (0.7987, 0.3469) with alpha = 0.002.
     assert round(x, 4) == 0.7987 and round(z, 4) == 0.3469 and round(alpha, 3) == 0.002
 
 

@@ -18,6 +18,7 @@ from puma_gym.trajectories.polynomial import (
     min_duration_cubic,
     parabolic_blend,
 )
+from puma_gym.trajectories.task_space import TaskSpaceTrajectory, to_task_space
 
 __all__ = [
     "JOINT",
@@ -28,6 +29,7 @@ __all__ = [
     "JointSpaceTrajectory",
     "PiecewisePolynomial",
     "Space",
+    "TaskSpaceTrajectory",
     "Trajectory",
     "TrajectoryPoint",
     "check_reachable",
@@ -40,4 +42,5 @@ __all__ = [
     "min_duration_cubic",
     "parabolic_blend",
     "to_joint_space",
+    "to_task_space",
 ]

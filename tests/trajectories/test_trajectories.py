@@ -1,4 +1,4 @@
-"""The trajectory library against the seed's exact numbers (errata.md), closed forms and finite differences."""
+"""The trajectory library against the course's exact numbers (docs/errata.md), closed forms and differences."""
 
 import math
 

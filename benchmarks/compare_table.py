@@ -1,0 +1,52 @@
+"""The comparison table of the docs: `puma-gym compare` with its defaults, written to docs/results/compare.md.
+
+Every registered policy on every task, nominal and with the joint friction, seeds 0, 1 and 2
+(errors in mm for the circles, mrad for Reach; "peak" is the torque the controller asked for over
+its limit, before the motors clip it; a task whose seeds give the same episode is rolled out once).
+
+    python benchmarks/compare_table.py [--jobs 2]
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import dataclass
+
+from _common import write_results
+
+from puma_gym.compare import CompareConfig, compare, markdown_table
+from puma_gym.config import parse
+
+
+@dataclass
+class Args:
+    jobs: int = 2
+    max_steps: int = 0  # 0: whole episodes (a smoke test cuts them)
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    with tempfile.TemporaryDirectory() as folder:
+        config = CompareConfig(out=folder, jobs=args.jobs, plots=False, max_steps=args.max_steps or None)
+        start = time.perf_counter()
+        result = compare(config)
+        elapsed = time.perf_counter() - start
+    rows = {(s.task, s.condition, s.policy): s for s in result.summaries}
+    body = "\n".join(
+        [
+            f"`puma-gym compare` with its defaults ({len(config.runs)} runs, {config.jobs} processes, "
+            f"{elapsed:.1f} s without figures).",
+            "",
+            markdown_table(result.summaries),
+        ]
+    )
+    circle = [rows.get(("PumaCircle-v0", "friction", name)) for name in ("task_pd", "osc", "residual_sac")]
+    parts = [f"{s.policy} {s.rms_error:.2f} mm" for s in circle if s is not None]
+    headline = "RMS tracking error on PumaCircle-v0 with the unmodelled joint friction: " + ", ".join(parts)
+    print(write_results("compare", "Comparison", body, headline, args.out).read_text())
+
+
+if __name__ == "__main__":
+    main()

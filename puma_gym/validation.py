@@ -100,8 +100,8 @@ def check_rows(value: object, name: str, width: int) -> tuple[np.ndarray, bool]:
 
 def check_triple(value: object, name: str) -> list[float]:
     """``value`` as 3 finite Python floats, or a ValueError naming ``name``: the per-step fast path."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,):
-        values = value.tolist()
+    if type(value) is np.ndarray and value.shape == (3,) and value.dtype.kind in "fiu":
+        values = [float(v) for v in value.tolist()]
         if math.isfinite(values[0]) and math.isfinite(values[1]) and math.isfinite(values[2]):
             return values
     return check_vector(value, name, 3).tolist()

@@ -1,5 +1,6 @@
 """The package builds as a wheel without deprecation warnings and ships its licence and data."""
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -18,9 +19,14 @@ print(build_meta.build_wheel(sys.argv[1]))
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory):
     pytest.importorskip("setuptools")
+    # Built from a copy of what the sdist holds, so the checkout gets no build/ or egg-info.
+    source = tmp_path_factory.mktemp("source")
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy(ROOT / name, source / name)
+    shutil.copytree(ROOT / "puma_gym", source / "puma_gym", ignore=shutil.ignore_patterns("__pycache__"))
     out = tmp_path_factory.mktemp("wheel")
     result = subprocess.run(
-        [sys.executable, "-c", BUILD, str(out)], cwd=ROOT, capture_output=True, text=True, timeout=300
+        [sys.executable, "-c", BUILD, str(out)], cwd=source, capture_output=True, text=True, timeout=300
     )
     assert result.returncode == 0, result.stderr[-2000:]
     return out / result.stdout.strip().splitlines()[-1], result.stdout + result.stderr

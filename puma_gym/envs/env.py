@@ -25,7 +25,7 @@ from puma_gym.models import SCENE_XML, TOOL_SITE, load_model
 from puma_gym.robot import Puma
 from puma_gym.tasks import TASKS, EpisodeReferences, Task, TaskContext
 from puma_gym.trajectories import JOINT, Trajectory
-from puma_gym.validation import check_vector
+from puma_gym.validation import check_triple, check_vector
 
 DEFAULT_SIZE = 480
 Values = list[float]
@@ -280,12 +280,7 @@ class PumaEnv(MujocoEnv, EzPickle):
 
     def _validated_action(self, action: np.ndarray) -> Values:
         """The action as 3 floats clipped to [-1, 1]; ValueError for a wrong shape or NaN/inf."""
-        array = np.asarray(action)
-        if array.shape != (3,) or array.dtype.kind not in "iuf":
-            raise ValueError(f"action must be 3 real numbers in [-1, 1], got shape {array.shape} {array.dtype}")
-        a0, a1, a2 = array.tolist()
-        if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
-            raise ValueError(f"action must be finite, got {array}")
+        a0, a1, a2 = check_triple(action, "action")
         # Finite out-of-range actions saturate, as the motors would (documented).
         return [min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1)), min(1.0, max(-1.0, a2))]
 

@@ -7,12 +7,11 @@ folder). Variants that the benchmark needs (joint friction, a tool payload) are 
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import mujoco
 
-from puma_gym.validation import is_real
+from puma_gym.validation import check_number
 
 MODELS_DIR = Path(__file__).resolve().parent
 ROBOT_XML = MODELS_DIR / "puma560_planar.xml"
@@ -64,9 +63,7 @@ def apply_friction(spec: mujoco.MjSpec) -> None:
 
 def add_payload(spec: mujoco.MjSpec, mass: float) -> None:
     """Attach a point-like payload of ``mass`` kg at the tool site (a sphere of 3 cm radius)."""
-    if not (is_real(mass) and math.isfinite(mass) and mass >= 0.0):
-        raise ValueError(f"payload must be a finite mass in kg >= 0, got {mass!r}")
-    mass = float(mass)
+    mass = check_number(mass, "payload")  # kg
     if mass == 0.0:
         return
     tool = spec.site(TOOL_SITE)

@@ -107,7 +107,7 @@ def test_payload_is_folded_into_the_hand(mj_data):
 
 @pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, "1"])
 def test_bad_payload_is_refused(bad):
-    with pytest.raises(ValueError, match="payload must be a (finite )?number"):
+    with pytest.raises(ValueError, match=r"payload must be a (finite )?number"):
         load_model(payload=bad)
 
 

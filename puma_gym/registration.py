@@ -9,6 +9,7 @@ import gymnasium
 from puma_gym.trajectories.seed import BLEND_LAPS
 
 ENTRY_POINT = "puma_gym.envs.env:PumaEnv"
+VECTOR_ENTRY_POINT = "puma_gym.envs.vector:PumaVectorEnv"
 
 
 @dataclass(frozen=True)
@@ -42,12 +43,14 @@ ENV_IDS = tuple(REGISTRATIONS)
 
 
 def register_all() -> None:
-    """Register every id with Gymnasium (once). The env owns its episode length: no TimeLimit."""
+    """Register every id with Gymnasium (once): ``PumaEnv`` for ``make``, ``PumaVectorEnv`` for
+    ``make_vec``. The env owns its episode length: no TimeLimit."""
     for env_id, registration in REGISTRATIONS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(
                 env_id,
                 entry_point=ENTRY_POINT,
+                vector_entry_point=VECTOR_ENTRY_POINT,
                 kwargs={"task": registration.task, **registration.kwargs},
                 max_episode_steps=None,
             )

@@ -22,7 +22,7 @@ LAYERS = [
     ["controllers"],
     ["planning"],
     ["registration", "tasks"],
-    ["envs"],
+    ["envs", "vector"],
     ["baselines"],
     ["rollout", "compare_plots", "video", "compare"],
     ["cli"],

@@ -98,6 +98,12 @@ class StayWithin:
             memory = max(memory, math.hypot(error[0], error[1]))
         return memory <= self.tolerance, memory
 
+    def update_batch(self, memory, time, error, q, qd, goal):
+        """``update`` for n envs: arrays (n,) and (n, 3)."""
+        position = np.hypot(error[:, 0], error[:, 1])
+        memory = np.where(time >= self.settle_time - 1e-12, np.maximum(memory, position), memory)
+        return memory <= self.tolerance, memory
+
 
 @dataclass(frozen=True)
 class ReachAndHold:
@@ -115,6 +121,11 @@ class ReachAndHold:
         (q0, q1, q2), (g0, g1, g2), (v0, v1, v2) = q, goal, qd
         close = max(abs(q0 - g0), abs(q1 - g1), abs(q2 - g2)) <= self.position_tolerance
         return close and max(abs(v0), abs(v1), abs(v2)) <= self.velocity_tolerance, memory
+
+    def update_batch(self, memory, time, error, q, qd, goal):
+        """``update`` for n envs: arrays (n,) and (n, 3)."""
+        close = np.max(np.abs(q - goal), axis=1) <= self.position_tolerance
+        return close & (np.max(np.abs(qd), axis=1) <= self.velocity_tolerance), memory
 
 
 ResetRule = Callable[[np.random.Generator], EpisodeReferences]

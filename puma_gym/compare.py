@@ -23,7 +23,15 @@ import numpy as np
 from puma_gym.baselines import POLICIES
 from puma_gym.config import option
 from puma_gym.registration import ENV_IDS
-from puma_gym.rollout import CONDITIONS, DEFAULT_ERROR_METRIC, ERROR_METRIC, ERROR_SCALE, Episode, run_episode
+from puma_gym.rollout import (
+    CONDITIONS,
+    DEFAULT_ERROR_METRIC,
+    ERROR_METRIC,
+    ERROR_SCALE,
+    Episode,
+    run_batch,
+    run_episode,
+)
 from puma_gym.validation import check_count
 
 
@@ -157,42 +165,55 @@ def seed_independent(task: str) -> bool:
     return independent
 
 
+# A (task, condition, policy) with at least this many seeds to roll out runs them as one batch
+# (the native vector env and one predict per step): from about 8 seeds that is the faster way
+# (benchmarked in tests' terms: equal episodes to round-off).
+BATCH_MIN_SEEDS = 8
+
+
 def run_all(
     runs: Sequence[tuple[str, str, str, int]], max_steps: int | None, jobs: int, progress=None
 ) -> list[Episode]:
-    """``run_episode`` for every (task, condition, policy, seed), on ``jobs`` processes, in order.
+    """The episode of every (task, condition, policy, seed), on ``jobs`` processes, in order.
 
     Seeds of a ``seed_independent`` task are rolled out once and the episode reused for the
-    others (relabelled with their seed): the same result for a fraction of the time.
-    ``progress`` wraps the iterator of finished rollouts (e.g. a tqdm bar); the episodes come
-    back in the order of ``runs``.
+    others (relabelled with their seed): the same result for a fraction of the time. A group of
+    at least ``BATCH_MIN_SEEDS`` seeds of one (task, condition, policy) is rolled out as one batch
+    (``rollout.run_batch``), the others one by one (``rollout.run_episode``). ``progress`` wraps
+    the iterator of finished units (e.g. a tqdm bar); the episodes come back in the order of ``runs``.
     """
     progress = progress or (lambda items, total: items)
     independent = {task: seed_independent(task) for task in {run[0] for run in runs}}
-    source = {}  # run index -> index of the run whose rollout it reuses
-    unique: list[tuple[str, str, str, int]] = []
-    first: dict[tuple[str, str, str], int] = {}
-    for k, (task, condition, policy, seed) in enumerate(runs):
-        key = (task, condition, policy)
-        if independent[task] and key in first:
-            source[k] = first[key]
+    seeds: dict[tuple[str, str, str], list[int]] = {}
+    for task, condition, policy, seed in runs:
+        group = seeds.setdefault((task, condition, policy), [])
+        if seed not in group and not (independent[task] and group):
+            group.append(seed)
+    units = []  # (function, args, kwargs): one episode, or one batch of a group's seeds
+    for (task, condition, policy), group in seeds.items():
+        if len(group) >= BATCH_MIN_SEEDS:
+            units.append((run_batch, (task, policy, group), {"condition": condition, "max_steps": max_steps}))
         else:
-            first.setdefault(key, len(unique))
-            source[k] = len(unique)
-            unique.append((task, condition, policy, seed))
-    rolled: list[Episode | None] = [None] * len(unique)
+            units += [(run_episode, (task, policy, s), {"condition": condition, "max_steps": max_steps}) for s in group]
+    finished: list[list[Episode]] = [[] for _ in units]
     if jobs <= 1:
-        for k, (t, c, p, s) in enumerate(progress(unique, len(unique))):
-            rolled[k] = run_episode(t, p, s, condition=c, max_steps=max_steps)
+        for k, (function, args, kwargs) in enumerate(progress(units, len(units))):
+            finished[k] = _as_list(function(*args, **kwargs))
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {
-                pool.submit(run_episode, t, p, s, condition=c, max_steps=max_steps): k
-                for k, (t, c, p, s) in enumerate(unique)
-            }
-            for future in progress(as_completed(futures), len(unique)):
-                rolled[futures[future]] = future.result()
-    return [dataclasses.replace(rolled[source[k]], seed=run[3]) for k, run in enumerate(runs)]
+            futures = {pool.submit(function, *args, **kwargs): k for k, (function, args, kwargs) in enumerate(units)}
+            for future in progress(as_completed(futures), len(units)):
+                finished[futures[future]] = _as_list(future.result())
+    rolled = {(e.task, e.condition, e.policy, e.seed): e for episodes in finished for e in episodes}
+    result = []
+    for task, condition, policy, seed in runs:
+        key = (task, condition, policy, seed if not independent[task] else seeds[(task, condition, policy)][0])
+        result.append(dataclasses.replace(rolled[key], seed=seed))
+    return result
+
+
+def _as_list(result: Episode | list[Episode]) -> list[Episode]:
+    return result if isinstance(result, list) else [result]
 
 
 def check_names(values: Sequence[str], allowed: Iterable[str], what: str) -> list[str]:

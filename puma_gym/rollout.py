@@ -126,3 +126,70 @@ def run_episode(
         diverged=bool(diverged),
         wall_time=wall_time,
     )
+
+
+def run_batch(
+    task: str, policy_name: str, seeds: list[int], *, condition: str = "nominal", max_steps: int | None = None
+) -> list[Episode]:
+    """``run_episode`` for many seeds at once: the seeds' envs as one ``PumaVectorEnv``, the policy on
+    the batch of their observations in one call per step. Equal to the episodes one by one to
+    round-off; faster once there are enough seeds to fill a batch (``compare`` decides).
+    """
+    from puma_gym.vector import make_vector_env
+
+    if condition not in CONDITIONS:
+        raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
+    count = len(seeds)
+    venv = make_vector_env(task, count, **CONDITIONS[condition])
+    env = venv.unwrapped.env
+    policy = make_policy(policy_name, env)
+    reports_demand = isinstance(policy, TorquePolicy)
+    limits = env.robot.torque_limits
+    metric = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[0]
+    steps = env.episode_steps if max_steps is None else min(max_steps, env.episode_steps)
+    observations, _ = venv.reset(seed=[int(s) for s in seeds])
+    rows, demanded, applied, error, success, diverged, alive = [], [], [], [], [], [], []
+    running = np.ones(count, dtype=bool)  # an arm stops recording at its episode's end
+    state, start = None, time.perf_counter()
+    for k in range(steps):
+        actions, state = policy.predict(observations, state, np.full(count, k == 0), deterministic=True)
+        wanted = policy.last_torque if reports_demand else None
+        demanded.append(wanted if wanted is not None else np.clip(actions, -1, 1) * limits)
+        observations, _, terminated, truncated, info = venv.step(actions)
+        rows.append(observations)
+        applied.append(info["torque"])
+        error.append(info[metric])
+        success.append(info["is_success"])
+        diverged.append(info["diverged"])
+        alive.append(running.copy())
+        running &= ~(terminated | truncated)
+        if not running.any():
+            break
+    wall_time = (time.perf_counter() - start) / count
+    venv.close()
+    states, lived = np.array(rows), np.array(alive)
+    episodes = []
+    for i, seed in enumerate(seeds):
+        last = int(lived[:, i].sum())
+        row = states[:last, i]
+        episodes.append(
+            Episode(
+                task=task,
+                condition=condition,
+                policy=policy_name,
+                seed=int(seed),
+                time=(np.arange(last) + 1) * env.dt,
+                q=row[:, OBSERVATION_SLICES["q"]],
+                q_reference=row[:, OBSERVATION_SLICES["joint_reference"]][:, :3],
+                x=row[:, OBSERVATION_SLICES["x"]],
+                x_reference=row[:, OBSERVATION_SLICES["task_reference"]][:, :3],
+                demanded_torque=np.array(demanded)[:last, i],
+                applied_torque=np.array(applied)[:last, i],
+                error=np.array(error)[:last, i],
+                torque_limits=limits,
+                success=bool(success[last - 1][i]),
+                diverged=bool(diverged[last - 1][i]),
+                wall_time=wall_time,
+            )
+        )
+    return episodes

@@ -81,3 +81,23 @@ def test_residual_experiment(tmp_path):
 def test_compare_table(tmp_path):
     run("compare_table.py", "--max-steps", "50", "--out", str(tmp_path))
     assert "| PumaCircle-v0 | friction | osc |" in page(tmp_path, "compare")
+
+
+def test_bench_vector(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    run(
+        "bench_vector.py",
+        "--steps",
+        "500",
+        "--repeat",
+        "1",
+        "--sizes",
+        "1",
+        "4",
+        "--ppo-steps",
+        "2048",
+        "--out",
+        str(tmp_path),
+    )
+    assert "| native `PumaVectorEnv` | 4 |" in page(tmp_path, "vector")
+    assert (tmp_path / "vector_throughput.png").stat().st_size > 10_000

@@ -126,3 +126,17 @@ def test_the_redesign_left_the_comparison_unchanged_to_the_last_digit(tmp_path):
     for row_before, row_after in zip(old, new):
         del row_before["wall_time_s"], row_after["wall_time_s"]
         assert row_after == row_before
+
+
+def test_many_seeds_run_as_one_batch_with_the_same_episodes():
+    from puma_gym.compare import BATCH_MIN_SEEDS, run_all
+
+    seeds = list(range(BATCH_MIN_SEEDS))
+    runs = [("PumaReach-v0", "friction", "computed_torque", s) for s in seeds]
+    batched = run_all(runs, max_steps=300, jobs=1)
+    for seed, episode in zip(seeds, batched):
+        alone = run_episode("PumaReach-v0", "computed_torque", seed, condition="friction", max_steps=300)
+        assert episode.seed == seed and len(episode.error) == len(alone.error) == 300
+        for name in ("q", "q_reference", "x", "demanded_torque", "applied_torque", "error"):
+            np.testing.assert_allclose(getattr(episode, name), getattr(alone, name), rtol=0, atol=1e-12)
+        assert episode.success == alone.success and episode.diverged == alone.diverged

@@ -1,0 +1,216 @@
+"""Throughput of the native batched vector env beside one env, Gymnasium's generic vector envs and the physics.
+
+Targets (batched-vector-env issue): at N = 256 the native env reaches at least 3x the single env's
+steps/s and at least 50 % of the physics ceiling at the same N. Measured in one run on
+PumaCircle-v0 with random pre-drawn actions: one `gym.make` env (the anchor), `gym.make_vec` sync x 8
+and async x 2 workers, the native env at several N, and the ceiling, `mujoco.rollout` of the
+same N models with the same controls and nothing else (its thread pool on every core). Also the
+wall time of stable-baselines3's PPO for `--ppo-steps` env steps on the native env (N = 64), on
+SB3's SubprocVecEnv of 2 single envs and on its DummyVecEnv of 64.
+
+    python benchmarks/bench_vector.py [--steps 40000] [--sizes 1 16 64 256 1024] [--ppo-steps 100000]
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from _common import RESULTS_DIR, write_results
+from matplotlib.figure import Figure
+from mujoco import rollout
+
+import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym.config import parse
+from puma_gym.vector import as_sb3_vec_env, make_vector_env
+
+ENV_ID = "PumaCircle-v0"
+
+
+@dataclass
+class Args:
+    steps: int = 40_000  # env steps per timing (in total over the batch)
+    sizes: list[int] = field(default_factory=lambda: [1, 16, 64, 256, 1024])
+    repeat: int = 3  # timings; the best is reported
+    ppo_steps: int = 100_000  # 0 skips the PPO comparison
+    seed: int = 0
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
+
+
+def best_rate(run, steps: int, repeat: int) -> float:
+    """Steps per second: the best of ``repeat`` timings of ``run()``, which takes ``steps`` env steps."""
+    rates = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        rates.append(steps / (time.perf_counter() - start))
+    return max(rates)
+
+
+def single_rate(args: Args, actions: np.ndarray) -> float:
+    env = gym.make(ENV_ID)
+    env.reset(seed=args.seed)
+
+    def run():
+        for k in range(args.steps):
+            *_, terminated, truncated, _ = env.step(actions[k % len(actions), 0])
+            if terminated or truncated:
+                env.reset()
+
+    return best_rate(run, args.steps, args.repeat)
+
+
+def vector_rate(venv, count: int, args: Args, actions: np.ndarray) -> float:
+    venv.reset(seed=args.seed)
+    batches = max(1, args.steps // count)
+
+    def run():
+        for k in range(batches):
+            venv.step(actions[k % len(actions), :count])
+
+    rate = best_rate(run, batches * count, args.repeat)
+    venv.close()
+    return rate
+
+
+def ceiling_rate(count: int, args: Args, actions: np.ndarray) -> float:
+    """Control steps per second of ``mujoco.rollout`` alone: N models, the same controls, frame_skip substeps."""
+    env = gym.make(ENV_ID).unwrapped
+    model, skip = env.model, env.frame_skip
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros((count, mujoco.mj_stateSize(model, spec)))
+    mujoco.mj_getState(model, env.data, state[0], spec)
+    state[:] = state[0]
+    controls = np.repeat((actions[:, :count] * env.robot.torque_limits)[:, :, None, :], skip, axis=2)
+    out = np.zeros((count, skip, state.shape[1]))
+    batches = max(1, args.steps // count)
+    threads = os.cpu_count() or 1
+    with rollout.Rollout(nthread=threads) as pool:
+        datas = [mujoco.MjData(model) for _ in range(threads)]
+
+        def run():
+            current = state.copy()
+            for k in range(batches):
+                pool.rollout(model, datas, current, controls[k % len(controls)], nstep=skip, state=out)
+                current = out[:, -1]
+
+        return best_rate(run, batches * count, args.repeat)
+
+
+def ppo_seconds(make_env, args: Args) -> float:
+    """Wall time of SB3 PPO for ``ppo_steps`` env steps (2048 samples per update, one epoch)."""
+    from stable_baselines3 import PPO
+
+    venv = make_env()
+    model = PPO(
+        "MlpPolicy", venv, n_steps=2048 // venv.num_envs, batch_size=256, n_epochs=1, seed=args.seed, device="cpu"
+    )
+    start = time.perf_counter()
+    model.learn(args.ppo_steps)
+    elapsed = time.perf_counter() - start
+    venv.close()
+    return elapsed
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    import torch
+
+    torch.set_num_threads(1)
+    # Seeding: the same pre-drawn uniform actions for every env and batch.
+    largest = max(max(args.sizes), 8)
+    actions = np.random.default_rng(args.seed).uniform(-1, 1, (64, largest, 3)).astype(np.float32)
+    single = single_rate(args, actions)
+    generic = {
+        "gym.make_vec sync x 8 (Gymnasium's generic)": vector_rate(
+            gym.make_vec(ENV_ID, 8, vectorization_mode="sync"), 8, args, actions
+        ),
+        "gym.make_vec async x 2 workers": vector_rate(
+            gym.make_vec(ENV_ID, 2, vectorization_mode="async"), 2, args, actions
+        ),
+    }
+    native = {n: vector_rate(make_vector_env(ENV_ID, n), n, args, actions) for n in args.sizes}
+    ceiling = {n: ceiling_rate(n, args, actions) for n in args.sizes}
+
+    lines = [
+        f"{ENV_ID}, random pre-drawn actions, {args.steps:,} env steps per timing, best of {args.repeat}; "
+        f"{os.cpu_count()} cores (the native env and the ceiling use all of them).",
+        "",
+        "| env | N | steps/s (total) | vs single env | vs physics ceiling at N |",
+        "|---|---|---|---|---|",
+        f"| single `gym.make` env (anchor) | 1 | {single:,.0f} | 1.00x | - |",
+    ]
+    for name, rate in generic.items():
+        count = 8 if "x 8" in name else 2
+        lines.append(f"| {name} | {count} | {rate:,.0f} | {rate / single:.2f}x | - |")
+    for n in args.sizes:
+        lines.append(
+            f"| native `PumaVectorEnv` | {n} | {native[n]:,.0f} | {native[n] / single:.2f}x | "
+            f"{native[n] / ceiling[n]:.0%} |"
+        )
+    for n in args.sizes:
+        lines.append(
+            f"| physics ceiling: `mujoco.rollout` | {n} | {ceiling[n]:,.0f} | {ceiling[n] / single:.2f}x | 100% |"
+        )
+    folder = Path(args.out) if args.out else RESULTS_DIR
+    plot(args.sizes, native, ceiling, single, folder / "vector_throughput.png")
+    lines += ["", "![steps/s against N](vector_throughput.png)"]
+
+    ppo_text = ""
+    if args.ppo_steps:
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+        setups = {
+            "native PumaVectorEnv, N = 64": lambda: as_sb3_vec_env(
+                make_vector_env(ENV_ID, 64, autoreset_mode="same_step")
+            ),
+            "SB3 SubprocVecEnv of 2 single envs": lambda: make_vec_env(
+                f"puma_gym:{ENV_ID}", 2, seed=args.seed, vec_env_cls=SubprocVecEnv
+            ),
+            "SB3 DummyVecEnv of 64 single envs": lambda: make_vec_env(
+                ENV_ID, 64, seed=args.seed, vec_env_cls=DummyVecEnv
+            ),
+        }
+        seconds = {name: ppo_seconds(make, args) for name, make in setups.items()}
+        lines += [
+            "",
+            f"stable-baselines3 PPO, {args.ppo_steps:,} env steps (2048 samples per update, batch 256, one epoch, "
+            "torch on 1 thread):",
+            "",
+            "| vector env | wall time (s) |",
+            "|---|---|",
+            *(f"| {name} | {value:.1f} |" for name, value in seconds.items()),
+        ]
+        native_ppo = seconds["native PumaVectorEnv, N = 64"]
+        ppo_text = f"; SB3 PPO for {args.ppo_steps:,} steps in {native_ppo:.0f} s (DummyVecEnv of 64: " + (
+            f"{seconds['SB3 DummyVecEnv of 64 single envs']:.0f} s)"
+        )
+    at = 256 if 256 in native else max(native)
+    headline = (
+        f"the native vector env steps {native[at]:,.0f} steps/s at N = {at}, {native[at] / single:.1f}x one env "
+        f"({single:,.0f}) and {native[at] / ceiling[at]:.0%} of the physics ceiling{ppo_text}"
+    )
+    print(write_results("vector", "Batched vector env", "\n".join(lines), headline, args.out).read_text())
+
+
+def plot(sizes, native, ceiling, single, path: Path) -> None:
+    figure = Figure(figsize=(6.5, 4.2), layout="constrained")
+    ax = figure.subplots()
+    ax.plot(sizes, [native[n] for n in sizes], "o-", label="native PumaVectorEnv")
+    ax.plot(sizes, [ceiling[n] for n in sizes], "s--", label="physics ceiling (mujoco.rollout)")
+    ax.axhline(single, color="k", linewidth=1, label="one gym.make env")
+    ax.set(xscale="log", yscale="log", xlabel="N (arms per batch)", ylabel="env steps per second", title=ENV_ID)
+    ax.grid(True, alpha=0.3, which="both")
+    ax.legend(loc="best")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()

@@ -7,6 +7,7 @@ each id's page, with its generated tables, is ``puma_gym.envs.docs.environment_p
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -18,6 +19,7 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.spaces import Box
 from gymnasium.utils import EzPickle
 
+from puma_gym import formulas
 from puma_gym.envs.arguments import RANGES, SCALE_RANGE
 from puma_gym.envs.observation import OBSERVATION_SIZE
 from puma_gym.envs.rendering import RENDER_QUALITIES, FrameRenderer, camera_index, human_markers
@@ -107,6 +109,10 @@ class PumaEnv(MujocoEnv, EzPickle):
         frame_skip: int = 2,
         friction: bool = False,
         payload: float = 0.0,
+        friction_scale: float | None = None,
+        observation_noise: float = 0.0,
+        action_delay: int = 0,
+        torque_limit_scale: float = 1.0,
         tracking_weight: float = 1.0,
         velocity_weight: float = 0.1,
         control_weight: float = 0.05,
@@ -127,6 +133,15 @@ class PumaEnv(MujocoEnv, EzPickle):
         # None: the bundled scene. Resolved now: Gymnasium would look a relative path up in its own assets.
         self.xml_file = None if xml_file is None else str(Path(xml_file).expanduser().resolve())
         self._friction, self._payload = friction, payload
+        if friction and friction_scale is not None:
+            raise ValueError("give friction=True or friction_scale, not both (friction=True is friction_scale=1)")
+        self._friction_scale = (
+            None if friction_scale is None else RANGES["friction_scale"].check(friction_scale, "friction_scale")
+        )
+        self._noise = RANGES["observation_noise"].check(observation_noise, "observation_noise")
+        self._delay = RANGES["action_delay"].check(action_delay, "action_delay")
+        self._limit_scale = RANGES["torque_limit_scale"].check(torque_limit_scale, "torque_limit_scale")
+        self._queue: deque[Values] = deque()
 
         MujocoEnv.__init__(
             self,
@@ -212,7 +227,9 @@ class PumaEnv(MujocoEnv, EzPickle):
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         # The variants (friction, payload) are applied to the model file, never to a copy of it.
-        model = load_model(self.xml_file, friction=self._friction, payload=self._payload)
+        model = load_model(
+            self.xml_file, friction=self._friction, payload=self._payload, friction_scale=self._friction_scale
+        )
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
@@ -258,7 +275,7 @@ class PumaEnv(MujocoEnv, EzPickle):
 
     # ---------------------------------------------------------------- the step
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        action = self._validated_action(action)
+        action = self._motor_command(self._validated_action(action))
         self._ctrl[:] = [a * scale for a, scale in zip(action, self._ctrl_per_action)]
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         mujoco.mj_kinematics(self.model, self.data)  # refresh site poses after the step
@@ -267,7 +284,7 @@ class PumaEnv(MujocoEnv, EzPickle):
             return self._diverged_step()
         self._steps += 1
         state = self._measure(q, qd)
-        observation = self._get_obs(state)
+        observation = self._get_obs(self._seen(state))
         reward, reward_info = self._get_rew(state, action)
         torque = np.array([a * limit for a, limit in zip(action, self._torque_limit_list)])
         success, self._success_memory = self.task.success.update(
@@ -283,6 +300,31 @@ class PumaEnv(MujocoEnv, EzPickle):
         a0, a1, a2 = check_triple(action, "action")
         # Finite out-of-range actions saturate, as the motors would (documented).
         return [min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1)), min(1.0, max(-1.0, a2))]
+
+    def _motor_command(self, action: Values) -> Values:
+        """What reaches the motors: the action of ``action_delay`` steps ago, clipped to the weaker limits."""
+        if self._delay:
+            self._queue.append(action)
+            action = self._queue.popleft()
+        if self._limit_scale != 1.0:
+            s = self._limit_scale
+            action = [min(s, max(-s, a)) for a in action]
+        return action
+
+    def _seen(self, state: Measurement) -> Measurement:
+        """What the policy sees: ``state`` with the observation noise on q and qd (and what follows from them)."""
+        if not self._noise:
+            return state
+        noise = self.np_random.normal(0.0, self._noise, 6).tolist()
+        q = [a + b for a, b in zip(state.q, noise[:3])]
+        qd = [a + b for a, b in zip(state.qd, noise[3:])]
+        kin = formulas.kinematics(self.robot.params, q, formulas.MATH)
+        x, xd = [kin.tool[0], kin.tool[1], kin.alpha], formulas.matvec_3x3(formulas.jacobian_at(kin), qd)
+        reference, rate = (state.joint_reference if self._joint_errors else state.task_reference)[:2]
+        actual, actual_rate = (q, qd) if self._joint_errors else (x, xd)
+        error = [a - r for a, r in zip(actual, reference)]
+        error_rate = [a - r for a, r in zip(actual_rate, rate)]
+        return Measurement(state.time, q, qd, x, xd, state.joint_reference, state.task_reference, error, error_rate)
 
     def _get_rew(self, state: Measurement, action: Values) -> tuple[float, dict[str, float]]:
         """Bounded penalties: each term lies in [-weight, 0], so a good controller earns about [-1, 0]."""
@@ -380,7 +422,8 @@ class PumaEnv(MujocoEnv, EzPickle):
         self._steps = 0
         self._warnings = self._warning_count()
         self._success_memory = self.task.success.initial()
-        return self._get_obs(self._measure(self._qpos.tolist(), self._qvel.tolist()))
+        self._queue = deque([[0.0, 0.0, 0.0]] * self._delay)  # the motors are off until the first action arrives
+        return self._get_obs(self._seen(self._measure(self._qpos.tolist(), self._qvel.tolist())))
 
     def _get_reset_info(self) -> dict[str, Any]:
         return self._get_info(self._measure(self._qpos.tolist(), self._qvel.tolist()), False)

@@ -22,6 +22,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco.batch import Batch, SimulationError
 
+from puma_gym import formulas
 from puma_gym.envs.env import PumaEnv
 from puma_gym.envs.observation import OBSERVATION_SIZE
 from puma_gym.envs.rendering import FrameRenderer
@@ -92,6 +93,9 @@ class PumaVectorEnv(VectorEnv):
         self._weights = np.array([env._weights[k] for k in ("tracking", "velocity", "control")])
         self._scales = np.array(env._tracking_scale), np.array(env._velocity_scale)
         self._joint_errors = self.task.error_space is JOINT
+        self._noise, self._delay, self._limit_scale = env._noise, env._delay, env._limit_scale
+        self._queue = np.zeros((self.num_envs, max(1, self._delay), 3))  # each arm's actions in flight
+        self._head = np.zeros(self.num_envs, dtype=np.int64)
         n = self.num_envs
         self._rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
         self._references = ReferenceBatch(n)
@@ -142,6 +146,7 @@ class PumaVectorEnv(VectorEnv):
             self._goals[i] = 0.0 if episode.goal is None else episode.goal
         self._batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_POS)
         self._steps[mask] = 0
+        self._queue[mask], self._head[mask] = 0.0, 0  # the motors are off until the first action arrives
         self._memory[mask] = self.task.success.initial()
         self._warnings[mask] = self._warning_counts()[mask]
 
@@ -159,6 +164,7 @@ class PumaVectorEnv(VectorEnv):
         stepping = ~restarting
         if restarting.any():
             self._reset_envs(restarting)
+        actions = self._motor_commands(actions, stepping)
         diverged = self._advance(stepping, actions)
         state = self._measure()
         observations = self._observe(state, keep=diverged)
@@ -229,6 +235,19 @@ class PumaVectorEnv(VectorEnv):
             raise ValueError(f"actions must be finite: envs {bad.tolist()} are not")
         return np.clip(array, -1.0, 1.0)  # finite out-of-range actions saturate, as the motors would
 
+    def _motor_commands(self, actions: np.ndarray, stepping: np.ndarray) -> np.ndarray:
+        """What reaches each stepping arm's motors: its action of ``action_delay`` steps ago, clipped
+        to the weaker limits (as ``PumaEnv._motor_command``)."""
+        if self._delay:
+            arms = np.flatnonzero(stepping)
+            queued = self._queue[np.arange(self.num_envs), self._head]  # the oldest action of each arm
+            self._queue[arms, self._head[arms]] = actions[arms]
+            self._head[arms] = (self._head[arms] + 1) % self._delay
+            actions = np.where(stepping[:, None], queued, actions)
+        if self._limit_scale != 1.0:
+            actions = np.clip(actions, -self._limit_scale, self._limit_scale)
+        return actions
+
     def _advance(self, mask: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """One control step of the arms in ``mask``; returns which diverged (they keep their last observation)."""
         ids = np.flatnonzero(mask).astype(np.int32)
@@ -294,6 +313,8 @@ class PumaVectorEnv(VectorEnv):
 
     def _observe(self, state: dict[str, np.ndarray], keep: np.ndarray, previous: np.ndarray | None = None):
         """Every arm's observation from ``state``; the arms in ``keep`` keep their previous one."""
+        if self._noise:
+            state = self._seen(state, ~keep)
         (jq, jqd, jqdd), (tq, tqd, tqdd) = state["joint"], state["task"]
         remaining = ((self.task.steps - self._steps) * self.dt)[:, None]
         fresh = np.concatenate(
@@ -303,6 +324,28 @@ class PumaVectorEnv(VectorEnv):
         previous = self._observations if previous is None else previous
         self._observations = np.where(keep[:, None], previous, fresh)
         return self._observations
+
+    def _seen(self, state: dict[str, np.ndarray], fresh: np.ndarray) -> dict[str, np.ndarray]:
+        """``state`` as the policies see it: observation noise on q and qd of the arms in ``fresh``,
+        each drawn from that arm's generator (as ``PumaEnv._seen``), and x, xd and errors from them."""
+        noise = np.zeros((self.num_envs, 6))
+        for i in np.flatnonzero(fresh):
+            noise[i] = self._rngs[i].normal(0.0, self._noise, 6)
+        q, qd = state["q"] + noise[:, :3], state["qd"] + noise[:, 3:]
+        kin = formulas.kinematics(self._params, list(q.T), formulas.NUMPY)
+        x = np.column_stack([kin.tool[0], kin.tool[1], kin.alpha])
+        xd = np.column_stack(np.broadcast_arrays(*formulas.matvec_3x3(formulas.jacobian_at(kin), list(qd.T))))
+        (reference, rate, _) = state["joint"] if self._joint_errors else state["task"]
+        actual, actual_rate = (q, qd) if self._joint_errors else (x, xd)
+        return {
+            **state,
+            "q": q,
+            "qd": qd,
+            "x": x,
+            "xd": xd,
+            "error": actual - reference,
+            "error_rate": actual_rate - rate,
+        }
 
     def _reset_values(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """What a reset arm's info holds (``PumaEnv``'s reset info), for every arm."""

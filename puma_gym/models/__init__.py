@@ -47,8 +47,8 @@ def load_spec(xml_path: str | Path | None = None, *, scene: bool = True) -> mujo
         raise ValueError(f"xml_path {str(path)!r} is not a valid MJCF file: {error}") from None
 
 
-def apply_friction(spec: mujoco.MjSpec) -> None:
-    """Turn on the documented joint friction: viscous damping and Coulomb friction loss.
+def apply_friction(spec: mujoco.MjSpec, scale: float = 1.0) -> None:
+    """Turn on the documented joint friction, times ``scale``: viscous damping and Coulomb friction loss.
 
     The values are the model file's ``friction_viscous`` (N m s/rad) and ``friction_coulomb``
     (N m) numerics, one entry per joint in ``JOINT_NAMES`` order.
@@ -57,8 +57,8 @@ def apply_friction(spec: mujoco.MjSpec) -> None:
     coulomb = _numeric(spec, "friction_coulomb")
     for name, damping, frictionloss in zip(JOINT_NAMES, viscous, coulomb):
         joint = _joint(spec, name)
-        joint.damping[0] = damping  # index 0 is the linear coefficient of MuJoCo's polynomial
-        joint.frictionloss = frictionloss
+        joint.damping[0] = scale * damping  # index 0 is the linear coefficient of MuJoCo's polynomial
+        joint.frictionloss = scale * frictionloss
 
 
 def add_payload(spec: mujoco.MjSpec, mass: float) -> None:
@@ -95,20 +95,25 @@ def load_model(
     scene: bool = True,
     friction: bool = False,
     payload: float = 0.0,
+    friction_scale: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the arm, optionally with joint friction and a tool payload.
 
     Args:
         xml_path: an MJCF file; None selects the bundled scene or robot file (see ``scene``).
         scene: with ``xml_path=None``, load the scene (True) or the bare robot (False).
-        friction: turn on the documented viscous and Coulomb joint friction.
+        friction: turn on the documented viscous and Coulomb joint friction (``friction_scale=1``).
         payload: extra mass in kg rigidly attached at the tool point.
+        friction_scale: the documented friction times this factor, >= 0 (give it or ``friction``).
     """
     if not isinstance(friction, bool):
         raise ValueError(f"friction must be True or False, got {friction!r}")
+    if friction_scale is not None and friction:
+        raise ValueError("give friction=True or friction_scale, not both (friction=True is friction_scale=1)")
+    scale = check_number(friction_scale, "friction_scale") if friction_scale is not None else float(friction)
     spec = load_spec(xml_path, scene=scene)
-    if friction:
-        apply_friction(spec)
+    if scale:
+        apply_friction(spec, scale)
     add_payload(spec, payload)
     try:
         return spec.compile()

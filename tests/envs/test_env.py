@@ -569,7 +569,7 @@ def test_documented_ranges_are_the_checked_ones(env_id):
             with pytest.raises(ValueError, match=re.escape(f"{name} must be")):
                 gym.make(env_id, **{name: outside})
             if name in RANGES:  # the ends of the shared ranges are accepted (the circle's combine into a duration)
-                for end in (interval.low, interval.high):
+                for end in (interval.high,) if interval.open_low else (interval.low, interval.high):
                     gym.make(env_id, **{name: end}).close()
 
 
@@ -701,3 +701,76 @@ def test_random_goal_before_the_first_reset_is_explained():
     env = gym.make("PumaReach-v0", goal="random").unwrapped
     with pytest.raises(RuntimeError, match="call reset"):
         _ = env.goal
+
+
+# ---------------------------------------------------------------- model mismatch and sensing kwargs
+def test_friction_scale_multiplies_mujocos_friction_parameters():
+    viscous, coulomb = np.array([10.0, 5.0, 0.5]), np.array([2.5, 1.2, 0.1])  # docs/robot.md
+    for kwargs, scale in (({}, 0.0), ({"friction": True}, 1.0), ({"friction_scale": 2.5}, 2.5)):
+        model = make("PumaCircle-v0", **kwargs).unwrapped.model
+        np.testing.assert_allclose(model.dof_damping, scale * viscous, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(model.dof_frictionloss, scale * coulomb, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="give friction=True or friction_scale, not both"):
+        make("PumaCircle-v0", friction=True, friction_scale=2.0)
+
+
+def test_observation_noise_is_seeded_gaussian_on_what_the_policy_sees_only():
+    sigma = 1e-3
+    noisy, clean = make("PumaCircle-v0", observation_noise=sigma), make("PumaCircle-v0")
+    for env in (noisy, clean):
+        env.reset(seed=5)
+    actions = random_actions(3000, seed=1) * 0.2
+    deviations = []
+    for action in actions:
+        observation, *_ = noisy.step(action)
+        clean.step(action)
+        true_q, true_qd = noisy.unwrapped.data.qpos, noisy.unwrapped.data.qvel
+        np.testing.assert_array_equal(true_q, clean.unwrapped.data.qpos)  # the state is not touched
+        deviations.append(np.concatenate([observation[:3] - true_q, observation[3:6] - true_qd]))
+        # What follows from q is computed from the noisy q: the pose is the robot's pose of it.
+        np.testing.assert_allclose(observation[6:9], Puma().pose(observation[:3]), rtol=0, atol=1e-12)
+    deviations = np.array(deviations)
+    assert np.abs(deviations.mean(axis=0)).max() < 4 * sigma / np.sqrt(len(deviations))
+    np.testing.assert_allclose(deviations.std(axis=0), sigma, rtol=0.06)
+    first, second, other = (make("PumaCircle-v0", observation_noise=sigma) for _ in range(3))
+    observations = [env.reset(seed=seed)[0] for env, seed in ((first, 5), (second, 5), (other, 6))]
+    np.testing.assert_array_equal(observations[0], observations[1])  # the same seed, the same noise
+    assert not np.array_equal(observations[0], observations[2])
+
+
+def test_action_delay_shifts_the_applied_torque_by_exactly_k_steps():
+    k = 3
+    env = make("PumaReach-v0", action_delay=k).unwrapped
+    env.reset(seed=0)
+    actions = random_actions(20, seed=2)
+    torques = [env.step(a)[4]["torque"] for a in actions]
+    limits = np.array([156.4, 89.4, 20.1])
+    for t, torque in enumerate(torques):
+        expected = np.zeros(3) if t < k else actions[t - k].astype(np.float64) * limits
+        np.testing.assert_allclose(torque, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(env.data.qfrc_actuator, torques[-1], rtol=0, atol=1e-9)  # what MuJoCo applied
+    env.reset(seed=0)
+    assert np.array_equal(env.step(actions[0])[4]["torque"], np.zeros(3))  # a reset empties the queue
+
+
+def test_weaker_motors_saturate_at_the_scaled_limits():
+    env = make("PumaCircle-v0", torque_limit_scale=0.25)
+    env.reset(seed=0)
+    *_, info = env.step(np.array([1.0, -0.1, -0.9], dtype=np.float32))
+    np.testing.assert_allclose(info["torque"], [0.25 * 156.4, -0.1 * 89.4, -0.25 * 20.1], rtol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"friction_scale": -1.0}, r"friction_scale must be a number in \[0, 10\]"),
+        ({"observation_noise": math.nan}, r"observation_noise must be a number in \[0, 0.1\]"),
+        ({"observation_noise": -1e-3}, r"observation_noise must be a number in \[0, 0.1\]"),
+        ({"action_delay": 1.5}, r"action_delay must be an integer in \[0, 50\] control steps"),
+        ({"action_delay": -1}, r"action_delay must be an integer in \[0, 50\]"),
+        ({"torque_limit_scale": 0.0}, r"torque_limit_scale must be a number in \(0, 1\]"),
+    ],
+)
+def test_bad_mismatch_kwargs_name_the_kwarg(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        make("PumaCircle-v0", **kwargs)

@@ -26,6 +26,8 @@ VARIANTS = [
     ("PumaCircle-v0", {"laps": 0.1, "reset_noise_scale": 0.01}),
     ("PumaCircle-v0", {"laps": 0.1, "payload": 2.0, "friction": True}),
     ("PumaCircleBlend-v0", {"laps": 0.05, "acceleration": 2.0}),
+    ("PumaCircle-v0", {"laps": 0.1, "observation_noise": 1e-3, "action_delay": 3, "torque_limit_scale": 0.5}),
+    ("PumaReach-v0", {"hold_time": 0.0, "friction_scale": 2.5, "observation_noise": 1e-4, "action_delay": 1}),
 ]
 
 

@@ -46,6 +46,11 @@ COMMANDS = {
         "puma_gym.baselines.train_config:TrainConfig",
         "puma_gym.cli:_train",
     ),
+    "sweep": Command(
+        "robustness sweep: every policy against payload, friction, noise and delay (local or Ray)",
+        "puma_gym.sweep:SweepConfig",
+        "puma_gym.sweep:report",
+    ),
     "plan": Command(
         "time-optimal home -> ready: cubic vs CasADi vs toppra, and plots",
         "puma_gym.planning.report:PlanConfig",

@@ -101,3 +101,28 @@ def test_bench_vector(tmp_path):
     )
     assert "| native `PumaVectorEnv` | 4 |" in page(tmp_path, "vector")
     assert (tmp_path / "vector_throughput.png").stat().st_size > 10_000
+
+
+def test_bench_sweep(tmp_path):
+    run("bench_sweep.py", "--scaling-cells", "12", "--ray-cells", "6", "--out", str(tmp_path))
+    assert "| local, 2 workers |" in page(tmp_path, "sweep_engines")
+
+
+def test_robustness_sweep_experiment(tmp_path):
+    config = tmp_path / "small.json"
+    config.write_text(
+        '{"tasks": ["PumaReach-v0"], "policies": ["joint_pd"], "seeds": [0], "grid": {"payload": [0, 1]}}'
+    )
+    args = [
+        "--config",
+        str(config),
+        "--store",
+        str(tmp_path / "store" / "s.sqlite"),
+        "--workers",
+        "1",
+        "--docs",
+        str(tmp_path),
+    ]
+    run("robustness_sweep.py", *args, folder="experiments")
+    assert "| PumaReach-v0 | 20 mrad | joint_pd |" in page(tmp_path, "sweep")
+    assert (tmp_path / "sweep_PumaReach-v0.png").is_file()

@@ -1,0 +1,110 @@
+"""Sweep engines: cells per second with 1 and 2 local workers, and Ray beside the local engine.
+
+Targets (robustness-sweep issue): 2 local workers reach at least 1.8x the cells/s of 1 worker on
+this 2-core machine; the Ray engine on the same machine stays within 15 % of the local engine's
+cells/s for cells of about 1 s (its per-cell overhead is reported). Each figure is the wall time
+of a whole engine run into a fresh store, process start-up included; Ray's is measured on a local
+instance started before the timing (its start-up is reported on its own).
+
+    python benchmarks/bench_sweep.py [--scaling-cells 48] [--ray-cells 24]
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from _common import write_results
+
+from puma_gym.config import parse
+from puma_gym.sweep import SweepConfig, run
+
+# About 0.2 s cells (PumaCircle-v0) for the worker scaling, about 0.7 s cells (PumaCircleBlend-v0) for Ray.
+SCALING = {
+    "tasks": ["PumaCircle-v0"],
+    "policies": ["joint_pd", "task_pd", "osc", "computed_torque"],
+    "grid": {"payload": [0.0, 1.0, 2.0]},
+}
+LONG = {
+    "tasks": ["PumaCircleBlend-v0"],
+    "policies": ["joint_pd", "osc", "computed_torque"],
+    "grid": {"payload": [0.0, 1.0]},
+}
+
+
+@dataclass
+class Args:
+    scaling_cells: int = 48  # cells of the worker-scaling run (a multiple of 12)
+    ray_cells: int = 24  # cells of the Ray comparison (a multiple of 6)
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
+
+
+def timed(spec: dict, folder: Path, name: str, **options) -> tuple[float, int]:
+    """(cells per second, cells) of one engine run of ``spec`` into a fresh store."""
+    path = folder / f"{name}.json"
+    path.write_text(json.dumps(spec))
+    config = SweepConfig(config=str(path), store=str(folder / f"{name}.sqlite"), plots=False, quiet=True, **options)
+    start = time.perf_counter()
+    result = run(config)
+    seconds = time.perf_counter() - start
+    assert result.failed == 0 and result.done == result.cells
+    return result.cells / seconds, result.cells
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    scaling = {**SCALING, "seeds": list(range(max(1, args.scaling_cells // 12)))}
+    long = {**LONG, "seeds": list(range(max(1, args.ray_cells // 6)))}
+    with tempfile.TemporaryDirectory() as temporary:
+        folder = Path(temporary)
+        one, cells = timed(scaling, folder, "one", workers=1)
+        two, _ = timed(scaling, folder, "two", workers=2)
+        local, long_cells = timed(long, folder, "local", workers=2)
+        ray_line, headline_ray = "", ""
+        try:
+            import ray
+
+            start = time.perf_counter()
+            ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+            startup = time.perf_counter() - start
+            try:
+                remote, _ = timed(long, folder, "ray", workers=2, engine="ray")
+            finally:
+                ray.shutdown()
+            overhead = (1 / remote - 1 / local) * 2  # per cell, on each of the 2 CPUs
+            verdict = "ok" if remote >= 0.85 * local else "missed"
+            ray_line = (
+                f"| Ray engine, local instance of 2 CPUs ({ray.__version__}) | {long_cells} | {remote:.2f} | "
+                f"{remote / local:.2f}x of local (target >= 0.85: {verdict}) |"
+            )
+            headline_ray = (
+                f"; Ray on the same 2 cores {remote / local:.2f}x the local engine ({overhead * 1e3:+.0f} ms per cell)"
+            )
+            ray_notes = [
+                "",
+                f"Ray's local instance started in {startup:.1f} s (not in the timing); its per-cell overhead "
+                f"over the local engine is {overhead * 1e3:+.0f} ms on each CPU.",
+            ]
+        except ImportError:
+            ray_line, ray_notes = "| Ray engine | - | - | not installed (the ray extra) |", []
+    verdict = "ok" if two >= 1.8 * one else "missed"
+    lines = [
+        "Wall time of whole engine runs into fresh stores, worker start-up included.",
+        "",
+        "| engine | cells | cells/s | vs |",
+        "|---|---|---|---|",
+        f"| local, 1 worker (cells of about 0.2 s: PumaCircle-v0) | {cells} | {one:.2f} | - |",
+        f"| local, 2 workers | {cells} | {two:.2f} | {two / one:.2f}x of 1 worker (target >= 1.8: {verdict}) |",
+        f"| local, 2 workers (cells of about 0.7 s: PumaCircleBlend-v0) | {long_cells} | {local:.2f} | - |",
+        ray_line,
+        *ray_notes,
+    ]
+    headline = f"2 local workers run {two / one:.2f}x the cells/s of 1{headline_ray}"
+    print(write_results("sweep_engines", "Sweep engines", "\n".join(lines), headline, args.out).read_text())
+
+
+if __name__ == "__main__":
+    main()

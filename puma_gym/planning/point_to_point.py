@@ -1,8 +1,8 @@
 """Minimum-time point-to-point motion on the full rigid-body dynamics (CasADi + IPOPT).
 
 From rest at q0 to rest at qf, subject to the torque limits (times a margin), the velocity
-limits and the joint limits, with free final time. Transcription: direct multiple shooting with
-piecewise-constant joint acceleration on N equal intervals, integrated exactly
+limits (unless turned off) and the joint limits, with free final time. Transcription: direct
+multiple shooting with piecewise-constant joint acceleration on N equal intervals, integrated exactly
 (q_{k+1} = q_k + h qd_k + h^2/2 a_k, qd_{k+1} = qd_k + h a_k), the torque of the CasADi model
 (``puma_gym.symbolic``: the formulas that the tests prove equal to MuJoCo's) bounded at both
 ends of every interval. The NLP is built once per robot and options; each solve is warm-started
@@ -41,14 +41,17 @@ class PointToPointOptions:
         torque_rate_weight: weight of the torque-jump penalty sum(((tau_k+ - tau_k-) / limit)^2) / N,
             added to the duration (s) against bang-bang chatter; 0 turns it off.
         max_iterations: IPOPT's iteration limit.
-        tolerance: IPOPT's convergence tolerance.
+        tolerance: IPOPT's convergence tolerance (1e-6 moves the duration by less than 1e-5 of itself).
+        velocity_limits: bound the joint speeds by the robot's velocity limits (the trajectory
+            generators' limits); False leaves only the torque and joint limits, the arm's physical ones.
     """
 
     intervals: int = 100
     torque_margin: float = 0.95
     torque_rate_weight: float = 0.0
     max_iterations: int = 500
-    tolerance: float = 1e-8
+    tolerance: float = 1e-6
+    velocity_limits: bool = True
 
     def __post_init__(self) -> None:
         for name, minimum in (("intervals", 2), ("max_iterations", 1)):
@@ -62,6 +65,8 @@ class PointToPointOptions:
             raise ValueError(f"torque_rate_weight must be >= 0, got {weight!r}")
         if not 0.0 < tolerance < 1.0:
             raise ValueError(f"tolerance must be in (0, 1), got {tolerance!r}")
+        if not isinstance(self.velocity_limits, bool):
+            raise ValueError(f"velocity_limits must be True or False, got {self.velocity_limits!r}")
         for name, value in (("torque_margin", margin), ("torque_rate_weight", weight), ("tolerance", tolerance)):
             object.__setattr__(self, name, value)
 
@@ -102,16 +107,21 @@ class PointToPointPlanner:
         equalities = 6 * n
         self._constraint_lower = np.concatenate([np.zeros(equalities), -np.ones(6 * n)])
         self._constraint_upper = np.concatenate([np.zeros(equalities), np.ones(6 * n)])
+        # The expanded (SX) graph gives IPOPT exact, sparse second derivatives at a fraction of the
+        # MX graph's cost; the adaptive barrier update needs fewer iterations on this problem.
+        solver_options = {**ipopt_options(options.max_iterations, options.tolerance), "expand": True}
+        solver_options["ipopt.mu_strategy"] = "adaptive"
         self._solver = casadi.nlpsol(
             "min_time_point_to_point",
             "ipopt",
             {"x": variables, "f": objective, "g": casadi.vertcat(*constraints)},
-            ipopt_options(options.max_iterations, options.tolerance),
+            solver_options,
         )
         self._torques = casadi.Function("node_torques", [variables], [tau_start, tau_end])
         limits = robot.joint_limits
-        lower = np.concatenate([[1e-3], np.tile(limits[:, 0], n + 1), np.tile(-robot.velocity_limits, n + 1)])
-        upper = np.concatenate([[60.0], np.tile(limits[:, 1], n + 1), np.tile(robot.velocity_limits, n + 1)])
+        speed = robot.velocity_limits if options.velocity_limits else np.full(3, np.inf)
+        lower = np.concatenate([[1e-3], np.tile(limits[:, 0], n + 1), np.tile(-speed, n + 1)])
+        upper = np.concatenate([[60.0], np.tile(limits[:, 1], n + 1), np.tile(speed, n + 1)])
         rest = np.zeros((3, n + 1), dtype=bool)
         rest[:, [0, n]] = True  # start and end at rest
         velocity_lower, velocity_upper = lower[1 + 3 * (n + 1) :], upper[1 + 3 * (n + 1) :]
@@ -208,7 +218,7 @@ def min_time_point_to_point(robot: Puma, q0: np.ndarray, qf: np.ndarray, **optio
     """The minimum-time rest-to-rest motion of ``robot`` from q0 to qf (rad).
 
     ``options`` are the fields of ``PointToPointOptions`` (intervals, torque_margin,
-    torque_rate_weight, max_iterations, tolerance). The NLP for a (robot, options) pair is built on
+    torque_rate_weight, max_iterations, tolerance, velocity_limits). The NLP for a (robot, options) pair is built on
     the first call and reused (a few ms to build; the later solves skip it).
 
     Returns:

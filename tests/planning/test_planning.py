@@ -65,7 +65,8 @@ def test_plan_is_bang_bang_and_its_trajectory_is_exact_between_nodes(robot, plan
     state = trajectory.at(middle)
     tau = np.array([robot.inverse_dynamics(*s) for s in zip(state.q, state.qd, state.qdd)])
     assert np.all(np.abs(tau) <= MARGIN * robot.torque_limits * 1.02)
-    np.testing.assert_array_equal(trajectory.at(plan.duration + 1.0).q, plan.q[-1])
+    # After the last node it holds the goal (to IPOPT's constraint residual, ~1e-12 rad).
+    np.testing.assert_allclose(trajectory.at(plan.duration + 1.0).q, plan.q[-1], rtol=0, atol=1e-10)
 
 
 def test_optimum_beats_the_fastest_feasible_cubic_and_refinement_converges(robot, plan):

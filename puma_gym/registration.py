@@ -14,11 +14,14 @@ VECTOR_ENTRY_POINT = "puma_gym.envs.vector:PumaVectorEnv"
 
 @dataclass(frozen=True)
 class Registration:
-    """One id: its task, the task's keyword arguments, and the seed report's part it is."""
+    """One id: its task, the task's keyword arguments, the seed report's part it is, and whether
+    ``gymnasium.make_vec`` builds the native ``PumaVectorEnv`` for it (the tracking tasks) or
+    falls back to Gymnasium's ``SyncVectorEnv``."""
 
     task: str
     kwargs: dict = field(default_factory=dict)
     summary: str = ""
+    native_vector: bool = True
 
 
 REGISTRATIONS = {
@@ -38,8 +41,18 @@ REGISTRATIONS = {
         "2 pi / 5 rad/s, cruise, brake), 20 s with no velocity step at either end (deceleration "
         "corrected, errata item 3)",
     ),
+    "PumaReachMinTime-v0": Registration(
+        "min_time",
+        {},
+        "the seed's question, how fast the arm can get there under its torque limits: home to `ready` "
+        "and stop, scored against the CasADi minimum time",
+        native_vector=False,
+    ),
 }
 ENV_IDS = tuple(REGISTRATIONS)
+# The ids that follow a reference (the tracking reward and observation), and the minimum-time ones.
+MIN_TIME_IDS = tuple(env_id for env_id, registration in REGISTRATIONS.items() if registration.task == "min_time")
+TRACKING_IDS = tuple(env_id for env_id in ENV_IDS if env_id not in MIN_TIME_IDS)
 
 
 def register_all() -> None:
@@ -50,7 +63,7 @@ def register_all() -> None:
             gymnasium.register(
                 env_id,
                 entry_point=ENTRY_POINT,
-                vector_entry_point=VECTOR_ENTRY_POINT,
+                vector_entry_point=VECTOR_ENTRY_POINT if registration.native_vector else None,
                 kwargs={"task": registration.task, **registration.kwargs},
                 max_episode_steps=None,
             )

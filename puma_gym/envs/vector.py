@@ -27,6 +27,7 @@ from puma_gym.envs.env import PumaEnv
 from puma_gym.envs.observation import OBSERVATION_SIZE
 from puma_gym.envs.rendering import FrameRenderer
 from puma_gym.models import TOOL_SITE
+from puma_gym.tasks import TRACKING
 from puma_gym.tasks.batch import ReferenceBatch, success_batch
 from puma_gym.trajectories import JOINT
 from puma_gym.validation import Interval
@@ -77,6 +78,12 @@ class PumaVectorEnv(VectorEnv):
         # One PumaEnv holds what every arm shares: the checked kwargs, the model, the task, the renderer.
         self.env = PumaEnv(task, render_mode=render_mode, **kwargs)
         env = self.env
+        if env.task.objective != TRACKING:
+            env.close()
+            raise ValueError(
+                f"the native vector env runs the tracking tasks, not the {env.task.objective!r} objective: "
+                "use gymnasium.make_vec(env_id, n, vectorization_mode='sync') or 'async'"
+            )
         self.task, self.robot, self.dt = env.task, env.robot, env.dt
         self.render_mode = render_mode
         self.metadata = {**env.metadata, "autoreset_mode": modes[mode]}

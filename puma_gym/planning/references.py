@@ -1,4 +1,4 @@
-"""Time-optimal references for the tasks: the reach task's minimum-time motion.
+"""Time-optimal motions for the tasks: the reach task's reference and the minimum-time task's optimum.
 
 The circle's time law lives beside it in ``puma_gym.planning.circle``.
 """
@@ -37,3 +37,25 @@ def time_optimal_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> 
             f"no time-optimal reference from {start.tolist()} to {goal.tolist()}: {plan.status.name} ({plan.message})"
         )
     return plan.trajectory()
+
+
+@functools.lru_cache(maxsize=256)
+def _minimum_time_motion(
+    params: PumaParameters, start: tuple[float, ...], goal: tuple[float, ...], torque_margin: float
+) -> PlanResult:
+    robot = Puma.from_parameters(params)
+    return min_time_point_to_point(
+        robot, np.array(start), np.array(goal), torque_margin=torque_margin, velocity_limits=False
+    )
+
+
+def minimum_time_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, torque_margin: float = 1.0) -> PlanResult:
+    """The fastest rest-to-rest motion the arm's physical limits allow, from ``start`` to ``goal`` (3,) rad.
+
+    ``min_time_point_to_point`` with the torque limits times ``torque_margin`` and the joint
+    limits, without the trajectory generators' velocity limits (the motors have none), on 100
+    intervals. Cached per (robot, start, goal, margin): deterministic resets solve once. Never
+    raises from the solver: a failure is the result's status and message.
+    """
+    key = (tuple(np.asarray(start, dtype=float).tolist()), tuple(np.asarray(goal, dtype=float).tolist()))
+    return _minimum_time_motion(robot.params, *key, float(torque_margin))

@@ -1,8 +1,11 @@
 """Tasks as data (``Task``), the built-in ones by name (``TASKS``), and how they document themselves."""
 
-from puma_gym.tasks import circle, reach
+from puma_gym.tasks import circle, min_time, reach
 from puma_gym.tasks.base import (
     MAX_EPISODE_TIME,
+    MIN_TIME,
+    OBJECTIVES,
+    TRACKING,
     EpisodeReferences,
     ReachAndHold,
     StayWithin,
@@ -12,16 +15,20 @@ from puma_gym.tasks.base import (
 )
 from puma_gym.tasks.circle import circle_task
 from puma_gym.tasks.documentation import Argument, TaskDoc
+from puma_gym.tasks.min_time import min_time_task
 from puma_gym.tasks.reach import reach_task
 
 # name -> builder(context, **kwargs) -> Task; the registered env ids are these with kwargs.
-TASKS = {"reach": reach_task, "circle": circle_task}
-TASK_DOCS: dict[str, TaskDoc] = {"reach": reach.DOC, "circle": circle.DOC}
+TASKS = {"reach": reach_task, "circle": circle_task, "min_time": min_time_task}
+TASK_DOCS: dict[str, TaskDoc] = {"reach": reach.DOC, "circle": circle.DOC, "min_time": min_time.DOC}
 
 __all__ = [
     "MAX_EPISODE_TIME",
+    "MIN_TIME",
+    "OBJECTIVES",
     "TASKS",
     "TASK_DOCS",
+    "TRACKING",
     "Argument",
     "EpisodeReferences",
     "ReachAndHold",
@@ -31,5 +38,6 @@ __all__ = [
     "TaskContext",
     "TaskDoc",
     "circle_task",
+    "min_time_task",
     "reach_task",
 ]

@@ -1,17 +1,18 @@
 """Tasks as data: what an episode asks of the arm, with no Gymnasium and no simulator in it.
 
 A ``Task`` is a reset rule (the start and the references of an episode, drawn from the env's
-seeded generator), the space its tracking error is measured in, a success rule, a length in
-control steps and the reward's default normalisers. ``PumaEnv`` runs any task; the registered
-ids are tasks built with keyword arguments (``puma_gym.tasks.TASKS``).
+seeded generator), an objective (track the reference, or reach the goal in minimum time), the
+space its tracking error is measured in, a success rule, a length in control steps and the
+reward's default normalisers. ``PumaEnv`` runs any task; the registered ids are tasks built with
+keyword arguments (``puma_gym.tasks.TASKS``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import ClassVar, Protocol
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -23,6 +24,10 @@ from puma_gym.validation import Interval, is_real
 
 # Longest episode, s: a longer reference is refused (an episode's path is sampled for drawing).
 MAX_EPISODE_TIME = 600.0
+# The objectives: what an episode rewards, what the policy observes, and when the episode ends.
+TRACKING = "tracking"  # the tracking reward, both references observed, truncation at the task's length
+MIN_TIME = "min_time"  # -dt per step, the goal observed (no reference), termination on success
+OBJECTIVES = (TRACKING, MIN_TIME)
 
 Values = list[float]
 ReferenceValues = tuple[Values, Values, Values]  # position, velocity, acceleration
@@ -39,6 +44,9 @@ class EpisodeReferences:
             joint reference or the one it was mapped from.
         goal: the joint configuration to reach and hold, (3,) rad, or None for a tracking task.
         outline: the tool path to draw, (n, 2) x, z in m.
+        steps: this episode's length in control steps, when it has its own (the minimum-time
+            task's is a multiple of its optimum); None: the task's ``steps``.
+        info: what the reset reports in ``info`` (the minimum-time task's optimum and plan status).
     """
 
     start: np.ndarray
@@ -46,6 +54,8 @@ class EpisodeReferences:
     task_reference: Trajectory
     goal: np.ndarray | None
     outline: np.ndarray
+    steps: int | None = None
+    info: Mapping[str, Any] = field(default_factory=dict)
 
     def values_at(self, time: float) -> tuple[ReferenceValues, ReferenceValues]:
         """Joint-space and task-space reference at ``time`` (s) as lists of floats.
@@ -134,11 +144,20 @@ ResetRule = Callable[[np.random.Generator], EpisodeReferences]
 @dataclass(frozen=True)
 class TaskContext:
     """What a task is built for: the arm's analytic model (from the env's model file, with any
-    payload), the control period in s, and the model's named configurations (rad)."""
+    payload), the control period in s, the model's named configurations (rad), the nominal model
+    a controller designer has (the model file without payload; None: ``robot``) and the fraction
+    of the torque limits the env's motors deliver."""
 
     robot: Puma
     dt: float
     keyframes: dict[str, tuple[float, ...]]
+    nominal_robot: Puma | None = None
+    torque_limit_scale: float = 1.0
+
+    @property
+    def nominal(self) -> Puma:
+        """The nominal model (``nominal_robot``, or ``robot`` when none was given)."""
+        return self.robot if self.nominal_robot is None else self.nominal_robot
 
 
 @dataclass(frozen=True)
@@ -154,6 +173,9 @@ class Task:
         tracking_scale, velocity_scale: default reward normalisers of the error and its rate, in
             the error space's units.
         seed_independent: whether every reset gives the same episode (no random start or goal).
+        objective: ``TRACKING`` (the tracking reward, the references in the observation, the
+            episode runs its length) or ``MIN_TIME`` (-dt per step, the goal in the observation,
+            the episode ends at success; ``steps`` is then the longest an episode can be).
     """
 
     name: str
@@ -164,8 +186,13 @@ class Task:
     tracking_scale: tuple[float, float, float]
     velocity_scale: tuple[float, float, float]
     seed_independent: bool
+    objective: str = TRACKING
 
     def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        if self.objective == MIN_TIME and not self.success.needs_goal:
+            raise ValueError("a minimum-time task needs a success rule on its goal (ReachAndHold)")
         if self.error_space not in (JOINT, TASK):
             raise ValueError(f"error_space must be JOINT or TASK, got {self.error_space!r}")
         if not (isinstance(self.steps, int) and self.steps >= 1):

@@ -75,20 +75,20 @@ def reach_task(
     home = np.array(context.keyframes["home"])
     noise = check_reset_noise(reset_noise_scale, home, robot.joint_limits)
     random_goal = isinstance(goal, str) and goal == "random"
-    fixed_goal = None if random_goal else _fixed_goal(context, goal)
+    goal_fixed = None if random_goal else fixed_goal(context, goal)
     limits = robot.joint_limits
     goal_low, goal_high = limits[:, 0] + RANDOM_GOAL_MARGIN, limits[:, 1] - RANDOM_GOAL_MARGIN
     if random_goal:
         farthest = np.maximum(np.abs(goal_low - home), np.abs(goal_high - home))
     else:
-        farthest = np.abs(fixed_goal - home)
+        farthest = np.abs(goal_fixed - home)
     longest = min_duration(np.zeros(3), farthest + noise, robot.velocity_limits, robot.acceleration_limits)
     steps = episode_steps(longest + hold_time, dt, "the reach episode")
     budget = steps * dt
 
     def reset(rng: np.random.Generator) -> EpisodeReferences:
         # The goal is drawn before the start noise (the order fixes what a seed gives).
-        episode_goal = rng.uniform(goal_low, goal_high) if random_goal else fixed_goal.copy()
+        episode_goal = rng.uniform(goal_low, goal_high) if random_goal else goal_fixed.copy()
         start = noisy_start(rng, home, noise)
         joint = build(robot, start.copy(), episode_goal)
         _check_reference(joint, start, episode_goal, budget)
@@ -118,7 +118,8 @@ def _reference_builder(reference: str | ReferenceBuilder) -> ReferenceBuilder:
     return reference
 
 
-def _fixed_goal(context: TaskContext, goal: str | np.ndarray) -> np.ndarray:
+def fixed_goal(context: TaskContext, goal: str | np.ndarray) -> np.ndarray:
+    """``goal`` as joint angles (3,) rad: a keyframe of the model by name, or angles inside the joint limits."""
     if isinstance(goal, str):
         named = context.keyframes
         if goal not in named:

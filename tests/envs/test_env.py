@@ -19,6 +19,7 @@ from puma_gym.envs.docs import environment_page
 from puma_gym.trajectories import circle, min_duration_cubic, to_joint_space
 
 ENV_IDS = puma_gym.ENV_IDS
+TRACKING_IDS = puma_gym.registration.TRACKING_IDS  # the minimum-time id's own contracts: test_min_time.py
 JOINTS = ("shoulder", "elbow", "wrist")
 TASK = ("x", "z", "alpha")
 DOCUMENTED_WARNINGS = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
@@ -130,7 +131,7 @@ def test_vector_envs_run(mode):
 
 
 # ---------------------------------------------------------------- rewards, observation, references
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TRACKING_IDS)
 def test_reward_is_exactly_the_sum_of_its_terms_and_bounded(env_id):
     env = make(env_id)
     env.reset(seed=0)
@@ -239,7 +240,7 @@ def expected_entries(env_id, env, references):
     return values
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TRACKING_IDS)
 def test_the_documented_observation_table_is_the_observation(env_id):
     layout = documented_layout(env_id)
     env = make(env_id)
@@ -260,13 +261,13 @@ def test_the_documented_observation_table_is_the_observation(env_id):
 
 
 def test_documented_units_match_the_quantities():
-    units = {name: unit for env_id in ENV_IDS for _, name, unit in documented_layout(env_id)}
+    units = {name: unit for env_id in TRACKING_IDS for _, name, unit in documented_layout(env_id)}
     assert units["q_elbow"] == "rad" and units["qd_elbow"] == "rad/s" and units["ref_qdd_wrist"] == "rad/s^2"
     assert units["tool_x"] == "m" and units["ref_az"] == "m/s^2" and units["err_x"] == "m"
     assert units["err_shoulder"] == "rad" and units["time_remaining"] == "s"
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TRACKING_IDS)
 def test_reference_in_the_observation_is_the_library_value_at_data_time(env_id):
     env = make(env_id)
     env.reset(seed=7)
@@ -339,7 +340,7 @@ def test_longer_configurations_run_to_their_end_without_extra_arguments():
     assert steps == 7500 and info["time"] == pytest.approx(15.0)
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TRACKING_IDS)
 def test_zero_action_rollout_under_gravity_does_not_diverge_and_truncates_on_time(env_id):
     env = make(env_id)
     observation, _ = env.reset(seed=0)
@@ -366,7 +367,7 @@ def test_the_env_truncates_itself_when_the_task_is_longer_than_registered():
     assert steps == env.unwrapped.episode_steps == 5000
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TRACKING_IDS)
 def test_divergence_terminates_with_a_finite_observation(env_id, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the working directory
     env = make(env_id).unwrapped
@@ -554,13 +555,13 @@ def test_every_kwarg_is_documented_with_its_default(env_id):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_documented_ranges_are_the_checked_ones(env_id):
     from puma_gym.envs.arguments import RANGES
+    from puma_gym.registration import REGISTRATIONS
+    from puma_gym.tasks.circle import RANGES as CIRCLE_RANGES
+    from puma_gym.tasks.min_time import TIME_LIMIT_FACTOR_RANGE
 
     documented = documented_arguments(env_id)
-    ranges = dict(RANGES)
-    if env_id != "PumaReach-v0":
-        from puma_gym.tasks.circle import RANGES as CIRCLE_RANGES
-
-        ranges.update(CIRCLE_RANGES)
+    task_ranges = {"reach": {}, "circle": CIRCLE_RANGES, "min_time": {"time_limit_factor": TIME_LIMIT_FACTOR_RANGE}}
+    ranges = {**RANGES, **task_ranges[REGISTRATIONS[env_id].task]}
     for name, interval in ranges.items():
         assert documented[name][1] == str(interval)
         outside = interval.high + (1 if interval.integer else 0.001 * max(1.0, interval.high))

@@ -218,6 +218,13 @@ def test_sb3_trains_on_the_batched_env():
         as_sb3_vec_env(make_vector_env("PumaCircle-v0", 2))
 
 
-def test_every_id_has_the_native_vector_env():
-    for env_id in puma_gym.ENV_IDS:
+def test_every_tracking_id_has_the_native_vector_env_and_min_time_falls_back_to_sync():
+    for env_id in puma_gym.registration.TRACKING_IDS:
         assert gym.spec(env_id).vector_entry_point == "puma_gym.envs.vector:PumaVectorEnv"
+    for env_id in puma_gym.registration.MIN_TIME_IDS:
+        assert gym.spec(env_id).vector_entry_point is None
+        venv = gym.make_vec(env_id, 2)
+        assert isinstance(venv, gym.vector.SyncVectorEnv) and venv.observation_space.shape == (2, 16)
+        venv.close()
+        with pytest.raises(ValueError, match="the native vector env runs the tracking tasks, not the 'min_time'"):
+            PumaVectorEnv(2, "min_time")

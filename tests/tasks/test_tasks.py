@@ -129,7 +129,7 @@ def test_a_task_builder_of_ones_own_runs_in_puma_env():
 
 
 def test_bad_tasks_are_refused():
-    with pytest.raises(ValueError, match=r"task must be one of \['circle', 'reach'\], a task builder or a Task"):
+    with pytest.raises(ValueError, match=r"task must be one of \['circle', 'min_time', 'reach'\], a task builder"):
         PumaEnv("juggle")
     with pytest.raises(ValueError, match="a task builder must return a Task"):
         PumaEnv(lambda context: "not a task")
@@ -138,6 +138,10 @@ def test_bad_tasks_are_refused():
         PumaEnv(ready, laps=3)
     with pytest.raises(ValueError, match="steps must be a positive number of control steps"):
         Task("x", ready.reset, JOINT, ready.success, 0, (1, 1, 1), (1, 1, 1), True)
+    with pytest.raises(ValueError, match=r"objective must be one of \('tracking', 'min_time'\)"):
+        dataclasses.replace(ready, objective="fastest")
+    with pytest.raises(ValueError, match="a minimum-time task needs a success rule on its goal"):
+        dataclasses.replace(ready, success=StayWithin(0.01, 0.0), objective="min_time")
     no_goal = dataclasses.replace(ready, reset=lambda rng: dataclasses.replace(ready.reset(rng), goal=None))
     with pytest.raises(ValueError, match="the success rule ReachAndHold needs the episode's goal"):
         PumaEnv(no_goal).reset(seed=0)

@@ -1,0 +1,195 @@
+"""PumaReachMinTime-v0's own contracts: the optimum, the goal observation, the reward, the end of an episode.
+
+The API contracts it shares with the other ids (checkers, determinism, pickling, bad actions,
+rendering, documented kwargs) are in test_env.py, parametrised over every id.
+"""
+
+import math
+import re
+import warnings
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import puma_gym  # noqa: F401  (registers the ids)
+from puma_gym import Puma
+from puma_gym.envs.docs import environment_page
+from puma_gym.planning import min_time_point_to_point
+from puma_gym.tasks import min_time
+
+ENV_ID = "PumaReachMinTime-v0"
+HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
+DT = 0.002
+
+
+def optimum(start, goal, margin=1.0):
+    """The planner called directly, as a user would: rest to rest, torque limits times margin, no velocity limits."""
+    plan = min_time_point_to_point(Puma(), start, goal, torque_margin=margin, velocity_limits=False)
+    assert plan.success
+    return plan.duration
+
+
+def holding_action(env, q):
+    """The normalised torque that holds the nominal arm at rest at q (gravity), from MuJoCo's inverse dynamics."""
+    model = env.unwrapped.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = q
+    mujoco.mj_inverse(model, data)
+    return (data.qfrc_inverse / env.unwrapped.robot.torque_limits).astype(np.float32)
+
+
+def test_optimal_time_is_the_planners_minimum_time_for_the_episodes_start_and_goal():
+    env = gym.make(ENV_ID)
+    _, info = env.reset(seed=0)
+    assert info["plan_status"] == "SOLVED"
+    assert info["optimal_time"] == optimum(HOME, READY)
+    assert 0.24 < info["optimal_time"] < 0.26  # without the generators' velocity limits: 0.25 s against 0.51 s
+    # The env's own torque limits: weaker motors, a slower optimum; a payload or friction: the nominal one.
+    weak = gym.make(ENV_ID, torque_limit_scale=0.8)
+    assert weak.reset(seed=0)[1]["optimal_time"] == optimum(HOME, READY, 0.8) > info["optimal_time"]
+    for kwargs in ({"payload": 2.0}, {"friction": True}):
+        assert gym.make(ENV_ID, **kwargs).reset(seed=0)[1]["optimal_time"] == info["optimal_time"]
+
+
+def test_random_goals_and_noisy_starts_get_their_own_optimum():
+    env = gym.make(ENV_ID, goal="random", reset_noise_scale=0.01)
+    robot = Puma()
+    limits = robot.joint_limits
+    goals = []
+    for seed in range(3):
+        _, info = env.reset(seed=seed)
+        start, goal = env.unwrapped.episode.start, env.unwrapped.goal
+        assert np.all(goal >= limits[:, 0] + 0.1) and np.all(goal <= limits[:, 1] - 0.1)
+        assert np.all(np.abs(robot.gravity(goal)) <= 0.9 * robot.torque_limits)
+        assert info["optimal_time"] == optimum(start, goal)
+        assert env.unwrapped.episode_steps == math.ceil(3 * info["optimal_time"] / DT - 1e-9)
+        goals.append(goal)
+    assert len({tuple(g) for g in goals}) == 3
+    env.reset(seed=1)
+    np.testing.assert_array_equal(env.unwrapped.goal, goals[1])  # the seed fixes the goal
+
+
+def test_deterministic_resets_solve_once():
+    from puma_gym.planning.references import _minimum_time_motion
+
+    env = gym.make(ENV_ID, goal=[0.3, 0.5, -0.4])
+    env.reset(seed=0)
+    before = _minimum_time_motion.cache_info()
+    for seed in range(1, 5):
+        env.reset(seed=seed)
+    after = _minimum_time_motion.cache_info()
+    assert after.misses == before.misses and after.hits == before.hits + 4
+
+
+def documented_layout():
+    section = environment_page(ENV_ID).split("### Observation Space")[1].split("### Rewards")[0]
+    rows = re.findall(r"^\|\s*(\d+)\s*\|[^|]*\|\s*-Inf\s*\|\s*Inf\s*\|\s*(\w+)\s*\|\s*([^|]+?)\s*\|$", section, re.M)
+    return [(int(i), name) for i, name, _ in rows]
+
+
+def test_the_documented_observation_table_is_the_observation():
+    layout = documented_layout()
+    env = gym.make(ENV_ID, goal="random", reset_noise_scale=0.01)
+    assert [i for i, _ in layout] == list(range(16)) and env.observation_space.shape == (16,)
+    observation, _ = env.reset(seed=3)
+    model, data = env.unwrapped.model, env.unwrapped.data
+    goal, robot, site = env.unwrapped.goal, Puma(), model.site("tool").id
+    rng = np.random.default_rng(0)
+    for step in range(60):
+        if step:
+            observation, *_ = env.step(rng.uniform(-0.3, 0.3, 3).astype(np.float32))
+        x, _, z = data.site_xpos[site]
+        rotation = data.site_xmat[site].reshape(3, 3)
+        goal_pose = robot.pose(goal)
+        expected = {"time_elapsed": data.time, "tool_x": x, "tool_z": z}
+        expected["tool_alpha"] = math.atan2(rotation[0, 2], rotation[0, 0])
+        for k, joint in enumerate(("shoulder", "elbow", "wrist")):
+            expected[f"q_{joint}"], expected[f"qd_{joint}"], expected[f"goal_q_{joint}"] = (
+                data.qpos[k],
+                data.qvel[k],
+                goal[k],
+            )
+        for k, name in enumerate(("goal_x", "goal_z", "goal_alpha")):
+            expected[name] = goal_pose[k]
+        for index, name in layout:
+            if name == "tool_alpha":  # MuJoCo's site angle is wrapped into (-pi, pi]
+                assert abs(math.remainder(observation[index] - expected[name], 2 * math.pi)) < 1e-10
+            else:
+                assert observation[index] == pytest.approx(expected[name], abs=1e-10), (step, name)
+
+
+def test_reward_is_minus_dt_until_the_goal_and_the_episode_ends_there():
+    env = gym.make(ENV_ID)
+    _, info = env.reset(seed=0)
+    # Put the arm at the goal at rest: the next step, holding it, succeeds and ends the episode.
+    unwrapped = env.unwrapped
+    unwrapped.set_state(READY, np.zeros(3))
+    _, reward, terminated, truncated, info = env.step(holding_action(env, READY))
+    assert reward == -DT and info["reward_time"] == -DT
+    assert terminated and not truncated and info["is_success"]
+    assert info["time_to_goal"] == DT
+    assert info["optimality_gap"] == DT / info["optimal_time"] - 1.0
+
+
+def test_an_arm_that_never_arrives_is_truncated_at_three_times_the_optimum():
+    env = gym.make(ENV_ID)
+    _, info = env.reset(seed=0)
+    limit = math.ceil(3 * info["optimal_time"] / DT - 1e-9)
+    assert env.unwrapped.episode_steps == limit
+    total, steps = 0.0, 0
+    while True:
+        _, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        total, steps = total + reward, steps + 1
+        assert "time_to_goal" in info or not (terminated or truncated)
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and steps == limit and not info["is_success"]
+    assert total == pytest.approx(-limit * DT, abs=1e-12)
+    assert info["time_to_goal"] == math.inf and info["optimality_gap"] == math.inf
+
+
+def test_divergence_costs_the_rest_of_the_clock(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the working directory
+    env = gym.make(ENV_ID).unwrapped
+    env.reset(seed=0)
+    last, *_ = env.step(np.zeros(3))
+    env.data.qvel[:] = np.nan
+    observation, reward, terminated, truncated, info = env.step(np.zeros(3))
+    assert terminated and not truncated and info["diverged"] and not info["is_success"]
+    np.testing.assert_array_equal(observation, last)
+    assert reward == pytest.approx(-DT * (env.episode_steps - 1))
+    assert info["time_to_goal"] == math.inf
+
+
+def test_a_goal_the_motors_cannot_reach_falls_back_to_holding_the_start():
+    # At 20 % of the torque limits (31.3 N m) the shoulder cannot hold the arm at ready (53.6 N m):
+    # no plan, reported, and the episode asks the arm to stay put.
+    env = gym.make(ENV_ID, torque_limit_scale=0.2)
+    observation, info = env.reset(seed=0)
+    assert info["plan_status"] == min_time.FALLBACK
+    assert "INFEASIBLE" in info["plan_message"] and "holds the start" in info["plan_message"]
+    assert info["optimal_time"] == 0.0
+    np.testing.assert_array_equal(env.unwrapped.goal, env.unwrapped.episode.start)
+    assert env.unwrapped.episode_steps == math.ceil(min_time.SHORTEST_TIME_LIMIT / DT - 1e-9)
+    _, reward, *_ = env.step(np.zeros(3, dtype=np.float32))
+    assert np.all(np.isfinite(observation)) and reward == -DT
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"goal": [0.0, 0.0, 9.0]}, "goal"),
+        ({"goal": "stretched"}, "goal must be 'random', a keyframe name"),
+        ({"time_limit_factor": 1.0}, re.escape("time_limit_factor must be a number in (1, 10]")),
+        ({"time_limit_factor": 11}, re.escape("time_limit_factor must be a number in (1, 10]")),
+        ({"reset_noise_scale": 5.0}, "reset_noise_scale must be in"),
+        ({"laps": 3}, "laps"),
+    ],
+)
+def test_bad_arguments_name_the_argument(kwargs, message):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises((ValueError, TypeError), match=message):
+            gym.make(ENV_ID, **kwargs)

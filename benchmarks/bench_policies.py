@@ -20,10 +20,12 @@ import gymnasium as gym
 import numpy as np
 from _common import per_call_us, write_results
 
-import puma_gym
-from puma_gym.baselines import ControllerPolicy, make_policy
+import puma_gym  # noqa: F401  (registers the ids)
+from puma_gym.baselines import POLICIES, ControllerPolicy, make_policy
 from puma_gym.compare import default_policies, runs_for
 from puma_gym.config import parse
+from puma_gym.rollout import TASK_NAMES
+from puma_gym.tasks import TRACKING
 
 TARGET_US = 30.0
 COMPARE_TARGET_S = 60.0
@@ -75,7 +77,8 @@ def main() -> None:
     tiled = np.concatenate([samples] * (args.batch // len(samples) + 2))
     env = gym.make("PumaCircle-v0")
     rows, figures = [], {}
-    policies = {name: make_policy(name, env) for name in default_policies()}
+    # The tracking policies (the minimum-time ones plan at an episode's start: bench_min_time.py).
+    policies = {name: make_policy(name, env) for name in default_policies() if POLICIES[name].objective == TRACKING}
     try:
         import torch
         from stable_baselines3 import SAC
@@ -109,7 +112,7 @@ def main() -> None:
             [sys.executable, "-m", "puma_gym.cli", "compare", "--out", "out/compare"], check=True, capture_output=True
         )
         elapsed = time.perf_counter() - start
-        runs = len(runs_for(puma_gym.ENV_IDS, ("nominal", "friction"), default_policies(), (0, 1, 2)))
+        runs = len(runs_for(TASK_NAMES, ("nominal", "friction"), default_policies(), (0, 1, 2)))
         verdict = "ok" if elapsed <= COMPARE_TARGET_S else "missed"
         compare_text = f"; the bare `puma-gym compare` takes {elapsed:.1f} s"
         lines += [

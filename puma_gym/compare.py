@@ -3,7 +3,9 @@
 ``compare(CompareConfig(...))`` rolls out each (task, condition, policy, seed) with
 ``puma_gym.rollout.run_episode``, summarises the episodes in one table (also written as CSV and
 Markdown) and draws the seed report's figures (``puma_gym.compare_plots``); ``puma-gym compare``
-is this function with the config's fields as its flags.
+is this function with the config's fields as its flags. The tasks are the registered ids and
+``rollout.TASK_VARIANTS`` (the circle at the torque limits); the minimum-time task's rows add the
+time to the goal and the optimality gap.
 """
 
 from __future__ import annotations
@@ -17,18 +19,19 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
 from puma_gym.baselines import POLICIES
 from puma_gym.config import option
-from puma_gym.registration import ENV_IDS
+from puma_gym.registration import REGISTRATIONS
 from puma_gym.rollout import (
     CONDITIONS,
-    DEFAULT_ERROR_METRIC,
-    ERROR_METRIC,
     ERROR_SCALE,
+    TASK_NAMES,
     Episode,
+    error_metric,
+    make_env,
+    resolve_task,
     run_batch,
     run_episode,
 )
@@ -54,12 +57,18 @@ class Summary:
     wall_time: float  # s for all episodes of the row
     diverged: int = 0
     extra: dict = field(default_factory=dict)
+    # The minimum-time task's (None for tracking tasks): the mean optimum and time to the goal over
+    # the episodes that arrived (s), and the mean and worst optimality gap over all (inf if one failed).
+    optimal_time: float | None = None
+    time_to_goal: float | None = None
+    optimality_gap: float | None = None
+    worst_gap: float | None = None
 
 
 def summarize(episodes: Sequence[Episode]) -> Summary:
     """Aggregate the episodes of one (task, condition, policy)."""
     first = episodes[0]
-    unit = ERROR_METRIC.get(first.task, DEFAULT_ERROR_METRIC)[1]
+    unit = error_metric(first.task)[1]
     scale = ERROR_SCALE[unit]
     finite = [e for e in episodes if not e.diverged and len(e.error)]
     errors = np.concatenate([e.error for e in finite]) if finite else np.array([math.inf])
@@ -80,7 +89,22 @@ def summarize(episodes: Sequence[Episode]) -> Summary:
         effort=float(np.sqrt(np.mean(applied**2))),
         wall_time=float(sum(e.wall_time for e in episodes)),
         diverged=sum(e.diverged for e in episodes),
+        **_min_time_summary(episodes),
     )
+
+
+def _min_time_summary(episodes: Sequence[Episode]) -> dict[str, float | None]:
+    """The minimum-time columns of a row: empty for a tracking task."""
+    if episodes[0].optimality_gap is None:
+        return {}
+    arrived = [e.time_to_goal for e in episodes if math.isfinite(e.time_to_goal)]
+    gaps = [e.optimality_gap for e in episodes]
+    return {
+        "optimal_time": float(np.mean([e.optimal_time for e in episodes])),
+        "time_to_goal": float(np.mean(arrived)) if arrived else math.inf,
+        "optimality_gap": float(np.mean(gaps)),
+        "worst_gap": float(np.max(gaps)),
+    }
 
 
 COLUMNS = (
@@ -92,6 +116,8 @@ COLUMNS = (
     ("final_error", "final error"),
     ("unit", "unit"),
     ("success_rate", "success"),
+    ("time_to_goal", "time to goal (s)"),
+    ("optimality_gap", "gap (mean / worst)"),
     ("peak_torque", "peak |tau|/limit (sh, el, wr)"),
     ("saturated_fraction", "saturated steps"),
     ("effort", "effort (RMS tau/limit)"),
@@ -99,7 +125,13 @@ COLUMNS = (
 )
 
 
-def _cell(name: str, value: object) -> str:
+def _cell(name: str, value: object, summary: Summary) -> str:
+    if name in ("time_to_goal", "optimality_gap") and value is None:
+        return "-"  # a tracking task
+    if name == "time_to_goal":
+        return f"{value:.4f}"
+    if name == "optimality_gap":
+        return f"{_percent(value)} / {_percent(summary.worst_gap)}"
     if name == "peak_torque":
         return " / ".join(f"{v:.2f}" for v in value)
     if name == "success_rate":
@@ -113,8 +145,12 @@ def _cell(name: str, value: object) -> str:
     return str(value)
 
 
+def _percent(value: float) -> str:
+    return f"{100 * value:+.1f} %" if math.isfinite(value) else "inf"
+
+
 def table_rows(summaries: Iterable[Summary]) -> list[list[str]]:
-    return [[_cell(name, getattr(s, name)) for name, _ in COLUMNS] for s in summaries]
+    return [[_cell(name, getattr(s, name), s) for name, _ in COLUMNS] for s in summaries]
 
 
 def markdown_table(summaries: Sequence[Summary]) -> str:
@@ -143,12 +179,17 @@ def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
         writer.writerow(
             ["task", "condition", "policy", "episodes", "unit", "rms_error", "max_error", "final_error",
              "success_rate", "peak_torque_shoulder", "peak_torque_elbow", "peak_torque_wrist",
-             "saturated_fraction", "effort", "wall_time_s", "diverged"]
+             "saturated_fraction", "effort", "wall_time_s", "diverged",
+             "optimal_time_s", "time_to_goal_s", "optimality_gap", "worst_optimality_gap"]
         )  # fmt: skip
         for s in summaries:
+            minimum_time = [
+                ("" if v is None else v) for v in (s.optimal_time, s.time_to_goal, s.optimality_gap, s.worst_gap)
+            ]
             writer.writerow(
                 [s.task, s.condition, s.policy, s.episodes, s.unit, s.rms_error, s.max_error, s.final_error,
-                 s.success_rate, *s.peak_torque, s.saturated_fraction, s.effort, s.wall_time, s.diverged]
+                 s.success_rate, *s.peak_torque, s.saturated_fraction, s.effort, s.wall_time, s.diverged,
+                 *minimum_time]
             )  # fmt: skip
     md_path.write_text(markdown_table(summaries) + "\n")
     return csv_path, md_path
@@ -159,7 +200,7 @@ def seed_independent(task: str) -> bool:
 
     The policies act deterministically, so such a task's seeds give bit-identical episodes.
     """
-    env = gym.make(task)
+    env = make_env(task)
     independent = env.unwrapped.seed_independent
     env.close()
     return independent
@@ -191,7 +232,7 @@ def run_all(
             group.append(seed)
     units = []  # (function, args, kwargs): one episode, or one batch of a group's seeds
     for (task, condition, policy), group in seeds.items():
-        if len(group) >= BATCH_MIN_SEEDS:
+        if len(group) >= BATCH_MIN_SEEDS and REGISTRATIONS[resolve_task(task)[0]].native_vector:
             units.append((run_batch, (task, policy, group), {"condition": condition, "max_steps": max_steps}))
         else:
             units += [(run_episode, (task, policy, s), {"condition": condition, "max_steps": max_steps}) for s in group]
@@ -210,6 +251,11 @@ def run_all(
         key = (task, condition, policy, seed if not independent[task] else seeds[(task, condition, policy)][0])
         result.append(dataclasses.replace(rolled[key], seed=seed))
     return result
+
+
+def file_label(task: str) -> str:
+    """A task name as it appears in file names (a variant's "/" would be a folder)."""
+    return task.replace("/", "_")
 
 
 def _as_list(result: Episode | list[Episode]) -> list[Episode]:
@@ -237,7 +283,7 @@ def runs_for(tasks: Sequence[str], conditions: Sequence[str], policies: Sequence
         for t in tasks
         for c in conditions
         for p in policies
-        if POLICIES[p].tasks is None or t in POLICIES[p].tasks
+        if POLICIES[p].runs_on(resolve_task(t)[0])
         for s in seeds
     ]
 
@@ -246,7 +292,9 @@ def runs_for(tasks: Sequence[str], conditions: Sequence[str], policies: Sequence
 class CompareConfig:
     """One comparison run: what ``puma-gym compare`` takes as flags."""
 
-    tasks: list[str] | None = option(None, "env ids (default: all of puma_gym.ENV_IDS)")
+    tasks: list[str] | None = option(
+        None, "env ids or variants (default: every id of puma_gym.ENV_IDS and the circle at the torque limits)"
+    )
     policies: list[str] | None = option(None, "policy names (default: all registered that can run here)")
     conditions: list[str] = option(lambda: ["nominal", "friction"], "nominal and/or friction", factory=True)
     seeds: list[int] = option(lambda: [0, 1, 2], "reset seeds", factory=True)
@@ -258,7 +306,7 @@ class CompareConfig:
     video: bool = option(False, "also write a GIF per task and policy (first seed)")
 
     def __post_init__(self) -> None:
-        self.tasks = check_names(self.tasks or list(ENV_IDS), ENV_IDS, "tasks")
+        self.tasks = check_names(self.tasks or list(TASK_NAMES), TASK_NAMES, "tasks")
         self.policies = check_names(self.policies or default_policies(), default_policies(), "policies")
         self.conditions = check_names(self.conditions, CONDITIONS, "conditions")
         self.episodes = check_count(self.episodes, "episodes")
@@ -308,13 +356,15 @@ def compare(config: CompareConfig, progress=None) -> Comparison:
                 ]
                 if not firsts:
                     continue
-                plot_overlay(firsts, out / f"{task}_{condition}_overlay.png")
+                label = file_label(task)
+                plot_overlay(firsts, out / f"{label}_{condition}_overlay.png")
                 if condition == "nominal":
                     for episode in firsts:
-                        plot_episode(episode, out / f"{task}_{condition}_{episode.policy}.png")
+                        plot_episode(episode, out / f"{label}_{condition}_{episode.policy}.png")
     if config.video:
         from puma_gym.video import record_rollout
 
         for task, policy in sorted({(t, p) for t, _, p, _ in runs}):
-            record_rollout(task, policy, out / f"{task}_{policy}.gif", seed=config.seeds[0], max_steps=config.max_steps)
+            path = out / f"{file_label(task)}_{policy}.gif"
+            record_rollout(task, policy, path, seed=config.seeds[0], max_steps=config.max_steps)
     return Comparison(episodes, summaries, out)

@@ -9,14 +9,14 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from puma_gym.models import JOINT_NAMES
-from puma_gym.rollout import DEFAULT_ERROR_METRIC, ERROR_METRIC, ERROR_SCALE, Episode
+from puma_gym.rollout import ERROR_SCALE, Episode, error_metric
 from puma_gym.trajectories.plots import save_figure
 
 DPI = 110
 
 
 def _error_axis_label(task: str) -> tuple[float, str]:
-    unit = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[1]
+    unit = error_metric(task)[1]
     what = "joint error |q - q_ref|" if unit == "mrad" else "tool position error"
     return ERROR_SCALE[unit], f"{what} [{unit}]"
 

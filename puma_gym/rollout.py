@@ -2,11 +2,14 @@
 
 ``run_episode`` makes the env (a task under a condition: nominal or with the model mismatch),
 rolls the policy out with SB3's ``predict`` protocol (state and episode_start threaded through
-for stateful policies) and records states, references, torques and the task's tracking error.
+for stateful policies) and records states, references, torques and the task's tracking error,
+and for the minimum-time task the optimum and the time to the goal. A task is a registered id or
+one of ``TASK_VARIANTS`` (an id with keyword arguments, named ``<id>/<variant>``).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -16,13 +19,35 @@ import gymnasium as gym
 import numpy as np
 
 from puma_gym.baselines import TorquePolicy, make_policy
-from puma_gym.envs.observation import OBSERVATION_SLICES
+from puma_gym.envs.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLICES
+from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
+from puma_gym.tasks import MIN_TIME
 
 CONDITIONS = {"nominal": {}, "friction": {"friction": True}}
-# Per task: the info entry that measures its tracking error, and the unit the table uses for it.
-ERROR_METRIC = {"PumaReach-v0": ("joint_error", "mrad")}
+# Tasks beyond the registered ids: an id with keyword arguments. The circle with its reference at
+# the torque limits shows what each controller does when the reference uses the whole budget.
+TASK_VARIANTS = {"PumaCircle-v0/time_optimal": ("PumaCircle-v0", {"profile": "time_optimal", "laps": 3})}
+TASK_NAMES = (*ENV_IDS, *TASK_VARIANTS)
+# Per id: the info entry that measures its tracking error, and the unit the table uses for it
+# (the minimum-time task's is the distance to the goal in joint space).
+ERROR_METRIC = {"PumaReach-v0": ("joint_error", "mrad"), **{i: ("joint_error", "mrad") for i in MIN_TIME_IDS}}
 DEFAULT_ERROR_METRIC = ("position_error", "mm")
 ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
+
+
+def resolve_task(task: str) -> tuple[str, dict[str, Any]]:
+    """(env id, kwargs) of a task name: a registered id, or a ``TASK_VARIANTS`` name."""
+    if task in TASK_VARIANTS:
+        env_id, kwargs = TASK_VARIANTS[task]
+        return env_id, dict(kwargs)
+    if task in REGISTRATIONS:
+        return task, {}
+    raise ValueError(f"task must be one of {list(TASK_NAMES)}, got {task!r}")
+
+
+def error_metric(task: str) -> tuple[str, str]:
+    """(info key, display unit) of the tracking error of a task name."""
+    return ERROR_METRIC.get(resolve_task(task)[0], DEFAULT_ERROR_METRIC)
 
 
 @dataclass
@@ -45,14 +70,34 @@ class Episode:
     success: bool
     diverged: bool
     wall_time: float  # s, policy and env together
+    optimal_time: float | None = None  # s, the minimum-time task's optimum (None for tracking tasks)
+    time_to_goal: float | None = None  # s, inf without success (None for tracking tasks)
+
+    @property
+    def optimality_gap(self) -> float | None:
+        """time_to_goal / max(optimal_time, dt) - 1 (as the env reports it), None for tracking tasks."""
+        if self.time_to_goal is None or self.optimal_time is None:
+            return None
+        dt = float(self.time[0]) if len(self.time) else 0.0
+        return self.time_to_goal / max(self.optimal_time, dt) - 1.0
 
 
 def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
-    """``task`` (an env id) under ``condition`` (a key of ``CONDITIONS``); ``kwargs`` go to
-    ``gymnasium.make``. The env truncates itself at its own length."""
+    """``task`` (an env id or a ``TASK_VARIANTS`` name) under ``condition`` (a key of ``CONDITIONS``);
+    ``kwargs`` go to ``gymnasium.make``. The env truncates itself at its own length."""
     if condition not in CONDITIONS:
         raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
-    return gym.make(task, **CONDITIONS[condition], **kwargs)
+    env_id, variant = resolve_task(task)
+    return gym.make(env_id, **{**variant, **CONDITIONS[condition], **kwargs})
+
+
+def _references(env: gym.Env, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The joint and tool references of observations ``states`` (steps, size): the goal and its
+    tool pose for the minimum-time task."""
+    if env.unwrapped.task.objective == MIN_TIME:
+        return states[:, GOAL_OBSERVATION_SLICES["goal"]], states[:, GOAL_OBSERVATION_SLICES["goal_pose"]]
+    joint, tool = OBSERVATION_SLICES["joint_reference"], OBSERVATION_SLICES["task_reference"]
+    return states[:, joint][:, :3], states[:, tool][:, :3]
 
 
 def episode_length(env: gym.Env, max_steps: int | None) -> int:
@@ -82,9 +127,9 @@ def run_episode(
     policy = make_policy(policy_name, env) if policy is None else policy
     reports_demand = isinstance(policy, TorquePolicy)
     limits = env.unwrapped.robot.torque_limits
-    metric = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[0]
-    steps = episode_length(env, max_steps)
-    observation, _ = env.reset(seed=seed)
+    metric = error_metric(task)[0]
+    observation, reset_info = env.reset(seed=seed)
+    steps = episode_length(env, max_steps)  # after the reset: a minimum-time episode has its own length
     if on_step is not None:
         on_step(env, 0)
     rows, demanded, applied, error = [], [], [], []
@@ -108,6 +153,9 @@ def run_episode(
     wall_time = time.perf_counter() - start
     env.close()
     states = np.array(rows)
+    q_reference, x_reference = _references(env, states)
+    # The minimum-time task's: an episode cut by max_steps before it arrived has not arrived (inf).
+    time_to_goal = info.get("time_to_goal", math.inf) if "optimal_time" in reset_info else None
     return Episode(
         task=task,
         condition=condition,
@@ -115,9 +163,9 @@ def run_episode(
         seed=seed,
         time=(np.arange(len(rows)) + 1) * env.unwrapped.dt,
         q=states[:, OBSERVATION_SLICES["q"]],
-        q_reference=states[:, OBSERVATION_SLICES["joint_reference"]][:, :3],
+        q_reference=q_reference,
         x=states[:, OBSERVATION_SLICES["x"]],
-        x_reference=states[:, OBSERVATION_SLICES["task_reference"]][:, :3],
+        x_reference=x_reference,
         demanded_torque=np.array(demanded),
         applied_torque=np.array(applied),
         error=np.array(error),
@@ -125,6 +173,8 @@ def run_episode(
         success=bool(success),
         diverged=bool(diverged),
         wall_time=wall_time,
+        optimal_time=reset_info.get("optimal_time"),
+        time_to_goal=time_to_goal,
     )
 
 
@@ -139,13 +189,16 @@ def run_batch(
 
     if condition not in CONDITIONS:
         raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
+    env_id, variant = resolve_task(task)
+    if not REGISTRATIONS[env_id].native_vector:
+        raise ValueError(f"{task} has no native vector env: roll its seeds out with run_episode")
     count = len(seeds)
-    venv = make_vector_env(task, count, **CONDITIONS[condition])
+    venv = make_vector_env(env_id, count, **variant, **CONDITIONS[condition])
     env = venv.unwrapped.env
     policy = make_policy(policy_name, env)
     reports_demand = isinstance(policy, TorquePolicy)
     limits = env.robot.torque_limits
-    metric = ERROR_METRIC.get(task, DEFAULT_ERROR_METRIC)[0]
+    metric = error_metric(task)[0]
     steps = env.episode_steps if max_steps is None else min(max_steps, env.episode_steps)
     observations, _ = venv.reset(seed=[int(s) for s in seeds])
     rows, demanded, applied, error, success, diverged, alive = [], [], [], [], [], [], []

@@ -117,15 +117,20 @@ def test_the_redesign_left_the_comparison_unchanged_to_the_last_digit(tmp_path):
     import csv
     from pathlib import Path
 
+    # Its tasks and policies, and its columns: the ones added since (the minimum-time task, its
+    # policies and columns, the circle at the torque limits) are compared in their own tests.
     fixture = Path(__file__).parent / "fixtures" / "compare_before_redesign.csv"
+    tasks = ["PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0"]
+    policies = ["joint_pd", "task_pd", "osc", "computed_torque", "residual_sac"]
     argv = ["compare", "--max-steps", "400", "--seeds", "0", "1", "--no-plots", "--out", str(tmp_path)]
-    assert main(argv) == 0
+    assert main([*argv, "--tasks", *tasks, "--policies", *policies]) == 0
     with fixture.open() as before, (tmp_path / "comparison.csv").open() as after:
         old, new = list(csv.DictReader(before)), list(csv.DictReader(after))
     assert len(new) == len(old) == 26
     for row_before, row_after in zip(old, new):
-        del row_before["wall_time_s"], row_after["wall_time_s"]
-        assert row_after == row_before
+        del row_before["wall_time_s"]
+        assert {key: row_after[key] for key in row_before} == row_before
+        assert all(row_after[key] == "" for key in ("optimal_time_s", "time_to_goal_s", "optimality_gap"))
 
 
 def test_many_seeds_run_as_one_batch_with_the_same_episodes():
@@ -140,3 +145,35 @@ def test_many_seeds_run_as_one_batch_with_the_same_episodes():
         for name in ("q", "q_reference", "x", "demanded_torque", "applied_torque", "error"):
             np.testing.assert_allclose(getattr(episode, name), getattr(alone, name), rtol=0, atol=1e-12)
         assert episode.success == alone.success and episode.diverged == alone.diverged
+
+
+def test_min_time_rows_report_the_time_to_goal_and_the_gap_the_env_reports(tmp_path):
+    import csv
+    import math
+
+    import gymnasium as gym
+
+    from puma_gym.baselines import make_policy
+
+    argv = ["compare", "--tasks", "PumaReachMinTime-v0", "PumaCircle-v0/time_optimal", "--policies", "time_optimal",
+            "osc", "--seeds", "0", "--conditions", "nominal", "--no-plots", "--out", str(tmp_path)]  # fmt: skip
+    assert main(argv) == 0
+    with (tmp_path / "comparison.csv").open() as handle:
+        rows = {(r["task"], r["policy"]): r for r in csv.DictReader(handle)}
+    assert set(rows) == {("PumaReachMinTime-v0", "time_optimal"), ("PumaCircle-v0/time_optimal", "osc")}
+    # The env's own figures, from an episode rolled out here by hand.
+    env = gym.make("PumaReachMinTime-v0")
+    policy = make_policy("time_optimal", env)
+    observation, info = env.reset(seed=0)
+    while True:
+        observation, _, terminated, truncated, info = env.step(policy.predict(observation)[0])
+        if terminated or truncated:
+            break
+    row = rows[("PumaReachMinTime-v0", "time_optimal")]
+    assert float(row["time_to_goal_s"]) == info["time_to_goal"] and float(row["success_rate"]) == 1.0
+    assert float(row["optimality_gap"]) == pytest.approx(info["optimality_gap"], rel=1e-12)
+    assert float(row["optimal_time_s"]) == info["optimal_time"]
+    circle = rows[("PumaCircle-v0/time_optimal", "osc")]
+    assert circle["optimality_gap"] == "" and math.isfinite(float(circle["rms_error"]))
+    markdown = (tmp_path / "comparison.md").read_text()
+    assert "| PumaReachMinTime-v0 | nominal | time_optimal |" in markdown and "+1.7 % / +1.7 %" in markdown

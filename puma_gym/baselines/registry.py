@@ -14,12 +14,15 @@ from typing import Any
 
 import gymnasium as gym
 
+from puma_gym.baselines import goal_policies
+from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
 from puma_gym.controllers import ComputedTorque, Controller, JointPD, OperationalSpace, TaskPD
 from puma_gym.envs.env import PumaEnv
-from puma_gym.registration import REGISTRATIONS
+from puma_gym.registration import MIN_TIME_IDS, REGISTRATIONS
 from puma_gym.robot import Puma
+from puma_gym.tasks import MIN_TIME, TRACKING
 
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 
@@ -48,14 +51,22 @@ PRETRAINED = {
 class PolicySpec:
     """A registered policy: how to build it for an env, what it is, and the tasks it is for.
 
-    ``tasks`` None means every task; ``available`` says whether it can be built here (a learned
-    policy needs the ``rl`` extra and its model file).
+    ``objective``: the tasks' objective it acts on (``TRACKING``: the reference in the
+    observation; ``MIN_TIME``: the goal). ``tasks`` narrows it to some env ids (None: every id of
+    its objective); ``available`` says whether it can be built here (a learned policy needs the
+    ``rl`` extra and its model file).
     """
 
     build: Callable[[gym.Env], Policy]
     description: str
     tasks: tuple[str, ...] | None = None
     available: Callable[[], bool] = lambda: True
+    objective: str = TRACKING
+
+    def runs_on(self, env_id: str) -> bool:
+        """Whether this policy is for the registered id ``env_id``."""
+        objective = MIN_TIME if env_id in MIN_TIME_IDS else TRACKING
+        return objective == self.objective and (self.tasks is None or env_id in self.tasks)
 
 
 def _puma_env(env: gym.Env) -> PumaEnv:
@@ -104,6 +115,15 @@ def residual_policy(path: str | Path, env: gym.Env) -> Any:
     )
 
 
+def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) -> Callable[[gym.Env], GoalPolicy]:
+    def build(env: gym.Env) -> GoalPolicy:
+        puma_env = _puma_env(env)
+        robot = puma_env.nominal_robot
+        return GoalPolicy(robot, puma_env.dt, plan, None if controller_type is None else controller_type(robot))
+
+    return build
+
+
 def _pretrained(name: str) -> PolicySpec:
     model = PRETRAINED[name]
     return PolicySpec(
@@ -122,6 +142,33 @@ POLICIES: dict[str, PolicySpec] = {
     "osc": PolicySpec(_analytic(OperationalSpace), "operational-space control (Khatib), damped near singularities"),
     "computed_torque": PolicySpec(_analytic(ComputedTorque), "joint-space computed torque"),
     "residual_sac": _pretrained("residual_sac"),
+    # The minimum-time task: a motion planned at the episode's start, tracked (goal_policies).
+    "time_optimal": PolicySpec(
+        _goal_policy(goal_policies.time_optimal_motion, None),
+        "the CasADi minimum-time motion at 98 % of the torque limits, zero-order-hold feedforward "
+        "+ computed-torque feedback, clipped to the limits",
+        objective=MIN_TIME,
+    ),
+    "computed_torque_fastest_cubic": PolicySpec(
+        _goal_policy(goal_policies.fastest_cubic, ComputedTorque),
+        "computed torque on the fastest cubic within 98 % of the torque limits",
+        objective=MIN_TIME,
+    ),
+    "computed_torque_computetf": PolicySpec(
+        _goal_policy(goal_policies.computetf_cubic, ComputedTorque),
+        "computed torque on the seed's computeTf cubic (velocity and acceleration limits)",
+        objective=MIN_TIME,
+    ),
+    "joint_pd_fastest_cubic": PolicySpec(
+        _goal_policy(goal_policies.fastest_cubic, JointPD),
+        "joint PD + gravity compensation (seed gains) on the fastest cubic within 98 % of the torque limits",
+        objective=MIN_TIME,
+    ),
+    "joint_pd_computetf": PolicySpec(
+        _goal_policy(goal_policies.computetf_cubic, JointPD),
+        "joint PD + gravity compensation (seed gains) on the seed's computeTf cubic",
+        objective=MIN_TIME,
+    ),
 }
 
 
@@ -130,7 +177,14 @@ def make_policy(name: str, env: gym.Env) -> Policy:
     if name not in POLICIES:
         raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
     spec = POLICIES[name]
-    task = getattr(getattr(env.unwrapped, "spec", None), "id", None)
+    unwrapped = env.unwrapped
+    objective = unwrapped.task.objective if isinstance(unwrapped, PumaEnv) else None
+    if objective is not None and objective != spec.objective:
+        fitting = sorted(n for n, s in POLICIES.items() if s.objective == objective)
+        raise ValueError(
+            f"policy {name!r} is for the {spec.objective} tasks, not a {objective} one: use one of {fitting}"
+        )
+    task = getattr(getattr(unwrapped, "spec", None), "id", None)
     if spec.tasks is not None and task is not None and task not in spec.tasks:
         raise ValueError(f"policy {name!r} is for {spec.tasks}, not {task!r}")
     return spec.build(env)

@@ -107,31 +107,54 @@ def cubic_peak_torque(robot: Puma, q0: np.ndarray, qf: np.ndarray, duration: flo
 
 
 def fastest_feasible_cubic(
-    robot: Puma, q0: np.ndarray, qf: np.ndarray, *, torque_margin: float = 1.0, tolerance: float = 1e-5
+    robot: Puma,
+    q0: np.ndarray,
+    qf: np.ndarray,
+    *,
+    torque_margin: float = 1.0,
+    tolerance: float = 1e-5,
+    velocity_limits: bool = True,
 ) -> float:
     """Shortest duration (s) of a rest-to-rest cubic within the torque limits (times ``torque_margin``)
-    and the velocity limits: the cubic counterpart of the minimum-time problem.
+    and, unless ``velocity_limits`` is False, the velocity limits: the cubic counterpart of the
+    minimum-time problem.
 
     The velocity limits fix a lower bound directly (peak speed 1.5 |D| / tf); above it, bisection on
     the duration against the inverse-dynamics torque sampled along the cubic, up to the computeTf
-    duration (feasible by the choice of the limits), until the bracket is ``tolerance`` s wide.
+    duration (doubled until feasible, for starts and goals where it is not), until the bracket is
+    ``tolerance`` s wide.
+
+    Raises:
+        ValueError: when no cubic is within the torque limits (the arm cannot hold the start or goal).
     """
     distance = np.abs(np.asarray(qf, dtype=float) - np.asarray(q0, dtype=float))
-    upper = min_duration(q0, qf, robot.velocity_limits, robot.acceleration_limits)
-    if upper == 0.0:
+    if not distance.any():
         return 0.0
-    if np.any(cubic_peak_torque(robot, q0, qf, upper) > torque_margin):
-        raise ValueError("even the computeTf cubic exceeds the torque limits at this margin")
-    lower = float(np.max(1.5 * distance / robot.velocity_limits))
-    if not np.any(cubic_peak_torque(robot, q0, qf, lower) > torque_margin):
+
+    def feasible(duration: float) -> bool:
+        return not np.any(cubic_peak_torque(robot, q0, qf, duration) > torque_margin)
+
+    upper = min_duration(q0, qf, robot.velocity_limits, robot.acceleration_limits)
+    for _ in range(_LONGEST_CUBIC_DOUBLINGS):
+        if feasible(upper):
+            break
+        upper *= 2.0
+    else:
+        raise ValueError(f"no rest-to-rest cubic stays within the torque limits at margin {torque_margin}")
+    lower = float(np.max(1.5 * distance / robot.velocity_limits)) if velocity_limits else 0.0
+    if lower > 0.0 and feasible(lower):
         return lower  # the velocity limits bind
     while upper - lower > tolerance:
         middle = 0.5 * (lower + upper)
-        if np.any(cubic_peak_torque(robot, q0, qf, middle) > torque_margin):
-            lower = middle
-        else:
+        if feasible(middle):
             upper = middle
+        else:
+            lower = middle
     return upper
+
+
+# Past the computeTf duration times 2^8 only gravity can make a cubic infeasible, which no duration fixes.
+_LONGEST_CUBIC_DOUBLINGS = 8
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from typing import Any
 
 from puma_gym.baselines import POLICIES
 from puma_gym.envs.arguments import RANGES
-from puma_gym.registration import ENV_IDS
+from puma_gym.registration import TRACKING_IDS
 from puma_gym.validation import is_real
 
 if sys.version_info >= (3, 11):
@@ -71,7 +71,7 @@ class SweepSpec:
             for condition in self.conditions
             for task in self.tasks
             for policy in self.policies
-            if POLICIES[policy].tasks is None or task in POLICIES[policy].tasks
+            if POLICIES[policy].runs_on(task)
             for seed in self.seeds
         ]
 
@@ -127,7 +127,7 @@ def build_spec(data: dict[str, Any]) -> SweepSpec:
     if unknown:
         raise ValueError(f"unknown sweep config keys {sorted(unknown)}: use tasks, policies, seeds, conditions or grid")
     available = [name for name, spec in POLICIES.items() if spec.available()]
-    tasks = _names(data.get("tasks", list(DEFAULT_TASKS)), ENV_IDS, "tasks")
+    tasks = _names(data.get("tasks", list(DEFAULT_TASKS)), TRACKING_IDS, "tasks")  # its metrics are the tracking ones
     policies = _names(data.get("policies", available), available, "policies")
     seeds = data.get("seeds", list(DEFAULT_SEEDS))
     if (

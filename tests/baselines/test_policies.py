@@ -101,11 +101,16 @@ def test_predict_refuses_bad_batches_naming_the_rows():
         policy.predict(np.zeros((2, 36)))
 
 
+def env_for(name):
+    """The id a registered policy is evaluated on: the circle, or the minimum-time task for its policies."""
+    return "PumaReachMinTime-v0" if POLICIES[name].objective == "min_time" else "PumaCircle-v0"
+
+
 def manual_returns(name, seeds, episodes_per_seed, **env_kwargs):
     """Episode returns of policy ``name`` in a plain loop: one env per seed, state passed back."""
     returns = []
     for seed in seeds:
-        env = gym.make("PumaCircle-v0", **env_kwargs)
+        env = gym.make(env_for(name), **env_kwargs)
         policy = make_policy(name, env)
         for episode in range(episodes_per_seed):
             observation, _ = env.reset(seed=seed if episode == 0 else None)
@@ -120,8 +125,8 @@ def manual_returns(name, seeds, episodes_per_seed, **env_kwargs):
 
 @pytest.mark.parametrize("name", sorted(POLICIES))
 def test_every_policy_runs_under_sb3_evaluate_policy_on_a_vector_env(name):
-    # SB3 always passes a batch, (n_envs, 37), and threads a stateful policy's state through
-    # state / episode_start; every registered policy must take it and give the same episodes.
+    # SB3 always passes a batch, (n_envs, 37) or (n_envs, 16), and threads a stateful policy's state
+    # through state / episode_start; every registered policy must take it and give the same episodes.
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.evaluation import evaluate_policy
@@ -130,10 +135,11 @@ def test_every_policy_runs_under_sb3_evaluate_policy_on_a_vector_env(name):
     if not POLICIES[name].available():
         pytest.skip(f"{name} needs the rl extra and its model file")
     kwargs = {"reset_noise_scale": 0.01}  # so that the two envs' episodes differ
-    venv = make_vec_env("PumaCircle-v0", n_envs=2, seed=7, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
+    venv = make_vec_env(env_for(name), n_envs=2, seed=7, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
     policy = make_policy(name, venv.envs[0])
     rewards, lengths = evaluate_policy(policy, venv, n_eval_episodes=4, return_episode_rewards=True)
-    assert lengths == [2500] * 4
+    if env_for(name) == "PumaCircle-v0":
+        assert lengths == [2500] * 4
     np.testing.assert_allclose(sorted(rewards), manual_returns(name, [7, 8], 2, **kwargs), rtol=1e-6)
     venv.close()
 

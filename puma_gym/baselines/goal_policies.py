@@ -1,0 +1,202 @@
+"""Policies for the minimum-time task: a motion planned when an episode starts, then tracked to the goal.
+
+The minimum-time observation holds no reference, so each policy makes its own from the start and
+the goal it observes at ``time_elapsed = 0``: the seed's computeTf cubic, the fastest cubic the
+torque limits allow, or the CasADi minimum-time motion. It then acts on the control grid
+t_k = k dt, reading k from the observed time. Plans use ``TRACKING_HEADROOM`` of the torque
+limits, leaving the rest to the feedback: the classical split of a planner and a tracker.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from puma_gym import formulas
+from puma_gym.controllers import Controller
+from puma_gym.envs.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
+from puma_gym.parameters import PumaParameters
+from puma_gym.robot import Puma
+from puma_gym.trajectories import cubic, min_duration
+from puma_gym.validation import check_rows
+
+# The plans and cubics use this fraction of the torque limits; the feedback has the rest.
+TRACKING_HEADROOM = 0.98
+# Points per control interval at which the feedforward torque is averaged (the zero-order hold).
+HOLD_SAMPLES = 8
+# The time-optimal tracker's feedback: e'' + KV e' + KP e = 0 through the mass matrix (30 rad/s, critical).
+FEEDBACK_KP, FEEDBACK_KV = 900.0, 60.0
+
+_Q, _QD, _GOAL = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["qd"], GOAL_OBSERVATION_SLICES["goal"]
+_TIME = GOAL_OBSERVATION_SLICES["time_elapsed"].start
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A rest-to-rest motion sampled on the control grid t_k = k dt, k = 0..K, then the goal at rest.
+
+    Attributes:
+        q, qd, qdd: the reference at the grid points, (K + 1, 3) rad, rad/s, rad/s^2.
+        feedforward: the torque to hold over each interval [t_k, t_k+1), (K, 3) N m, the mean of
+            the inverse dynamics along the motion over the interval (what a zero-order hold should
+            apply); None for motions tracked by a controller's own feedforward.
+        duration: s.
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    feedforward: np.ndarray | None
+    duration: float
+
+    def at_step(self, k: int) -> tuple[list[float], list[float], list[float]]:
+        """The reference at grid point k (the goal at rest beyond the end), as lists of 3 floats."""
+        k = min(k, len(self.q) - 1)
+        if k == len(self.q) - 1:
+            return self.q[k].tolist(), [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        return self.q[k].tolist(), self.qd[k].tolist(), self.qdd[k].tolist()
+
+
+MotionBuilder = Callable[[Puma, np.ndarray, np.ndarray, float], Motion]
+
+
+def _grid(duration: float, dt: float) -> np.ndarray:
+    """The control grid over the motion: 0, dt, ..., K dt with K dt >= duration."""
+    return np.arange(math.ceil(duration / dt - 1e-9) + 1) * dt
+
+
+def cubic_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, duration: float, dt: float) -> Motion:
+    """The rest-to-rest cubic of ``duration`` s from ``start`` to ``goal`` on the control grid."""
+    point = cubic(start, goal, duration).at(_grid(duration, dt))
+    return Motion(point.q, point.qd, point.qdd, None, duration)
+
+
+def computetf_cubic(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
+    """The seed's computeTf cubic: as fast as the velocity and acceleration limits allow."""
+    return cubic_motion(
+        robot, start, goal, min_duration(start, goal, robot.velocity_limits, robot.acceleration_limits), dt
+    )
+
+
+def fastest_cubic(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
+    """The fastest rest-to-rest cubic within ``TRACKING_HEADROOM`` of the torque limits (no velocity limit)."""
+    return cubic_motion(robot, start, goal, _fastest_cubic_duration(robot.params, _key(start), _key(goal)), dt)
+
+
+def time_optimal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
+    """The CasADi minimum-time motion at ``TRACKING_HEADROOM`` of the torque limits, with its
+    zero-order-hold feedforward.
+
+    A control action is held for dt while the plan's torque changes within it (and jumps where
+    it switches): the torque held over [t_k, t_k + dt) is the mean of the plan's inverse dynamics
+    at ``HOLD_SAMPLES`` midpoints of the interval, so the arm's state at t_k+1 matches the plan's
+    to second order and the held torque never exceeds what the plan itself uses there.
+
+    Raises:
+        ValueError: if the planner finds no motion (status and message in the error).
+    """
+    from puma_gym.planning.references import minimum_time_motion
+
+    plan = minimum_time_motion(robot, start, goal, TRACKING_HEADROOM)
+    if not plan.success:
+        raise ValueError(f"no time-optimal motion from {start.tolist()} to {goal.tolist()}: {plan.message}")
+    trajectory = plan.trajectory()
+    grid = _grid(plan.duration, dt)
+    point = trajectory.at(grid)
+    offsets = (np.arange(HOLD_SAMPLES) + 0.5) * dt / HOLD_SAMPLES
+    inside = trajectory.at((grid[:-1, None] + offsets[None, :]).ravel())
+    columns = [list(a.T) for a in (inside.q, inside.qd, inside.qdd)]
+    torque = np.stack(np.broadcast_arrays(*formulas.inverse_dynamics(robot.params, *columns, formulas.NUMPY)), axis=1)
+    feedforward = torque.reshape(len(grid) - 1, HOLD_SAMPLES, 3).mean(axis=1)
+    return Motion(point.q, point.qd, point.qdd, feedforward, plan.duration)
+
+
+@functools.lru_cache(maxsize=256)
+def _fastest_cubic_duration(params: PumaParameters, start: tuple, goal: tuple) -> float:
+    from puma_gym.planning import fastest_feasible_cubic
+
+    return fastest_feasible_cubic(
+        Puma.from_parameters(params),
+        np.array(start),
+        np.array(goal),
+        torque_margin=TRACKING_HEADROOM,
+        velocity_limits=False,
+    )
+
+
+def _key(q: np.ndarray) -> tuple[float, ...]:
+    return tuple(np.asarray(q, dtype=float).tolist())
+
+
+class GoalPolicy:
+    """A motion planned from each episode's start to its goal, tracked on the control grid.
+
+    ``predict`` follows SB3 (one observation (16,) or a batch (n, 16) of the minimum-time task;
+    float32 actions in [-1, 1]); a row plans when its observed time is 0 or its ``episode_start``
+    is set (and, if it never saw its start, from where it is). ``last_torque`` is the torque
+    asked for before the motors clip it, N m.
+
+    Args:
+        robot: the nominal model the planner and the controller believe in.
+        dt: the env's control period, s.
+        plan: builds the episode's ``Motion`` from (robot, start, goal, dt).
+        controller: tracks the motion with its own feedforward (``JointPD``, ``ComputedTorque``);
+            None: the motion's zero-order-hold feedforward plus a computed-torque feedback, the
+            sum clipped to the torque limits (so the policy never asks for more than the motors give).
+    """
+
+    def __init__(self, robot: Puma, dt: float, plan: MotionBuilder, controller: Controller | None = None) -> None:
+        self.robot, self.dt, self.plan, self.controller = robot, float(dt), plan, controller
+        self.torque_limits = robot.torque_limits
+        self._limits = self.torque_limits.tolist()
+        self._motions: list[tuple[Motion, int, np.ndarray] | None] = []  # per row: motion, its first step, goal
+        self.last_torque: np.ndarray | None = None
+
+    def __repr__(self) -> str:
+        tracker = "feedforward + feedback" if self.controller is None else type(self.controller).__name__
+        return f"GoalPolicy({self.plan.__name__}, {tracker})"
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Normalised torques in [-1, 1] (float32) for one observation or a batch; SB3's signature."""
+        batch, single = check_rows(observation, "observation", GOAL_OBSERVATION_SIZE)
+        if not np.all(np.isfinite(batch)):
+            raise ValueError("observation must be finite")
+        if len(self._motions) != len(batch):
+            self._motions = [None] * len(batch)
+        starts = np.zeros(len(batch), dtype=bool) if episode_start is None else np.asarray(episode_start, bool)
+        torques = np.array([self._torque(i, row, bool(starts.reshape(-1)[i])) for i, row in enumerate(batch)])
+        self.last_torque = torques[0] if single else torques
+        actions = np.clip(torques / self.torque_limits, -1.0, 1.0).astype(np.float32)
+        return (actions[0] if single else actions), state
+
+    def _torque(self, row: int, values: np.ndarray, started: bool) -> list[float]:
+        q, qd, goal = values[_Q], values[_QD], values[_GOAL]
+        k = round(values[_TIME] / self.dt)
+        held = self._motions[row]
+        if started or k == 0 or held is None or not np.array_equal(held[2], goal):
+            held = (self.plan(self.robot, q.copy(), goal.copy(), self.dt), k, goal.copy())
+            self._motions[row] = held
+        motion, first, _ = held
+        position, velocity, acceleration = motion.at_step(k - first)
+        q, qd = q.tolist(), qd.tolist()
+        if self.controller is not None:
+            return self.controller.torque_values(q, qd, position, velocity, acceleration)
+        command = [-FEEDBACK_KP * (q[i] - position[i]) - FEEDBACK_KV * (qd[i] - velocity[i]) for i in range(3)]
+        params = self.robot.params
+        if k - first < len(motion.feedforward):
+            feedback = formulas.matvec_3x3(formulas.mass_matrix(params, q, formulas.MATH), command)
+            tau = [f + b for f, b in zip(motion.feedforward[k - first].tolist(), feedback)]
+        else:  # past the plan: computed torque on the goal at rest
+            tau = formulas.inverse_dynamics(params, q, qd, command, formulas.MATH)
+        return [min(limit, max(-limit, t)) for t, limit in zip(tau, self._limits)]

@@ -86,11 +86,18 @@ def _train(config: Any) -> str:
         raise ValueError(f"training needs the rl extra ({hint}): {error}") from None
     result = train(config)
     best, untrained = result["best"], result["untrained"]
+
+    def score(row: dict) -> str:
+        if config.minimum_time:
+            gap = f"optimality gap {100 * row['score']:+.1f} % (failures at the time limit)"
+            return f"{gap}, success {row['success']:.0%}"
+        return f"RMS error {1e3 * row['rms_error']:.3f} mm, reward {row['reward']:.4f}"
+
     return "\n".join(
         [
             f"{config.run_name}: {config.timesteps} agent steps in {result['minutes']:.1f} min",
-            f"  untrained (= the base): RMS error {1e3 * untrained['rms_error']:.3f} mm",
-            f"  best, at step {best['steps']}: RMS error {1e3 * best['rms_error']:.3f} mm, reward {best['reward']:.4f}",
+            f"  untrained (= the base): {score(untrained)}",
+            f"  best, at step {best['steps']}: {score(best)}",
             f"  model {result['model']} (+ sidecar .json), learning curve {result['learning_curve']}",
         ]
     )

@@ -83,6 +83,12 @@ def test_compare_table(tmp_path):
     assert "| PumaCircle-v0 | friction | osc |" in page(tmp_path, "compare")
 
 
+def test_bench_min_time(tmp_path):
+    run("bench_min_time.py", "--goals", "2", "--repeat", "1", "--out", str(tmp_path))
+    text = page(tmp_path, "min_time")
+    assert "| time_optimal | nominal | +1.7 % |" in text and "| anchor: toppra, home -> ready" in text
+
+
 def test_bench_vector(tmp_path):
     pytest.importorskip("stable_baselines3")
     run(

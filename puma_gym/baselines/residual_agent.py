@@ -24,7 +24,6 @@ import torch
 from stable_baselines3 import SAC
 
 from puma_gym.baselines.residual_wrapper import base_action, combine
-from puma_gym.envs.observation import OBSERVATION_SIZE
 from puma_gym.validation import check_rows
 
 SIDECAR_SUFFIX = ".json"
@@ -162,8 +161,9 @@ class ResidualPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, ResidualState]:
-        """clip(base + scale * residual, -1, 1) (float32) for one observation (37,) or a batch (n, 37)."""
-        batch, single = check_rows(observation, "observation", OBSERVATION_SIZE)
+        """clip(base + scale * residual, -1, 1) (float32) for one observation or a batch (n, size),
+        size the agent's observation size (37 on the tracking tasks, 16 on the minimum-time one)."""
+        batch, single = check_rows(observation, "observation", self.agent.observation_space.shape[0])
         count = len(batch)
         if state is None:
             state = self.initial_state(count)

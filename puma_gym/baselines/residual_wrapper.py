@@ -116,3 +116,42 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             "control_steps": steps,
         }
         return self._observation, total / steps, terminated, truncated, info
+
+
+class MinimumTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """The minimum-time task's reward as a learner needs it: per control step in units of dt, plus a
+    potential-based shaping on the distance to the goal (Ng, Harada and Russell 1999).
+
+    reward' = reward / dt + weight (gamma Phi(s') - Phi(s)), Phi(s) = -|q - goal| (rad, the
+    Euclidean norm over the joints) and Phi = 0 at a successful end. Around a ``ResidualWrapper``
+    (whose reward is the mean over its repeat, -dt) the time term is -1 per agent step. A
+    potential-based term changes no optimal policy: it telescopes to weight Phi(start) over an
+    episode that succeeds, so the return still ranks policies by their time to the goal; it only
+    tells the agent, step by step, which way is closer. ``gamma`` must be the agent's discount.
+    """
+
+    def __init__(self, env: gym.Env, *, gamma: float, weight: float, dt: float) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, gamma=gamma, weight=weight, dt=dt)
+        gym.Wrapper.__init__(self, env)
+        from puma_gym.envs.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
+
+        if env.observation_space.shape != (GOAL_OBSERVATION_SIZE,):
+            raise ValueError("MinimumTimeShaping needs the minimum-time task's observation (16 entries)")
+        self._q, self._goal = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["goal"]
+        self.gamma, self.weight, self.dt = float(gamma), float(weight), float(dt)
+        self._potential = 0.0
+
+    def _phi(self, observation: np.ndarray) -> float:
+        return -float(np.linalg.norm(observation[self._q] - observation[self._goal]))
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        observation, info = self.env.reset(**kwargs)
+        self._potential = self._phi(observation)
+        return observation, info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        potential = 0.0 if terminated and info.get("is_success") else self._phi(observation)
+        shaping = self.weight * (self.gamma * potential - self._potential)
+        self._potential = potential
+        return observation, float(reward) / self.dt + shaping, terminated, truncated, {**info, "shaping": shaping}

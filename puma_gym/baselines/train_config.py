@@ -12,13 +12,17 @@ from typing import Any
 import gymnasium as gym
 
 from puma_gym.baselines.registry import make_policy
-from puma_gym.baselines.residual_wrapper import ResidualWrapper
+from puma_gym.baselines.residual_wrapper import MinimumTimeShaping, ResidualWrapper
 from puma_gym.config import option
-from puma_gym.registration import ENV_IDS
+from puma_gym.registration import ENV_IDS, MIN_TIME_IDS
 from puma_gym.validation import check_count
 
 # Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
 TRAIN_RESET_NOISE = 0.01
+# The minimum-time task's shaping weight, per rad of distance to the goal (-1 per agent step of time).
+SHAPING_WEIGHT = 10.0
+# The agent's discount (residual_agent.HYPERPARAMETERS["gamma"], here without importing torch).
+AGENT_GAMMA = 0.98
 
 
 @dataclass
@@ -50,14 +54,25 @@ class TrainConfig:
             self.scale = 1.0 if self.base == "none" else 0.2
 
     @property
+    def minimum_time(self) -> bool:
+        """Whether the run is on the minimum-time task (scored by the optimality gap, shaped reward)."""
+        return self.env_id in MIN_TIME_IDS
+
+    @property
     def run_name(self) -> str:
         kind = "pure_sac" if self.base == "none" else f"residual_{self.base}"
         return f"{self.env_id}_{'friction' if self.friction else 'nominal'}_{kind}_seed{self.seed}"
 
-    def make_env(self) -> ResidualWrapper:
-        """The training env: ``env_id`` with start noise, in a ``ResidualWrapper`` around ``base``."""
+    def make_env(self, *, shaped: bool = True) -> gym.Env:
+        """The training env: ``env_id`` with start noise, in a ``ResidualWrapper`` around ``base``;
+        the minimum-time task's reward shaped for learning (``MinimumTimeShaping``) unless ``shaped``
+        is False (the evaluation env: the task's own reward)."""
         kwargs = {"friction": self.friction, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
-        return wrap(gym.make(self.env_id, **kwargs), self.base, self.scale, self.action_repeat)
+        env = gym.make(self.env_id, **kwargs)
+        wrapped = wrap(env, self.base, self.scale, self.action_repeat)
+        if self.minimum_time and shaped:
+            return MinimumTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
+        return wrapped
 
 
 def wrap(env: gym.Env, base: str | None, scale: float, action_repeat: int) -> ResidualWrapper:

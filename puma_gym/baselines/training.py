@@ -1,7 +1,8 @@
 """Training the residual (or from-scratch) SAC agent: the logic behind `puma-gym train`.
 
 A run trains SAC on a ``ResidualWrapper``-ed env, evaluates it deterministically on fixed seeds
-every ``eval_every`` agent steps (scored by the tool's RMS tracking error), keeps the best model
+every ``eval_every`` agent steps (scored by the tool's RMS tracking error, or on the minimum-time
+task by the optimality gap with a failed episode counted at its time limit), keeps the best model
 as an SB3 zip with its sidecar JSON, and writes the learning curve as CSV.
 """
 
@@ -21,31 +22,52 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
 from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
-from puma_gym.baselines.train_config import TRAIN_RESET_NOISE, TrainConfig
+from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_RESET_NOISE, TrainConfig
+
+CURVE_COLUMNS = ["steps", "minutes", "score", "rms_error", "max_error", "reward", "gap", "success"]
 
 
 def evaluate(model: Any, env: gym.Env, seeds: tuple[int, ...]) -> dict[str, float]:
-    """Deterministic episodes on ``seeds``: RMS and max tool position error (m), mean reward per step."""
-    errors, rewards = [], []
+    """Deterministic episodes on ``seeds``: RMS and max tool position error (m), mean reward per
+    step, and the ``score`` the best model is chosen by (lower is better): the RMS error, or on the
+    minimum-time task the mean optimality gap with a failed episode counted at its time limit
+    (``gap`` is the mean over the episodes that arrived, ``success`` their fraction)."""
+    errors, rewards, counted_gaps, gaps, arrived = [], [], [], [], []
     for seed in seeds:
-        observation, _ = env.reset(seed=seed)
-        done = False
+        observation, reset_info = env.reset(seed=seed)
+        done, steps = False, 0
         while not done:
             action, _ = model.predict(observation, deterministic=True)
             observation, reward, terminated, truncated, info = env.step(action)
             errors.append(info["position_error"])
             rewards.append(reward)
+            steps += info.get("control_steps", 1)
             done = terminated or truncated
+        if "optimal_time" in reset_info:
+            optimum = max(reset_info["optimal_time"], env.unwrapped.dt)
+            counted_gaps.append(steps * env.unwrapped.dt / optimum - 1.0)
+            arrived.append(bool(info["is_success"]))
+            if info["is_success"]:
+                gaps.append(info["optimality_gap"])
     errors = np.array(errors)
-    return {
+    result = {
         "rms_error": float(np.sqrt(np.mean(errors**2))),
         "max_error": float(errors.max()),
         "reward": float(np.mean(rewards)),
     }
+    if counted_gaps:
+        result.update(
+            score=float(np.mean(counted_gaps)),
+            gap=float(np.mean(gaps)) if gaps else math.inf,
+            success=float(np.mean(arrived)),
+        )
+    else:
+        result.update(score=result["rms_error"], gap=math.nan, success=math.nan)
+    return result
 
 
 class TrackingEvalCallback(BaseCallback):
-    """SB3's EvalCallback, on fixed seeds and scored by the RMS tracking error (lower is better).
+    """SB3's EvalCallback, on fixed seeds and scored by ``evaluate``'s score (lower is better).
 
     Evaluates before training (the untrained agent = its base) and every ``eval_every`` steps;
     saves the best model with ``save_agent`` and keeps the learning curve in ``history``.
@@ -62,8 +84,8 @@ class TrackingEvalCallback(BaseCallback):
         result = evaluate(self.model, self.eval_env, self.config.eval_seeds)
         result.update(steps=self.num_timesteps, minutes=(time.perf_counter() - self.started) / 60)
         self.history.append(result)
-        if result["rms_error"] < self.best:
-            self.best = result["rms_error"]
+        if result["score"] < self.best:
+            self.best = result["score"]
             save_agent(self.model, self.best_path, {**self.info, "best_at_step": self.num_timesteps, "eval": result})
 
     def _on_training_start(self) -> None:
@@ -96,7 +118,9 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "train_reset_noise": TRAIN_RESET_NOISE,
         "eval_seeds": list(config.eval_seeds),
     }
-    callback = TrackingEvalCallback(config, config.make_env(), out / "best_model.zip", info)
+    if config.minimum_time:
+        info["reward_shaping"] = {"weight": SHAPING_WEIGHT, "gamma": AGENT_GAMMA, "potential": "-|q - goal|"}
+    callback = TrackingEvalCallback(config, config.make_env(shaped=False), out / "best_model.zip", info)
     start = time.perf_counter()
     model.learn(total_timesteps=config.timesteps, callback=callback, progress_bar=config.progress)
     minutes = (time.perf_counter() - start) / 60
@@ -104,10 +128,10 @@ def train(config: TrainConfig) -> dict[str, Any]:
         callback._evaluate()
     curve = out / "learning_curve.csv"
     with curve.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=["steps", "minutes", "rms_error", "max_error", "reward"])
+        writer = csv.DictWriter(handle, fieldnames=CURVE_COLUMNS)
         writer.writeheader()
         writer.writerows(callback.history)
-    best = min(callback.history, key=lambda row: row["rms_error"])
+    best = min(callback.history, key=lambda row: row["score"])
     return {
         "config": asdict(config),
         "model": str(out / "best_model.zip"),

@@ -41,7 +41,7 @@ class PointToPointOptions:
         torque_rate_weight: weight of the torque-jump penalty sum(((tau_k+ - tau_k-) / limit)^2) / N,
             added to the duration (s) against bang-bang chatter; 0 turns it off.
         max_iterations: IPOPT's iteration limit.
-        tolerance: IPOPT's convergence tolerance (1e-6 moves the duration by less than 1e-5 of itself).
+        tolerance: IPOPT's convergence tolerance (1e-6 moves the duration by about 1e-5 of itself from 1e-8).
         velocity_limits: bound the joint speeds by the robot's velocity limits (the trajectory
             generators' limits); False leaves only the torque and joint limits, the arm's physical ones.
     """

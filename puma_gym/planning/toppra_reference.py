@@ -14,12 +14,18 @@ from puma_gym.robot import Puma
 
 
 def toppra_duration(
-    robot: Puma, path: JointPath, gridpoints: np.ndarray, *, torque_margin: float = 0.95
+    robot: Puma,
+    path: JointPath,
+    gridpoints: np.ndarray,
+    *,
+    torque_margin: float = 0.95,
+    velocity_limits: bool = True,
 ) -> tuple[float, float]:
     """toppra's minimum duration (s) of ``path`` on ``gridpoints`` and the time the whole call took (s).
 
-    Same spline (not-a-knot through the path's waypoints at its knots), velocity limits and
-    torque limits times ``torque_margin`` (collocation) as ``time_optimal_path``; the duration
+    Same spline (not-a-knot through the path's waypoints at its knots), velocity limits (unless
+    ``velocity_limits`` is False) and torque limits times ``torque_margin`` (collocation) as
+    ``time_optimal_path``; the duration
     is read off toppra's constant-acceleration parameterisation. The time covers the same work as
     a call of ``time_optimal_path``: the spline, the constraints' parameters and the solve.
 
@@ -42,8 +48,9 @@ def toppra_duration(
         np.zeros(3),
         discretization_scheme=constraint.DiscretizationType.Collocation,
     )
+    constraints = [velocity, torque] if velocity_limits else [torque]
     instance = algorithm.TOPPRA(
-        [velocity, torque], spline, gridpoints=np.asarray(gridpoints), parametrizer="ParametrizeConstAccel"
+        constraints, spline, gridpoints=np.asarray(gridpoints), parametrizer="ParametrizeConstAccel"
     )
     trajectory = instance.compute_trajectory(0, 0)
     return float(trajectory.duration), time.perf_counter() - start

@@ -212,7 +212,7 @@ def test_train_command_smoke_run(tmp_path, capsys):
     assert sidecar["env_id"] == "PumaCircle-v0" and sidecar["env_kwargs"] == {"friction": True}
     assert sidecar["base_policy"] == "task_pd" and sidecar["scale"] == 0.2 and sidecar["action_repeat"] == 10
     load_agent(run / "best_model.zip")  # the sha256 matches
-    assert (run / "learning_curve.csv").read_text().startswith("steps,minutes,rms_error")
+    assert (run / "learning_curve.csv").read_text().startswith("steps,minutes,score,rms_error")
 
 
 def test_bundled_residual_sac_is_registered_for_the_circle():

@@ -193,3 +193,20 @@ def test_bad_arguments_name_the_argument(kwargs, message):
         warnings.simplefilter("ignore")
         with pytest.raises((ValueError, TypeError), match=message):
             gym.make(ENV_ID, **kwargs)
+
+
+def test_random_goal_episodes_are_deterministic_per_seed():
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(80, 3)).astype(np.float32)
+    traces = []
+    for _ in range(2):
+        env = gym.make(ENV_ID, goal="random", reset_noise_scale=0.01)
+        observation, info = env.reset(seed=11)
+        trace = [observation, info["optimal_time"]]
+        for action in actions:
+            observation, reward, terminated, truncated, info = env.step(action)
+            trace += [observation, reward, terminated, truncated]
+            if terminated or truncated:
+                break
+        traces.append(trace)
+    for first, second in zip(*traces):
+        np.testing.assert_array_equal(first, second)

@@ -1,0 +1,232 @@
+"""Minimum-time reaching: each baseline's optimality gap, what a reset costs, and the planner's speed.
+
+Three tables, measured in one run (issue 14):
+- the optimality gap of every minimum-time policy on PumaReachMinTime-v0, on the default goal and
+  over ``--goals`` random goals (mean and worst), nominal and with the joint friction;
+- the reset time with the plan cache cold (a new start or goal: one solve; the first reset of a
+  process: the NLP built too) and warm (the same start and goal), beside PumaReach-v0's reset
+  (no plan) and an episode's simulation;
+- the warm point-to-point solve (100 intervals, the env's problem: rest to rest at the torque
+  limits, no velocity limits) on home -> ready and the random goals, its accuracy (against the
+  same problem solved to 1e-8 and on 400 intervals), beside toppra on the same start and goal
+  along the straight joint path with the same torque limits (its duration is the best along that
+  one path; the point-to-point optimum may take another path).
+
+    python benchmarks/bench_min_time.py [--goals 20] [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+import casadi
+import gymnasium as gym
+import numpy as np
+from _common import write_results
+
+import puma_gym  # noqa: F401  (registers the ids)
+from puma_gym import Puma
+from puma_gym.baselines import POLICIES
+from puma_gym.compare import default_policies
+from puma_gym.config import parse
+from puma_gym.planning import JointPath, PointToPointPlanner
+from puma_gym.planning.point_to_point import PointToPointOptions
+from puma_gym.planning.toppra_reference import toppra_duration
+from puma_gym.rollout import run_episode
+from puma_gym.tasks import MIN_TIME
+
+ENV_ID = "PumaReachMinTime-v0"
+HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
+GAP_TARGET = 0.03  # the time_optimal baseline on the default goal, settling included
+SOLVE_TARGET = 0.030  # s, a warm solve
+UNSEEN = 50_000  # reset seeds of goals that the gap table did not draw
+FIRST_RESET = """
+import time, gymnasium as gym, puma_gym
+env = gym.make("PumaReachMinTime-v0")
+start = time.perf_counter()
+env.reset(seed=0)
+print(time.perf_counter() - start)
+"""
+
+
+@dataclass
+class Args:
+    goals: int = 20
+    repeat: int = 5
+    seed: int = 0  # the random goals are the reset seeds seed, seed + 1, ...
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
+
+
+def percent(value: float) -> str:
+    return f"{100 * value:+.1f} %" if math.isfinite(value) else "no arrival"
+
+
+def gap_table(args: Args) -> tuple[list[str], dict]:
+    """Rows of the gap table and {(policy, condition): (default gap, mean, worst, arrived)}."""
+    policies = [name for name in default_policies() if POLICIES[name].objective == MIN_TIME]
+    seeds = list(range(args.seed, args.seed + args.goals))
+    rows, figures = [], {}
+    for name in policies:
+        for condition in ("nominal", "friction"):
+            default = run_episode(ENV_ID, name, 0, condition=condition).optimality_gap
+            gaps = [
+                run_episode(ENV_ID, name, s, condition=condition, env_kwargs={"goal": "random"}).optimality_gap
+                for s in seeds
+            ]
+            arrived = [g for g in gaps if math.isfinite(g)]
+            mean = statistics.fmean(arrived) if arrived else math.inf
+            worst = max(gaps)
+            figures[(name, condition)] = (default, mean, worst, len(arrived))
+            rows.append(
+                f"| {name} | {condition} | {percent(default)} | {percent(mean)} | {percent(worst)} | "
+                f"{len(arrived)}/{len(gaps)} |"
+            )
+    return rows, figures
+
+
+def median_time(function, count: int) -> float:
+    times = []
+    for k in range(count):
+        start = time.perf_counter()
+        function(k)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def reset_table(args: Args) -> tuple[list[str], dict]:
+    firsts = [
+        float(subprocess.run([sys.executable, "-c", FIRST_RESET], capture_output=True, text=True, check=True).stdout)
+        for _ in range(args.repeat)
+    ]
+    cached = gym.make(ENV_ID)
+    cached.reset(seed=0)
+    warm = median_time(lambda k: cached.reset(seed=k), 50)
+    fresh = gym.make(ENV_ID, goal="random")
+    fresh.reset(seed=UNSEEN)  # the NLP built: every later reset is one solve
+    # Goals no other part of this run has solved (the gap table's are in the cache).
+    cold = median_time(lambda k: fresh.reset(seed=UNSEEN + 1 + k), args.goals)
+    reach = gym.make("PumaReach-v0")
+    reach.reset(seed=0)
+    anchor = median_time(lambda k: reach.reset(seed=k), 50)
+    episode = run_episode(ENV_ID, "time_optimal", 0)
+    figures = {"first": min(firsts), "cold": cold, "warm": warm, "reach": anchor, "episode": episode.wall_time}
+    rows = [
+        f"| first reset of a process (the NLP built, then solved), best of {args.repeat} | "
+        f"{1e3 * figures['first']:.1f} |",
+        f'| a new start or goal (`goal="random"`: one solve), median of {args.goals} | {1e3 * cold:.1f} |',
+        f"| the same start and goal (the default id: the cached plan), median of 50 | {1e3 * warm:.3f} |",
+        f"| anchor: PumaReach-v0's reset (no plan), median of 50 | {1e3 * anchor:.3f} |",
+        f"| anchor: a time_optimal episode on the default goal ({len(episode.time)} steps: policy and physics) | "
+        f"{1e3 * episode.wall_time:.1f} |",
+    ]
+    return rows, figures
+
+
+def planner_table(args: Args) -> tuple[list[str], dict]:
+    robot = Puma()
+    planner = PointToPointPlanner(robot, PointToPointOptions(torque_margin=1.0, velocity_limits=False))
+    exact = PointToPointPlanner(robot, PointToPointOptions(torque_margin=1.0, velocity_limits=False, tolerance=1e-8))
+    fine = PointToPointPlanner(robot, PointToPointOptions(torque_margin=1.0, velocity_limits=False, intervals=400))
+    env = gym.make(ENV_ID, goal="random")
+    goals = []
+    for k in range(args.goals):
+        env.reset(seed=args.seed + k)
+        goals.append(env.unwrapped.goal)
+    planner.solve(HOME, READY)  # built
+    rows, figures = [], {}
+    for label, targets in (("home -> ready", [READY]), (f"home -> {args.goals} random goals", goals)):
+        times, iterations, solver_error, transcription = [], [], [], []
+        for goal in targets:
+            best = math.inf
+            for _ in range(args.repeat if len(targets) == 1 else 1):
+                start = time.perf_counter()
+                plan = planner.solve(HOME, goal)
+                best = min(best, time.perf_counter() - start)
+            times.append(best)
+            iterations.append(plan.iterations)
+            solver_error.append(abs(plan.duration / exact.solve(HOME, goal).duration - 1))
+            transcription.append(abs(plan.duration / fine.solve(HOME, goal).duration - 1))
+        median = statistics.median(times)
+        figures[label] = median
+        accuracy = f"{100 * max(solver_error):.4f} % | {100 * max(transcription):.2f} %"
+        rows.append(
+            f"| point to point, {label}, warm | {1e3 * median:.1f} (max {1e3 * max(times):.1f}) | "
+            f"{statistics.median(iterations):.0f} | {accuracy} |"
+        )
+        if len(targets) == 1:
+            figures["duration"] = plan.duration
+    line = np.linspace(HOME, READY, 5)
+    grid = np.linspace(0.0, 1.0, 101)
+    runs = [toppra_duration(robot, JointPath(line), grid, torque_margin=1.0, velocity_limits=False)]
+    runs += [toppra_duration(robot, JointPath(line), grid, torque_margin=1.0, velocity_limits=False)
+             for _ in range(args.repeat - 1)]  # fmt: skip
+    duration, elapsed = min(runs, key=lambda r: r[1])
+    figures["toppra"], figures["toppra_duration"] = elapsed, duration
+    rows.append(
+        f"| anchor: toppra, home -> ready along the straight joint line (101 grid points), best of {args.repeat} | "
+        f"{1e3 * elapsed:.1f} | - | - | - |"
+    )
+    return rows, figures
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    gap_rows, gaps = gap_table(args)
+    reset_rows, resets = reset_table(args)
+    planner_rows, planner = planner_table(args)
+    optimal = gaps[("time_optimal", "nominal")]
+    verdict = "ok" if optimal[0] <= GAP_TARGET else "missed"
+    solve = planner["home -> ready"]
+    solve_verdict = "ok" if solve <= SOLVE_TARGET else "missed"
+    lines = [
+        f"Optimality gap = time to the goal / optimal time - 1 (the optimum on the nominal model; with friction "
+        f"the gap includes what the mismatch costs). Default goal: home -> ready (optimum "
+        f"{planner['duration']:.4f} s); random goals: reset seeds {args.seed}..{args.seed + args.goals - 1} "
+        f'with `goal="random"`; mean over the episodes that arrive, worst over all. Target for time_optimal on the '
+        f"default goal: <= {100 * GAP_TARGET:.0f} % ({verdict}).",
+        "",
+        "| policy | condition | default goal | random goals, mean | worst | arrived |",
+        "|---|---|---|---|---|---|",
+        *gap_rows,
+        "",
+        "Reset time (ms); the plan cache holds 256 (start, goal) pairs.",
+        "",
+        "| reset | time (ms) |",
+        "|---|---|",
+        *reset_rows,
+        "",
+        f"Planner (CasADi {casadi.__version__} with IPOPT, expanded SX graph, adaptive barrier, tolerance 1e-6; "
+        f"solve-time target {1e3 * SOLVE_TARGET:.0f} ms: {solve_verdict}). Accuracy: the largest relative "
+        "difference of the duration from the same problem solved to 1e-8 and on 400 intervals. The faster solve "
+        "keeps the 100 intervals, so its durations are the earlier solver's to the first column (the target: "
+        "within 0.1 %); the second is the 100 intervals' own transcription error, unchanged.",
+        "",
+        "| solve | time (ms) | IPOPT iterations | vs tolerance 1e-8 | vs 400 intervals |",
+        "|---|---|---|---|---|",
+        *planner_rows,
+        "",
+        f"toppra's duration along the straight line: {planner['toppra_duration']:.4f} s (the free-path optimum: "
+        f"{planner['duration']:.4f} s). What limits the solve: IPOPT needs about 18 iterations at about 3 ms each "
+        "(half in the barrier update, a third in the sparse Hessian and Jacobian evaluations, the rest in MUMPS) "
+        "for the 907 variables and 1200 constraints of 100 intervals; 50 intervals halve it but move the duration "
+        "by 0.3-0.7 %, and a warm start from the previous goal's solution takes more iterations, not fewer "
+        "(it starts in another goal's active set).",
+    ]
+    friction = gaps[("time_optimal", "friction")]
+    headline = (
+        f"time_optimal reaches the default goal {percent(optimal[0])} from the CasADi optimum "
+        f"({percent(optimal[1])} mean, {percent(optimal[2])} worst over {args.goals} random goals; "
+        f"{percent(friction[0])} with friction); a warm plan takes {1e3 * solve:.0f} ms "
+        f"(toppra along the straight line: {1e3 * planner['toppra']:.0f} ms), a cached reset "
+        f"{1e3 * resets['warm']:.2f} ms"
+    )
+    print(write_results("min_time", "Minimum-time reaching", "\n".join(lines), headline, args.out).read_text())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,80 @@
+"""Learning on the minimum-time task: the shaped reward, the training env, a training run, the residual on it."""
+
+import csv
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym.baselines import make_policy
+from puma_gym.baselines.residual_wrapper import MinimumTimeShaping, ResidualWrapper
+from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TrainConfig, wrap
+
+ENV_ID = "PumaReachMinTime-v0"
+DT = 0.002
+
+
+def test_the_shaping_is_potential_based_it_telescopes_to_the_starts_distance():
+    # Over an episode that succeeds, the discounted shaped return exceeds the discounted time term
+    # by exactly weight * |q0 - goal|: it ranks policies as the time to the goal does.
+    env = MinimumTimeShaping(wrap(gym.make(ENV_ID), "time_optimal", 0.2, 10), gamma=0.9, weight=7.0, dt=DT)
+    observation, _ = env.reset(seed=0)
+    distance = float(np.linalg.norm(observation[:3] - observation[6:9]))
+    shaped = plain = 0.0
+    for t in range(1000):
+        observation, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        shaped += 0.9**t * reward
+        plain += 0.9**t * (-1.0)  # the time term: the wrapper's mean reward -dt, over dt
+        if terminated or truncated:
+            break
+    assert terminated and info["is_success"]
+    assert shaped - plain == pytest.approx(7.0 * distance, rel=1e-12)
+
+
+def test_the_training_env_is_shaped_and_the_evaluation_env_is_not():
+    config = TrainConfig(env_id=ENV_ID, base="time_optimal", timesteps=10, progress=False)
+    assert config.minimum_time and config.run_name == f"{ENV_ID}_nominal_residual_time_optimal_seed0"
+    train_env, eval_env = config.make_env(), config.make_env(shaped=False)
+    assert isinstance(train_env, MinimumTimeShaping) and isinstance(eval_env, ResidualWrapper)
+    assert (train_env.gamma, train_env.weight) == (AGENT_GAMMA, SHAPING_WEIGHT)
+    train_env.reset(seed=3)
+    eval_env.reset(seed=3)
+    _, shaped, *_ = train_env.step(np.zeros(3, dtype=np.float32))
+    _, reward, *_ = eval_env.step(np.zeros(3, dtype=np.float32))
+    assert reward == pytest.approx(-DT) and shaped != reward
+    with pytest.raises(ValueError, match="needs the minimum-time task's observation"):
+        MinimumTimeShaping(gym.make("PumaCircle-v0"), gamma=0.98, weight=1.0, dt=DT)
+
+
+def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    from puma_gym.baselines.registry import residual_policy
+    from puma_gym.cli import main
+    from puma_gym.rollout import run_episode
+
+    argv = ["train", "--env", ENV_ID, "--base", "time_optimal", "--timesteps", "60", "--eval-every", "30",
+            "--eval-seeds", "1000", "--out", str(tmp_path), "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    assert "optimality gap" in capsys.readouterr().out
+    run = tmp_path / f"{ENV_ID}_nominal_residual_time_optimal_seed0"
+    sidecar = json.loads((run / "best_model.json").read_text())
+    assert sidecar["reward_shaping"] == {"weight": SHAPING_WEIGHT, "gamma": AGENT_GAMMA, "potential": "-|q - goal|"}
+    with (run / "learning_curve.csv").open() as handle:
+        curve = list(csv.DictReader(handle))
+    assert [int(row["steps"]) for row in curve] == [0, 30, 60]
+    # The untrained agent is its base: its score is time_optimal's gap from the evaluation start.
+    env = gym.make(ENV_ID, reset_noise_scale=0.01)
+    base = make_policy("time_optimal", env)
+    observation, _ = env.reset(seed=1000)
+    while True:
+        observation, _, terminated, truncated, info = env.step(base.predict(observation)[0])
+        if terminated or truncated:
+            break
+    assert float(curve[0]["score"]) == pytest.approx(info["optimality_gap"], rel=1e-12)
+    assert float(curve[0]["success"]) == 1.0
+    policy = residual_policy(run / "best_model.zip", gym.make(ENV_ID))
+    episode = run_episode(ENV_ID, "residual", 0, policy=policy)
+    assert episode.success and math.isfinite(episode.optimality_gap)

@@ -148,6 +148,10 @@ class GoalPolicy:
         controller: tracks the motion with its own feedforward (``JointPD``, ``ComputedTorque``);
             None: the motion's zero-order-hold feedforward plus a computed-torque feedback, the
             sum clipped to the torque limits (so the policy never asks for more than the motors give).
+
+    If ``plan`` raises ``ValueError`` (no motion within its limits: a goal the nominal motors can
+    barely hold, say), the row tracks the computeTf cubic instead, and ``plan_failure`` keeps the
+    reason: the policy never stops an episode with a traceback.
     """
 
     def __init__(self, robot: Puma, dt: float, plan: MotionBuilder, controller: Controller | None = None) -> None:
@@ -156,6 +160,7 @@ class GoalPolicy:
         self._limits = self.torque_limits.tolist()
         self._motions: list[tuple[Motion, int, np.ndarray] | None] = []  # per row: motion, its first step, goal
         self.last_torque: np.ndarray | None = None
+        self.plan_failure: str | None = None
 
     def __repr__(self) -> str:
         tracker = "feedforward + feedback" if self.controller is None else type(self.controller).__name__
@@ -185,7 +190,12 @@ class GoalPolicy:
         k = round(values[_TIME] / self.dt)
         held = self._motions[row]
         if started or k == 0 or held is None or not np.array_equal(held[2], goal):
-            held = (self.plan(self.robot, q.copy(), goal.copy(), self.dt), k, goal.copy())
+            try:
+                motion = self.plan(self.robot, q.copy(), goal.copy(), self.dt)
+            except ValueError as error:
+                self.plan_failure = str(error)
+                motion = computetf_cubic(self.robot, q.copy(), goal.copy(), self.dt)
+            held = (motion, k, goal.copy())
             self._motions[row] = held
         motion, first, _ = held
         position, velocity, acceleration = motion.at_step(k - first)
@@ -194,9 +204,10 @@ class GoalPolicy:
             return self.controller.torque_values(q, qd, position, velocity, acceleration)
         command = [-FEEDBACK_KP * (q[i] - position[i]) - FEEDBACK_KV * (qd[i] - velocity[i]) for i in range(3)]
         params = self.robot.params
-        if k - first < len(motion.feedforward):
+        if motion.feedforward is not None and k - first < len(motion.feedforward):
             feedback = formulas.matvec_3x3(formulas.mass_matrix(params, q, formulas.MATH), command)
             tau = [f + b for f, b in zip(motion.feedforward[k - first].tolist(), feedback)]
-        else:  # past the plan: computed torque on the goal at rest
+        else:  # past the plan (or without a feedforward): computed torque on the reference
+            command = [a + c for a, c in zip(acceleration, command)]
             tau = formulas.inverse_dynamics(params, q, qd, command, formulas.MATH)
         return [min(limit, max(-limit, t)) for t, limit in zip(tau, self._limits)]

@@ -125,3 +125,23 @@ def test_goal_policies_and_tasks_refuse_each_other_clearly():
     bad[3] = np.nan
     with pytest.raises(ValueError, match="observation must be finite"):
         policy.predict(bad)
+
+
+def test_a_failed_plan_falls_back_to_the_computetf_cubic_without_a_traceback():
+    from puma_gym.baselines.goal_policies import GoalPolicy
+
+    def no_plan(robot, start, goal, dt):
+        raise ValueError("no time-optimal motion: INFEASIBLE")
+
+    env = gym.make(ENV_ID)
+    policy = GoalPolicy(Puma(), DT, no_plan)
+    observation, _ = env.reset(seed=0)
+    while True:
+        action, _ = policy.predict(observation)
+        observation, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert policy.plan_failure == "no time-optimal motion: INFEASIBLE"
+    motion = policy._motions[0][0]
+    assert motion.feedforward is None and motion.duration == computetf_cubic(Puma(), HOME, READY, DT).duration
+    assert np.all(np.abs(policy.last_torque) <= Puma().torque_limits)  # still clipped to the limits

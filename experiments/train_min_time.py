@@ -177,7 +177,7 @@ def plot_curves(rows, summary, path: Path) -> None:
         ax.set(title=f"{ENV_ID}, {condition}", xlabel="agent steps", yscale="symlog")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best")
-    axes[0].set_ylabel("evaluation optimality gap [%] (a failure counts at the time limit)")
+    axes[0].set_ylabel("evaluation gap [%] (a failure at the time limit)")
     figure.savefig(path, dpi=110)
 
 

@@ -159,7 +159,7 @@ def planner_table(args: Args) -> tuple[list[str], dict]:
             f"{statistics.median(iterations):.0f} | {accuracy} |"
         )
         if len(targets) == 1:
-            figures["duration"] = plan.duration
+            figures["duration"], figures["iterations"] = plan.duration, plan.iterations
     line = np.linspace(HOME, READY, 5)
     grid = np.linspace(0.0, 1.0, 101)
     runs = [toppra_duration(robot, JointPath(line), grid, torque_margin=1.0, velocity_limits=False)]
@@ -211,8 +211,10 @@ def main() -> None:
         *planner_rows,
         "",
         f"toppra's duration along the straight line: {planner['toppra_duration']:.4f} s (the free-path optimum: "
-        f"{planner['duration']:.4f} s). What limits the solve: IPOPT needs about 18 iterations at about 3 ms each "
-        "(half in the barrier update, a third in the sparse Hessian and Jacobian evaluations, the rest in MUMPS) "
+        f"{planner['duration']:.4f} s). What limits the solve: IPOPT needs {planner['iterations']} iterations at "
+        f"{1e3 * planner['home -> ready'] / planner['iterations']:.1f} ms each on home -> ready "
+        "(on the Intel Xeon of 2026-12-15: half in the barrier update, a third in the sparse Hessian and "
+        "Jacobian evaluations, the rest in MUMPS) "
         "for the 907 variables and 1200 constraints of 100 intervals; 50 intervals halve it but move the duration "
         "by 0.3-0.7 %, and a warm start from the previous goal's solution takes more iterations, not fewer "
         "(it starts in another goal's active set).",

@@ -129,8 +129,18 @@ def test_the_redesign_left_the_comparison_unchanged_to_the_last_digit(tmp_path):
     assert len(new) == len(old) == 26
     for row_before, row_after in zip(old, new):
         del row_before["wall_time_s"]
-        assert {key: row_after[key] for key in row_before} == row_before
         assert all(row_after[key] == "" for key in ("optimal_time_s", "time_to_goal_s", "optimality_gap"))
+        if row_before["policy"] == "residual_sac":
+            # The agent's float32 network: torch picks its kernels by the CPU (AVX-512 or AVX2), so
+            # its last float32 bit, and the rollout after it, may differ from the fixture's machine
+            # (2e-7 of the error on an AMD EPYC against the Intel Xeon that wrote it).
+            for key, value in row_before.items():
+                try:
+                    assert float(row_after[key]) == pytest.approx(float(value), rel=1e-5, abs=1e-12), key
+                except ValueError:
+                    assert row_after[key] == value, key
+            continue
+        assert {key: row_after[key] for key in row_before} == row_before
 
 
 def test_many_seeds_run_as_one_batch_with_the_same_episodes():

@@ -227,6 +227,12 @@ def main() -> None:
         f"(toppra along the straight line: {1e3 * planner['toppra']:.0f} ms), a cached reset "
         f"{1e3 * resets['warm']:.2f} ms"
     )
+    learned = gaps.get(("residual_sac_min_time", "friction"))
+    if learned is not None:  # the bundled residual, when this checkout has it
+        headline += (
+            f"; the bundled residual SAC, trained on the default goal with friction, {percent(learned[0])} there "
+            f"(random goals: {learned[3]}/{args.goals} arrive)"
+        )
     print(write_results("min_time", "Minimum-time reaching", "\n".join(lines), headline, args.out).read_text())
 
 

@@ -29,20 +29,32 @@ PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 
 @dataclass(frozen=True)
 class Pretrained:
-    """A bundled model: an SB3 zip with its sidecar JSON (sha256-checked when loaded)."""
+    """A bundled model: an SB3 zip with its sidecar JSON (sha256-checked when loaded), the id it
+    was trained on and that id's objective."""
 
     path: Path
     description: str
+    env_id: str = "PumaCircle-v0"
+    objective: str = TRACKING
 
     def present(self) -> bool:
         return self.path.is_file() and self.path.with_suffix(".json").is_file()
 
 
-# Trained by experiments/train_residual.py; the seed-0 run with friction.
+# residual_sac: experiments/train_residual.py's seed-0 run with friction. residual_sac_min_time:
+# `puma-gym train --env PumaReachMinTime-v0 --base time_optimal --friction --timesteps 100000`,
+# seed 0 (docs/residual_rl.md says how it compares with the other seed and the 30k study).
 PRETRAINED = {
     "residual_sac": Pretrained(
         PRETRAINED_DIR / "residual_sac_circle_friction.zip",
         "SAC residual on TaskPD, trained on PumaCircle-v0 with joint friction, 30k agent steps, seed 0",
+    ),
+    "residual_sac_min_time": Pretrained(
+        PRETRAINED_DIR / "residual_sac_min_time_friction.zip",
+        "SAC residual on time_optimal, trained on PumaReachMinTime-v0's default goal with joint friction "
+        "(for that goal and friction only), 100k agent steps, seed 0",
+        env_id="PumaReachMinTime-v0",
+        objective=MIN_TIME,
     ),
 }
 
@@ -129,8 +141,9 @@ def _pretrained(name: str) -> PolicySpec:
     return PolicySpec(
         build=lambda env: residual_policy(model.path, env),
         description=model.description + " (bundled model)",
-        tasks=("PumaCircle-v0",),
+        tasks=(model.env_id,),
         available=lambda: find_spec("stable_baselines3") is not None and model.present(),
+        objective=model.objective,
     )
 
 
@@ -169,6 +182,7 @@ POLICIES: dict[str, PolicySpec] = {
         "joint PD + gravity compensation (seed gains) on the seed's computeTf cubic",
         objective=MIN_TIME,
     ),
+    "residual_sac_min_time": _pretrained("residual_sac_min_time"),
 }
 
 

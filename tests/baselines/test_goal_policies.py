@@ -109,7 +109,12 @@ def test_every_min_time_policy_runs_batched_like_one_by_one(name):
     for _ in range(30):
         one = np.array([p.predict(o)[0] for p, o in zip(single, observations)])
         many, _ = batched.predict(observations)
-        np.testing.assert_array_equal(many, one)
+        if name.startswith("residual_"):
+            # The agent's float32 network: torch's kernel for a batch differs from its one-row
+            # kernel in the last float32 bit (6e-8 of an action), the analytic parts do not.
+            np.testing.assert_allclose(many, one, rtol=0, atol=1e-6)
+        else:
+            np.testing.assert_array_equal(many, one)
         observations = np.array([env.step(a)[0] for env, a in zip(envs, one)])
 
 

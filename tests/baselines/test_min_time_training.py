@@ -78,3 +78,29 @@ def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tm
     policy = residual_policy(run / "best_model.zip", gym.make(ENV_ID))
     episode = run_episode(ENV_ID, "residual", 0, policy=policy)
     assert episode.success and math.isfinite(episode.optimality_gap)
+
+
+def test_bundled_min_time_residual_arrives_sooner_than_its_base_with_friction():
+    # The bundled agent was trained with the unmodelled friction; on the default goal it must beat
+    # the base it corrects, measured by the env's own optimality gap (the CasADi optimum).
+    from puma_gym.baselines import POLICIES
+    from puma_gym.baselines.registry import PRETRAINED
+
+    assert PRETRAINED["residual_sac_min_time"].present()
+    assert POLICIES["residual_sac_min_time"].available()
+    gaps = {}
+    for name in ("residual_sac_min_time", "time_optimal"):
+        env = gym.make(ENV_ID, friction=True)
+        policy = make_policy(name, env)
+        observation, info = env.reset(seed=0)
+        while True:
+            action, _ = policy.predict(observation, deterministic=True)
+            observation, _reward, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        assert terminated and info["is_success"], name
+        gaps[name] = info["optimality_gap"]
+    assert gaps["time_optimal"] > 0.4  # friction costs the base about half its optimum
+    assert gaps["residual_sac_min_time"] < gaps["time_optimal"] - 0.1  # ten points of the optimum sooner
+    with pytest.raises(ValueError, match="is for"):
+        make_policy("residual_sac_min_time", gym.make("PumaCircle-v0"))

@@ -12,6 +12,7 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.residual_wrapper import MinimumTimeShaping, ResidualWrapper
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TrainConfig, wrap
+from puma_gym.rollout import run_episode
 
 ENV_ID = "PumaReachMinTime-v0"
 DT = 0.002
@@ -53,7 +54,6 @@ def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tm
     pytest.importorskip("stable_baselines3")
     from puma_gym.baselines.registry import residual_policy
     from puma_gym.cli import main
-    from puma_gym.rollout import run_episode
 
     argv = ["train", "--env", ENV_ID, "--base", "time_optimal", "--timesteps", "60", "--eval-every", "30",
             "--eval-seeds", "1000", "--out", str(tmp_path), "--no-progress"]  # fmt: skip
@@ -90,16 +90,9 @@ def test_bundled_min_time_residual_arrives_sooner_than_its_base_with_friction():
     assert POLICIES["residual_sac_min_time"].available()
     gaps = {}
     for name in ("residual_sac_min_time", "time_optimal"):
-        env = gym.make(ENV_ID, friction=True)
-        policy = make_policy(name, env)
-        observation, info = env.reset(seed=0)
-        while True:
-            action, _ = policy.predict(observation, deterministic=True)
-            observation, _reward, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                break
-        assert terminated and info["is_success"], name
-        gaps[name] = info["optimality_gap"]
+        episode = run_episode(ENV_ID, name, 0, condition="friction")
+        assert episode.success, name
+        gaps[name] = episode.optimality_gap
     assert gaps["time_optimal"] > 0.4  # friction costs the base about half its optimum
     assert gaps["residual_sac_min_time"] < gaps["time_optimal"] - 0.1  # ten points of the optimum sooner
     with pytest.raises(ValueError, match="is for"):

@@ -36,20 +36,56 @@ class Backend(Protocol):
 
 
 class _MathBackend:
-    """Python floats; also what inverse kinematics needs beyond sin and cos."""
+    """Python floats; also what inverse kinematics and the envs' step rules need beyond sin and cos."""
 
     sin, cos, atan2, acos, hypot = math.sin, math.cos, math.atan2, math.acos, math.hypot
+    tanh, sqrt = math.tanh, math.sqrt
+    maximum, minimum = max, min
 
     @staticmethod
     def clip(value: float, low: float, high: float) -> float:
         return min(high, max(low, value))
+
+    @staticmethod
+    def where(condition: bool, when_true: Any, when_false: Any) -> Any:
+        return when_true if condition else when_false
+
+    @staticmethod
+    def both(a: bool, b: bool) -> bool:
+        return a and b
+
+    @staticmethod
+    def neither(a: bool) -> bool:
+        return not a
+
+    @staticmethod
+    def pack(values: Sequence[float]) -> np.ndarray:
+        """Scalars as one vector (k,)."""
+        return np.array(values)
+
+    @staticmethod
+    def full(value: Any, like: Any) -> Any:
+        """``value`` for each element of ``like`` (for floats: ``value``)."""
+        return value
 
 
 class _NumpyBackend:
     """Arrays of equal shape, evaluated element by element."""
 
     sin, cos, atan2, acos, hypot = np.sin, np.cos, np.arctan2, np.arccos, np.hypot
-    clip = staticmethod(np.clip)  # a Python function: without staticmethod it would bind to self
+    tanh, sqrt, maximum, minimum = np.tanh, np.sqrt, np.maximum, np.minimum
+    both, neither = np.logical_and, np.logical_not
+    # Python functions: without staticmethod they would bind to self.
+    clip, where = staticmethod(np.clip), staticmethod(np.where)
+
+    @staticmethod
+    def pack(values: Sequence[np.ndarray]) -> np.ndarray:
+        """k arrays of shape (n,) as the rows' vectors, (n, k)."""
+        return np.column_stack(values)
+
+    @staticmethod
+    def full(value: Any, like: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(like), value)
 
 
 MATH = _MathBackend()

@@ -9,13 +9,13 @@ import gymnasium
 from puma_gym.trajectories.seed import BLEND_LAPS
 
 ENTRY_POINT = "puma_gym.envs.env:PumaEnv"
-VECTOR_ENTRY_POINT = "puma_gym.envs.vector:PumaVectorEnv"
+VECTOR_ENTRY_POINT = "puma_gym.envs.vector_env:PumaVectorEnv"
 
 
 @dataclass(frozen=True)
 class Registration:
     """One id: its task, the task's keyword arguments, the seed report's part it is, and whether
-    ``gymnasium.make_vec`` builds the native ``PumaVectorEnv`` for it (the tracking tasks) or
+    ``gymnasium.make_vec`` builds the native ``PumaVectorEnv`` for it (every built-in id does) or
     falls back to Gymnasium's ``SyncVectorEnv``."""
 
     task: str
@@ -46,7 +46,6 @@ REGISTRATIONS = {
         {},
         "the seed's question, how fast the arm can get there under its torque limits: home to `ready` "
         "and stop, scored against the CasADi minimum time",
-        native_vector=False,
     ),
 }
 ENV_IDS = tuple(REGISTRATIONS)

@@ -19,11 +19,11 @@ import gymnasium as gym
 import numpy as np
 
 from puma_gym.baselines import TorquePolicy, make_policy
-from puma_gym.envs.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLICES
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
 from puma_gym.tasks import MIN_TIME
+from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLICES
 
-CONDITIONS = {"nominal": {}, "friction": {"friction": True}}
+CONDITIONS = {"nominal": {}, "friction": {"friction_scale": 1.0}}
 # Tasks beyond the registered ids: an id with keyword arguments. The circle with its reference at
 # the torque limits shows what each controller does when the reference uses the whole budget.
 TASK_VARIANTS = {"PumaCircle-v0/time_optimal": ("PumaCircle-v0", {"profile": "time_optimal", "laps": 3})}
@@ -94,7 +94,7 @@ def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
 def _references(env: gym.Env, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The joint and tool references of observations ``states`` (steps, size): the goal and its
     tool pose for the minimum-time task."""
-    if env.unwrapped.task.objective == MIN_TIME:
+    if env.unwrapped.task.objective.name == MIN_TIME:
         return states[:, GOAL_OBSERVATION_SLICES["goal"]], states[:, GOAL_OBSERVATION_SLICES["goal_pose"]]
     joint, tool = OBSERVATION_SLICES["joint_reference"], OBSERVATION_SLICES["task_reference"]
     return states[:, joint][:, :3], states[:, tool][:, :3]

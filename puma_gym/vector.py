@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from puma_gym.envs.vector import PumaVectorEnv
+from puma_gym.envs.vector_env import PumaVectorEnv
 
 
 def make_vector_env(env_id: str, num_envs: int, **kwargs: Any) -> PumaVectorEnv:

@@ -122,3 +122,41 @@ def test_light_imports_stay_light(statement, forbidden):
     code = f"import sys; {statement}; print(sorted(m for m in {forbidden!r} if m in sys.modules))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "[]"
+
+
+def code_windows(path: Path, width: int = 3) -> set[tuple[str, ...]]:
+    """Every run of ``width`` consecutive code lines of ``path``, whitespace-normalised, without
+    blank lines, comments and docstrings (the statements that carry logic)."""
+    source = path.read_text()
+    docstrings = set()
+    for node in ast.walk(ast.parse(source)):
+        body = getattr(node, "body", None)
+        if (
+            isinstance(body, list)
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+        ):
+            docstrings |= set(range(body[0].lineno, body[0].end_lineno + 1))
+    lines = [
+        " ".join(line.split("#")[0].split())
+        for number, line in enumerate(source.splitlines(), start=1)
+        if number not in docstrings
+    ]
+    chunks: list[list[str]] = [[]]  # one per function: a window never spans two
+    for line in lines:
+        if line.startswith(("def ", "@", "class ")):  # signatures are not logic
+            chunks.append([])
+        elif line:
+            chunks[-1].append(line)
+    return {tuple(chunk[k : k + width]) for chunk in chunks for k in range(len(chunk) - width + 1)}
+
+
+def test_the_single_and_the_batched_env_repeat_no_step_logic():
+    """What the step does after the physics is written once (tasks.measurement, tasks.objectives):
+    no three consecutive lines of the single env reappear in the batched one."""
+    single, batched = PACKAGE / "envs" / "env.py", PACKAGE / "envs" / "vector_env.py"
+    shared = code_windows(single) & code_windows(batched)
+    assert shared == set(), sorted(shared)
+    # and the check sees a repeat when there is one
+    assert code_windows(single) & code_windows(single)

@@ -19,9 +19,9 @@ import numpy as np
 
 from puma_gym import formulas
 from puma_gym.controllers import Controller
-from puma_gym.envs.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 from puma_gym.parameters import PumaParameters
 from puma_gym.robot import Puma
+from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 from puma_gym.trajectories import cubic, min_duration
 from puma_gym.validation import check_rows
 

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from puma_gym.controllers import Controller
-from puma_gym.envs.observation import OBSERVATION_SIZE, OBSERVATION_SLICES
+from puma_gym.tasks.observation import OBSERVATION_SIZE, OBSERVATION_SLICES
 from puma_gym.validation import check_rows, check_vector
 
 _Q, _QD = OBSERVATION_SLICES["q"], OBSERVATION_SLICES["qd"]

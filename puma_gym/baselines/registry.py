@@ -192,7 +192,7 @@ def make_policy(name: str, env: gym.Env) -> Policy:
         raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
     spec = POLICIES[name]
     unwrapped = env.unwrapped
-    objective = unwrapped.task.objective if isinstance(unwrapped, PumaEnv) else None
+    objective = unwrapped.task.objective.name if isinstance(unwrapped, PumaEnv) else None
     if objective is not None and objective != spec.objective:
         fitting = sorted(n for n, s in POLICIES.items() if s.objective == objective)
         raise ValueError(

@@ -133,7 +133,7 @@ class MinimumTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def __init__(self, env: gym.Env, *, gamma: float, weight: float, dt: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, gamma=gamma, weight=weight, dt=dt)
         gym.Wrapper.__init__(self, env)
-        from puma_gym.envs.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
+        from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 
         if env.observation_space.shape != (GOAL_OBSERVATION_SIZE,):
             raise ValueError("MinimumTimeShaping needs the minimum-time task's observation (16 entries)")

@@ -1,6 +1,8 @@
 """The env's own kwargs: each one's accepted range and meaning, checked from here, documented from here.
 
-``PumaEnv`` checks its numeric kwargs against ``RANGES`` and the env pages' Arguments tables are
+``EnvSettings.checked`` checks ``PumaEnv``'s numeric kwargs against ``RANGES`` (the model
+variants' ranges, friction and payload, are ``puma_gym.models``' own, which ``load_model`` applies)
+and the env pages' Arguments tables are
 generated from ``COMMON_ARGUMENTS`` (defaults read from the signature), so what is accepted, what
 is documented and what is checked cannot drift apart. A task's own kwargs are documented by the
 task (``puma_gym.tasks.TASK_DOCS``).
@@ -8,14 +10,16 @@ task (``puma_gym.tasks.TASK_DOCS``).
 
 from __future__ import annotations
 
-from puma_gym.tasks import Argument
-from puma_gym.validation import Interval
+from dataclasses import dataclass
 
-# Beyond 10 kg the shoulder cannot hold the stretched arm (about 157 N m of its 156.4).
+from puma_gym.models import FRICTION_SCALE_RANGE, PAYLOAD_RANGE
+from puma_gym.tasks import Argument
+from puma_gym.validation import Interval, check_vector
+
 RANGES = {
     "frame_skip": Interval(1, 20, "physics steps of 1 ms", integer=True),
-    "payload": Interval(0, 10, "kg"),
-    "friction_scale": Interval(0, 10),
+    "payload": PAYLOAD_RANGE,
+    "friction_scale": FRICTION_SCALE_RANGE,
     "observation_noise": Interval(0, 0.1, "rad on q, rad/s on qd (a standard deviation)"),
     "action_delay": Interval(0, 50, "control steps", integer=True),
     "torque_limit_scale": Interval(0, 1, open_low=True),
@@ -30,7 +34,6 @@ SCALE_RANGE = Interval(0, 100, open_low=True)
 
 COMMON_ARGUMENTS = (
     Argument("frame_skip", "int", str(RANGES["frame_skip"]), "physics steps per control step (2: 500 Hz)"),
-    Argument("friction", "bool", "`True`, `False`", "the documented joint friction on (model mismatch)"),
     Argument(
         "payload",
         "float",
@@ -41,7 +44,7 @@ COMMON_ARGUMENTS = (
         "friction_scale",
         "float",
         str(RANGES["friction_scale"]),
-        "the documented friction times this (`None`: `friction`)",
+        "the documented joint friction (model mismatch) times this: 0 none, 1 the documented one",
     ),
     Argument(
         "observation_noise",
@@ -76,3 +79,62 @@ COMMON_ARGUMENTS = (
     Argument("camera_id", "int", "[-1, cameras - 1]", "overrides camera_name; -1 is MuJoCo's free camera"),
     Argument("xml_file", "str", "an MJCF file with the Puma names", "`None`: the bundled scene"),
 )
+
+
+Triple = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class EnvSettings:
+    """A ``PumaEnv``'s own settings, checked: everything beyond the task that decides how it runs.
+
+    Public and immutable: ``PumaVectorEnv`` runs N arms with the settings of one configured env
+    (``env.settings``), and ``env.settings.kwargs()`` gives them back as ``PumaEnv`` kwargs.
+
+    Attributes:
+        xml_file: the model file, resolved (None: the bundled scene).
+        frame_skip: physics steps of 1 ms per control step.
+        friction_scale: the documented joint friction times this (0: none).
+        payload: kg at the tool point.
+        observation_noise: std of the Gaussian noise on the q (rad) and qd (rad/s) the policy sees.
+        action_delay: control steps between an action and the motors.
+        torque_limit_scale: the fraction of the torque limits the motors deliver.
+        tracking_weight, velocity_weight, control_weight: the tracking reward's weights.
+        tracking_scale, velocity_scale: the reward's normalisers (None: the task's).
+    """
+
+    xml_file: str | None = None
+    frame_skip: int = 2
+    friction_scale: float = 0.0
+    payload: float = 0.0
+    observation_noise: float = 0.0
+    action_delay: int = 0
+    torque_limit_scale: float = 1.0
+    tracking_weight: float = 1.0
+    velocity_weight: float = 0.1
+    control_weight: float = 0.05
+    tracking_scale: Triple | None = None
+    velocity_scale: Triple | None = None
+
+    @classmethod
+    def checked(cls, **kwargs: object) -> EnvSettings:
+        """The settings from ``PumaEnv``'s kwargs, each checked against its range (ValueError naming
+        the kwarg and the range)."""
+        values = dict(kwargs)
+        for name, value in kwargs.items():
+            if name in RANGES:
+                values[name] = RANGES[name].check(value, name)
+            elif name in ("tracking_scale", "velocity_scale") and value is not None:
+                values[name] = _scale(value, name)
+        return cls(**values)
+
+    def kwargs(self) -> dict[str, object]:
+        """These settings as ``PumaEnv`` keyword arguments."""
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+
+
+def _scale(value: object, name: str) -> Triple:
+    scale = check_vector(value, name, 3)
+    if not all(SCALE_RANGE.contains(s) for s in scale):
+        raise ValueError(f"{name} must be 3 finite numbers in {SCALE_RANGE}, got {value!r}")
+    return tuple(scale.tolist())

@@ -1,7 +1,7 @@
 """Each registered id's page in Gymnasium's MuJoCo v5 layout, generated from the code.
 
 The tables (actions, the observation entries, the arguments with their defaults and ranges)
-come from the model, ``puma_gym.envs.observation``, the task's ``TaskDoc`` and the signatures, so
+come from the model, ``puma_gym.tasks.observation``, the task's ``TaskDoc`` and the signatures, so
 they cannot drift from what the env does; ``docs/environments.md`` is these pages, and a test
 keeps it equal to them. ``python -m puma_gym.envs.docs docs/environments.md`` rewrites that part.
 """
@@ -13,12 +13,12 @@ from pathlib import Path
 
 from puma_gym.envs.arguments import COMMON_ARGUMENTS
 from puma_gym.envs.env import PumaEnv
-from puma_gym.envs.observation import GOAL_OBSERVATION_SIZE, OBSERVATION_SIZE, goal_observation_rows, observation_rows
 from puma_gym.models import ACTUATOR_NAMES, JOINT_NAMES
 from puma_gym.registration import REGISTRATIONS
 from puma_gym.robot import Puma
 from puma_gym.tasks import MIN_TIME, TASK_DOCS, TASKS, Task
 from puma_gym.tasks.documentation import arguments_table, defaults_of
+from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, OBSERVATION_SIZE, goal_observation_rows, observation_rows
 from puma_gym.trajectories import Space
 
 
@@ -110,7 +110,7 @@ def environment_page(env_id: str) -> str:
     env = PumaEnv(registration.task, **registration.kwargs)
     task, dt = env.task, env.dt
     env.close()
-    if task.objective == MIN_TIME:
+    if task.objective.name == MIN_TIME:
         observation_and_rewards, termination = _min_time_sections(dt)
         length = f"{doc.length} At most {task.steps} control steps of {1e3 * dt:g} ms ({task.steps * dt:g} s)."
     else:

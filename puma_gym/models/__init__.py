@@ -11,7 +11,7 @@ from pathlib import Path
 
 import mujoco
 
-from puma_gym.validation import check_number
+from puma_gym.validation import Interval
 
 MODELS_DIR = Path(__file__).resolve().parent
 ROBOT_XML = MODELS_DIR / "puma560_planar.xml"
@@ -23,6 +23,10 @@ LINK_NAMES = ("upper_arm", "forearm", "hand")
 ACTUATOR_NAMES = ("shoulder_motor", "elbow_motor", "wrist_motor")  # actuator k drives joint k
 TOOL_SITE = "tool"
 PAYLOAD_BODY = "payload"
+
+# The variants' ranges. Beyond 10 kg the shoulder cannot hold the stretched arm (about 157 N m of its 156.4).
+FRICTION_SCALE_RANGE = Interval(0, 10)
+PAYLOAD_RANGE = Interval(0, 10, "kg")
 
 # Radius of the sphere whose inertia the payload gets: a compact tool-mounted mass.
 _PAYLOAD_RADIUS = 0.03
@@ -63,7 +67,7 @@ def apply_friction(spec: mujoco.MjSpec, scale: float = 1.0) -> None:
 
 def add_payload(spec: mujoco.MjSpec, mass: float) -> None:
     """Attach a point-like payload of ``mass`` kg at the tool site (a sphere of 3 cm radius)."""
-    mass = check_number(mass, "payload")  # kg
+    mass = PAYLOAD_RANGE.check(mass, "payload")  # kg
     if mass == 0.0:
         return
     tool = spec.site(TOOL_SITE)
@@ -93,24 +97,22 @@ def load_model(
     xml_path: str | Path | None = None,
     *,
     scene: bool = True,
-    friction: bool = False,
+    friction_scale: float = 0.0,
     payload: float = 0.0,
-    friction_scale: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the arm, optionally with joint friction and a tool payload.
 
     Args:
         xml_path: an MJCF file; None selects the bundled scene or robot file (see ``scene``).
         scene: with ``xml_path=None``, load the scene (True) or the bare robot (False).
-        friction: turn on the documented viscous and Coulomb joint friction (``friction_scale=1``).
-        payload: extra mass in kg rigidly attached at the tool point.
-        friction_scale: the documented friction times this factor, >= 0 (give it or ``friction``).
+        friction_scale: the documented viscous and Coulomb joint friction times this factor, in
+            ``FRICTION_SCALE_RANGE`` (0: none, 1: the documented friction).
+        payload: extra mass in kg rigidly attached at the tool point, in ``PAYLOAD_RANGE``.
+
+    Raises:
+        ValueError: for a variant outside its range (naming it and the range), or a model that does not compile.
     """
-    if not isinstance(friction, bool):
-        raise ValueError(f"friction must be True or False, got {friction!r}")
-    if friction_scale is not None and friction:
-        raise ValueError("give friction=True or friction_scale, not both (friction=True is friction_scale=1)")
-    scale = check_number(friction_scale, "friction_scale") if friction_scale is not None else float(friction)
+    scale = FRICTION_SCALE_RANGE.check(friction_scale, "friction_scale")
     spec = load_spec(xml_path, scene=scene)
     if scale:
         apply_friction(spec, scale)

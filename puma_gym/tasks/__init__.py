@@ -4,7 +4,6 @@ from puma_gym.tasks import circle, min_time, reach
 from puma_gym.tasks.base import (
     MAX_EPISODE_TIME,
     MIN_TIME,
-    OBJECTIVES,
     TRACKING,
     EpisodeReferences,
     ReachAndHold,
@@ -16,6 +15,7 @@ from puma_gym.tasks.base import (
 from puma_gym.tasks.circle import circle_task
 from puma_gym.tasks.documentation import Argument, TaskDoc
 from puma_gym.tasks.min_time import min_time_task
+from puma_gym.tasks.objectives import OBJECTIVES, MinTime, Objective, Progress, RewardSettings, Tracking
 from puma_gym.tasks.reach import reach_task
 
 # name -> builder(context, **kwargs) -> Task; the registered env ids are these with kwargs.
@@ -31,12 +31,17 @@ __all__ = [
     "TRACKING",
     "Argument",
     "EpisodeReferences",
+    "MinTime",
+    "Objective",
+    "Progress",
     "ReachAndHold",
+    "RewardSettings",
     "StayWithin",
     "SuccessRule",
     "Task",
     "TaskContext",
     "TaskDoc",
+    "Tracking",
     "circle_task",
     "min_time_task",
     "reach_task",

@@ -10,72 +10,35 @@ keyword arguments (``puma_gym.tasks.TASKS``).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
 from puma_gym.robot import Puma
-from puma_gym.trajectories import JOINT, TASK, Space, Trajectory
-from puma_gym.trajectories.joint_space import JointSpaceTrajectory
-from puma_gym.trajectories.task_space import TaskSpaceTrajectory
+from puma_gym.tasks.episode import EpisodeReferences
+from puma_gym.tasks.objectives import MinTime, Objective, Tracking, objective_named
+from puma_gym.trajectories import JOINT, TASK, Space
 from puma_gym.validation import Interval, is_real
 
 # Longest episode, s: a longer reference is refused (an episode's path is sampled for drawing).
 MAX_EPISODE_TIME = 600.0
-# The objectives: what an episode rewards, what the policy observes, and when the episode ends.
-TRACKING = "tracking"  # the tracking reward, both references observed, truncation at the task's length
-MIN_TIME = "min_time"  # -dt per step, the goal observed (no reference), termination on success
-OBJECTIVES = (TRACKING, MIN_TIME)
+# The built-in objectives' names (puma_gym.tasks.objectives has what each one is).
+TRACKING = Tracking.name
+MIN_TIME = MinTime.name
 
 Values = list[float]
 ReferenceValues = tuple[Values, Values, Values]  # position, velocity, acceleration
 
 
-@dataclass(frozen=True)
-class EpisodeReferences:
-    """What one reset produces: where the arm starts and what it must follow.
-
-    Attributes:
-        start: joint angles the arm starts from, at rest, (3,) rad.
-        joint_reference: the joint-space reference (q, qd, qdd in rad, rad/s, rad/s^2).
-        task_reference: the tool's pose reference (x, z, alpha in m, m, rad), the image of the
-            joint reference or the one it was mapped from.
-        goal: the joint configuration to reach and hold, (3,) rad, or None for a tracking task.
-        outline: the tool path to draw, (n, 2) x, z in m.
-        steps: this episode's length in control steps, when it has its own (the minimum-time
-            task's is a multiple of its optimum); None: the task's ``steps``.
-        info: what the reset reports in ``info`` (the minimum-time task's optimum and plan status).
-    """
-
-    start: np.ndarray
-    joint_reference: Trajectory
-    task_reference: Trajectory
-    goal: np.ndarray | None
-    outline: np.ndarray
-    steps: int | None = None
-    info: Mapping[str, Any] = field(default_factory=dict)
-
-    def values_at(self, time: float) -> tuple[ReferenceValues, ReferenceValues]:
-        """Joint-space and task-space reference at ``time`` (s) as lists of floats.
-
-        Whichever reference the other is mapped from is evaluated once and mapped, not both.
-        """
-        joint, task = self.joint_reference, self.task_reference
-        if isinstance(joint, JointSpaceTrajectory) and joint.task is task:
-            values = task.values_at(time)
-            return joint.map_values(*values), values
-        if isinstance(task, TaskSpaceTrajectory) and task.joint is joint:
-            values = joint.values_at(time)
-            return values, task.map_values(*values)
-        return joint.values_at(time), task.values_at(time)
-
-
 class SuccessRule(Protocol):
     """Whether an episode is succeeding, from its state and a memory the rule keeps per episode.
 
-    ``needs_goal``: the rule reads the episode's goal (its reset must draw one).
+    Written once for one arm and for n (as ``puma_gym.tasks.objectives`` is): ``update`` gets the
+    backend ``ops`` (``formulas.MATH`` with floats, ``formulas.NUMPY`` with (n,) arrays) and every
+    joint quantity as three components. ``needs_goal``: the rule reads the episode's goal (its
+    reset must draw one).
     """
 
     needs_goal: bool
@@ -84,8 +47,9 @@ class SuccessRule(Protocol):
         """The memory at the start of an episode."""
         ...
 
-    def update(self, memory: float, time: float, error: Values, q: Values, qd: Values, goal) -> tuple[bool, float]:
-        """(success so far, new memory) after a step: ``error`` in the task's error space, ``q``, ``qd``."""
+    def update(self, memory, time, error: Values, q: Values, qd: Values, goal, ops) -> tuple[Any, Any]:
+        """(success so far, new memory) after a step: ``error`` in the task's error space, ``q``, ``qd``,
+        ``goal`` (three components each; ``goal`` None when the rule needs none)."""
         ...
 
 
@@ -103,15 +67,10 @@ class StayWithin:
     def initial(self) -> float:
         return 0.0
 
-    def update(self, memory, time, error, q, qd, goal):
-        if time >= self.settle_time - 1e-12:
-            memory = max(memory, math.hypot(error[0], error[1]))
-        return memory <= self.tolerance, memory
-
-    def update_batch(self, memory, time, error, q, qd, goal):
-        """``update`` for n envs: arrays (n,) and (n, 3)."""
-        position = np.hypot(error[:, 0], error[:, 1])
-        memory = np.where(time >= self.settle_time - 1e-12, np.maximum(memory, position), memory)
+    def update(self, memory, time, error, q, qd, goal, ops):
+        e0, e1 = error[0], error[1]
+        position = ops.sqrt(e0 * e0 + e1 * e1)
+        memory = ops.where(time >= self.settle_time - 1e-12, ops.maximum(memory, position), memory)
         return memory <= self.tolerance, memory
 
 
@@ -127,15 +86,11 @@ class ReachAndHold:
     def initial(self) -> float:
         return 0.0
 
-    def update(self, memory, time, error, q, qd, goal):
+    def update(self, memory, time, error, q, qd, goal, ops):
         (q0, q1, q2), (g0, g1, g2), (v0, v1, v2) = q, goal, qd
-        close = max(abs(q0 - g0), abs(q1 - g1), abs(q2 - g2)) <= self.position_tolerance
-        return close and max(abs(v0), abs(v1), abs(v2)) <= self.velocity_tolerance, memory
-
-    def update_batch(self, memory, time, error, q, qd, goal):
-        """``update`` for n envs: arrays (n,) and (n, 3)."""
-        close = np.max(np.abs(q - goal), axis=1) <= self.position_tolerance
-        return close & (np.max(np.abs(qd), axis=1) <= self.velocity_tolerance), memory
+        far = ops.maximum(ops.maximum(abs(q0 - g0), abs(q1 - g1)), abs(q2 - g2))
+        fast = ops.maximum(ops.maximum(abs(v0), abs(v1)), abs(v2))
+        return ops.both(far <= self.position_tolerance, fast <= self.velocity_tolerance), memory
 
 
 ResetRule = Callable[[np.random.Generator], EpisodeReferences]
@@ -173,9 +128,11 @@ class Task:
         tracking_scale, velocity_scale: default reward normalisers of the error and its rate, in
             the error space's units.
         seed_independent: whether every reset gives the same episode (no random start or goal).
-        objective: ``TRACKING`` (the tracking reward, the references in the observation, the
-            episode runs its length) or ``MIN_TIME`` (-dt per step, the goal in the observation,
-            the episode ends at success; ``steps`` is then the longest an episode can be).
+        objective: what the episode rewards, observes and reports, and when it ends: an
+            ``Objective`` (``puma_gym.tasks.objectives``), or the name of a built-in one:
+            "tracking" (the default: the tracking reward, the references in the observation, the
+            episode runs its length) or "min_time" (-dt per step, the goal in the observation, the
+            episode ends at success; ``steps`` is then the longest an episode can be).
     """
 
     name: str
@@ -186,12 +143,11 @@ class Task:
     tracking_scale: tuple[float, float, float]
     velocity_scale: tuple[float, float, float]
     seed_independent: bool
-    objective: str = TRACKING
+    objective: Objective | str = TRACKING
 
     def __post_init__(self) -> None:
-        if self.objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
-        if self.objective == MIN_TIME and not self.success.needs_goal:
+        object.__setattr__(self, "objective", objective_named(self.objective))  # a name becomes its object
+        if isinstance(self.objective, MinTime) and not self.success.needs_goal:
             raise ValueError("a minimum-time task needs a success rule on its goal (ReachAndHold)")
         if self.error_space not in (JOINT, TASK):
             raise ValueError(f"error_space must be JOINT or TASK, got {self.error_space!r}")

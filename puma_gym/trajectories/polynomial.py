@@ -96,14 +96,14 @@ class PiecewisePolynomial(Trajectory):
         index = np.clip(np.searchsorted(self._knots, t, side="right") - 1, 0, len(self._lists) - 1)
         tau = (t - self._knots[index])[:, None]
         return (
-            _horner(self._coefficients[index], tau),
-            _horner(self._derivative[index], tau),
-            _horner(self._second[index], tau),
+            horner(self._coefficients[index], tau),
+            horner(self._derivative[index], tau),
+            horner(self._second[index], tau),
         )
 
 
-def _horner(coefficients: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """sum_k coefficients[:, k, :] tau^k for (N, K, n) coefficients and (N, 1) tau."""
+def horner(coefficients: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """sum_k coefficients[:, k, :] tau^k, (N, n), for (N, K, n) coefficients and (N, 1) tau (Horner's rule)."""
     result = np.zeros((coefficients.shape[0], coefficients.shape[2]))
     for k in range(coefficients.shape[1] - 1, -1, -1):
         result = result * tau + coefficients[:, k, :]

@@ -1,5 +1,6 @@
 """The Gymnasium environments, every id in ENV_IDS: API contracts, determinism, documented layout."""
 
+import copy
 import math
 import pickle
 import re
@@ -11,6 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 from gymnasium.envs.mujoco.utils import check_mujoco_reset_state
+from gymnasium.error import ResetNeeded
 from gymnasium.utils.env_checker import check_env
 
 import puma_gym
@@ -435,15 +437,15 @@ def test_circle_success_requires_staying_close():
 
 def test_model_mismatch_kwargs_change_the_dynamics():
     falls = {}
-    for kwargs in ({}, {"friction": True}, {"payload": 2.0}):
+    for kwargs in ({}, {"friction_scale": 1.0}, {"payload": 2.0}):
         env = make("PumaCircle-v0", **kwargs).unwrapped
         env.reset(seed=0)
         for _ in range(100):
             observation, *_ = env.step(np.zeros(3))
         falls[str(kwargs)] = np.abs(observation[3:6]).sum()
-    assert falls["{'friction': True}"] < 0.8 * falls["{}"]
+    assert falls["{'friction_scale': 1.0}"] < 0.8 * falls["{}"]
     assert falls["{'payload': 2.0}"] != falls["{}"]
-    env = make("PumaCircle-v0", friction=True).unwrapped
+    env = make("PumaCircle-v0", friction_scale=1.0).unwrapped
     np.testing.assert_array_equal(env.model.dof_damping, [10, 5, 0.5])
     assert make("PumaCircle-v0", payload=2.0).unwrapped.model.body("payload").mass[0] == 2.0
 
@@ -467,7 +469,7 @@ def test_circle_kwargs_shape_the_reference():
     [
         ("PumaCircle-v0", {"frame_skip": 0}, r"frame_skip must be an integer in \[1, 20\] physics steps"),
         ("PumaCircle-v0", {"frame_skip": 2.0}, r"frame_skip must be an integer in \[1, 20\]"),
-        ("PumaCircle-v0", {"friction": "yes"}, "friction must be True or False"),
+        ("PumaCircle-v0", {"friction_scale": "yes"}, r"friction_scale must be a number in \[0, 10\]"),
         ("PumaCircle-v0", {"payload": -1.0}, r"payload must be a number in \[0, 10\] kg, got -1.0"),
         ("PumaCircle-v0", {"payload": 11.0}, r"payload must be a number in \[0, 10\] kg, got 11.0"),
         ("PumaCircle-v0", {"reset_noise_scale": -0.1}, "reset_noise_scale must be a number >= 0 rad"),
@@ -698,21 +700,40 @@ def test_envs_work_without_docstrings():
     assert result.returncode == 0, result.stderr
 
 
+@pytest.mark.parametrize("env_id", puma_gym.ENV_IDS)
+def test_stepping_before_reset_names_reset_on_every_face_of_the_env(env_id):
+    wrapped = gym.make(env_id)
+    raw = wrapped.unwrapped
+    copies = {"raw": raw, "deepcopy": copy.deepcopy(raw), "pickled": pickle.loads(pickle.dumps(raw))}
+    with pytest.raises(ResetNeeded, match=r"reset\(\)"):  # Gymnasium's OrderEnforcing
+        wrapped.step(np.zeros(3))
+    for name, env in copies.items():
+        with pytest.raises(ResetNeeded, match=r"call reset\(\) before step\(\)"):
+            env.step(np.zeros(3))
+        env.reset(seed=0)  # and the env is usable afterwards
+        observation, *_ = env.step(np.zeros(3))
+        assert observation.shape == env.observation_space.shape, name
+    # A copy (EzPickle rebuilds the env from its arguments) is a new env, even of one that was reset.
+    raw.reset(seed=1)
+    with pytest.raises(ResetNeeded, match=r"call reset\(\)"):
+        copy.deepcopy(raw).step(np.zeros(3))
+
+
 def test_random_goal_before_the_first_reset_is_explained():
     env = gym.make("PumaReach-v0", goal="random").unwrapped
-    with pytest.raises(RuntimeError, match="call reset"):
+    with pytest.raises(ResetNeeded, match=r"call reset\(\)"):
         _ = env.goal
 
 
 # ---------------------------------------------------------------- model mismatch and sensing kwargs
 def test_friction_scale_multiplies_mujocos_friction_parameters():
     viscous, coulomb = np.array([10.0, 5.0, 0.5]), np.array([2.5, 1.2, 0.1])  # docs/robot.md
-    for kwargs, scale in (({}, 0.0), ({"friction": True}, 1.0), ({"friction_scale": 2.5}, 2.5)):
+    for kwargs, scale in (({}, 0.0), ({"friction_scale": 1.0}, 1.0), ({"friction_scale": 2.5}, 2.5)):
         model = make("PumaCircle-v0", **kwargs).unwrapped.model
         np.testing.assert_allclose(model.dof_damping, scale * viscous, rtol=0, atol=1e-12)
         np.testing.assert_allclose(model.dof_frictionloss, scale * coulomb, rtol=0, atol=1e-12)
-    with pytest.raises(ValueError, match="give friction=True or friction_scale, not both"):
-        make("PumaCircle-v0", friction=True, friction_scale=2.0)
+    with pytest.raises(TypeError, match="friction"):  # one word for friction: the old flag is gone
+        make("PumaCircle-v0", friction=True)
 
 
 def test_observation_noise_is_seeded_gaussian_on_what_the_policy_sees_only():

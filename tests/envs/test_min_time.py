@@ -49,7 +49,7 @@ def test_optimal_time_is_the_planners_minimum_time_for_the_episodes_start_and_go
     # The env's own torque limits: weaker motors, a slower optimum; a payload or friction: the nominal one.
     weak = gym.make(ENV_ID, torque_limit_scale=0.8)
     assert weak.reset(seed=0)[1]["optimal_time"] == optimum(HOME, READY, 0.8) > info["optimal_time"]
-    for kwargs in ({"payload": 2.0}, {"friction": True}):
+    for kwargs in ({"payload": 2.0}, {"friction_scale": 1.0}):
         assert gym.make(ENV_ID, **kwargs).reset(seed=0)[1]["optimal_time"] == info["optimal_time"]
 
 

@@ -15,20 +15,26 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 import puma_gym
-from puma_gym.envs.vector import PumaVectorEnv
+from puma_gym.envs.vector_env import PumaVectorEnv
 from puma_gym.vector import as_sb3_vec_env, make_vector_env
 
 TOL = 1e-12
 # Short episodes, so that a rollout crosses an autoreset.
 VARIANTS = [
     ("PumaReach-v0", {"hold_time": 0.0, "reset_noise_scale": 0.05}),
-    ("PumaReach-v0", {"goal": "random", "hold_time": 0.0, "friction": True}),
+    ("PumaReach-v0", {"goal": "random", "hold_time": 0.0, "friction_scale": 1.0}),
     ("PumaCircle-v0", {"laps": 0.1, "reset_noise_scale": 0.01}),
-    ("PumaCircle-v0", {"laps": 0.1, "payload": 2.0, "friction": True}),
+    ("PumaCircle-v0", {"laps": 0.1, "payload": 2.0, "friction_scale": 1.0}),
     ("PumaCircleBlend-v0", {"laps": 0.05, "acceleration": 2.0}),
     ("PumaCircle-v0", {"laps": 0.1, "observation_noise": 1e-3, "action_delay": 3, "torque_limit_scale": 0.5}),
     ("PumaReach-v0", {"hold_time": 0.0, "friction_scale": 2.5, "observation_noise": 1e-4, "action_delay": 1}),
+    ("PumaReachMinTime-v0", {"friction_scale": 1.0}),
+    ("PumaReachMinTime-v0", {"goal": "random", "time_limit_factor": 1.2, "payload": 1.0}),
 ]
+# Every step rule is the single env's own code over the batch axis: equal to the last bit but for
+# numpy's transcendental functions (tanh, sin, cos), which may differ from libm's in the last bit.
+# The minimum-time task uses none after its reset: its arms equal single envs bit for bit.
+EXACT = {"PumaReachMinTime-v0"}
 
 
 def single_trace(env_id, kwargs, seed, actions, mode):
@@ -52,12 +58,15 @@ def single_trace(env_id, kwargs, seed, actions, mode):
     return trace
 
 
-def assert_info_equal(vector_info, index, info):
+def assert_info_equal(vector_info, index, info, tol=TOL):
     for key, value in info.items():
         assert vector_info[f"_{key}"][index], key
-        np.testing.assert_allclose(
-            np.asarray(vector_info[key][index], float), np.asarray(value, float), rtol=0, atol=TOL
-        )
+        if isinstance(value, str):
+            assert vector_info[key][index] == value, key
+            continue
+        got, want = np.asarray(vector_info[key][index], float), np.asarray(value, float)
+        if not (np.array_equal(got, want) or np.all(np.abs(got - want) <= tol)):  # the fast path, then the report
+            np.testing.assert_allclose(got, want, rtol=0, atol=tol, err_msg=key)
     assert {k for k in vector_info if not k.startswith("_") and vector_info[f"_{k}"][index]} - {
         "final_obs",
         "final_info",
@@ -68,22 +77,28 @@ def assert_info_equal(vector_info, index, info):
 @pytest.mark.parametrize(("env_id", "kwargs"), VARIANTS)
 def test_each_arm_is_a_single_env_across_autoresets(env_id, kwargs, mode):
     count, seed = 3, 11
-    steps = gym.make(env_id, **kwargs).unwrapped.episode_steps + 40
+    lengths = []
+    for i in range(count):  # each arm's first episode (a minimum-time episode has its own length)
+        env = gym.make(env_id, **kwargs)
+        env.reset(seed=seed + i)
+        lengths.append(env.unwrapped.episode_steps)
+    steps = max(lengths) + 40
     actions = np.random.default_rng(4).uniform(-1.2, 1.2, (steps, count, 3))  # some saturate
     venv = make_vector_env(env_id, count, autoreset_mode=mode, **kwargs)
     observations, info = venv.reset(seed=seed)
     traces = [single_trace(env_id, kwargs, seed + i, actions[:, i], mode) for i in range(count)]
+    tol = 0.0 if env_id in EXACT else TOL
     for k in range(steps):
         observations, rewards, terminated, truncated, info = venv.step(actions[k])
         for i in range(count):
             observation, reward, term, trunc, single_info, final = traces[i][k]
-            np.testing.assert_allclose(observations[i], observation, rtol=0, atol=TOL)
-            assert rewards[i] == pytest.approx(reward, abs=TOL)
+            np.testing.assert_allclose(observations[i], observation, rtol=0, atol=tol)
+            assert rewards[i] == pytest.approx(reward, abs=tol)
             assert terminated[i] == term and truncated[i] == trunc
-            assert_info_equal(info, i, single_info)
+            assert_info_equal(info, i, single_info, tol)
             if final is not None:
-                np.testing.assert_allclose(info["final_obs"][i], final[0], rtol=0, atol=TOL)
-                assert_info_equal(info["final_info"], i, final[1])
+                np.testing.assert_allclose(info["final_obs"][i], final[0], rtol=0, atol=tol)
+                assert_info_equal(info["final_info"], i, final[1], tol)
     # every arm crossed an autoreset
     assert all(any(step[2] or step[3] for step in trace[:-2]) for trace in traces)
     venv.close()
@@ -218,13 +233,43 @@ def test_sb3_trains_on_the_batched_env():
         as_sb3_vec_env(make_vector_env("PumaCircle-v0", 2))
 
 
-def test_every_tracking_id_has_the_native_vector_env_and_min_time_falls_back_to_sync():
-    for env_id in puma_gym.registration.TRACKING_IDS:
-        assert gym.spec(env_id).vector_entry_point == "puma_gym.envs.vector:PumaVectorEnv"
-    for env_id in puma_gym.registration.MIN_TIME_IDS:
-        assert gym.spec(env_id).vector_entry_point is None
-        venv = gym.make_vec(env_id, 2)
-        assert isinstance(venv, gym.vector.SyncVectorEnv) and venv.observation_space.shape == (2, 16)
+def test_every_id_has_the_native_vector_env():
+    for env_id in puma_gym.ENV_IDS:
+        assert gym.spec(env_id).vector_entry_point == "puma_gym.envs.vector_env:PumaVectorEnv"
+        venv = gym.make_vec(env_id, 2, vectorization_mode="vector_entry_point")
+        assert isinstance(venv.unwrapped, PumaVectorEnv)
+        assert venv.observation_space.shape == (2, gym.make(env_id).observation_space.shape[0])
         venv.close()
-        with pytest.raises(ValueError, match="the native vector env runs the tracking tasks, not the 'min_time'"):
-            PumaVectorEnv(2, "min_time")
+
+
+def test_min_time_arms_arrive_when_their_single_envs_do_bit_for_bit():
+    """The planned baseline on 3 arms at once: each arrives, terminates and is scored at the very step
+    its single env does, with the same numbers; the arms start apart (reset noise), so each solves its own plan."""
+    from puma_gym.baselines import make_policy
+
+    kwargs, count, seed = {"reset_noise_scale": 0.02, "friction_scale": 1.0}, 3, 5
+    venv = make_vector_env("PumaReachMinTime-v0", count, autoreset_mode="same_step", **kwargs)
+    policy = make_policy("time_optimal", venv.unwrapped.env)
+    observations, _ = venv.reset(seed=seed)
+    ended, finals = np.zeros(count, dtype=bool), [None] * count
+    for k in range(venv.unwrapped.env.task.steps):
+        actions, _ = policy.predict(observations, episode_start=np.full(count, k == 0))
+        observations, _, terminated, truncated, info = venv.step(actions)
+        for i in np.flatnonzero((terminated | truncated) & ~ended):
+            finals[i] = (k + 1, bool(terminated[i]), info["final_info"]["time_to_goal"][i], info["final_obs"][i])
+        ended |= terminated | truncated
+        if ended.all():
+            break
+    venv.close()
+    for i in range(count):
+        env = gym.make("PumaReachMinTime-v0", **kwargs)
+        single_policy = make_policy("time_optimal", env)
+        observation, info = env.reset(seed=seed + i)
+        for k in range(env.unwrapped.episode_steps):
+            action, _ = single_policy.predict(observation, episode_start=np.array([k == 0]))
+            observation, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        assert terminated and info["is_success"]  # the baseline arrives
+        assert finals[i][:3] == (k + 1, True, info["time_to_goal"])
+        np.testing.assert_array_equal(finals[i][3], observation)

@@ -10,6 +10,7 @@ import pytest
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import Puma
 from puma_gym.envs import PumaEnv
+from puma_gym.formulas import MATH, NUMPY
 from puma_gym.models import keyframes
 from puma_gym.tasks import TASKS, EpisodeReferences, ReachAndHold, StayWithin, Task, TaskContext
 from puma_gym.trajectories import JOINT, TASK, circle, cubic, min_duration_cubic, to_joint_space
@@ -86,18 +87,37 @@ def test_to_task_space_is_the_tool_along_the_joint_reference():
 def test_success_rules():
     stay = StayWithin(tolerance=0.005, settle_time=0.2)
     memory = stay.initial()
-    success, memory = stay.update(memory, 0.1, [0.05, 0.0, 0.0], None, None, None)
+    success, memory = stay.update(memory, 0.1, [0.05, 0.0, 0.0], None, None, None, MATH)
     assert success and memory == 0.0  # before the settling time errors do not count
-    success, memory = stay.update(memory, 0.3, [0.003, 0.004, 1.0], None, None, None)
+    success, memory = stay.update(memory, 0.3, [0.003, 0.004, 1.0], None, None, None, MATH)
     assert success and memory == pytest.approx(0.005)
-    success, memory = stay.update(memory, 0.4, [0.0, 0.0, 0.0], None, None, None)
+    success, memory = stay.update(memory, 0.4, [0.0, 0.0, 0.0], None, None, None, MATH)
     assert success  # the worst error so far, 5 mm, is within
-    success, _ = stay.update(memory, 0.5, [0.006, 0.0, 0.0], None, None, None)
+    success, _ = stay.update(memory, 0.5, [0.006, 0.0, 0.0], None, None, None, MATH)
     assert not success
     hold = ReachAndHold(position_tolerance=0.01, velocity_tolerance=0.05)
-    assert hold.update(0.0, 1.0, None, [0.0, 0.0, 0.009], [0.0, 0.04, 0.0], [0.0, 0.0, 0.0])[0]
-    assert not hold.update(0.0, 1.0, None, [0.0, 0.0, 0.011], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])[0]
-    assert not hold.update(0.0, 1.0, None, [0.0, 0.0, 0.0], [0.0, 0.06, 0.0], [0.0, 0.0, 0.0])[0]
+    assert hold.update(0.0, 1.0, None, [0.0, 0.0, 0.009], [0.0, 0.04, 0.0], [0.0, 0.0, 0.0], MATH)[0]
+    assert not hold.update(0.0, 1.0, None, [0.0, 0.0, 0.011], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], MATH)[0]
+    assert not hold.update(0.0, 1.0, None, [0.0, 0.0, 0.0], [0.0, 0.06, 0.0], [0.0, 0.0, 0.0], MATH)[0]
+
+
+@pytest.mark.parametrize("rule", [StayWithin(0.005, 0.2), ReachAndHold(0.01, 0.05)])
+def test_success_rules_give_a_batch_what_they_give_each_arm(rule):
+    """One implementation over two backends: n arms at once equal n single updates, step after step."""
+    rng = np.random.default_rng(3)
+    n, goal = 16, rng.uniform(-0.01, 0.01, (16, 3))
+    memory_batch, memories = np.full(n, rule.initial()), [rule.initial()] * n
+    for time in (0.1, 0.25, 0.3, 0.5):
+        error, q, qd = rng.uniform(-0.008, 0.008, (3, n, 3))
+        qd = qd * 10.0
+        success_batch, memory_batch = rule.update(
+            memory_batch, np.full(n, time), list(error.T), list(q.T), list(qd.T), list(goal.T), NUMPY
+        )
+        for i in range(n):
+            success, memories[i] = rule.update(
+                memories[i], time, error[i].tolist(), q[i].tolist(), qd[i].tolist(), goal[i].tolist(), MATH
+            )
+            assert bool(success_batch[i]) == success and memory_batch[i] == memories[i]
 
 
 def a_line_task(context: TaskContext) -> Task:
@@ -138,7 +158,7 @@ def test_bad_tasks_are_refused():
         PumaEnv(ready, laps=3)
     with pytest.raises(ValueError, match="steps must be a positive number of control steps"):
         Task("x", ready.reset, JOINT, ready.success, 0, (1, 1, 1), (1, 1, 1), True)
-    with pytest.raises(ValueError, match=r"objective must be one of \('tracking', 'min_time'\)"):
+    with pytest.raises(ValueError, match=r"objective must be one of \['min_time', 'tracking'\] or an Objective"):
         dataclasses.replace(ready, objective="fastest")
     with pytest.raises(ValueError, match="a minimum-time task needs a success rule on its goal"):
         dataclasses.replace(ready, success=StayWithin(0.01, 0.0), objective="min_time")

@@ -189,11 +189,15 @@ class PumaVectorEnv(VectorEnv):
         step_info, rewards = self._step_info(state, terms, success, diverged, progress, values, actions)
         rewards = np.where(stepping, rewards, 0.0)
         done = terminated | truncated
-        final = objective.final_info(progress, values, success, NUMPY)
-        infos = _merge(_masked(step_info, stepping), _masked(final, done))
+        ending = done.any()
+        final = objective.final_info(progress, values, success, NUMPY) if ending else {}
+        if not (ending or restarting.any()):  # the common step: every arm stepped, none ended
+            infos = _unmasked(step_info)
+        else:
+            infos = _merge(_masked(step_info, stepping), _masked(final, done))
         if restarting.any():
             infos = _merge(infos, _masked(self._reset_info(state, restarting), restarting))
-        if same_step and done.any():
+        if same_step and ending:
             final_observations = np.full(n, None, dtype=object)
             for i in np.flatnonzero(done):
                 final_observations[i] = observations[i].copy()
@@ -340,6 +344,15 @@ def _column(values: list[Any]) -> np.ndarray:
     if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in values):
         return np.array([math.nan if v is None else float(v) for v in values])
     return np.array(values, dtype=object)
+
+
+def _unmasked(values: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Gymnasium's vector info when every arm has every key."""
+    info = dict(values)
+    mask = np.ones(len(values["time"]), dtype=bool)
+    for key in values:
+        info[f"_{key}"] = mask.copy()
+    return info
 
 
 def _masked(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:

@@ -1,8 +1,10 @@
 """Environment throughput: PumaCircle-v0 beside Gymnasium's Reacher-v5, measured in the same run.
 
-Target (issue 4): PumaCircle-v0 through ``gymnasium.make`` with random actions steps at least as
-fast as Reacher-v5 with the same frame_skip (2). Also reported: the other puma_gym tasks,
-``make_vec`` with 8 synchronous envs, and the raw ``mj_step`` ceiling of each model (the
+Target (the one-step issue): PumaCircle-v0 through ``gymnasium.make`` with random actions steps at
+least 1.25x as fast as Reacher-v5 with the same frame_skip (2), both by one statistic: the median
+over interleaved rounds (anchor and tasks timed alternately, so the shared machine's load hits
+both), the ratio being of those medians; the best round of each is shown beside it. Also reported:
+the other puma_gym tasks, ``make_vec`` with 8 synchronous envs, and the raw ``mj_step`` ceiling of each model (the
 physics alone, frame_skip steps per control step), so the Python overhead is visible.
 
     python benchmarks/bench_envs.py [--steps 20000] [--repeat 5]
@@ -85,9 +87,9 @@ def main() -> None:
     for _ in range(args.repeat):
         for name, (env, env_actions) in envs.items():
             rates[name].append(steps_per_second(env, env_actions, args))
-    anchor_rates = np.array(rates["Reacher-v5 (anchor)"])
+    anchor = float(np.median(rates["Reacher-v5 (anchor)"]))
     rows = [
-        (name, max(rates[name]), float(np.median(np.array(rates[name]) / anchor_rates)), mj_step_ceiling(env, args))
+        (name, float(np.median(rates[name])), max(rates[name]), mj_step_ceiling(env, args))
         for name, (env, _) in envs.items()
     ]
 
@@ -95,19 +97,20 @@ def main() -> None:
     lines = [
         f"`gymnasium.make`, random actions (pre-drawn), frame_skip 2, {args.repeat} interleaved rounds of "
         f"{args.steps} steps with auto-reset (anchor and tasks timed alternately, so the shared machine's load "
-        "hits both); the anchor is Gymnasium's Reacher-v5 with the same frame_skip, the ceiling `mj_step` alone.",
+        "hits both); the anchor is Gymnasium's Reacher-v5 with the same frame_skip, the ceiling `mj_step` alone. "
+        "One statistic for every row: the median over the rounds, and the ratio of those medians.",
         "",
-        "| env | steps/s (best) | vs Reacher-v5 (median of rounds) | mj_step ceiling (control steps/s) |",
-        "|---|---|---|---|",
+        "| env | steps/s (median of rounds) | vs Reacher-v5 (ratio of medians) | best round | "
+        "mj_step ceiling (control steps/s) |",
+        "|---|---|---|---|---|",
     ]
-    for name, rate, ratio, ceiling in rows:
-        lines.append(f"| {name} | {rate:,.0f} | {ratio:.2f}x | {ceiling:,.0f} |")
-    anchor = float(np.median(anchor_rates))
-    lines.append(f"| PumaCircle-v0, make_vec sync x 8 (total) | {vector:,.0f} | {vector / anchor:.2f}x | - |")
+    for name, median, best, ceiling in rows:
+        lines.append(f"| {name} | {median:,.0f} | {median / anchor:.2f}x | {best:,.0f} | {ceiling:,.0f} |")
+    lines.append(f"| PumaCircle-v0, make_vec sync x 8 (total, best) | {vector:,.0f} | {vector / anchor:.2f}x | - | - |")
     circle = next(r for r in rows if r[0] == "PumaCircle-v0")
     headline = (
-        f"PumaCircle-v0 steps at {circle[1]:,.0f} steps/s, {circle[2]:.2f}x Gymnasium's Reacher-v5 "
-        f"({max(anchor_rates):,.0f} steps/s)"
+        f"PumaCircle-v0 steps at {circle[1]:,.0f} steps/s, {circle[1] / anchor:.2f}x Gymnasium's Reacher-v5 "
+        f"({anchor:,.0f} steps/s; medians of {args.repeat} interleaved rounds)"
     )
     print(write_results("envs", "Environments", "\n".join(lines), headline, args.out).read_text())
 

@@ -1,7 +1,9 @@
 """Throughput of the native batched vector env beside one env, Gymnasium's generic vector envs and the physics.
 
-Targets (batched-vector-env issue): at N = 256 the native env reaches at least 3x the single env's
-steps/s and at least 50 % of the physics ceiling at the same N. Measured in one run on
+Targets: at N = 256 the native env reaches at least 3x the single env's steps/s (batched-vector-env
+issue) and, on 2 threads, at least 70 % of the bare ``mujoco.batch.Batch`` stepping the same model
+the same substeps with nothing else (one-step issue: the env's own cost on top of the physics it
+cannot avoid). Measured in one run on
 PumaCircle-v0 with random pre-drawn actions: one `gym.make` env (the anchor), `gym.make_vec` sync x 8
 and async x 2 workers, the native env at several N, and the ceiling, `mujoco.rollout` of the
 same N models with the same controls and nothing else (its thread pool on every core). Also the
@@ -102,6 +104,25 @@ def ceiling_rate(count: int, args: Args, actions: np.ndarray) -> float:
         return best_rate(run, batches * count, args.repeat)
 
 
+def bare_batch_rate(count: int, args: Args, actions: np.ndarray, threads: int) -> float:
+    """Control steps per second of ``mujoco.batch.Batch`` alone on ``threads`` threads: the same model,
+    the same controls, ``frame_skip`` substeps per step, no stage computed after it, nothing read."""
+    from mujoco.batch import Batch
+
+    env = gym.make(ENV_ID).unwrapped
+    batch = Batch(env.model, count, nthread=threads)
+    ctrl = batch.bind("ctrl")
+    scale = env.robot.torque_limits / env.model.actuator_gear[:, 0]
+    batches = max(1, args.steps // count)
+
+    def run():
+        for k in range(batches):
+            ctrl[:] = actions[k % len(actions), :count] * scale
+            batch.step(nstep=env.frame_skip)
+
+    return best_rate(run, batches * count, args.repeat)
+
+
 def ppo_seconds(make_env, args: Args) -> float:
     """Wall time of SB3 PPO for ``ppo_steps`` env steps (2048 samples per update, one epoch)."""
     from stable_baselines3 import PPO
@@ -136,6 +157,13 @@ def main() -> None:
     }
     native = {n: vector_rate(make_vector_env(ENV_ID, n), n, args, actions) for n in args.sizes}
     ceiling = {n: ceiling_rate(n, args, actions) for n in args.sizes}
+    # The env's overhead on 2 threads: native and bare batch timed alternately at N = 256.
+    at = 256 if 256 in args.sizes else max(args.sizes)
+    two_native, two_bare = [], []
+    for _ in range(args.repeat):
+        two_native.append(vector_rate(make_vector_env(ENV_ID, at, num_threads=2), at, args, actions))
+        two_bare.append(bare_batch_rate(at, args, actions, threads=2))
+    two_native_best, two_bare_best = max(two_native), max(two_bare)
 
     lines = [
         f"{ENV_ID}, random pre-drawn actions, {args.steps:,} env steps per timing, best of {args.repeat}; "
@@ -157,6 +185,17 @@ def main() -> None:
         lines.append(
             f"| physics ceiling: `mujoco.rollout` | {n} | {ceiling[n]:,.0f} | {ceiling[n] / single:.2f}x | 100% |"
         )
+    lines += [
+        "",
+        f"On 2 threads at N = {at}, the native env against the bare `mujoco.batch.Batch` (the same model, "
+        f"controls and {gym.make(ENV_ID).unwrapped.frame_skip} substeps per step; no stage after it, nothing read), "
+        f"timed alternately, best of {args.repeat} rounds each:",
+        "",
+        "| | steps/s (total) | share of the bare batch |",
+        "|---|---|---|",
+        f"| native `PumaVectorEnv`, num_threads=2 | {two_native_best:,.0f} | {two_native_best / two_bare_best:.0%} |",
+        f"| bare `mujoco.batch.Batch`, nthread=2 | {two_bare_best:,.0f} | 100% |",
+    ]
     folder = Path(args.out) if args.out else RESULTS_DIR
     plot(args.sizes, native, ceiling, single, folder / "vector_throughput.png")
     lines += ["", "![steps/s against N](vector_throughput.png)"]
@@ -191,10 +230,10 @@ def main() -> None:
         ppo_text = f"; SB3 PPO for {args.ppo_steps:,} steps in {native_ppo:.0f} s (DummyVecEnv of 64: " + (
             f"{seconds['SB3 DummyVecEnv of 64 single envs']:.0f} s)"
         )
-    at = 256 if 256 in native else max(native)
     headline = (
         f"the native vector env steps {native[at]:,.0f} steps/s at N = {at}, {native[at] / single:.1f}x one env "
-        f"({single:,.0f}) and {native[at] / ceiling[at]:.0%} of the physics ceiling{ppo_text}"
+        f"({single:,.0f}); on 2 threads {two_native_best / two_bare_best:.0%} of the bare mujoco.batch.Batch "
+        f"({two_bare_best:,.0f} steps/s){ppo_text}"
     )
     print(write_results("vector", "Batched vector env", "\n".join(lines), headline, args.out).read_text())
 

@@ -38,7 +38,7 @@ def test_bench_trajectories(tmp_path):
 
 def test_bench_envs(tmp_path):
     run("bench_envs.py", "--steps", "300", "--repeat", "1", "--out", str(tmp_path))
-    assert "Reacher-v5 (anchor)" in page(tmp_path, "envs")
+    assert "Reacher-v5 (anchor)" in page(tmp_path, "envs") and "ratio of medians" in page(tmp_path, "envs")
 
 
 def test_bench_policies(tmp_path):
@@ -106,6 +106,7 @@ def test_bench_vector(tmp_path):
         str(tmp_path),
     )
     assert "| native `PumaVectorEnv` | 4 |" in page(tmp_path, "vector")
+    assert "| bare `mujoco.batch.Batch`, nthread=2 |" in page(tmp_path, "vector")
     assert (tmp_path / "vector_throughput.png").stat().st_size > 10_000
 
 

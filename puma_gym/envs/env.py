@@ -65,8 +65,9 @@ class PumaEnv(MujocoEnv, EzPickle):
     entries with their units.
 
     ## Rewards
-    The minimum-time task: -dt per control step (`info["reward_time"]`), so the return is minus
-    the time to the goal. Tracking tasks:
+    The minimum-time task: -dt per control step (`info["reward_time"]`), and the settle window's
+    steps refunded when the arm has settled at the goal (`info["reward_settle"]`), so the return
+    is minus the time to the goal. Tracking tasks:
     reward = reward_tracking + reward_velocity + reward_control, each in `info`:
     - reward_tracking = -w_tracking tanh(|e / s_e|), e the tracking error, s_e = `tracking_scale`;
     - reward_velocity = -w_velocity tanh(|edot / s_v|), s_v = `velocity_scale`;
@@ -283,13 +284,13 @@ class PumaEnv(MujocoEnv, EzPickle):
             return self._diverged_step()
         self._steps += 1
         objective, values = self.objective, self._values
-        progress = Progress(self._steps, self._episode_steps)
         state = self._measure(q, qd)
-        observation = self._get_obs(state, progress)
-        terms = objective.reward(state, action, values, MATH)
         success, self._success_memory = self.task.success.update(
             self._success_memory, state.time, state.error, q, qd, self._goal, MATH
         )
+        progress = Progress(self._steps, self._episode_steps, self._success_memory)
+        observation = self._get_obs(state, progress)
+        terms = objective.reward(state, action, progress, success, values, MATH)
         terminated, truncated = objective.ended(success, progress, MATH)
         info = {key: terms[term] for term, key in self._reward_keys}
         info.update(common_info(state, success, MATH))
@@ -347,7 +348,7 @@ class PumaEnv(MujocoEnv, EzPickle):
     def _diverged_step(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Terminate with the last finite observation and the worst reward; never NaN."""
         objective, values = self.objective, self._values
-        progress = Progress(self._steps, self._episode_steps)
+        progress = Progress(self._steps, self._episode_steps, self._success_memory)
         terms = objective.diverged_reward(progress, values, MATH)
         info = {key: terms[term] for term, key in self._reward_keys}
         info.update(diverged_info(float(self.data.time) if math.isfinite(self.data.time) else 0.0, MATH))
@@ -373,7 +374,7 @@ class PumaEnv(MujocoEnv, EzPickle):
         self._success_memory = self.task.success.initial()
         self._motors.reset(_ONE_ARM)
         self._reset_state = self._measure(self._qpos.tolist(), self._qvel.tolist())
-        return self._get_obs(self._reset_state, Progress(0, self._episode_steps))
+        return self._get_obs(self._reset_state, Progress(0, self._episode_steps, self._success_memory))
 
     def _reference_table(self, episode: EpisodeReferences, steps: int):
         """(episode, grid, table): the episode's references at every step's time, computed once per

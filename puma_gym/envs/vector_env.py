@@ -174,16 +174,16 @@ class PumaVectorEnv(VectorEnv):
         actions = self._motors.command(actions, stepping)
         diverged = self._advance(stepping, actions)
         objective, values = self.objective, self._values.view()
-        progress = Progress(self._steps, self._episode_steps)
         state = self._measure()
-        observations = self._observe(state, keep=diverged)
-        terms = objective.reward(state, list(actions.T), values, NUMPY)
         success, memory = self.task.success.update(
             self._memory, state.time, state.error, state.q, state.qd, list(self._goals.T), NUMPY
         )
         measured = stepping & ~diverged
         success &= measured
         self._memory = np.where(measured, memory, self._memory)
+        progress = Progress(self._steps, self._episode_steps, self._memory)
+        observations = self._observe(state, keep=diverged)
+        terms = objective.reward(state, list(actions.T), progress, success, values, NUMPY)
         terminated, truncated = objective.ended(success, progress, NUMPY)
         terminated, truncated = (terminated & measured) | diverged, truncated & measured
         step_info, rewards = self._step_info(state, terms, success, diverged, progress, values, actions)
@@ -284,7 +284,7 @@ class PumaVectorEnv(VectorEnv):
             for i in np.flatnonzero(~keep):
                 draws[i] = self._rngs[i].normal(0.0, noise, 6)
             state = with_noise(state, list(draws.T), self.robot.params, self.task.error_space, NUMPY)
-        progress = Progress(self._steps, self._episode_steps)
+        progress = Progress(self._steps, self._episode_steps, self._memory)
         fresh = NUMPY.pack(self.objective.observe(state, progress, self._values.view(), NUMPY))
         previous = self._observations if previous is None else previous
         self._observations = np.where(keep[:, None], previous, fresh)

@@ -93,6 +93,35 @@ class ReachAndHold:
         return ops.both(far <= self.position_tolerance, fast <= self.velocity_tolerance), memory
 
 
+@dataclass(frozen=True)
+class SettleAtGoal:
+    """Success once every joint has stayed within ``position_tolerance`` (rad) of the goal and under
+    ``velocity_tolerance`` (rad/s) for ``settle_window`` s: arrival means the arm stopped there.
+
+    The memory is the time (s) the current stay in the band began, inf while outside it: passing
+    through the band, or entering it and drifting out, starts no stay that counts. The stay's start
+    is the arrival time (the standard settling time), so the window does not lengthen it.
+    """
+
+    position_tolerance: float
+    velocity_tolerance: float
+    settle_window: float
+    needs_goal: ClassVar[bool] = True
+    memory_is_arrival_time: ClassVar[bool] = True  # what the minimum-time objective reports
+
+    def initial(self) -> float:
+        return math.inf
+
+    def update(self, memory, time, error, q, qd, goal, ops):
+        (q0, q1, q2), (g0, g1, g2), (v0, v1, v2) = q, goal, qd
+        far = ops.maximum(ops.maximum(abs(q0 - g0), abs(q1 - g1)), abs(q2 - g2))
+        fast = ops.maximum(ops.maximum(abs(v0), abs(v1)), abs(v2))
+        inside = ops.both(far <= self.position_tolerance, fast <= self.velocity_tolerance)
+        memory = ops.where(inside, ops.minimum(memory, time), math.inf)
+        # 1e-9 s: the clock is a sum of time steps, the window a decimal.
+        return ops.both(inside, time - memory >= self.settle_window - 1e-9), memory
+
+
 ResetRule = Callable[[np.random.Generator], EpisodeReferences]
 
 
@@ -147,8 +176,8 @@ class Task:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "objective", objective_named(self.objective))  # a name becomes its object
-        if isinstance(self.objective, MinTime) and not self.success.needs_goal:
-            raise ValueError("a minimum-time task needs a success rule on its goal (ReachAndHold)")
+        if isinstance(self.objective, MinTime) and not getattr(self.success, "memory_is_arrival_time", False):
+            raise ValueError("a minimum-time task needs a success rule that records the arrival time (SettleAtGoal)")
         if self.error_space not in (JOINT, TASK):
             raise ValueError(f"error_space must be JOINT or TASK, got {self.error_space!r}")
         if not (isinstance(self.steps, int) and self.steps >= 1):

@@ -16,7 +16,7 @@ import numpy as np
 from puma_gym.tasks.base import (
     MIN_TIME,
     EpisodeReferences,
-    ReachAndHold,
+    SettleAtGoal,
     Task,
     TaskContext,
     check_reset_noise,
@@ -31,7 +31,9 @@ from puma_gym.validation import Interval
 
 POSITION_TOLERANCE = 0.005  # rad on every joint, success
 VELOCITY_TOLERANCE = 0.05  # rad/s on every joint, success
-TIME_LIMIT_FACTOR = 3.0  # an episode is truncated after this many times its optimum
+SETTLE_WINDOW = 0.1  # s the arm must stay in the band for its arrival to count
+SETTLE_WINDOW_RANGE = Interval(0, 1, "s")
+TIME_LIMIT_FACTOR = 3.0  # an episode is truncated after this many times its optimum (plus the window)
 SHORTEST_TIME_LIMIT = 0.1  # s: even a tiny move gets this long
 LONGEST_EPISODE = 10.0  # s: no episode is longer (the farthest goal's optimum is about 1.1 s)
 # A random goal is redrawn until the motors can hold it against gravity with this headroom.
@@ -50,6 +52,7 @@ def min_time_task(
     goal: str | np.ndarray = "ready",
     reset_noise_scale: float = 0.0,
     time_limit_factor: float = TIME_LIMIT_FACTOR,
+    settle_window: float = SETTLE_WINDOW,
 ) -> Task:
     """The minimum-time task in ``context``; the arguments are ``DOC``'s table.
 
@@ -59,6 +62,7 @@ def min_time_task(
     """
     robot, nominal, dt = context.robot, context.nominal, context.dt
     factor = TIME_LIMIT_FACTOR_RANGE.check(time_limit_factor, "time_limit_factor")
+    window = SETTLE_WINDOW_RANGE.check(settle_window, "settle_window")
     home = np.array(context.keyframes["home"])
     noise = check_reset_noise(reset_noise_scale, home, robot.joint_limits)
     random_goal = isinstance(goal, str) and goal == "random"
@@ -84,7 +88,8 @@ def min_time_task(
             episode_goal, optimal_time, path = start.copy(), 0.0, hold(start)
         else:
             optimal_time, path = plan.duration, plan.trajectory()
-        limit = max(factor * optimal_time, SHORTEST_TIME_LIMIT)
+        # Room for the settle window after an arrival at the time limit.
+        limit = max(factor * optimal_time, SHORTEST_TIME_LIMIT) + window
         steps = min(math.ceil(limit / dt - 1e-9), longest)
         joint = hold(episode_goal)
         outline = to_task_space(path, robot).sample(PATH_SAMPLE_PERIOD)[1].q[:, :2]
@@ -95,7 +100,7 @@ def min_time_task(
         name="min_time",
         reset=reset,
         error_space=JOINT,
-        success=ReachAndHold(POSITION_TOLERANCE, VELOCITY_TOLERANCE),
+        success=SettleAtGoal(POSITION_TOLERANCE, VELOCITY_TOLERANCE, window),
         steps=longest,
         tracking_scale=TRACKING_SCALE,
         velocity_scale=VELOCITY_SCALE,
@@ -128,11 +133,12 @@ DOC = TaskDoc(
         "episode's start and goal (CasADi and IPOPT on the rigid-body dynamics, 100 intervals, the "
         "nominal model: the model file without friction or payload, with the env's own torque limits "
         "times `torque_limit_scale` and its joint limits; no velocity limit, the motors have none): "
-        '`info["optimal_time"]`. When the episode ends, `info["time_to_goal"]` is when it succeeded '
-        '(inf if it did not) and `info["optimality_gap"]` = time_to_goal / max(optimal_time, dt) - 1, '
-        "the number to report. The gap can be slightly negative: the arm counts as arrived once it is "
-        "within the tolerance band, which the optimum (computed to the exact goal at rest) enters a "
-        "few ms before its end. With friction or a payload the optimum stays the nominal one: the gap "
+        '`info["optimal_time"]`. When the episode ends, `info["time_to_goal"]` is when the arm arrived, '
+        "the start of the stay in the goal band that proved it (inf if it did not), and "
+        '`info["optimality_gap"]` = time_to_goal / max(optimal_time, dt) - 1, the number to report. The '
+        "gap can be slightly negative: the arm counts as arrived once it is within the tolerance band, "
+        "which the optimum (computed to the exact goal at rest) enters a few ms before its end. With "
+        "friction or a payload the optimum stays the nominal one: the gap "
         "then includes what the mismatch costs."
     ),
     starting_state=(
@@ -146,12 +152,17 @@ DOC = TaskDoc(
         "to hold its start (optimal_time 0)."
     ),
     success=(
-        f'`info["is_success"]` is True once every joint is within {POSITION_TOLERANCE:g} rad of the goal '
-        f"and moving slower than {VELOCITY_TOLERANCE:g} rad/s; the episode then terminates."
+        f'`info["is_success"]` is True once every joint has stayed within {POSITION_TOLERANCE:g} rad of the goal '
+        f"and slower than {VELOCITY_TOLERANCE:g} rad/s for `settle_window` (default {SETTLE_WINDOW:g} s); the "
+        "episode then terminates. Passing through the band, or entering it and drifting out, does not count. "
+        '`info["time_to_goal"]` is when that final stay began (the settling time), and the steps of the window '
+        'are refunded at termination (`info["reward_settle"]`), so a successful episode\'s return is '
+        "-time_to_goal (to round-off) and a truncated one's -(time limit)."
     ),
     length=(
-        f"At `time_limit_factor` (default {TIME_LIMIT_FACTOR:g}) times the episode's optimum, at least "
-        f"{SHORTEST_TIME_LIMIT:g} s and at most {LONGEST_EPISODE:g} s; each episode's own length is "
+        f"At `time_limit_factor` (default {TIME_LIMIT_FACTOR:g}) times the episode's optimum (at least "
+        f"{SHORTEST_TIME_LIMIT:g} s) plus `settle_window`, so that a late arrival can still settle, and at most "
+        f"{LONGEST_EPISODE:g} s; each episode's own length is "
         "`env.unwrapped.episode_steps` after its reset."
     ),
     arguments=(
@@ -161,6 +172,9 @@ DOC = TaskDoc(
         ),
         Argument(
             "time_limit_factor", "float", str(TIME_LIMIT_FACTOR_RANGE), "the time limit in multiples of the optimum"
+        ),
+        Argument(
+            "settle_window", "float", str(SETTLE_WINDOW_RANGE), "how long the arm must stay in the band to arrive"
         ),
     ),
 )

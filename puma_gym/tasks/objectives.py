@@ -57,11 +57,13 @@ class RewardSettings:
 
 
 class Progress(NamedTuple):
-    """How far an episode is: control steps taken, and the episode's length in control steps
-    (ints for one arm, (n,) int arrays for a batch)."""
+    """How far an episode is: control steps taken, the episode's length in control steps (ints for
+    one arm, (n,) int arrays for a batch) and the success rule's memory after this step (its
+    ``update``'s; e.g. ``SettleAtGoal``'s is when the current stay at the goal began, s)."""
 
     steps: Scalar
     episode_steps: Scalar
+    memory: Scalar = 0.0
 
 
 class Objective:
@@ -107,8 +109,11 @@ class Objective:
         """The observation's entries, in ``observation_rows`` order."""
         raise NotImplementedError
 
-    def reward(self, state: Measurement, action: list[Scalar], values: Values, ops) -> dict[str, Scalar]:
-        """The reward's terms by name; ``action`` is what reached the motors, in [-1, 1]."""
+    def reward(
+        self, state: Measurement, action: list[Scalar], progress: Progress, success: Scalar, values: Values, ops
+    ) -> dict[str, Scalar]:
+        """The reward's terms by name; ``action`` is what reached the motors, in [-1, 1]; ``success``
+        the success rule's verdict on this step."""
         raise NotImplementedError
 
     def diverged_reward(self, progress: Progress, values: Values, ops) -> dict[str, Scalar]:
@@ -156,7 +161,9 @@ class Tracking(Objective):
             *state.error, *state.error_rate, remaining,
         ]  # fmt: skip
 
-    def reward(self, state: Measurement, action: list[Scalar], values: Values, ops) -> dict[str, Scalar]:
+    def reward(
+        self, state: Measurement, action: list[Scalar], progress: Progress, success: Scalar, values: Values, ops
+    ) -> dict[str, Scalar]:
         s = self.settings
         (e0, e1, e2), (s0, s1, s2) = state.error, s.tracking_scale
         e0, e1, e2 = e0 / s0, e1 / s1, e2 / s2
@@ -182,13 +189,18 @@ class MinTime(Objective):
     """Reach the goal and stop as fast as the motors allow: -dt per step, the goal observed (no
     reference), termination on success, and the time to the goal against the episode's optimum.
 
-    The episode's ``info`` must hold ``optimal_time`` (s) and ``plan_status``; ``optimality_gap`` =
-    time_to_goal / max(optimal_time, dt) - 1 (an episode cannot end before its first step).
+    Its task's success rule waits for the arm to settle and remembers when the final stay began
+    (``SettleAtGoal``, whose ``memory_is_arrival_time``): that is the time to the goal, and the steps
+    spent proving the stay are refunded at termination (``reward_settle``), so a successful
+    episode's return is minus the time to the goal (to round-off: a sum of -dt terms) and a truncated
+    one's minus the time limit. The episode's ``info`` must hold
+    ``optimal_time`` (s) and ``plan_status``; ``optimality_gap`` = time_to_goal /
+    max(optimal_time, dt) - 1 (an episode cannot end before its first step).
     """
 
     name = "min_time"
     observation_size = GOAL_OBSERVATION_SIZE
-    reward_terms = ("time",)
+    reward_terms = ("time", "settle")
 
     def observation_rows(self, error_space: Space) -> list[tuple[str, str, str]]:
         return goal_observation_rows()
@@ -207,12 +219,21 @@ class MinTime(Objective):
         elapsed = progress.steps * self.settings.dt
         return [*state.q, *state.qd, *values["goal"], *state.x, *values["goal_pose"], elapsed]
 
-    def reward(self, state: Measurement, action: list[Scalar], values: Values, ops) -> dict[str, Scalar]:
-        return {"time": ops.full(-self.settings.dt, state.time)}
+    def reward(
+        self, state: Measurement, action: list[Scalar], progress: Progress, success: Scalar, values: Values, ops
+    ) -> dict[str, Scalar]:
+        dt = self.settings.dt
+        settled = self._time_to_goal(progress, success, ops)
+        return {"time": ops.full(-dt, state.time), "settle": ops.where(success, progress.steps * dt - settled, 0.0)}
 
     def diverged_reward(self, progress: Progress, values: Values, ops) -> dict[str, Scalar]:
         # The rest of the clock: ending the episode by diverging never pays.
-        return {"time": -self.settings.dt * (progress.episode_steps - progress.steps)}
+        like = progress.steps
+        return {"time": -self.settings.dt * (progress.episode_steps - progress.steps), "settle": ops.full(0.0, like)}
+
+    def _time_to_goal(self, progress: Progress, success: Scalar, ops) -> Scalar:
+        """When the arm arrived, s: the start of its final stay (the success rule's memory); inf without success."""
+        return ops.where(success, progress.memory, math.inf)
 
     def terminated(self, success: Scalar, ops) -> Scalar:
         return success
@@ -222,7 +243,7 @@ class MinTime(Objective):
 
     def final_info(self, progress: Progress, values: Values, success: Scalar, ops) -> dict[str, Any]:
         dt = self.settings.dt
-        time_to_goal = ops.where(success, progress.steps * dt, math.inf)
+        time_to_goal = self._time_to_goal(progress, success, ops)
         return {
             "time_to_goal": time_to_goal,
             "optimality_gap": time_to_goal / ops.maximum(values["optimal_time"], dt) - 1.0,

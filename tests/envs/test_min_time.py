@@ -22,6 +22,8 @@ from puma_gym.tasks import min_time
 ENV_ID = "PumaReachMinTime-v0"
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
 DT = 0.002
+WINDOW = 0.1  # s, the default settle window
+WINDOW_STEPS = round(WINDOW / DT)
 
 
 def optimum(start, goal, margin=1.0):
@@ -64,7 +66,7 @@ def test_random_goals_and_noisy_starts_get_their_own_optimum():
         assert np.all(goal >= limits[:, 0] + 0.1) and np.all(goal <= limits[:, 1] - 0.1)
         assert np.all(np.abs(robot.gravity(goal)) <= 0.9 * robot.torque_limits)
         assert info["optimal_time"] == optimum(start, goal)
-        assert env.unwrapped.episode_steps == math.ceil(3 * info["optimal_time"] / DT - 1e-9)
+        assert env.unwrapped.episode_steps == math.ceil((3 * info["optimal_time"] + WINDOW) / DT - 1e-9)
         goals.append(goal)
     assert len({tuple(g) for g in goals}) == 3
     env.reset(seed=1)
@@ -120,23 +122,81 @@ def test_the_documented_observation_table_is_the_observation():
                 assert observation[index] == pytest.approx(expected[name], abs=1e-10), (step, name)
 
 
-def test_reward_is_minus_dt_until_the_goal_and_the_episode_ends_there():
+def hold_at_the_goal(env, steps):
+    """Put the arm at the goal at rest and hold it there for ``steps`` steps; the step results."""
+    env.unwrapped.set_state(READY, np.zeros(3))
+    hold = holding_action(env, READY)
+    return [env.step(hold) for _ in range(steps)]
+
+
+def test_arrival_counts_once_the_arm_stayed_in_the_band_for_the_window():
     env = gym.make(ENV_ID)
     _, info = env.reset(seed=0)
-    # Put the arm at the goal at rest: the next step, holding it, succeeds and ends the episode.
-    unwrapped = env.unwrapped
-    unwrapped.set_state(READY, np.zeros(3))
-    _, reward, terminated, truncated, info = env.step(holding_action(env, READY))
-    assert reward == -DT and info["reward_time"] == -DT
+    results = hold_at_the_goal(env, WINDOW_STEPS + 1)
+    # In the band from the first step on (at 2 ms): it must stay there 0.1 s more, 50 steps.
+    assert not any(r[2] or r[3] or r[4]["is_success"] for r in results[:-1])
+    *_, terminated, truncated, info = results[-1]
     assert terminated and not truncated and info["is_success"]
-    assert info["time_to_goal"] == DT
-    assert info["optimality_gap"] == DT / info["optimal_time"] - 1.0
+    assert info["time_to_goal"] == pytest.approx(DT, abs=1e-15)  # when the stay began, not when it was proven
+    assert info["optimality_gap"] == pytest.approx(DT / info["optimal_time"] - 1.0, abs=1e-12)
+    # -dt a step, and the window's steps refunded at the end: the return is -time_to_goal.
+    assert [r[4]["reward_time"] for r in results] == [-DT] * len(results)
+    assert info["reward_settle"] == pytest.approx(WINDOW_STEPS * DT, abs=1e-12)
+    assert sum(r[1] for r in results) == pytest.approx(-info["time_to_goal"], abs=1e-12)
 
 
-def test_an_arm_that_never_arrives_is_truncated_at_three_times_the_optimum():
+def test_a_pass_through_the_band_is_no_arrival():
+    """A scripted policy that sweeps through the goal band and out again, and one that enters it and
+    drifts out within the window: neither succeeds; their episodes run to the time limit."""
+    for leave_after in (1, WINDOW_STEPS - 5):  # a sweep through, and a stay cut short
+        env = gym.make(ENV_ID)
+        env.reset(seed=0)
+        results = hold_at_the_goal(env, leave_after)
+        push = np.array([1.0, 1.0, 1.0], dtype=np.float32)  # full torque: out of the band at once
+        while not (results[-1][2] or results[-1][3]):
+            results.append(env.step(push))
+        _, _, terminated, truncated, info = results[-1]
+        assert truncated and not terminated and not info["is_success"], leave_after
+        assert not any(r[4]["is_success"] for r in results)
+        assert info["time_to_goal"] == math.inf
+        assert sum(r[1] for r in results) == pytest.approx(-env.unwrapped.episode_steps * DT, abs=1e-12)
+
+
+def test_a_policy_that_stays_is_scored_at_its_entry_time():
+    """time_optimal arrives and stays: its time to the goal is the first step of its final stay in the
+    band, read off its own trajectory, and its return is minus that time."""
+    from puma_gym.baselines import make_policy
+
+    env = gym.make(ENV_ID)
+    policy = make_policy("time_optimal", env)
+    observation, info = env.reset(seed=0)
+    inside, total, k = [], 0.0, 0
+    while True:
+        action, _ = policy.predict(observation, episode_start=np.array([k == 0]))
+        observation, reward, terminated, truncated, info = env.step(action)
+        q, qd, goal = observation[0:3], observation[3:6], observation[6:9]
+        inside.append(np.max(np.abs(q - goal)) <= 0.005 and np.max(np.abs(qd)) <= 0.05)
+        total, k = total + reward, k + 1
+        if terminated or truncated:
+            break
+    assert terminated and info["is_success"] and all(inside[-WINDOW_STEPS - 1 :])
+    entry = len(inside) - next(i for i, flag in enumerate(reversed(inside)) if not flag)  # first step of the stay
+    assert info["time_to_goal"] == pytest.approx((entry + 1) * DT, abs=1e-12)
+    assert total == pytest.approx(-info["time_to_goal"], abs=1e-12)
+
+
+def test_a_zero_window_arrives_on_the_first_step_in_the_band():
+    env = gym.make(ENV_ID, settle_window=0.0)
+    env.reset(seed=0)
+    (_, reward, terminated, _, info), *_ = hold_at_the_goal(env, 1)
+    assert terminated and info["is_success"] and info["time_to_goal"] == pytest.approx(DT, abs=1e-15)
+    assert reward == pytest.approx(-DT, abs=1e-15) and info["reward_settle"] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_an_arm_that_never_arrives_is_truncated_at_three_times_the_optimum_and_the_window():
     env = gym.make(ENV_ID)
     _, info = env.reset(seed=0)
-    limit = math.ceil(3 * info["optimal_time"] / DT - 1e-9)
+    limit = math.ceil((3 * info["optimal_time"] + WINDOW) / DT - 1e-9)
     assert env.unwrapped.episode_steps == limit
     total, steps = 0.0, 0
     while True:
@@ -172,7 +232,7 @@ def test_a_goal_the_motors_cannot_reach_falls_back_to_holding_the_start():
     assert "INFEASIBLE" in info["plan_message"] and "holds the start" in info["plan_message"]
     assert info["optimal_time"] == 0.0
     np.testing.assert_array_equal(env.unwrapped.goal, env.unwrapped.episode.start)
-    assert env.unwrapped.episode_steps == math.ceil(min_time.SHORTEST_TIME_LIMIT / DT - 1e-9)
+    assert env.unwrapped.episode_steps == math.ceil((min_time.SHORTEST_TIME_LIMIT + WINDOW) / DT - 1e-9)
     _, reward, *_ = env.step(np.zeros(3, dtype=np.float32))
     assert np.all(np.isfinite(observation)) and reward == -DT
 
@@ -186,6 +246,8 @@ def test_a_goal_the_motors_cannot_reach_falls_back_to_holding_the_start():
         ({"time_limit_factor": 11}, re.escape("time_limit_factor must be a number in (1, 10]")),
         ({"reset_noise_scale": 5.0}, "reset_noise_scale must be in"),
         ({"laps": 3}, "laps"),
+        ({"settle_window": -0.1}, re.escape("settle_window must be a number in [0, 1] s")),
+        ({"settle_window": 2.0}, re.escape("settle_window must be a number in [0, 1] s")),
     ],
 )
 def test_bad_arguments_name_the_argument(kwargs, message):

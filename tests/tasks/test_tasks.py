@@ -160,7 +160,7 @@ def test_bad_tasks_are_refused():
         Task("x", ready.reset, JOINT, ready.success, 0, (1, 1, 1), (1, 1, 1), True)
     with pytest.raises(ValueError, match=r"objective must be one of \['min_time', 'tracking'\] or an Objective"):
         dataclasses.replace(ready, objective="fastest")
-    with pytest.raises(ValueError, match="a minimum-time task needs a success rule on its goal"):
+    with pytest.raises(ValueError, match=r"a minimum-time task needs a success rule that records the arrival time \(SettleAtGoal\)"):
         dataclasses.replace(ready, success=StayWithin(0.01, 0.0), objective="min_time")
     no_goal = dataclasses.replace(ready, reset=lambda rng: dataclasses.replace(ready.reset(rng), goal=None))
     with pytest.raises(ValueError, match="the success rule ReachAndHold needs the episode's goal"):

@@ -24,7 +24,6 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -35,11 +34,16 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import residual_policy
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.config import parse
-from puma_gym.rollout import run_episode
+from puma_gym.rollout import CONDITIONS, make_env, run_episode
 
 ENV_ID = "PumaReachMinTime-v0"
 KINDS = {"residual SAC on time_optimal": "time_optimal", "SAC from scratch": "none"}
 BASELINES = ("time_optimal", "computed_torque_fastest_cubic", "joint_pd_fastest_cubic")
+
+
+def friction_scale(condition: str) -> float:
+    """The friction_scale of a comparison condition (nominal: 0, friction: 1)."""
+    return CONDITIONS[condition].get("friction_scale", 0.0)
 
 
 @dataclass
@@ -53,12 +57,12 @@ class Args:
     report_only: bool = False
 
 
-def gap_on_default_env(friction: bool, policy: str, model: str | None = None) -> float:
-    """The optimality gap of a deterministic episode on the default env (inf if it does not arrive)."""
-    condition = "friction" if friction else "nominal"
+def gap_on_default_env(condition: str, policy: str, model: str | None = None) -> float:
+    """The optimality gap of a deterministic episode on the default env under ``condition`` (inf if it
+    does not arrive)."""
     if model is None:
         return run_episode(ENV_ID, policy, 0, condition=condition).optimality_gap
-    env = gym.make(ENV_ID, friction=friction)
+    env = make_env(ENV_ID, condition)
     return run_episode(ENV_ID, policy, 0, condition=condition, policy=residual_policy(model, env)).optimality_gap
 
 
@@ -71,14 +75,14 @@ def train_all(args: Args) -> dict:
         TrainConfig(
             env_id=ENV_ID,
             base=base,
-            friction=friction,
+            friction_scale=friction_scale(condition),
             timesteps=args.timesteps,
             seed=seed,
             eval_every=args.eval_every,
             out=args.out,
             progress=False,
         )
-        for friction in (False, True)
+        for condition in CONDITIONS
         for base in KINDS.values()
         for seed in args.seeds
     ]
@@ -87,13 +91,13 @@ def train_all(args: Args) -> dict:
         results = list(pool.map(train, configs))
     hours = (time.perf_counter() - start) / 3600
     rows = []
-    for friction in (False, True):
-        condition = "friction" if friction else "nominal"
+    for condition in CONDITIONS:
         for name in BASELINES:
-            rows.append((condition, name, [gap_on_default_env(friction, name)], None, None, None, None))
+            rows.append((condition, name, [gap_on_default_env(condition, name)], None, None, None, None))
         for kind, base in KINDS.items():
-            runs = [r for r in results if r["config"]["friction"] == friction and r["config"]["base"] == base]
-            gaps = [gap_on_default_env(friction, kind, r["model"]) for r in runs]
+            runs = [r for r in results if r["config"]["friction_scale"] == friction_scale(condition)]
+            runs = [r for r in runs if r["config"]["base"] == base]
+            gaps = [gap_on_default_env(condition, kind, r["model"]) for r in runs]
             minutes = float(np.mean([r["minutes"] for r in runs]))
             curves = [r["learning_curve"] for r in runs]
             models = [r["model"] for r in runs]
@@ -163,7 +167,7 @@ def plot_curves(rows, summary, path: Path) -> None:
     figure = Figure(figsize=(12, 4.5), layout="constrained")
     axes = figure.subplots(1, 2, sharey=True)
     curves = {(condition, kind): paths for condition, kind, _, _, _, paths, _ in rows if paths}
-    for ax, condition in zip(axes, ("nominal", "friction")):
+    for ax, condition in zip(axes, CONDITIONS):
         for k, kind in enumerate(KINDS):
             runs = [read_curve(p) for p in curves[(condition, kind)]]
             steps = np.array([float(row["steps"]) for row in runs[0]])

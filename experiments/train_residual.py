@@ -22,7 +22,6 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -33,10 +32,15 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import residual_policy
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.config import parse
-from puma_gym.rollout import run_episode
+from puma_gym.rollout import CONDITIONS, make_env, run_episode
 
 ENV_ID = "PumaCircle-v0"
 KINDS = {"residual": "task_pd", "pure SAC": "none"}
+
+
+def friction_scale(condition: str) -> float:
+    """The friction_scale of a comparison condition (nominal: 0, friction: 1)."""
+    return CONDITIONS[condition].get("friction_scale", 0.0)
 
 
 @dataclass
@@ -50,12 +54,11 @@ class Args:
     report_only: bool = False
 
 
-def rms_on_default_env(friction: bool, model: str | None) -> float:
-    """RMS tool position error (m) of a deterministic episode on the default env."""
-    condition = "friction" if friction else "nominal"
+def rms_on_default_env(condition: str, model: str | None) -> float:
+    """RMS tool position error (m) of a deterministic episode on the default env under ``condition``."""
     if model is None:
         return float(np.sqrt(np.mean(run_episode(ENV_ID, "task_pd", 0, condition=condition).error ** 2)))
-    env = gym.make(ENV_ID, friction=friction)
+    env = make_env(ENV_ID, condition)
     episode = run_episode(ENV_ID, "", 0, condition=condition, policy=residual_policy(model, env))
     return float(np.sqrt(np.mean(episode.error**2)))
 
@@ -69,14 +72,14 @@ def train_all(args: Args) -> dict:
         TrainConfig(
             env_id=ENV_ID,
             base=base,
-            friction=friction,
+            friction_scale=friction_scale(condition),
             timesteps=args.timesteps,
             seed=seed,
             eval_every=args.eval_every,
             out=args.out,
             progress=False,
         )
-        for friction in (False, True)
+        for condition in CONDITIONS
         for base in KINDS.values()
         for seed in args.seeds
     ]
@@ -85,12 +88,12 @@ def train_all(args: Args) -> dict:
         results = list(pool.map(train, configs))
     hours = (time.perf_counter() - start) / 3600
     rows = []
-    for friction in (False, True):
-        condition = "friction" if friction else "nominal"
-        rows.append((condition, "TaskPD (base)", [rms_on_default_env(friction, None)], None, None, None))
+    for condition in CONDITIONS:
+        rows.append((condition, "TaskPD (base)", [rms_on_default_env(condition, None)], None, None, None))
         for kind, base in KINDS.items():
-            runs = [r for r in results if r["config"]["friction"] == friction and r["config"]["base"] == base]
-            rms = [rms_on_default_env(friction, r["model"]) for r in runs]
+            runs = [r for r in results if r["config"]["friction_scale"] == friction_scale(condition)]
+            runs = [r for r in runs if r["config"]["base"] == base]
+            rms = [rms_on_default_env(condition, r["model"]) for r in runs]
             minutes = float(np.mean([r["minutes"] for r in runs]))
             curves = [r["learning_curve"] for r in runs]
             rows.append((condition, kind, rms, minutes, [r["best"]["steps"] for r in runs], curves))
@@ -150,7 +153,7 @@ def plot_curves(rows, base_by_condition, path: Path) -> None:
     figure = Figure(figsize=(12, 4.5), layout="constrained")
     axes = figure.subplots(1, 2, sharey=True)
     curves = {(condition, kind): paths for condition, kind, _, _, _, paths in rows if paths}
-    for ax, condition in zip(axes, ("nominal", "friction")):
+    for ax, condition in zip(axes, CONDITIONS):
         for k, kind in enumerate(KINDS):
             runs = [read_curve(p) for p in curves[(condition, kind)]]
             steps = np.array([float(row["steps"]) for row in runs[0]])

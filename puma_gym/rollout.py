@@ -23,7 +23,9 @@ from puma_gym.envs.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLICE
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
 from puma_gym.tasks import MIN_TIME
 
-CONDITIONS = {"nominal": {}, "friction": {"friction": True}}
+# A condition is env kwargs: nominal is the model the controllers know; friction adds the documented
+# joint friction (friction_scale 1), which they do not model.
+CONDITIONS = {"nominal": {}, "friction": {"friction_scale": 1.0}}
 # Tasks beyond the registered ids: an id with keyword arguments. The circle with its reference at
 # the torque limits shows what each controller does when the reference uses the whole budget.
 TASK_VARIANTS = {"PumaCircle-v0/time_optimal": ("PumaCircle-v0", {"profile": "time_optimal", "laps": 3})}

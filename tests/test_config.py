@@ -49,7 +49,27 @@ def test_flag_kinds():
 
 def test_train_flags_keep_their_documented_names():
     args = build_parser().parse_args(
-        ["train", "--env", "PumaCircle-v0", "--base", "task_pd", "--friction", "--no-progress"]
+        ["train", "--env", "PumaCircle-v0", "--base", "task_pd", "--friction-scale", "1", "--no-progress"]
     )
     config = from_namespace(_load(COMMANDS["train"].config), args)
-    assert config.env_id == "PumaCircle-v0" and config.friction and not config.progress and config.scale == 0.2
+    assert config.env_id == "PumaCircle-v0" and config.friction_scale == 1.0 and not config.progress
+    assert config.scale == 0.2 and config.run_name == "PumaCircle-v0_friction_residual_task_pd_seed0"
+
+
+@pytest.mark.parametrize(
+    ("friction_scale", "condition"), [(0.0, "nominal"), (1.0, "friction"), (2.0, "friction2x"), (0.5, "friction0.5x")]
+)
+def test_train_runs_are_named_by_their_friction(friction_scale, condition):
+    from puma_gym.baselines.train_config import TrainConfig
+
+    config = TrainConfig(friction_scale=friction_scale, seed=3)
+    assert config.run_name == f"PumaCircle-v0_{condition}_residual_task_pd_seed3"
+    assert config.make_env().unwrapped.model.dof_damping[0] == pytest.approx(10.0 * friction_scale)
+
+
+@pytest.mark.parametrize("bad", [-0.5, 10.5, True, "1"])
+def test_train_refuses_a_friction_scale_outside_its_range(bad):
+    from puma_gym.baselines.train_config import TrainConfig
+
+    with pytest.raises(ValueError, match=r"friction_scale must be a number in \[0, 10\]"):
+        TrainConfig(friction_scale=bad)

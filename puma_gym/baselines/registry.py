@@ -42,7 +42,7 @@ class Pretrained:
 
 
 # residual_sac: experiments/train_residual.py's seed-0 run with friction. residual_sac_min_time:
-# `puma-gym train --env PumaReachMinTime-v0 --base time_optimal --friction --timesteps 100000`,
+# `puma-gym train --env PumaReachMinTime-v0 --base time_optimal --friction-scale 1 --timesteps 100000`,
 # seed 0 (docs/residual_rl.md: its learning curve, where it fails, and the 30k-step study).
 PRETRAINED = {
     "residual_sac": Pretrained(

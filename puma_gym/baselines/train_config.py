@@ -14,6 +14,7 @@ import gymnasium as gym
 from puma_gym.baselines.registry import make_policy
 from puma_gym.baselines.residual_wrapper import MinimumTimeShaping, ResidualWrapper
 from puma_gym.config import option
+from puma_gym.envs.arguments import RANGES
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS
 from puma_gym.validation import check_count
 
@@ -23,6 +24,8 @@ TRAIN_RESET_NOISE = 0.01
 SHAPING_WEIGHT = 10.0
 # The agent's discount (residual_agent.HYPERPARAMETERS["gamma"], here without importing torch).
 AGENT_GAMMA = 0.98
+# The env's own range for friction_scale, so that a bad value is refused before training starts.
+FRICTION_SCALE = RANGES["friction_scale"]
 
 
 @dataclass
@@ -31,7 +34,9 @@ class TrainConfig:
 
     env_id: str = option("PumaCircle-v0", "env id", flag="--env")
     base: str = option("task_pd", "base policy name, or 'none' for SAC from scratch")
-    friction: bool = option(False, "train with the joint friction on")
+    friction_scale: float = option(
+        0.0, f"the documented joint friction times this, in {FRICTION_SCALE} (0: none, 1: the documented friction)"
+    )
     timesteps: int = option(100_000, "agent steps")
     seed: int = option(0, "seed of SAC, the env resets and the action noise")
     scale: float | None = option(None, "action bound, fraction of the torque limits (0.2; 1 with --base none)")
@@ -45,6 +50,7 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.env_id not in ENV_IDS:
             raise ValueError(f"env_id must be one of {ENV_IDS}, got {self.env_id!r}")
+        self.friction_scale = FRICTION_SCALE.check(self.friction_scale, "friction_scale")
         for name in ("timesteps", "eval_every", "action_repeat"):
             setattr(self, name, check_count(getattr(self, name), name))
         if not self.eval_seeds:
@@ -59,15 +65,22 @@ class TrainConfig:
         return self.env_id in MIN_TIME_IDS
 
     @property
+    def condition(self) -> str:
+        """The plant in words: nominal (no friction), friction (the documented one), or friction<scale>x."""
+        if self.friction_scale == 0.0:
+            return "nominal"
+        return "friction" if self.friction_scale == 1.0 else f"friction{self.friction_scale:g}x"
+
+    @property
     def run_name(self) -> str:
         kind = "pure_sac" if self.base == "none" else f"residual_{self.base}"
-        return f"{self.env_id}_{'friction' if self.friction else 'nominal'}_{kind}_seed{self.seed}"
+        return f"{self.env_id}_{self.condition}_{kind}_seed{self.seed}"
 
     def make_env(self, *, shaped: bool = True) -> gym.Env:
         """The training env: ``env_id`` with start noise, in a ``ResidualWrapper`` around ``base``;
         the minimum-time task's reward shaped for learning (``MinimumTimeShaping``) unless ``shaped``
         is False (the evaluation env: the task's own reward)."""
-        kwargs = {"friction": self.friction, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
+        kwargs = {"friction_scale": self.friction_scale, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
         env = gym.make(self.env_id, **kwargs)
         wrapped = wrap(env, self.base, self.scale, self.action_repeat)
         if self.minimum_time and shaped:

@@ -107,7 +107,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
     model = make_agent(env, config.seed)
     info = {
         "env_id": config.env_id,
-        "env_kwargs": {"friction": config.friction, **config.env_kwargs},
+        "env_kwargs": {"friction_scale": config.friction_scale, **config.env_kwargs},
         "base_policy": config.base,
         "scale": config.scale,
         "action_repeat": config.action_repeat,

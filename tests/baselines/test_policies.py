@@ -158,7 +158,7 @@ def test_registry_and_nominal_model():
     assert set(POLICIES) >= set(ANALYTIC)
     with pytest.raises(ValueError, match="policy must be one of"):
         make_policy("magic", gym.make("PumaCircle-v0"))
-    heavy = gym.make("PumaCircle-v0", payload=3.0, friction=True)
+    heavy = gym.make("PumaCircle-v0", payload=3.0, friction_scale=1.0)
     policy = make_policy("computed_torque", heavy)
     assert policy.controller.robot.params.mass[2] == pytest.approx(0.09)  # the controller does not know
     assert heavy.unwrapped.robot.params.mass[2] == pytest.approx(3.09)

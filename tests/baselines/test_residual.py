@@ -130,10 +130,10 @@ def test_bad_agent_actions_raise():
 
 # ---------------------------------------------------------------- the agent
 def test_untrained_zero_initialised_agent_is_its_base():
-    wrapped = wrap(circle_env(friction=True), "task_pd", scale=0.2, action_repeat=10)
+    wrapped = wrap(circle_env(friction_scale=1.0), "task_pd", scale=0.2, action_repeat=10)
     agent = make_agent(wrapped, seed=0)
     observation, _ = wrapped.reset(seed=0)
-    base_env = circle_env(friction=True)
+    base_env = circle_env(friction_scale=1.0)
     base = make_policy("task_pd", base_env)
     base_observation, _ = base_env.reset(seed=0)
     for _ in range(25):
@@ -203,13 +203,14 @@ def test_residual_policy_step_by_step_equals_the_wrapper(tmp_path):
 
 # ---------------------------------------------------------------- the CLI and the bundled model
 def test_train_command_smoke_run(tmp_path, capsys):
-    argv = ["train", "--timesteps", "200", "--eval-every", "100", "--friction", "--out", str(tmp_path), "--no-progress"]
+    argv = ["train", "--timesteps", "200", "--eval-every", "100", "--friction-scale", "1", "--out", str(tmp_path)]
+    argv.append("--no-progress")
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "untrained (= the base)" in out
     run = tmp_path / "PumaCircle-v0_friction_residual_task_pd_seed0"
     sidecar = json.loads((run / "best_model.json").read_text())
-    assert sidecar["env_id"] == "PumaCircle-v0" and sidecar["env_kwargs"] == {"friction": True}
+    assert sidecar["env_id"] == "PumaCircle-v0" and sidecar["env_kwargs"] == {"friction_scale": 1.0}
     assert sidecar["base_policy"] == "task_pd" and sidecar["scale"] == 0.2 and sidecar["action_repeat"] == 10
     load_agent(run / "best_model.zip")  # the sha256 matches
     assert (run / "learning_curve.csv").read_text().startswith("steps,minutes,score,rms_error")
@@ -219,9 +220,20 @@ def test_bundled_residual_sac_is_registered_for_the_circle():
     if not PRETRAINED["residual_sac"].present():
         pytest.skip("no bundled model in this checkout")
     assert POLICIES["residual_sac"].available()
-    policy = make_policy("residual_sac", circle_env(friction=True))
+    policy = make_policy("residual_sac", circle_env(friction_scale=1.0))
     episode = run_episode("PumaCircle-v0", "residual_sac", 0, condition="friction", policy=policy)
     base = run_episode("PumaCircle-v0", "task_pd", 0, condition="friction")
     assert np.sqrt(np.mean(episode.error**2)) < 0.6 * np.sqrt(np.mean(base.error**2))  # at least 40 % better
     with pytest.raises(ValueError, match="is for"):
         make_policy("residual_sac", gym.make("PumaReach-v0"))
+
+
+@pytest.mark.parametrize("name", sorted(PRETRAINED))
+def test_bundled_sidecars_name_the_plant_they_were_trained_on_in_the_envs_words(name):
+    model = PRETRAINED[name]
+    if not model.present():
+        pytest.skip("no bundled model in this checkout")
+    _, sidecar = load_agent(model.path)  # the zip still matches the sidecar's sha256
+    assert sidecar["env_id"] == model.env_id and sidecar["env_kwargs"] == {"friction_scale": 1.0}
+    env = gym.make(sidecar["env_id"], **sidecar["env_kwargs"])  # the kwargs replay on today's env
+    np.testing.assert_array_equal(env.unwrapped.model.dof_damping, [10, 5, 0.5])

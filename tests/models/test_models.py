@@ -56,9 +56,9 @@ def test_keyframes_and_torque_motors():
     assert keyframes() == {"home": (0.0, 0.0, 0.0), "ready": (0.096, 0.967, -1.061)}
 
 
-@pytest.mark.parametrize(("keyframe", "friction"), list(itertools.product(["home", "ready"], [False, True])))
-def test_one_second_of_random_torques_raises_no_warning(keyframe, friction):
-    model = load_model(friction=friction)
+@pytest.mark.parametrize(("keyframe", "friction_scale"), list(itertools.product(["home", "ready"], [0.0, 1.0])))
+def test_one_second_of_random_torques_raises_no_warning(keyframe, friction_scale):
+    model = load_model(friction_scale=friction_scale)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key(keyframe).id)
     rng = np.random.default_rng(7)
@@ -72,15 +72,18 @@ def test_one_second_of_random_torques_raises_no_warning(keyframe, friction):
 
 
 def test_friction_variant_has_the_design_values():
-    model = load_model(friction=True)
+    model = load_model(friction_scale=1.0)
     np.testing.assert_array_equal(model.dof_damping, [10, 5, 0.5])
     np.testing.assert_array_equal(model.dof_frictionloss, [2.5, 1.2, 0.1])
+    doubled = load_model(friction_scale=2.0)
+    np.testing.assert_array_equal(doubled.dof_damping, [20, 10, 1.0])
+    np.testing.assert_array_equal(doubled.dof_frictionloss, [5.0, 2.4, 0.2])
 
 
 def test_friction_slows_a_free_swing():
     speeds = []
-    for friction in (False, True):
-        model = load_model(friction=friction)
+    for friction_scale in (0.0, 1.0):
+        model = load_model(friction_scale=friction_scale)
         data = mujoco.MjData(model)
         for _ in range(300):
             mujoco.mj_step(model, data)
@@ -111,9 +114,10 @@ def test_bad_payload_is_refused(bad):
         load_model(payload=bad)
 
 
-def test_bad_friction_flag_is_refused():
-    with pytest.raises(ValueError, match="friction must be True or False"):
-        load_model(friction="yes")
+@pytest.mark.parametrize("bad", [-1.0, math.nan, "1"])
+def test_bad_friction_scale_is_refused(bad):
+    with pytest.raises(ValueError, match="friction_scale must be a"):
+        load_model(friction_scale=bad)
 
 
 def test_limits_make_every_computetf_cubic_torque_feasible(robot):
@@ -167,7 +171,7 @@ def test_model_readme_states_the_compiled_numbers(robot):
     offsets = [p.elbow_in_upper_arm, p.wrist_in_forearm, p.tool_in_hand]
     for x, z in offsets:
         assert f"| {fmt(x)} 0 {fmt(z)} |" in readme
-    friction = load_model(friction=True)
+    friction = load_model(friction_scale=1.0)
     viscous = ", ".join(fmt(v) for v in friction.dof_damping)
     coulomb = ", ".join(fmt(v) for v in friction.dof_frictionloss)
     assert f"viscous {viscous} N m s/rad; Coulomb {coulomb} N m" in readme

@@ -139,10 +139,13 @@ def run_episode(
     state = None  # SB3's recurrent-policy protocol, for stateful policies
     start = time.perf_counter()
     for k in range(1, steps + 1):
-        action, state = policy.predict(observation, state, np.array([k == 1]), deterministic=True)
-        # What the policy asked for before the motors clip it: a TorquePolicy reports it.
-        wanted = policy.last_torque if reports_demand else None
-        demanded.append(wanted if wanted is not None else np.clip(action, -1, 1) * limits)
+        # What the policy asked for before the motors clip it: a TorquePolicy returns it.
+        if reports_demand:
+            action, state, wanted = policy.predict_torque(observation, state, np.array([k == 1]), deterministic=True)
+        else:
+            action, state = policy.predict(observation, state, np.array([k == 1]), deterministic=True)
+            wanted = np.clip(action, -1, 1) * limits
+        demanded.append(wanted)
         observation, _, terminated, truncated, info = env.step(action)
         rows.append(observation)
         applied.append(info["torque"])
@@ -207,9 +210,13 @@ def run_batch(
     running = np.ones(count, dtype=bool)  # an arm stops recording at its episode's end
     state, start = None, time.perf_counter()
     for k in range(steps):
-        actions, state = policy.predict(observations, state, np.full(count, k == 0), deterministic=True)
-        wanted = policy.last_torque if reports_demand else None
-        demanded.append(wanted if wanted is not None else np.clip(actions, -1, 1) * limits)
+        starts = np.full(count, k == 0)
+        if reports_demand:
+            actions, state, wanted = policy.predict_torque(observations, state, starts, deterministic=True)
+        else:
+            actions, state = policy.predict(observations, state, starts, deterministic=True)
+            wanted = np.clip(actions, -1, 1) * limits
+        demanded.append(wanted)
         observations, _, terminated, truncated, info = venv.step(actions)
         rows.append(observations)
         applied.append(info["torque"])

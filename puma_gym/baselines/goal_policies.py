@@ -138,8 +138,8 @@ class GoalPolicy:
 
     ``predict`` follows SB3 (one observation (16,) or a batch (n, 16) of the minimum-time task;
     float32 actions in [-1, 1]); a row plans when its observed time is 0 or its ``episode_start``
-    is set (and, if it never saw its start, from where it is). ``last_torque`` is the torque
-    asked for before the motors clip it, N m.
+    is set (and, if it never saw its start, from where it is). ``predict_torque`` also returns the
+    torque asked for before the motors clip it, N m.
 
     Args:
         robot: the nominal model the planner and the controller believe in.
@@ -159,12 +159,29 @@ class GoalPolicy:
         self.torque_limits = robot.torque_limits
         self._limits = self.torque_limits.tolist()
         self._motions: list[tuple[Motion, int, np.ndarray] | None] = []  # per row: motion, its first step, goal
-        self.last_torque: np.ndarray | None = None
         self.plan_failure: str | None = None
 
     def __repr__(self) -> str:
         tracker = "feedforward + feedback" if self.controller is None else type(self.controller).__name__
         return f"GoalPolicy({self.plan.__name__}, {tracker})"
+
+    def predict_torque(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any, np.ndarray]:
+        """``predict``'s action and state, and the torque asked for, (3,) or (n, 3) N m."""
+        batch, single = check_rows(observation, "observation", GOAL_OBSERVATION_SIZE)
+        if not np.all(np.isfinite(batch)):
+            raise ValueError("observation must be finite")
+        if len(self._motions) != len(batch):
+            self._motions = [None] * len(batch)
+        starts = np.zeros(len(batch), dtype=bool) if episode_start is None else np.asarray(episode_start, bool)
+        torques = np.array([self._torque(i, row, bool(starts.reshape(-1)[i])) for i, row in enumerate(batch)])
+        actions = np.clip(torques / self.torque_limits, -1.0, 1.0).astype(np.float32)
+        return (actions[0], state, torques[0]) if single else (actions, state, torques)
 
     def predict(
         self,
@@ -174,16 +191,8 @@ class GoalPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Normalised torques in [-1, 1] (float32) for one observation or a batch; SB3's signature."""
-        batch, single = check_rows(observation, "observation", GOAL_OBSERVATION_SIZE)
-        if not np.all(np.isfinite(batch)):
-            raise ValueError("observation must be finite")
-        if len(self._motions) != len(batch):
-            self._motions = [None] * len(batch)
-        starts = np.zeros(len(batch), dtype=bool) if episode_start is None else np.asarray(episode_start, bool)
-        torques = np.array([self._torque(i, row, bool(starts.reshape(-1)[i])) for i, row in enumerate(batch)])
-        self.last_torque = torques[0] if single else torques
-        actions = np.clip(torques / self.torque_limits, -1.0, 1.0).astype(np.float32)
-        return (actions[0] if single else actions), state
+        action, state, _ = self.predict_torque(observation, state, episode_start, deterministic)
+        return action, state
 
     def _torque(self, row: int, values: np.ndarray, started: bool) -> list[float]:
         q, qd, goal = values[_Q], values[_QD], values[_GOAL]

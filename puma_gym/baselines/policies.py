@@ -25,9 +25,9 @@ class ControllerPolicy:
     """An analytic controller acting through the observation; actions are normalised torques.
 
     ``predict`` accepts one observation (37,) or a batch (n, 37), like an SB3 model, and returns
-    float32 actions clipped to [-1, 1] (the torque limits) and the unchanged ``state``.
-    ``torque(observation)`` gives the controller's torque before clipping, N m; ``last_torque``
-    keeps the one behind the latest ``predict`` (how far past the limits it asked).
+    float32 actions clipped to [-1, 1] (the torque limits) and the unchanged ``state``;
+    ``predict_torque`` also returns the controller's torque behind them, before clipping, N m (how
+    far past the limits it asked). ``torque(observation)`` is that torque alone.
     """
 
     def __init__(self, controller: Controller, torque_limits: np.ndarray | None = None) -> None:
@@ -39,7 +39,6 @@ class ControllerPolicy:
         self._inverse_limit_array = 1.0 / self.torque_limits
         self._inverse_limits = self._inverse_limit_array.tolist()
         self._reference = _REFERENCE[controller.space.name]
-        self.last_torque: np.ndarray | None = None
 
     def __repr__(self) -> str:
         return f"ControllerPolicy({type(self.controller).__name__})"
@@ -66,6 +65,23 @@ class ControllerPolicy:
             return np.array(self._one(array.tolist()))
         return self._many(check_rows(array, "observation", OBSERVATION_SIZE)[0])
 
+    def predict_torque(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any, np.ndarray]:
+        """``predict``'s action and state, and the controller's torque before clipping, (3,) or (n, 3) N m."""
+        array = np.asarray(observation)
+        if array.ndim == 1 and array.shape == (OBSERVATION_SIZE,) and array.dtype.kind in "iuf":
+            tau = self._one(array.tolist())
+            action = [min(1.0, max(-1.0, t * s)) for t, s in zip(tau, self._inverse_limits)]
+            return np.array(action, dtype=np.float32), state, np.array(tau)
+        batch, _ = check_rows(array, "observation", OBSERVATION_SIZE)  # raises: not one valid observation
+        tau = self._many(batch)
+        return np.clip(tau * self._inverse_limit_array, -1.0, 1.0).astype(np.float32), state, tau
+
     def predict(
         self,
         observation: np.ndarray,
@@ -74,13 +90,5 @@ class ControllerPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Normalised torques in [-1, 1] (float32) for one observation or a batch; SB3's signature."""
-        array = np.asarray(observation)
-        if array.ndim == 1 and array.shape == (OBSERVATION_SIZE,) and array.dtype.kind in "iuf":
-            tau = self._one(array.tolist())
-            self.last_torque = np.array(tau)
-            action = [min(1.0, max(-1.0, t * s)) for t, s in zip(tau, self._inverse_limits)]
-            return np.array(action, dtype=np.float32), state
-        batch, _ = check_rows(array, "observation", OBSERVATION_SIZE)  # raises: not one valid observation
-        tau = self._many(batch)
-        self.last_torque = tau
-        return np.clip(tau * self._inverse_limit_array, -1.0, 1.0).astype(np.float32), state
+        action, state, _ = self.predict_torque(observation, state, episode_start, deterministic)
+        return action, state

@@ -2,8 +2,8 @@
 
 ``action, state = policy.predict(observation, state=None, episode_start=None, deterministic=True)``
 serves analytic and learned policies alike: an SB3 model is a ``Policy`` as it is. A
-``TorquePolicy`` also says which joint torques it asked for before the motors clipped them,
-which the comparison's saturation figures need.
+``TorquePolicy`` also returns, from ``predict_torque``, the joint torques it asked for before the
+motors clipped them, which the comparison's saturation figures need.
 """
 
 from __future__ import annotations
@@ -35,7 +35,14 @@ class Policy(Protocol):
 
 @runtime_checkable
 class TorquePolicy(Policy, Protocol):
-    """A ``Policy`` that knows its demand: ``last_torque`` is the torque the latest ``predict``
-    asked for before clipping, (3,) or (n, 3) N m (None before the first call)."""
+    """A ``Policy`` that knows its demand: ``predict_torque`` is ``predict`` that also returns the
+    joint torques it asked for before the motors clip them, (3,) or (n, 3) N m, as the action is
+    one observation's or a batch's. ``predict`` is ``predict_torque`` without the torque."""
 
-    last_torque: np.ndarray | None
+    def predict_torque(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any, np.ndarray]: ...

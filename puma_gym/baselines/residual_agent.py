@@ -147,9 +147,6 @@ class ResidualPolicy:
     action_repeat: int
     torque_limits: np.ndarray
 
-    def __post_init__(self) -> None:
-        self.last_torque: np.ndarray | None = None
-
     def initial_state(self, count: int) -> ResidualState:
         """The state of ``count`` envs at the start of their episodes."""
         return ResidualState(np.zeros(count, dtype=np.int64), np.zeros((count, 3)))
@@ -163,6 +160,18 @@ class ResidualPolicy:
     ) -> tuple[np.ndarray, ResidualState]:
         """clip(base + scale * residual, -1, 1) (float32) for one observation or a batch (n, size),
         size the agent's observation size (37 on the tracking tasks, 16 on the minimum-time one)."""
+        action, state, _ = self.predict_torque(observation, state, episode_start, deterministic)
+        return action, state
+
+    def predict_torque(
+        self,
+        observation: np.ndarray,
+        state: ResidualState | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, ResidualState, np.ndarray]:
+        """``predict``'s action and state, and the torque asked for before the motors clip it:
+        (base + scale * residual) times the torque limits, (3,) or (n, 3) N m."""
         batch, single = check_rows(observation, "observation", self.agent.observation_space.shape[0])
         count = len(batch)
         if state is None:
@@ -180,5 +189,4 @@ class ResidualPolicy:
         # One observation takes the base's float path, a batch its vectorised one.
         base = base_action(self.base_policy, batch[0] if single else batch)
         applied, requested, _ = combine(base, residual[0] if single else residual, self.scale)
-        self.last_torque = requested * self.torque_limits
-        return applied, ResidualState(steps + 1, residual)
+        return applied, ResidualState(steps + 1, residual), requested * self.torque_limits

@@ -29,8 +29,8 @@ def episode(policy_name, seed=0, **kwargs):
     observation, _ = env.reset(seed=seed)
     applied, demanded = [], []
     while True:
-        action, _ = policy.predict(observation)
-        demanded.append(policy.last_torque)
+        action, _, torque = policy.predict_torque(observation)
+        demanded.append(torque)
         observation, _, terminated, truncated, info = env.step(action)
         applied.append(info["torque"])
         if terminated or truncated:
@@ -141,12 +141,43 @@ def test_a_failed_plan_falls_back_to_the_computetf_cubic_without_a_traceback():
     env = gym.make(ENV_ID)
     policy = GoalPolicy(Puma(), DT, no_plan)
     observation, _ = env.reset(seed=0)
+    demanded = []
     while True:
-        action, _ = policy.predict(observation)
+        action, _, torque = policy.predict_torque(observation)
+        demanded.append(torque)
         observation, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             break
     assert policy.plan_failure == "no time-optimal motion: INFEASIBLE"
     motion = policy._motions[0][0]
     assert motion.feedforward is None and motion.duration == computetf_cubic(Puma(), HOME, READY, DT).duration
-    assert np.all(np.abs(policy.last_torque) <= Puma().torque_limits)  # still clipped to the limits
+    assert np.all(np.abs(demanded) <= Puma().torque_limits)  # still clipped to the limits
+
+
+def test_a_tracked_cubic_demands_joint_pds_unclipped_torque_on_the_cubic():
+    # Independent of the policy's code: the cubic from the trajectory generator, gravity from MuJoCo.
+    import mujoco
+
+    from puma_gym.models import load_model
+
+    env = gym.make(ENV_ID)
+    policy = make_policy("joint_pd_fastest_cubic", env)
+    reference = cubic(HOME, READY, fastest_cubic(Puma(), HOME, READY, DT).duration)
+    model = load_model(scene=False)
+    data = mujoco.MjData(model)
+    limits = Puma().torque_limits
+    observation, _ = env.reset(seed=0)
+    for k in range(80):
+        action, _, demanded = policy.predict_torque(observation)
+        point = reference.at(np.array([k * DT]))
+        q, qd = observation[0:3], observation[3:6]
+        data.qpos[:], data.qvel[:] = q, 0.0
+        mujoco.mj_forward(model, data)
+        expected = (
+            data.qfrc_bias
+            - np.array([750, 450, 250]) * (q - point.q[0])
+            - np.array([300, 150, 50]) * (qd - point.qd[0])
+        )
+        np.testing.assert_allclose(demanded, expected, rtol=1e-9, atol=1e-8)
+        np.testing.assert_allclose(action, np.clip(expected / limits, -1, 1), rtol=0, atol=1e-6)
+        observation, *_ = env.step(action)

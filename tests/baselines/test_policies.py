@@ -64,16 +64,55 @@ def test_a_batch_is_one_vectorised_call_equal_to_row_by_row(name):
     policy = make_policy(name, gym.make("PumaCircle-v0"))
     assert isinstance(policy, TorquePolicy)
     batch = random_observations(64, seed=1, near_singular=16)
-    actions, state = policy.predict(batch, state="kept", episode_start=np.zeros(64, bool))
-    torques = policy.last_torque
+    actions, state, torques = policy.predict_torque(batch, state="kept", episode_start=np.zeros(64, bool))
     assert actions.shape == (64, 3) and actions.dtype == np.float32 and torques.shape == (64, 3)
     assert state == "kept"  # a stateless policy hands the state back unchanged
+    np.testing.assert_array_equal(policy.predict(batch)[0], actions)  # predict is predict_torque without the torque
     for row, action, torque in zip(batch, actions, torques):
-        single, _ = policy.predict(row)
+        single, _, single_torque = policy.predict_torque(row)
         # numpy's sin and cos may differ from math's in the last bit: the float and batch paths agree to round-off.
-        np.testing.assert_allclose(torque, policy.last_torque, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(torque, single_torque, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(action, single, rtol=0, atol=1e-6)
+        np.testing.assert_array_equal(policy.predict(row)[0], single)
     np.testing.assert_allclose(policy.torque(batch), torques, rtol=0, atol=0)
+
+
+def mujoco_joint_law(name, observation):
+    """The joint-space law of ``name`` at the observed state, from MuJoCo's own M and qfrc_bias (no
+    puma_gym formula): gravity + PD for joint_pd, M (qdd_ref - Kp e - Kv edot) + C qd + G for
+    computed_torque; the gains are the documented defaults."""
+    import mujoco
+
+    from puma_gym.models import load_model
+
+    model = load_model(scene=False)
+    data = mujoco.MjData(model)
+    q, qd = observation[0:3], observation[3:6]
+    q_ref, qd_ref, qdd_ref = observation[12:15], observation[15:18], observation[18:21]
+    data.qpos[:], data.qvel[:] = q, (0.0 if name == "joint_pd" else qd)
+    mujoco.mj_forward(model, data)
+    if name == "joint_pd":
+        return data.qfrc_bias - np.array([750, 450, 250]) * (q - q_ref) - np.array([300, 150, 50]) * (qd - qd_ref)
+    mass = np.zeros((3, 3))
+    mujoco.mj_fullM(model, data, mass)
+    return mass @ (qdd_ref - 900 * (q - q_ref) - 60 * (qd - qd_ref)) + data.qfrc_bias
+
+
+@pytest.mark.parametrize("name", ["joint_pd", "computed_torque"])
+def test_predict_torque_returns_the_unclipped_demand_behind_the_clipped_action(name):
+    policy = make_policy(name, gym.make("PumaCircle-v0"))
+    batch = random_observations(32, seed=5)
+    batch[:, 12:15] += np.random.default_rng(5).uniform(-1, 1, (32, 3))  # large errors: demands past the limits
+    expected = np.array([mujoco_joint_law(name, row) for row in batch])
+    limits = Puma().torque_limits
+    assert np.any(np.abs(expected) > limits) and np.any(np.abs(expected) < limits)  # both sides of the clip
+    actions, _, demanded = policy.predict_torque(batch)
+    np.testing.assert_allclose(demanded, expected, rtol=1e-9, atol=1e-8)
+    np.testing.assert_allclose(actions, np.clip(expected / limits, -1, 1), rtol=0, atol=1e-6)
+    for row, want in zip(batch, expected):  # the float path of one observation
+        action, _, torque = policy.predict_torque(row)
+        np.testing.assert_allclose(torque, want, rtol=1e-9, atol=1e-8)
+        np.testing.assert_allclose(action, np.clip(want / limits, -1, 1), rtol=0, atol=1e-6)
 
 
 def test_osc_batches_take_the_damped_law_exactly_on_the_near_singular_rows():

@@ -201,6 +201,37 @@ def test_residual_policy_step_by_step_equals_the_wrapper(tmp_path):
     np.testing.assert_allclose(episode.q[9::10], np.array(wrapped_trace)[:, :3], rtol=0, atol=1e-12)
 
 
+class StubAgent:
+    """An agent whose residual is the next row of ``residuals`` at each decision (a (n, 37) batch in)."""
+
+    def __init__(self, residuals):
+        self.residuals, self.calls = [np.asarray(r, dtype=np.float32) for r in residuals], 0
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (37,))
+
+    def predict(self, observation, deterministic=True):
+        residual = self.residuals[self.calls]
+        self.calls += 1
+        return np.tile(residual, (len(observation), 1)), None
+
+
+def test_residual_policy_demands_base_plus_residual_before_the_clip():
+    limits = np.array([100.0, 50.0, 10.0])
+    agent = StubAgent([[1.0, 0.5, -1.0], [-1.0, 0.0, 0.25]])
+    base = FixedPolicy([0.95, 0.0, -0.5])
+    policy = ResidualPolicy(agent=agent, base_policy=base, scale=0.2, action_repeat=2, torque_limits=limits)
+    observation, state = np.zeros(37), None
+    expected = [[1.15, 0.1, -0.7], [1.15, 0.1, -0.7], [0.75, 0.0, -0.45]]  # base + 0.2 * the held residual
+    for k, want in enumerate(expected):
+        action, state, demanded = policy.predict_torque(observation, state, np.array([k == 0]))
+        np.testing.assert_allclose(demanded, np.array(want) * limits, rtol=1e-6)
+        np.testing.assert_allclose(action, np.clip(want, -1, 1), rtol=1e-6)
+    assert agent.calls == 2 and base.calls == 3  # the agent decides every 2 steps, the base every step
+    policy = ResidualPolicy(StubAgent([[1.0, 0.5, -1.0]]), base, 0.2, 2, limits)
+    action, state = policy.predict(observation)  # predict: the same action, without the torque
+    np.testing.assert_allclose(action, [1.0, 0.1, -0.7], rtol=1e-6)
+    assert state.steps.tolist() == [1]
+
+
 # ---------------------------------------------------------------- the CLI and the bundled model
 def test_train_command_smoke_run(tmp_path, capsys):
     argv = ["train", "--timesteps", "200", "--eval-every", "100", "--friction-scale", "1", "--out", str(tmp_path)]

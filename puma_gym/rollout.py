@@ -3,8 +3,9 @@
 ``run_episode`` makes the env (a task under a condition: nominal or with the model mismatch),
 rolls the policy out with SB3's ``predict`` protocol (state and episode_start threaded through
 for stateful policies) and records states, references, torques and the task's tracking error,
-and for the minimum-time task the optimum and the time to the goal. A task is a registered id or
-one of ``TASK_VARIANTS`` (an id with keyword arguments, named ``<id>/<variant>``).
+and for the minimum-time task the optimum and the time to the goal. ``run_batch`` does the same
+for many seeds on the task's native vector env; both run one recording loop (``_record``). A task
+is a registered id or one of ``TASK_VARIANTS`` (an id with keyword arguments, named ``<id>/<variant>``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import numpy as np
 from puma_gym.baselines import TorquePolicy, make_policy
 from puma_gym.envs.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLICES
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
-from puma_gym.tasks import MIN_TIME
 
 # A condition is env kwargs: nominal is the model the controllers know; friction adds the documented
 # joint friction (friction_scale 1), which they do not model.
@@ -84,19 +84,25 @@ class Episode:
         return self.time_to_goal / max(self.optimal_time, dt) - 1.0
 
 
-def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
-    """``task`` (an env id or a ``TASK_VARIANTS`` name) under ``condition`` (a key of ``CONDITIONS``);
-    ``kwargs`` go to ``gymnasium.make``. The env truncates itself at its own length."""
+def _env_arguments(task: str, condition: str, kwargs: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """(env id, kwargs) of ``task`` under ``condition``, the caller's ``kwargs`` last."""
     if condition not in CONDITIONS:
         raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
     env_id, variant = resolve_task(task)
-    return gym.make(env_id, **{**variant, **CONDITIONS[condition], **kwargs})
+    return env_id, {**variant, **CONDITIONS[condition], **kwargs}
 
 
-def _references(env: gym.Env, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
+    """``task`` (an env id or a ``TASK_VARIANTS`` name) under ``condition`` (a key of ``CONDITIONS``);
+    ``kwargs`` go to ``gymnasium.make``. The env truncates itself at its own length."""
+    env_id, arguments = _env_arguments(task, condition, kwargs)
+    return gym.make(env_id, **arguments)
+
+
+def _references(task: str, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The joint and tool references of observations ``states`` (steps, size): the goal and its
     tool pose for the minimum-time task."""
-    if env.unwrapped.task.objective == MIN_TIME:
+    if resolve_task(task)[0] in MIN_TIME_IDS:
         return states[:, GOAL_OBSERVATION_SLICES["goal"]], states[:, GOAL_OBSERVATION_SLICES["goal_pose"]]
     joint, tool = OBSERVATION_SLICES["joint_reference"], OBSERVATION_SLICES["task_reference"]
     return states[:, joint][:, :3], states[:, tool][:, :3]
@@ -106,6 +112,135 @@ def episode_length(env: gym.Env, max_steps: int | None) -> int:
     """Control steps to roll out: the env's episode, cut at ``max_steps`` if given."""
     steps = env.unwrapped.episode_steps
     return steps if max_steps is None else min(max_steps, steps)
+
+
+@dataclass
+class _Recording:
+    """What the loop recorded, one row per control step and one column per arm (a single env is one arm)."""
+
+    observations: np.ndarray  # (N, arms, size)
+    demanded: np.ndarray  # (N, arms, 3) N m
+    applied: np.ndarray  # (N, arms, 3) N m
+    error: np.ndarray  # (N, arms)
+    success: np.ndarray  # (N, arms) bool
+    diverged: np.ndarray  # (N, arms) bool
+    time_to_goal: np.ndarray  # (N, arms) s, NaN where the step's info has none
+    alive: np.ndarray  # (N, arms) bool: the arm's episode had not ended before this step
+    wall_time: float  # s, policy and env together, per arm
+
+
+def _arm_values(info: dict[str, Any], key: str, arms: int, batched: bool) -> np.ndarray:
+    """``info[key]`` per arm, (arms,) float, NaN where an arm's info lacks it (a vector env's info
+    holds an entry for all arms with the mask ``_key`` saying which have it)."""
+    if key not in info:
+        return np.full(arms, np.nan)
+    if not batched:
+        return np.array([info[key]], dtype=float)
+    return np.where(info.get(f"_{key}", True), np.asarray(info[key], dtype=float), np.nan)
+
+
+def _record(
+    step: Callable[[np.ndarray], tuple],
+    observation: np.ndarray,
+    policy: Any,
+    steps: int,
+    limits: np.ndarray,
+    metric: str,
+    on_step: Callable[[int], None] | None = None,
+) -> _Recording:
+    """The recording loop, for one env (observation (size,)) and for a vector env's batch (arms, size).
+
+    The policy sees what the env gives, so one env takes its float path and a batch its vectorised
+    one, with SB3's state and episode_start threaded through; ``step`` is the env's. Each arm is
+    recorded up to its episode's end; the loop stops when every arm has ended or after ``steps``.
+    """
+    batched = np.ndim(observation) == 2
+    arms = len(observation) if batched else 1
+    reports_demand = isinstance(policy, TorquePolicy)
+    rows, demanded, applied, error, success, diverged, time_to_goal, alive = ([] for _ in range(8))
+    running = np.ones(arms, dtype=bool)
+    state = None  # SB3's recurrent-policy protocol, for stateful policies
+    start = time.perf_counter()
+    for k in range(steps):
+        starts = np.full(arms, k == 0)
+        # What the policy asked for before the motors clip it: a TorquePolicy returns it.
+        if reports_demand:
+            action, state, wanted = policy.predict_torque(observation, state, starts, deterministic=True)
+        else:
+            action, state = policy.predict(observation, state, starts, deterministic=True)
+            wanted = np.clip(action, -1, 1) * limits
+        observation, _, terminated, truncated, info = step(action)
+        rows.append(observation)
+        demanded.append(wanted)
+        applied.append(info["torque"])
+        error.append(info[metric])
+        success.append(info["is_success"])
+        diverged.append(info["diverged"])
+        time_to_goal.append(_arm_values(info, "time_to_goal", arms, batched))
+        alive.append(running.copy())
+        running &= ~np.logical_or(terminated, truncated)
+        if on_step is not None:
+            on_step(k + 1)
+        if not running.any():
+            break
+    wall_time = (time.perf_counter() - start) / arms
+    per_arm = (lambda values: np.array(values)) if batched else (lambda values: np.array(values)[:, None])
+    return _Recording(
+        observations=per_arm(rows),
+        demanded=per_arm(demanded),
+        applied=per_arm(applied),
+        error=per_arm(error),
+        success=per_arm(success),
+        diverged=per_arm(diverged),
+        time_to_goal=np.array(time_to_goal),
+        alive=np.array(alive),
+        wall_time=wall_time,
+    )
+
+
+def _episodes(
+    recording: _Recording,
+    task: str,
+    condition: str,
+    policy_name: str,
+    seeds: list[int],
+    dt: float,
+    limits: np.ndarray,
+    optimal_times: np.ndarray,
+) -> list[Episode]:
+    """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` (arms,) is
+    the reset's minimum-time optimum per arm (NaN for a tracking task)."""
+    episodes = []
+    for arm, seed in enumerate(seeds):
+        last = int(recording.alive[:, arm].sum())
+        states = recording.observations[:last, arm]
+        q_reference, x_reference = _references(task, states)
+        optimal = float(optimal_times[arm])
+        # The minimum-time task's: an episode cut by max_steps before it arrived has not arrived (inf).
+        arrival = float(recording.time_to_goal[last - 1, arm])
+        episodes.append(
+            Episode(
+                task=task,
+                condition=condition,
+                policy=policy_name,
+                seed=int(seed),
+                time=(np.arange(last) + 1) * dt,
+                q=states[:, OBSERVATION_SLICES["q"]],
+                q_reference=q_reference,
+                x=states[:, OBSERVATION_SLICES["x"]],
+                x_reference=x_reference,
+                demanded_torque=recording.demanded[:last, arm],
+                applied_torque=recording.applied[:last, arm],
+                error=recording.error[:last, arm],
+                torque_limits=limits,
+                success=bool(recording.success[last - 1, arm]),
+                diverged=bool(recording.diverged[last - 1, arm]),
+                wall_time=recording.wall_time,
+                optimal_time=None if math.isnan(optimal) else optimal,
+                time_to_goal=None if math.isnan(optimal) else (math.inf if math.isnan(arrival) else arrival),
+            )
+        )
+    return episodes
 
 
 def run_episode(
@@ -127,60 +262,23 @@ def run_episode(
     """
     env = make_env(task, condition, **(env_kwargs or {}))
     policy = make_policy(policy_name, env) if policy is None else policy
-    reports_demand = isinstance(policy, TorquePolicy)
-    limits = env.unwrapped.robot.torque_limits
-    metric = error_metric(task)[0]
     observation, reset_info = env.reset(seed=seed)
     steps = episode_length(env, max_steps)  # after the reset: a minimum-time episode has its own length
     if on_step is not None:
         on_step(env, 0)
-    rows, demanded, applied, error = [], [], [], []
-    success = diverged = False
-    state = None  # SB3's recurrent-policy protocol, for stateful policies
-    start = time.perf_counter()
-    for k in range(1, steps + 1):
-        # What the policy asked for before the motors clip it: a TorquePolicy returns it.
-        if reports_demand:
-            action, state, wanted = policy.predict_torque(observation, state, np.array([k == 1]), deterministic=True)
-        else:
-            action, state = policy.predict(observation, state, np.array([k == 1]), deterministic=True)
-            wanted = np.clip(action, -1, 1) * limits
-        demanded.append(wanted)
-        observation, _, terminated, truncated, info = env.step(action)
-        rows.append(observation)
-        applied.append(info["torque"])
-        error.append(info[metric])
-        success, diverged = info["is_success"], info["diverged"]
-        if on_step is not None:
-            on_step(env, k)
-        if terminated or truncated:
-            break
-    wall_time = time.perf_counter() - start
-    env.close()
-    states = np.array(rows)
-    q_reference, x_reference = _references(env, states)
-    # The minimum-time task's: an episode cut by max_steps before it arrived has not arrived (inf).
-    time_to_goal = info.get("time_to_goal", math.inf) if "optimal_time" in reset_info else None
-    return Episode(
-        task=task,
-        condition=condition,
-        policy=policy_name,
-        seed=seed,
-        time=(np.arange(len(rows)) + 1) * env.unwrapped.dt,
-        q=states[:, OBSERVATION_SLICES["q"]],
-        q_reference=q_reference,
-        x=states[:, OBSERVATION_SLICES["x"]],
-        x_reference=x_reference,
-        demanded_torque=np.array(demanded),
-        applied_torque=np.array(applied),
-        error=np.array(error),
-        torque_limits=limits,
-        success=bool(success),
-        diverged=bool(diverged),
-        wall_time=wall_time,
-        optimal_time=reset_info.get("optimal_time"),
-        time_to_goal=time_to_goal,
+    limits = env.unwrapped.robot.torque_limits
+    recording = _record(
+        env.step,
+        observation,
+        policy,
+        steps,
+        limits,
+        error_metric(task)[0],
+        None if on_step is None else lambda k: on_step(env, k),
     )
+    env.close()
+    optimal = _arm_values(reset_info, "optimal_time", 1, batched=False)
+    return _episodes(recording, task, condition, policy_name, [seed], env.unwrapped.dt, limits, optimal)[0]
 
 
 def run_batch(
@@ -190,68 +288,17 @@ def run_batch(
     the batch of their observations in one call per step. Equal to the episodes one by one to
     round-off; faster once there are enough seeds to fill a batch (``compare`` decides).
     """
-    from puma_gym.vector import make_vector_env
-
-    if condition not in CONDITIONS:
-        raise ValueError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
-    env_id, variant = resolve_task(task)
+    env_id, arguments = _env_arguments(task, condition, {})
     if not REGISTRATIONS[env_id].native_vector:
         raise ValueError(f"{task} has no native vector env: roll its seeds out with run_episode")
-    count = len(seeds)
-    venv = make_vector_env(env_id, count, **variant, **CONDITIONS[condition])
-    env = venv.unwrapped.env
+    # One env of the task builds the policy and says its limits, dt and longest episode.
+    env = make_env(task, condition)
     policy = make_policy(policy_name, env)
-    reports_demand = isinstance(policy, TorquePolicy)
-    limits = env.robot.torque_limits
-    metric = error_metric(task)[0]
-    steps = env.episode_steps if max_steps is None else min(max_steps, env.episode_steps)
-    observations, _ = venv.reset(seed=[int(s) for s in seeds])
-    rows, demanded, applied, error, success, diverged, alive = [], [], [], [], [], [], []
-    running = np.ones(count, dtype=bool)  # an arm stops recording at its episode's end
-    state, start = None, time.perf_counter()
-    for k in range(steps):
-        starts = np.full(count, k == 0)
-        if reports_demand:
-            actions, state, wanted = policy.predict_torque(observations, state, starts, deterministic=True)
-        else:
-            actions, state = policy.predict(observations, state, starts, deterministic=True)
-            wanted = np.clip(actions, -1, 1) * limits
-        demanded.append(wanted)
-        observations, _, terminated, truncated, info = venv.step(actions)
-        rows.append(observations)
-        applied.append(info["torque"])
-        error.append(info[metric])
-        success.append(info["is_success"])
-        diverged.append(info["diverged"])
-        alive.append(running.copy())
-        running &= ~(terminated | truncated)
-        if not running.any():
-            break
-    wall_time = (time.perf_counter() - start) / count
+    limits, dt, steps = env.unwrapped.robot.torque_limits, env.unwrapped.dt, episode_length(env, max_steps)
+    env.close()
+    venv = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point", **arguments)
+    observations, reset_info = venv.reset(seed=[int(s) for s in seeds])
+    recording = _record(venv.step, observations, policy, steps, limits, error_metric(task)[0])
     venv.close()
-    states, lived = np.array(rows), np.array(alive)
-    episodes = []
-    for i, seed in enumerate(seeds):
-        last = int(lived[:, i].sum())
-        row = states[:last, i]
-        episodes.append(
-            Episode(
-                task=task,
-                condition=condition,
-                policy=policy_name,
-                seed=int(seed),
-                time=(np.arange(last) + 1) * env.dt,
-                q=row[:, OBSERVATION_SLICES["q"]],
-                q_reference=row[:, OBSERVATION_SLICES["joint_reference"]][:, :3],
-                x=row[:, OBSERVATION_SLICES["x"]],
-                x_reference=row[:, OBSERVATION_SLICES["task_reference"]][:, :3],
-                demanded_torque=np.array(demanded)[:last, i],
-                applied_torque=np.array(applied)[:last, i],
-                error=np.array(error)[:last, i],
-                torque_limits=limits,
-                success=bool(success[last - 1][i]),
-                diverged=bool(diverged[last - 1][i]),
-                wall_time=wall_time,
-            )
-        )
-    return episodes
+    optimal = _arm_values(reset_info, "optimal_time", len(seeds), batched=True)
+    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal)

@@ -18,11 +18,13 @@ from puma_gym.config import add_options, from_namespace
 
 @dataclass(frozen=True)
 class Command:
-    """A subcommand: its help, its config class and its runner (``module:name`` each, imported on use)."""
+    """A subcommand: its help, its config class and its runner (``module:name`` each, imported on use),
+    and how to install what the runner needs beyond the core package (None: nothing)."""
 
     help: str
     config: str
     run: str
+    install: str | None = None
 
 
 COMMANDS = {
@@ -39,12 +41,13 @@ COMMANDS = {
     "compare": Command(
         "run every policy on every task (nominal and with friction); table and figures",
         "puma_gym.compare:CompareConfig",
-        "puma_gym.cli:_compare",
+        "puma_gym.compare:report",
     ),
     "train": Command(
         "train a residual (or from-scratch) SAC agent (needs the rl extra)",
         "puma_gym.baselines.train_config:TrainConfig",
-        "puma_gym.cli:_train",
+        "puma_gym.baselines.training:report",
+        "the rl extra: pip install torch==2.13.0 && pip install -e '.[rl]'",
     ),
     "sweep": Command(
         "robustness sweep: every policy against payload, friction, noise and delay (local or Ray)",
@@ -64,45 +67,6 @@ def _load(path: str) -> Any:
     return getattr(import_module(module), name)
 
 
-def _progress(items, total: int | None = None):
-    """A progress bar on stderr (tqdm), quiet when stderr is not a terminal."""
-    from tqdm import tqdm
-
-    return tqdm(items, desc="compare", total=total, unit="run", disable=not sys.stderr.isatty(), leave=False)
-
-
-def _compare(config: Any) -> str:
-    from puma_gym.compare import compare
-
-    result = compare(config, progress=_progress)
-    return result.table() + f"\n\ntables and figures written to {result.out}/"
-
-
-def _train(config: Any) -> str:
-    try:
-        from puma_gym.baselines.training import train
-    except ImportError as error:
-        hint = "pip install torch==2.13.0 && pip install -e '.[rl]'"
-        raise ValueError(f"training needs the rl extra ({hint}): {error}") from None
-    result = train(config)
-    best, untrained = result["best"], result["untrained"]
-
-    def score(row: dict) -> str:
-        if config.minimum_time:
-            gap = f"optimality gap {100 * row['score']:+.1f} % (failures at the time limit)"
-            return f"{gap}, success {row['success']:.0%}"
-        return f"RMS error {1e3 * row['rms_error']:.3f} mm, reward {row['reward']:.4f}"
-
-    return "\n".join(
-        [
-            f"{config.run_name}: {config.timesteps} agent steps in {result['minutes']:.1f} min",
-            f"  untrained (= the base): {score(untrained)}",
-            f"  best, at step {best['steps']}: {score(best)}",
-            f"  model {result['model']} (+ sidecar .json), learning curve {result['learning_curve']}",
-        ]
-    )
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="puma-gym", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -115,8 +79,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     command = COMMANDS[args.command]
-    run: Callable[[Any], str] = _load(command.run)
     try:
+        try:
+            run: Callable[[Any], str] = _load(command.run)
+        except ImportError as error:
+            if command.install is None:
+                raise
+            raise ValueError(f"{args.command} needs {command.install} ({error})") from None
         print(run(from_namespace(_load(command.config), args)))
     except ValueError as error:  # bad input: report it like argparse does, without a traceback
         print(f"puma-gym {args.command}: error: {error}", file=sys.stderr)

@@ -24,7 +24,7 @@ LAYERS = [
     ["registration", "tasks"],
     ["envs", "vector"],
     ["baselines"],
-    ["rollout", "compare_plots", "video", "compare", "sweep"],
+    ["rollout", "video", "compare", "sweep"],
     ["cli"],
 ]
 LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}

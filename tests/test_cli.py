@@ -50,3 +50,21 @@ def test_plan_command_prints_durations_side_by_side(capsys, tmp_path):
 def test_plan_command_reports_bad_names(capsys):
     assert main(["plan", "--goal", "moon", "--no-plots"]) == 2
     assert "start and goal must be one of ['home', 'ready'], got 'home', 'moon'" in capsys.readouterr().err
+
+
+def test_a_command_whose_extra_is_missing_says_how_to_install_it(monkeypatch, capsys):
+    # As if torch were not installed: the runner's module cannot be imported.
+    monkeypatch.setitem(sys.modules, "torch", None)
+    monkeypatch.delitem(sys.modules, "puma_gym.baselines.training", raising=False)
+    assert main(["train", "--timesteps", "10", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "puma-gym train: error: train needs the rl extra: pip install torch==2.13.0" in err
+    assert "Traceback" not in err
+
+
+def test_the_commands_run_their_packages_functions():
+    from puma_gym.cli import COMMANDS
+
+    assert COMMANDS["compare"].run == "puma_gym.compare:report"
+    assert COMMANDS["train"].run == "puma_gym.baselines.training:report"
+    assert all(not command.run.startswith("puma_gym.cli:") for command in COMMANDS.values())

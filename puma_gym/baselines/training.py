@@ -1,4 +1,4 @@
-"""Training the residual (or from-scratch) SAC agent: the logic behind `puma-gym train`.
+"""Training the residual (or from-scratch) SAC agent: `puma-gym train` is ``report``.
 
 A run trains SAC on a ``ResidualWrapper``-ed env, evaluates it deterministically on fixed seeds
 every ``eval_every`` agent steps (scored by the tool's RMS tracking error, or on the minimum-time
@@ -140,3 +140,25 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "untrained": callback.history[0],
         "minutes": minutes,
     }
+
+
+def _score(config: TrainConfig, row: dict[str, float]) -> str:
+    """An evaluation row in words: the optimality gap and success, or the RMS error and reward."""
+    if config.minimum_time:
+        gap = f"optimality gap {100 * row['score']:+.1f} % (failures at the time limit)"
+        return f"{gap}, success {row['success']:.0%}"
+    return f"RMS error {1e3 * row['rms_error']:.3f} mm, reward {row['reward']:.4f}"
+
+
+def report(config: TrainConfig) -> str:
+    """``puma-gym train``: run ``config``; the untrained and the best evaluation, and where the files are."""
+    result = train(config)
+    best, untrained = result["best"], result["untrained"]
+    return "\n".join(
+        [
+            f"{config.run_name}: {config.timesteps} agent steps in {result['minutes']:.1f} min",
+            f"  untrained (= the base): {_score(config, untrained)}",
+            f"  best, at step {best['steps']}: {_score(config, best)}",
+            f"  model {result['model']} (+ sidecar .json), learning curve {result['learning_curve']}",
+        ]
+    )

@@ -17,7 +17,7 @@ import traceback
 from typing import Any
 
 import puma_gym
-from puma_gym.compare import summarize
+from puma_gym.compare.summaries import summarize
 from puma_gym.rollout import run_episode
 from puma_gym.sweep.spec import Cell
 

@@ -119,7 +119,7 @@ def test_the_redesign_left_the_comparison_unchanged_to_the_last_digit(tmp_path):
 
     # Its tasks and policies, and its columns: the ones added since (the minimum-time task, its
     # policies and columns, the circle at the torque limits) are compared in their own tests.
-    fixture = Path(__file__).parent / "fixtures" / "compare_before_redesign.csv"
+    fixture = Path(__file__).parents[1] / "fixtures" / "compare_before_redesign.csv"
     tasks = ["PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0"]
     policies = ["joint_pd", "task_pd", "osc", "computed_torque", "residual_sac"]
     argv = ["compare", "--max-steps", "400", "--seeds", "0", "1", "--no-plots", "--out", str(tmp_path)]

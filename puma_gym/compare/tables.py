@@ -1,0 +1,97 @@
+"""The comparison table: its columns, its cells as text, Markdown and CSV."""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from puma_gym.compare.summaries import Summary
+
+COLUMNS = (
+    ("task", "task"),
+    ("condition", "condition"),
+    ("policy", "policy"),
+    ("rms_error", "RMS error"),
+    ("max_error", "max error"),
+    ("final_error", "final error"),
+    ("unit", "unit"),
+    ("success_rate", "success"),
+    ("time_to_goal", "time to goal (s)"),
+    ("optimality_gap", "gap (mean / worst)"),
+    ("peak_torque", "peak |tau|/limit (sh, el, wr)"),
+    ("saturated_fraction", "saturated steps"),
+    ("effort", "effort (RMS tau/limit)"),
+    ("wall_time", "wall time (s)"),
+)
+
+
+def _cell(name: str, value: object, summary: Summary) -> str:
+    if name in ("time_to_goal", "optimality_gap") and value is None:
+        return "-"  # a tracking task
+    if name == "time_to_goal":
+        return f"{value:.4f}"
+    if name == "optimality_gap":
+        return f"{_percent(value)} / {_percent(summary.worst_gap)}"
+    if name == "peak_torque":
+        return " / ".join(f"{v:.2f}" for v in value)
+    if name == "success_rate":
+        return f"{100 * value:.0f} %"
+    if name == "saturated_fraction":
+        return f"{100 * value:.1f} %"
+    if name in ("rms_error", "max_error", "final_error"):
+        return f"{value:.3f}"
+    if name in ("effort", "wall_time"):
+        return f"{value:.2f}"
+    return str(value)
+
+
+def _percent(value: float) -> str:
+    return f"{100 * value:+.1f} %" if math.isfinite(value) else "inf"
+
+
+def table_rows(summaries: Iterable[Summary]) -> list[list[str]]:
+    return [[_cell(name, getattr(s, name), s) for name, _ in COLUMNS] for s in summaries]
+
+
+def markdown_table(summaries: Sequence[Summary]) -> str:
+    header = [title for _, title in COLUMNS]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in table_rows(summaries)]
+    return "\n".join(lines)
+
+
+def text_table(summaries: Sequence[Summary]) -> str:
+    header = [title for _, title in COLUMNS]
+    rows = table_rows(summaries)
+    widths = (
+        [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)] if rows else [len(h) for h in header]
+    )
+    line = lambda cells: "  ".join(c.ljust(w) for c, w in zip(cells, widths))  # noqa: E731
+    return "\n".join([line(header), line(["-" * w for w in widths]), *(line(r) for r in rows)])
+
+
+def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
+    """comparison.csv (raw numbers) and comparison.md (the table as printed) in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path, md_path = out / "comparison.csv", out / "comparison.md"
+    with csv_path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(
+            ["task", "condition", "policy", "episodes", "unit", "rms_error", "max_error", "final_error",
+             "success_rate", "peak_torque_shoulder", "peak_torque_elbow", "peak_torque_wrist",
+             "saturated_fraction", "effort", "wall_time_s", "diverged",
+             "optimal_time_s", "time_to_goal_s", "optimality_gap", "worst_optimality_gap"]
+        )  # fmt: skip
+        for s in summaries:
+            minimum_time = [
+                ("" if v is None else v) for v in (s.optimal_time, s.time_to_goal, s.optimality_gap, s.worst_gap)
+            ]
+            writer.writerow(
+                [s.task, s.condition, s.policy, s.episodes, s.unit, s.rms_error, s.max_error, s.final_error,
+                 s.success_rate, *s.peak_torque, s.saturated_fraction, s.effort, s.wall_time, s.diverged,
+                 *minimum_time]
+            )  # fmt: skip
+    md_path.write_text(markdown_table(summaries) + "\n")
+    return csv_path, md_path

@@ -122,3 +122,12 @@ def test_light_imports_stay_light(statement, forbidden):
     code = f"import sys; {statement}; print(sorted(m for m in {forbidden!r} if m in sys.modules))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "[]"
+
+
+def test_baselines_hands_on_no_planner_name():
+    # The planners are imported from puma_gym.planning; the baselines package re-exports none of them.
+    import puma_gym.baselines as baselines
+    import puma_gym.planning as planning
+
+    assert not hasattr(baselines, "__getattr__")
+    assert [name for name in planning.__all__ if hasattr(baselines, name)] == []

@@ -7,15 +7,16 @@ import pytest
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import Puma
-from puma_gym.baselines import (
+from puma_gym.models import load_model
+from puma_gym.planning import (
+    JointPath,
     PlanStatus,
+    PointToPointOptions,
     PointToPointPlanner,
     fastest_feasible_cubic,
     min_time_point_to_point,
     time_optimal_path,
 )
-from puma_gym.models import load_model
-from puma_gym.planning import JointPath, PointToPointOptions
 from puma_gym.trajectories import circle, min_duration, to_joint_space
 
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])

@@ -1,16 +1,27 @@
 """Baselines: the registered policies (analytic controllers and bundled learned ones) by name.
 
-``make_policy(name, env)`` builds one; ``POLICIES`` lists them. Importing this package imports
-neither CasADi, SciPy nor torch. The planners are ``puma_gym.planning``'s.
+``make_policy(name, env)`` builds one; ``POLICIES`` lists them; ``register_policy`` adds a user's
+own (``unregister_policy`` removes it). Importing this package imports neither CasADi, SciPy nor
+torch. The planners are ``puma_gym.planning``'s.
 """
 
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy, TorquePolicy
-from puma_gym.baselines.registry import POLICIES, PRETRAINED, PolicySpec, make_policy, nominal_robot
+from puma_gym.baselines.registry import (
+    POLICIES,
+    POLICY_OBJECTIVES,
+    PRETRAINED,
+    PolicySpec,
+    make_policy,
+    nominal_robot,
+    register_policy,
+    unregister_policy,
+)
 from puma_gym.controllers import ComputedTorque, Controller, JointPD, OperationalSpace, TaskPD
 
 __all__ = [
     "POLICIES",
+    "POLICY_OBJECTIVES",
     "PRETRAINED",
     "ComputedTorque",
     "Controller",
@@ -23,4 +34,6 @@ __all__ = [
     "TorquePolicy",
     "make_policy",
     "nominal_robot",
+    "register_policy",
+    "unregister_policy",
 ]

@@ -1,12 +1,16 @@
 """The registered policies by name (``POLICIES``, ``make_policy``) and the bundled trained models.
 
+``POLICIES`` is a table a user extends without editing the package, as Gymnasium's ``register``
+is for envs: ``register_policy(name, factory, ...)`` adds a policy that ``make_policy``, the
+comparison and the sweeps then run like the bundled ones; ``unregister_policy`` removes it.
 Importing this module imports neither CasADi, SciPy nor torch: a learned policy's libraries are
 imported when it is built.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import re
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib.util import find_spec
 from pathlib import Path
@@ -186,6 +190,81 @@ POLICIES: dict[str, PolicySpec] = {
 }
 
 
+# The objectives a policy can be for: the observation it reads (the references, or the goal).
+POLICY_OBJECTIVES = (TRACKING, MIN_TIME)
+# A name is a flag value and part of the comparison's file names: no spaces, no "/".
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_.-]*")
+# Means "no base policy" to ``puma-gym train --base``.
+_RESERVED = ("none",)
+
+
+def register_policy(
+    name: str,
+    factory: Callable[[gym.Env], Policy],
+    *,
+    objective: str = TRACKING,
+    description: str = "",
+    tasks: Iterable[str] | None = None,
+    available: Callable[[], bool] | None = None,
+    overwrite: bool = False,
+) -> PolicySpec:
+    """Add a policy to ``POLICIES``: ``make_policy(name, env)``, ``puma-gym compare`` and the sweeps
+    then build and run it like the bundled ones.
+
+    Args:
+        name: the policy's name: a letter, then letters, digits, ``_``, ``.`` or ``-``.
+        factory: ``factory(env) -> policy`` builds the policy for an env of its tasks; the policy
+            has SB3's ``predict`` (``puma_gym.baselines.Policy``), and ``predict_torque`` too if it
+            can say the torque it asked for (``TorquePolicy``).
+        objective: the tasks it acts on, one of ``POLICY_OBJECTIVES``: ``"tracking"`` (the
+            reference in the observation) or ``"min_time"`` (the goal).
+        description: one line for the tables and ``POLICIES``.
+        tasks: the env ids it is for (None: every id of its objective).
+        available: whether it can be built here (None: always).
+        overwrite: replace a policy of the same name instead of refusing it.
+
+    Returns:
+        The ``PolicySpec`` now in ``POLICIES[name]``.
+
+    Raises:
+        ValueError: for a name that is taken (unless ``overwrite``) or malformed, a factory or
+            ``available`` that is not callable, an unknown objective, or tasks that are not env ids.
+    """
+    if not isinstance(name, str) or not _NAME.fullmatch(name) or name in _RESERVED:
+        raise ValueError(
+            f"name must start with a letter and hold only letters, digits, '_', '.' and '-' (not {_RESERVED}), "
+            f"got {name!r}"
+        )
+    if name in POLICIES and not overwrite:
+        raise ValueError(f"a policy named {name!r} is registered already: pass overwrite=True to replace it")
+    if not callable(factory):
+        raise ValueError(f"factory must be callable as factory(env) -> policy, got {factory!r}")
+    if objective not in POLICY_OBJECTIVES:
+        raise ValueError(f"objective must be one of {POLICY_OBJECTIVES}, got {objective!r}")
+    if not isinstance(description, str):
+        raise ValueError(f"description must be a string, got {description!r}")
+    if available is not None and not callable(available):
+        raise ValueError(f"available must be None or callable as available() -> bool, got {available!r}")
+    if tasks is not None:
+        tasks = tuple(tasks) if not isinstance(tasks, str) else (tasks,)
+        if not tasks or not all(isinstance(task, str) and task for task in tasks):
+            raise ValueError(f"tasks must be None or a non-empty sequence of env ids, got {tasks!r}")
+        other = [t for t in tasks if t in REGISTRATIONS and (t in MIN_TIME_IDS) != (objective == MIN_TIME)]
+        if other:
+            raise ValueError(f"tasks {other} are not {objective} tasks: a policy's tasks share its objective")
+    spec = PolicySpec(factory, description, tasks, available or (lambda: True), objective)
+    POLICIES[name] = spec
+    return spec
+
+
+def unregister_policy(name: str) -> PolicySpec:
+    """Remove ``name`` from ``POLICIES`` (a bundled one too, until the package is imported anew);
+    return its spec. ValueError if no policy has that name."""
+    if name not in POLICIES:
+        raise ValueError(f"no policy named {name!r} is registered: the names are {sorted(POLICIES)}")
+    return POLICIES.pop(name)
+
+
 def make_policy(name: str, env: gym.Env) -> Policy:
     """A ready policy ``name`` (a key of ``POLICIES``) for ``env``; its ``predict`` follows SB3."""
     if name not in POLICIES:
@@ -201,4 +280,7 @@ def make_policy(name: str, env: gym.Env) -> Policy:
     task = getattr(getattr(unwrapped, "spec", None), "id", None)
     if spec.tasks is not None and task is not None and task not in spec.tasks:
         raise ValueError(f"policy {name!r} is for {spec.tasks}, not {task!r}")
-    return spec.build(env)
+    policy = spec.build(env)
+    if not isinstance(policy, Policy):
+        raise ValueError(f"policy {name!r}'s factory returned {type(policy).__name__}, which has no predict")
+    return policy

@@ -124,8 +124,8 @@ class _Recording:
     error: np.ndarray  # (N, arms)
     success: np.ndarray  # (N, arms) bool
     diverged: np.ndarray  # (N, arms) bool
-    time_to_goal: np.ndarray  # (N, arms) s, NaN where the step's info has none
-    alive: np.ndarray  # (N, arms) bool: the arm's episode had not ended before this step
+    lengths: np.ndarray  # (arms,) the steps of each arm's episode (up to its end, or N)
+    time_to_goal: np.ndarray  # (arms,) s, the last step's info["time_to_goal"], NaN where it has none
     wall_time: float  # s, policy and env together, per arm
 
 
@@ -157,12 +157,14 @@ def _record(
     batched = np.ndim(observation) == 2
     arms = len(observation) if batched else 1
     reports_demand = isinstance(policy, TorquePolicy)
-    rows, demanded, applied, error, success, diverged, time_to_goal, alive = ([] for _ in range(8))
-    running = np.ones(arms, dtype=bool)
+    rows, demanded, applied, error, success, diverged, ends = ([] for _ in range(7))
+    arrivals: dict[int, np.ndarray] = {}  # step: time_to_goal per arm, where the step's info has it
+    ended = np.zeros(arms, dtype=bool)
+    first, later = np.ones(arms, dtype=bool), np.zeros(arms, dtype=bool)  # episode_start
     state = None  # SB3's recurrent-policy protocol, for stateful policies
     start = time.perf_counter()
     for k in range(steps):
-        starts = np.full(arms, k == 0)
+        starts = first if k == 0 else later
         # What the policy asked for before the motors clip it: a TorquePolicy returns it.
         if reports_demand:
             action, state, wanted = policy.predict_torque(observation, state, starts, deterministic=True)
@@ -176,15 +178,23 @@ def _record(
         error.append(info[metric])
         success.append(info["is_success"])
         diverged.append(info["diverged"])
-        time_to_goal.append(_arm_values(info, "time_to_goal", arms, batched))
-        alive.append(running.copy())
-        running &= ~np.logical_or(terminated, truncated)
+        if "time_to_goal" in info:
+            arrivals[k] = _arm_values(info, "time_to_goal", arms, batched)
+        done = terminated | truncated
+        ends.append(done)
         if on_step is not None:
             on_step(k + 1)
-        if not running.any():
+        if batched:
+            ended |= done
+            if ended.all():
+                break
+        elif done:
             break
     wall_time = (time.perf_counter() - start) / arms
     per_arm = (lambda values: np.array(values)) if batched else (lambda values: np.array(values)[:, None])
+    ends = per_arm(ends)
+    lengths = np.where(ends.any(axis=0), ends.argmax(axis=0) + 1, len(ends))
+    time_to_goal = np.array([arrivals.get(last - 1, np.full(arms, np.nan))[arm] for arm, last in enumerate(lengths)])
     return _Recording(
         observations=per_arm(rows),
         demanded=per_arm(demanded),
@@ -192,8 +202,8 @@ def _record(
         error=per_arm(error),
         success=per_arm(success),
         diverged=per_arm(diverged),
-        time_to_goal=np.array(time_to_goal),
-        alive=np.array(alive),
+        lengths=lengths,
+        time_to_goal=time_to_goal,
         wall_time=wall_time,
     )
 
@@ -212,12 +222,12 @@ def _episodes(
     the reset's minimum-time optimum per arm (NaN for a tracking task)."""
     episodes = []
     for arm, seed in enumerate(seeds):
-        last = int(recording.alive[:, arm].sum())
+        last = int(recording.lengths[arm])
         states = recording.observations[:last, arm]
         q_reference, x_reference = _references(task, states)
         optimal = float(optimal_times[arm])
         # The minimum-time task's: an episode cut by max_steps before it arrived has not arrived (inf).
-        arrival = float(recording.time_to_goal[last - 1, arm])
+        arrival = float(recording.time_to_goal[arm])
         episodes.append(
             Episode(
                 task=task,

@@ -24,7 +24,7 @@ LAYERS = [
     ["registration", "tasks"],
     ["envs", "vector"],
     ["baselines"],
-    ["rollout", "compare_plots", "video", "compare", "sweep"],
+    ["rollout", "video", "compare", "sweep"],
     ["cli"],
 ]
 LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}
@@ -160,3 +160,12 @@ def test_the_single_and_the_batched_env_repeat_no_step_logic():
     assert shared == set(), sorted(shared)
     # and the check sees a repeat when there is one
     assert code_windows(single) & code_windows(single)
+
+
+def test_baselines_hands_on_no_planner_name():
+    # The planners are imported from puma_gym.planning; the baselines package re-exports none of them.
+    import puma_gym.baselines as baselines
+    import puma_gym.planning as planning
+
+    assert not hasattr(baselines, "__getattr__")
+    assert [name for name in planning.__all__ if hasattr(baselines, name)] == []

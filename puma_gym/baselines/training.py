@@ -1,4 +1,4 @@
-"""Training the residual (or from-scratch) SAC agent: the logic behind `puma-gym train`.
+"""Training the residual (or from-scratch) SAC agent: `puma-gym train` is ``report``.
 
 A run trains SAC on a ``ResidualWrapper``-ed env, evaluates it deterministically on fixed seeds
 every ``eval_every`` agent steps (scored by the tool's RMS tracking error, or on the minimum-time
@@ -35,20 +35,21 @@ def evaluate(model: Any, env: gym.Env, seeds: tuple[int, ...]) -> dict[str, floa
     errors, rewards, counted_gaps, gaps, arrived = [], [], [], [], []
     for seed in seeds:
         observation, reset_info = env.reset(seed=seed)
-        done, steps = False, 0
+        done = False
         while not done:
             action, _ = model.predict(observation, deterministic=True)
             observation, reward, terminated, truncated, info = env.step(action)
             errors.append(info["position_error"])
             rewards.append(reward)
-            steps += info.get("control_steps", 1)
             done = terminated or truncated
         if "optimal_time" in reset_info:
             optimum = max(reset_info["optimal_time"], env.unwrapped.dt)
-            counted_gaps.append(steps * env.unwrapped.dt / optimum - 1.0)
             arrived.append(bool(info["is_success"]))
-            if info["is_success"]:
+            if info["is_success"]:  # scored at its arrival, the start of its final stay at the goal
                 gaps.append(info["optimality_gap"])
+                counted_gaps.append(info["optimality_gap"])
+            else:  # truncated or diverged: at its time limit, whenever it ended
+                counted_gaps.append(env.unwrapped.episode_steps * env.unwrapped.dt / optimum - 1.0)
     errors = np.array(errors)
     result = {
         "rms_error": float(np.sqrt(np.mean(errors**2))),
@@ -107,7 +108,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
     model = make_agent(env, config.seed)
     info = {
         "env_id": config.env_id,
-        "env_kwargs": {"friction": config.friction, **config.env_kwargs},
+        "env_kwargs": {"friction_scale": config.friction_scale, **config.env_kwargs},
         "base_policy": config.base,
         "scale": config.scale,
         "action_repeat": config.action_repeat,
@@ -140,3 +141,25 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "untrained": callback.history[0],
         "minutes": minutes,
     }
+
+
+def _score(config: TrainConfig, row: dict[str, float]) -> str:
+    """An evaluation row in words: the optimality gap and success, or the RMS error and reward."""
+    if config.minimum_time:
+        gap = f"optimality gap {100 * row['score']:+.1f} % (failures at the time limit)"
+        return f"{gap}, success {row['success']:.0%}"
+    return f"RMS error {1e3 * row['rms_error']:.3f} mm, reward {row['reward']:.4f}"
+
+
+def report(config: TrainConfig) -> str:
+    """``puma-gym train``: run ``config``; the untrained and the best evaluation, and where the files are."""
+    result = train(config)
+    best, untrained = result["best"], result["untrained"]
+    return "\n".join(
+        [
+            f"{config.run_name}: {config.timesteps} agent steps in {result['minutes']:.1f} min",
+            f"  untrained (= the base): {_score(config, untrained)}",
+            f"  best, at step {best['steps']}: {_score(config, best)}",
+            f"  model {result['model']} (+ sidecar .json), learning curve {result['learning_curve']}",
+        ]
+    )

@@ -28,7 +28,7 @@ def test_the_shaping_is_potential_based_it_telescopes_to_the_starts_distance():
     for t in range(1000):
         observation, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
         shaped += 0.9**t * reward
-        plain += 0.9**t * (-1.0)  # the time term: the wrapper's mean reward -dt, over dt
+        plain += 0.9**t * (reward - info["shaping"])  # the env's own reward over dt (with the settle refund)
         if terminated or truncated:
             break
     assert terminated and info["is_success"]
@@ -80,9 +80,11 @@ def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tm
     assert episode.success and math.isfinite(episode.optimality_gap)
 
 
-def test_bundled_min_time_residual_arrives_sooner_than_its_base_with_friction():
-    # The bundled agent was trained with the unmodelled friction; on the default goal it must beat
-    # the base it corrects, measured by the env's own optimality gap (the CasADi optimum).
+def test_bundled_min_time_residual_is_held_to_its_published_figure_under_settled_arrival():
+    # The bundled agent was trained with the unmodelled friction under the one-step arrival rule, and
+    # its gain came from that rule: it enters the band at its edge and drifts out. Under settled
+    # arrival (0.1 s in the band) it arrives, but later than its base. docs/results/min_time.md
+    # publishes both figures (bench_min_time.py); they are held here within 2 points of the optimum.
     from puma_gym.baselines import POLICIES
     from puma_gym.baselines.registry import PRETRAINED
 
@@ -93,7 +95,7 @@ def test_bundled_min_time_residual_arrives_sooner_than_its_base_with_friction():
         episode = run_episode(ENV_ID, name, 0, condition="friction")
         assert episode.success, name
         gaps[name] = episode.optimality_gap
-    assert gaps["time_optimal"] > 0.4  # friction costs the base about half its optimum
-    assert gaps["residual_sac_min_time"] < gaps["time_optimal"] - 0.1  # ten points of the optimum sooner
+    assert gaps["time_optimal"] == pytest.approx(0.505, abs=0.02)  # friction costs the base half its optimum
+    assert gaps["residual_sac_min_time"] == pytest.approx(0.689, abs=0.02)  # no gain once arrival means stopping
     with pytest.raises(ValueError, match="is for"):
         make_policy("residual_sac_min_time", gym.make("PumaCircle-v0"))

@@ -130,10 +130,10 @@ def test_bad_agent_actions_raise():
 
 # ---------------------------------------------------------------- the agent
 def test_untrained_zero_initialised_agent_is_its_base():
-    wrapped = wrap(circle_env(friction=True), "task_pd", scale=0.2, action_repeat=10)
+    wrapped = wrap(circle_env(friction_scale=1.0), "task_pd", scale=0.2, action_repeat=10)
     agent = make_agent(wrapped, seed=0)
     observation, _ = wrapped.reset(seed=0)
-    base_env = circle_env(friction=True)
+    base_env = circle_env(friction_scale=1.0)
     base = make_policy("task_pd", base_env)
     base_observation, _ = base_env.reset(seed=0)
     for _ in range(25):
@@ -201,15 +201,47 @@ def test_residual_policy_step_by_step_equals_the_wrapper(tmp_path):
     np.testing.assert_allclose(episode.q[9::10], np.array(wrapped_trace)[:, :3], rtol=0, atol=1e-12)
 
 
+class StubAgent:
+    """An agent whose residual is the next row of ``residuals`` at each decision (a (n, 37) batch in)."""
+
+    def __init__(self, residuals):
+        self.residuals, self.calls = [np.asarray(r, dtype=np.float32) for r in residuals], 0
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (37,))
+
+    def predict(self, observation, deterministic=True):
+        residual = self.residuals[self.calls]
+        self.calls += 1
+        return np.tile(residual, (len(observation), 1)), None
+
+
+def test_residual_policy_demands_base_plus_residual_before_the_clip():
+    limits = np.array([100.0, 50.0, 10.0])
+    agent = StubAgent([[1.0, 0.5, -1.0], [-1.0, 0.0, 0.25]])
+    base = FixedPolicy([0.95, 0.0, -0.5])
+    policy = ResidualPolicy(agent=agent, base_policy=base, scale=0.2, action_repeat=2, torque_limits=limits)
+    observation, state = np.zeros(37), None
+    expected = [[1.15, 0.1, -0.7], [1.15, 0.1, -0.7], [0.75, 0.0, -0.45]]  # base + 0.2 * the held residual
+    for k, want in enumerate(expected):
+        action, state, demanded = policy.predict_torque(observation, state, np.array([k == 0]))
+        np.testing.assert_allclose(demanded, np.array(want) * limits, rtol=1e-6)
+        np.testing.assert_allclose(action, np.clip(want, -1, 1), rtol=1e-6)
+    assert agent.calls == 2 and base.calls == 3  # the agent decides every 2 steps, the base every step
+    policy = ResidualPolicy(StubAgent([[1.0, 0.5, -1.0]]), base, 0.2, 2, limits)
+    action, state = policy.predict(observation)  # predict: the same action, without the torque
+    np.testing.assert_allclose(action, [1.0, 0.1, -0.7], rtol=1e-6)
+    assert state.steps.tolist() == [1]
+
+
 # ---------------------------------------------------------------- the CLI and the bundled model
 def test_train_command_smoke_run(tmp_path, capsys):
-    argv = ["train", "--timesteps", "200", "--eval-every", "100", "--friction", "--out", str(tmp_path), "--no-progress"]
+    argv = ["train", "--timesteps", "200", "--eval-every", "100", "--friction-scale", "1", "--out", str(tmp_path)]
+    argv.append("--no-progress")
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "untrained (= the base)" in out
     run = tmp_path / "PumaCircle-v0_friction_residual_task_pd_seed0"
     sidecar = json.loads((run / "best_model.json").read_text())
-    assert sidecar["env_id"] == "PumaCircle-v0" and sidecar["env_kwargs"] == {"friction": True}
+    assert sidecar["env_id"] == "PumaCircle-v0" and sidecar["env_kwargs"] == {"friction_scale": 1.0}
     assert sidecar["base_policy"] == "task_pd" and sidecar["scale"] == 0.2 and sidecar["action_repeat"] == 10
     load_agent(run / "best_model.zip")  # the sha256 matches
     assert (run / "learning_curve.csv").read_text().startswith("steps,minutes,score,rms_error")
@@ -219,9 +251,20 @@ def test_bundled_residual_sac_is_registered_for_the_circle():
     if not PRETRAINED["residual_sac"].present():
         pytest.skip("no bundled model in this checkout")
     assert POLICIES["residual_sac"].available()
-    policy = make_policy("residual_sac", circle_env(friction=True))
+    policy = make_policy("residual_sac", circle_env(friction_scale=1.0))
     episode = run_episode("PumaCircle-v0", "residual_sac", 0, condition="friction", policy=policy)
     base = run_episode("PumaCircle-v0", "task_pd", 0, condition="friction")
     assert np.sqrt(np.mean(episode.error**2)) < 0.6 * np.sqrt(np.mean(base.error**2))  # at least 40 % better
     with pytest.raises(ValueError, match="is for"):
         make_policy("residual_sac", gym.make("PumaReach-v0"))
+
+
+@pytest.mark.parametrize("name", sorted(PRETRAINED))
+def test_bundled_sidecars_name_the_plant_they_were_trained_on_in_the_envs_words(name):
+    model = PRETRAINED[name]
+    if not model.present():
+        pytest.skip("no bundled model in this checkout")
+    _, sidecar = load_agent(model.path)  # the zip still matches the sidecar's sha256
+    assert sidecar["env_id"] == model.env_id and sidecar["env_kwargs"] == {"friction_scale": 1.0}
+    env = gym.make(sidecar["env_id"], **sidecar["env_kwargs"])  # the kwargs replay on today's env
+    np.testing.assert_array_equal(env.unwrapped.model.dof_damping, [10, 5, 0.5])

@@ -112,14 +112,18 @@ def test_seed_independent_tasks_give_identical_episodes_for_every_seed():
     assert not np.array_equal(reach[0].q, reach[1].q)
 
 
-def test_the_redesign_left_the_comparison_unchanged_to_the_last_digit(tmp_path):
+def test_the_redesign_left_the_comparison_unchanged_to_round_off(tmp_path):
     # The fixture was written by the code before the redesign (tests/fixtures/README.md names the commit).
+    # The analytic rows were equal to the last digit until the one-step redesign, which evaluates the
+    # references on the control grid with numpy and every norm as sqrt(a*a + b*b + ...) in both envs
+    # (formerly libm and math.hypot in one, numpy in the other): the figures moved by round-off,
+    # one unit in the 16th digit, so they are held to 1e-12 relative.
     import csv
     from pathlib import Path
 
     # Its tasks and policies, and its columns: the ones added since (the minimum-time task, its
     # policies and columns, the circle at the torque limits) are compared in their own tests.
-    fixture = Path(__file__).parent / "fixtures" / "compare_before_redesign.csv"
+    fixture = Path(__file__).parents[1] / "fixtures" / "compare_before_redesign.csv"
     tasks = ["PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0"]
     policies = ["joint_pd", "task_pd", "osc", "computed_torque", "residual_sac"]
     argv = ["compare", "--max-steps", "400", "--seeds", "0", "1", "--no-plots", "--out", str(tmp_path)]
@@ -140,7 +144,11 @@ def test_the_redesign_left_the_comparison_unchanged_to_the_last_digit(tmp_path):
                 except ValueError:
                     assert row_after[key] == value, key
             continue
-        assert {key: row_after[key] for key in row_before} == row_before
+        for key, value in row_before.items():
+            try:
+                assert float(row_after[key]) == pytest.approx(float(value), rel=1e-12, abs=1e-15), key
+            except ValueError:
+                assert row_after[key] == value, key
 
 
 def test_many_seeds_run_as_one_batch_with_the_same_episodes():

@@ -182,6 +182,7 @@ class PumaEnv(MujocoEnv, EzPickle):
         self._goal: Values | None = None
         self._table: tuple[EpisodeReferences | None, np.ndarray, np.ndarray] = (None, np.zeros(0), np.zeros(0))
         self._reset_state: Measurement | None = None
+        self._reset_options: dict[str, Any] | None = None
 
     def _check_rendering(self, render_mode: str | None, render_quality: str) -> None:
         modes = self.metadata["render_modes"]
@@ -204,7 +205,10 @@ class PumaEnv(MujocoEnv, EzPickle):
         keyframes = {self.model.key(k).name: tuple(self.model.key(k).qpos.tolist()) for k in range(self.model.nkey)}
         # Without a payload the model is the nominal one (friction is not in the rigid-body model).
         nominal = self.robot if self.settings.payload == 0.0 else self.nominal_robot
-        context = TaskContext(self.robot, self._dt, keyframes, nominal, self.settings.torque_limit_scale)
+        s = self.settings
+        context = TaskContext(
+            self.robot, self._dt, keyframes, nominal, s.torque_limit_scale, s.friction_scale, s.action_delay, s.payload
+        )
         built = task(context, **kwargs)
         if not isinstance(built, Task):
             raise ValueError(f"a task builder must return a Task, got {type(built).__name__}")
@@ -358,9 +362,15 @@ class PumaEnv(MujocoEnv, EzPickle):
         return self._last_observation.copy(), float(sum(terms.values())), True, False, info
 
     # ---------------------------------------------------------------- reset
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Gymnasium's reset; ``options`` go to the task's reset rule (e.g. the minimum-time task's
+        ``{"start": q, "goal": q}`` or ``{"pair": k}`` of its goal bank)."""
+        self._reset_options = options
+        return super().reset(seed=seed, options=options)
+
     def reset_model(self) -> np.ndarray:
         """Draw the episode (start, references) from the seeded generator; put the arm at rest at its start."""
-        episode = self.task.reset(self.np_random)
+        episode = self.task.draw(self.np_random, self._reset_options)
         if episode.goal is None and self.task.success.needs_goal:
             raise ValueError(f"the success rule {type(self.task.success).__name__} needs the episode's goal")
         self._goal = None if episode.goal is None else episode.goal.tolist()

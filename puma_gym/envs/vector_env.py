@@ -115,7 +115,8 @@ class PumaVectorEnv(VectorEnv):
 
     # ---------------------------------------------------------------- reset
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
-        """Reset every arm; ``seed`` s seeds arm i with s + i (or a list gives each arm its seed)."""
+        """Reset every arm; ``seed`` s seeds arm i with s + i (or a list gives each arm its seed);
+        ``options`` go to every arm's task reset (as ``PumaEnv.reset``'s; autoresets take none)."""
         if seed is not None:
             seeds = (
                 list(seed) if isinstance(seed, (list, tuple, np.ndarray)) else [seed + i for i in range(self.num_envs)]
@@ -124,17 +125,17 @@ class PumaVectorEnv(VectorEnv):
                 raise ValueError(f"seed must be one int or {self.num_envs} of them, got {len(seeds)}")
             self._rngs = [seeding.np_random(int(s))[0] for s in seeds]
         every = np.ones(self.num_envs, dtype=bool)
-        self._reset_envs(every)
+        self._reset_envs(every, options)
         self._started = True
         self._autoreset[:] = False
         state = self._measure()
         observations = self._observe(state, keep=~every)
         return observations.copy(), _masked(self._reset_info(state, every), every)
 
-    def _reset_envs(self, mask: np.ndarray) -> None:
+    def _reset_envs(self, mask: np.ndarray, options: dict[str, Any] | None = None) -> None:
         """Draw the arms' episodes and put them at rest at their starts (as PumaEnv.reset does)."""
         ids = np.flatnonzero(mask).astype(np.int32)
-        episodes = [self.task.reset(self._rngs[i]) for i in ids]
+        episodes = [self.task.draw(self._rngs[i], options) for i in ids]
         self._batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         for i, episode in zip(ids, episodes):
             self._start_episode(int(i), episode)

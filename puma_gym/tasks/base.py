@@ -9,8 +9,9 @@ keyword arguments (``puma_gym.tasks.TASKS``).
 
 from __future__ import annotations
 
+import inspect
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
 
@@ -122,21 +123,27 @@ class SettleAtGoal:
         return ops.both(inside, time - memory >= self.settle_window - 1e-9), memory
 
 
-ResetRule = Callable[[np.random.Generator], EpisodeReferences]
+# reset(rng) or reset(rng, options): the env's seeded generator, and the options reset() was given.
+ResetRule = Callable[..., EpisodeReferences]
 
 
 @dataclass(frozen=True)
 class TaskContext:
     """What a task is built for: the arm's analytic model (from the env's model file, with any
     payload), the control period in s, the model's named configurations (rad), the nominal model
-    a controller designer has (the model file without payload; None: ``robot``) and the fraction
-    of the torque limits the env's motors deliver."""
+    a controller designer has (the model file without payload; None: ``robot``), and what else
+    makes the env's plant differ from it: the fraction of the torque limits its motors deliver,
+    the documented joint friction's scale, the action delay in control steps and the payload (kg,
+    already in ``robot``)."""
 
     robot: Puma
     dt: float
     keyframes: dict[str, tuple[float, ...]]
     nominal_robot: Puma | None = None
     torque_limit_scale: float = 1.0
+    friction_scale: float = 0.0
+    action_delay: int = 0
+    payload: float = 0.0
 
     @property
     def nominal(self) -> Puma:
@@ -182,6 +189,18 @@ class Task:
             raise ValueError(f"error_space must be JOINT or TASK, got {self.error_space!r}")
         if not (isinstance(self.steps, int) and self.steps >= 1):
             raise ValueError(f"steps must be a positive number of control steps, got {self.steps!r}")
+
+    def draw(self, rng: np.random.Generator, options: Mapping[str, Any] | None = None) -> EpisodeReferences:
+        """The next episode: ``reset(rng)``, or ``reset(rng, options)`` when ``reset()`` was given options.
+
+        Raises:
+            ValueError: for options given to a task whose reset takes none.
+        """
+        if not options:
+            return self.reset(rng)
+        if len(inspect.signature(self.reset).parameters) < 2:
+            raise ValueError(f"the {self.name!r} task takes no reset options, got {sorted(options)}")
+        return self.reset(rng, options)
 
 
 def episode_steps(duration: float, dt: float, what: str) -> int:

@@ -193,9 +193,10 @@ class MinTime(Objective):
     (``SettleAtGoal``, whose ``memory_is_arrival_time``): that is the time to the goal, and the steps
     spent proving the stay are refunded at termination (``reward_settle``), so a successful
     episode's return is minus the time to the goal (to round-off: a sum of -dt terms) and a truncated
-    one's minus the time limit. The episode's ``info`` must hold
-    ``optimal_time`` (s) and ``plan_status``; ``optimality_gap`` = time_to_goal /
-    max(optimal_time, dt) - 1 (an episode cannot end before its first step).
+    one's minus the time limit. The episode's ``info`` must hold ``optimal_time`` (s: the optimum
+    of the plant the episode runs) and ``plan_status``, and may hold ``nominal_optimal_time`` (the
+    nominal model's); ``optimality_gap`` = time_to_goal / max(optimal_time, dt) - 1 (an episode
+    cannot end before its first step), ``nominal_optimality_gap`` the same against the nominal one.
     """
 
     name = "min_time"
@@ -212,6 +213,7 @@ class MinTime(Objective):
             "goal": goal,
             "goal_pose": [kin.tool[0], kin.tool[1], kin.alpha],
             "optimal_time": float(episode.info["optimal_time"]),
+            "nominal_optimal_time": float(episode.info.get("nominal_optimal_time", episode.info["optimal_time"])),
             "plan_status": str(episode.info["plan_status"]),
         }
 
@@ -239,7 +241,11 @@ class MinTime(Objective):
         return success
 
     def step_info(self, values: Values, ops) -> dict[str, Any]:
-        return {"optimal_time": values["optimal_time"], "plan_status": values["plan_status"]}
+        return {
+            "optimal_time": values["optimal_time"],
+            "nominal_optimal_time": values["nominal_optimal_time"],
+            "plan_status": values["plan_status"],
+        }
 
     def final_info(self, progress: Progress, values: Values, success: Scalar, ops) -> dict[str, Any]:
         dt = self.settings.dt
@@ -247,6 +253,7 @@ class MinTime(Objective):
         return {
             "time_to_goal": time_to_goal,
             "optimality_gap": time_to_goal / ops.maximum(values["optimal_time"], dt) - 1.0,
+            "nominal_optimality_gap": time_to_goal / ops.maximum(values["nominal_optimal_time"], dt) - 1.0,
         }
 
 

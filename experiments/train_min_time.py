@@ -2,7 +2,7 @@
 
 For each condition (PumaReachMinTime-v0 nominal and with the joint friction) and seed, trains the
 residual agent on the ``time_optimal`` base and SAC from scratch with the same hyperparameters,
-observation, shaped reward and budget (``puma_gym.baselines.training``; ``MinimumTimeShaping``),
+observation, shaped reward and budget (``puma_gym.baselines.training``; ``MinTimeShaping``),
 ``--jobs`` runs at a time (one per core). Every best model is then evaluated deterministically on
 the default env (home to ready, as `puma-gym compare` runs it) by its optimality gap, and the
 table (mean +- std over seeds, beside the analytic baselines of the same run) and the learning
@@ -118,7 +118,7 @@ def main() -> None:
     lines = [
         f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "
         f"{saved['jobs']} runs in parallel, {saved['hours']:.2f} h in all; reward shaped for learning "
-        "(-1 per agent step + 10 per rad of potential-based progress to the goal, `MinimumTimeShaping`), "
+        "(-1 per agent step + 10 per rad of potential-based progress to the goal, `MinTimeShaping`), "
         f"training starts with 0.01 rad of noise. Each best model evaluated deterministically on the default "
         f"{ENV_ID} (home to ready; optimum 0.2498 s), beside the analytic baselines of the same run.",
         "",

@@ -118,7 +118,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return self._observation, total / steps, terminated, truncated, info
 
 
-class MinimumTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class MinTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """The minimum-time task's reward as a learner needs it: per control step in units of dt, plus a
     potential-based shaping on the distance to the goal (Ng, Harada and Russell 1999).
 
@@ -136,7 +136,7 @@ class MinimumTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
         from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 
         if env.observation_space.shape != (GOAL_OBSERVATION_SIZE,):
-            raise ValueError("MinimumTimeShaping needs the minimum-time task's observation (16 entries)")
+            raise ValueError("MinTimeShaping needs the minimum-time task's observation (16 entries)")
         self._q, self._goal = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["goal"]
         self.gamma, self.weight, self.dt = float(gamma), float(weight), float(dt)
         self._potential = 0.0

@@ -12,7 +12,7 @@ from typing import Any
 import gymnasium as gym
 
 from puma_gym.baselines.registry import make_policy
-from puma_gym.baselines.residual_wrapper import MinimumTimeShaping, ResidualWrapper
+from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS
@@ -60,7 +60,7 @@ class TrainConfig:
             self.scale = 1.0 if self.base == "none" else 0.2
 
     @property
-    def minimum_time(self) -> bool:
+    def min_time(self) -> bool:
         """Whether the run is on the minimum-time task (scored by the optimality gap, shaped reward)."""
         return self.env_id in MIN_TIME_IDS
 
@@ -78,13 +78,13 @@ class TrainConfig:
 
     def make_env(self, *, shaped: bool = True) -> gym.Env:
         """The training env: ``env_id`` with start noise, in a ``ResidualWrapper`` around ``base``;
-        the minimum-time task's reward shaped for learning (``MinimumTimeShaping``) unless ``shaped``
+        the minimum-time task's reward shaped for learning (``MinTimeShaping``) unless ``shaped``
         is False (the evaluation env: the task's own reward)."""
         kwargs = {"friction_scale": self.friction_scale, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
         env = gym.make(self.env_id, **kwargs)
         wrapped = wrap(env, self.base, self.scale, self.action_repeat)
-        if self.minimum_time and shaped:
-            return MinimumTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
+        if self.min_time and shaped:
+            return MinTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
         return wrapped
 
 

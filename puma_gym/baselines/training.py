@@ -119,7 +119,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "train_reset_noise": TRAIN_RESET_NOISE,
         "eval_seeds": list(config.eval_seeds),
     }
-    if config.minimum_time:
+    if config.min_time:
         info["reward_shaping"] = {"weight": SHAPING_WEIGHT, "gamma": AGENT_GAMMA, "potential": "-|q - goal|"}
     callback = TrackingEvalCallback(config, config.make_env(shaped=False), out / "best_model.zip", info)
     start = time.perf_counter()
@@ -145,7 +145,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
 
 def _score(config: TrainConfig, row: dict[str, float]) -> str:
     """An evaluation row in words: the optimality gap and success, or the RMS error and reward."""
-    if config.minimum_time:
+    if config.min_time:
         gap = f"optimality gap {100 * row['score']:+.1f} % (failures at the time limit)"
         return f"{gap}, success {row['success']:.0%}"
     return f"RMS error {1e3 * row['rms_error']:.3f} mm, reward {row['reward']:.4f}"

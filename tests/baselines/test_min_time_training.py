@@ -10,7 +10,7 @@ import pytest
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
-from puma_gym.baselines.residual_wrapper import MinimumTimeShaping, ResidualWrapper
+from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TrainConfig, wrap
 from puma_gym.rollout import run_episode
 
@@ -21,7 +21,7 @@ DT = 0.002
 def test_the_shaping_is_potential_based_it_telescopes_to_the_starts_distance():
     # Over an episode that succeeds, the discounted shaped return exceeds the discounted time term
     # by exactly weight * |q0 - goal|: it ranks policies as the time to the goal does.
-    env = MinimumTimeShaping(wrap(gym.make(ENV_ID), "time_optimal", 0.2, 10), gamma=0.9, weight=7.0, dt=DT)
+    env = MinTimeShaping(wrap(gym.make(ENV_ID), "time_optimal", 0.2, 10), gamma=0.9, weight=7.0, dt=DT)
     observation, _ = env.reset(seed=0)
     distance = float(np.linalg.norm(observation[:3] - observation[6:9]))
     shaped = plain = 0.0
@@ -37,9 +37,9 @@ def test_the_shaping_is_potential_based_it_telescopes_to_the_starts_distance():
 
 def test_the_training_env_is_shaped_and_the_evaluation_env_is_not():
     config = TrainConfig(env_id=ENV_ID, base="time_optimal", timesteps=10, progress=False)
-    assert config.minimum_time and config.run_name == f"{ENV_ID}_nominal_residual_time_optimal_seed0"
+    assert config.min_time and config.run_name == f"{ENV_ID}_nominal_residual_time_optimal_seed0"
     train_env, eval_env = config.make_env(), config.make_env(shaped=False)
-    assert isinstance(train_env, MinimumTimeShaping) and isinstance(eval_env, ResidualWrapper)
+    assert isinstance(train_env, MinTimeShaping) and isinstance(eval_env, ResidualWrapper)
     assert (train_env.gamma, train_env.weight) == (AGENT_GAMMA, SHAPING_WEIGHT)
     train_env.reset(seed=3)
     eval_env.reset(seed=3)
@@ -47,7 +47,7 @@ def test_the_training_env_is_shaped_and_the_evaluation_env_is_not():
     _, reward, *_ = eval_env.step(np.zeros(3, dtype=np.float32))
     assert reward == pytest.approx(-DT) and shaped != reward
     with pytest.raises(ValueError, match="needs the minimum-time task's observation"):
-        MinimumTimeShaping(gym.make("PumaCircle-v0"), gamma=0.98, weight=1.0, dt=DT)
+        MinTimeShaping(gym.make("PumaCircle-v0"), gamma=0.98, weight=1.0, dt=DT)
 
 
 def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tmp_path, capsys):

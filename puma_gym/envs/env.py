@@ -22,7 +22,7 @@ from puma_gym.envs.actuation import MotorQueue
 from puma_gym.envs.arguments import RANGES, EnvSettings
 from puma_gym.envs.rendering import RENDER_QUALITIES, FrameRenderer, camera_index, human_markers
 from puma_gym.formulas import MATH
-from puma_gym.models import SCENE_XML, TOOL_SITE, load_model
+from puma_gym.models import SCENE_XML, load_model
 from puma_gym.robot import Puma
 from puma_gym.tasks import TASKS, EpisodeReferences, Progress, RewardSettings, Task, TaskContext
 from puma_gym.tasks.measurement import Measurement, measure, tool_state, with_noise
@@ -168,9 +168,6 @@ class PumaEnv(MujocoEnv, EzPickle):
         # Views into MjData, looked up once: the bindings' attribute access costs per call.
         self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
         self._warning_stats = self.data.warning
-        self._tool_xpos = self.data.site_xpos[self.model.site(TOOL_SITE).id]
-        self._joint_anchors = self.data.xanchor  # the model's only joints, in JOINT_NAMES order
-        self.alpha_offset = self.robot.params.link_angle_at_zero[2] + self.robot.params.tool_angle
         self._reward_keys = [(term, f"reward_{term}") for term in self.objective.reward_terms]
         self._steps = 0
         self._episode_steps = self.task.steps
@@ -282,7 +279,8 @@ class PumaEnv(MujocoEnv, EzPickle):
         action = self._motor_command(self._validated_action(action))
         self._ctrl[:] = [a * scale for a, scale in zip(action, self._ctrl_per_action)]
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
-        mujoco.mj_kinematics(self.model, self.data)  # refresh site poses after the step
+        # Site poses refreshed for whoever reads data (the renderer, a user); the env measures analytically.
+        mujoco.mj_kinematics(self.model, self.data)
         q, qd = self._qpos.tolist(), self._qvel.tolist()
         if self._diverged(q, qd):
             return self._diverged_step()
@@ -319,8 +317,9 @@ class PumaEnv(MujocoEnv, EzPickle):
         return self._motors.command(np.array([action]), _ONE_ARM)[0].tolist()
 
     def _measure(self, q: Values, qd: Values) -> Measurement:
-        """The state MuJoCo's refreshed kinematics hold, with the episode's references at its time."""
-        x, xd = tool_state(q, qd, self._tool_xpos.tolist(), self._joint_anchors.tolist(), self.alpha_offset)
+        """The state after the step (the tool's pose from the analytic kinematics, as the batched env
+        computes it), with the episode's references at its time."""
+        x, xd = tool_state(self.robot.params, q, qd, MATH)
         time, k = self.data.time, self._steps
         episode, grid, table = self._table
         if k < len(grid) and grid[k] == time:

@@ -28,7 +28,6 @@ from mujoco.batch import Batch, SimulationError
 from puma_gym.envs.actuation import MotorQueue
 from puma_gym.envs.env import PumaEnv
 from puma_gym.formulas import NUMPY
-from puma_gym.models import TOOL_SITE
 from puma_gym.tasks import EpisodeReferences, Progress
 from puma_gym.tasks.measurement import Measurement, measure, tool_state, with_noise
 from puma_gym.tasks.objectives import common_info, diverged_info
@@ -109,9 +108,6 @@ class PumaVectorEnv(VectorEnv):
     def _bind(self) -> None:
         batch = self._batch
         self._qpos, self._qvel, self._ctrl, self._time = (batch.bind(f) for f in ("qpos", "qvel", "ctrl", "time"))
-        site = self.env.model.site(TOOL_SITE).id
-        self._tool = batch.bind("site_xpos")[:, site]  # (n, 3), refreshed by each call's position stage
-        self._anchors = batch.bind("xanchor")  # (n, 3 joints, 3)
 
     # ---------------------------------------------------------------- reset
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
@@ -139,7 +135,6 @@ class PumaVectorEnv(VectorEnv):
         self._batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         for i, episode in zip(ids, episodes):
             self._start_episode(int(i), episode)
-        self._batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_POS)
         self._steps[mask] = 0
         self._motors.reset(mask)
         self._memory[mask] = self.task.success.initial()
@@ -251,7 +246,8 @@ class PumaVectorEnv(VectorEnv):
             return diverged
         self._ctrl[ids] = actions[ids] * self._ctrl_per_action
         try:
-            self._batch.step(ids, nstep=self.env.frame_skip, stage=mujoco.mjtStage.mjSTAGE_POS)
+            # No stage after the step: the measurement needs only qpos and qvel (the analytic kinematics).
+            self._batch.step(ids, nstep=self.env.frame_skip)
         except SimulationError as error:  # MuJoCo failed on those arms: they kept their state
             diverged[error.ids] = True
         finite = np.isfinite(self._qpos).all(axis=1) & np.isfinite(self._qvel).all(axis=1)
@@ -264,8 +260,7 @@ class PumaVectorEnv(VectorEnv):
     def _measure(self) -> Measurement:
         """Every arm's state after its last call and its references at its time (``PumaEnv._measure``'s)."""
         q, qd, time = list(self._qpos.copy().T), list(self._qvel.copy().T), np.array(self._time)
-        anchors = self._anchors.transpose(1, 2, 0)  # (joint, coordinate, arm)
-        x, xd = tool_state(q, qd, list(self._tool.T), [list(a) for a in anchors], self.env.alpha_offset)
+        x, xd = tool_state(self.robot.params, q, qd, NUMPY)
         rows = self._references.values_at(time, self._steps).T
         references = (
             (list(rows[0:3]), list(rows[3:6]), list(rows[6:9])),

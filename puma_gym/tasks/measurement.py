@@ -8,7 +8,6 @@ backend ``ops`` and serve both, so ``PumaEnv`` and ``PumaVectorEnv`` share every
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 from puma_gym import formulas
@@ -44,22 +43,12 @@ class Measurement(NamedTuple):
     error_rate: Triple
 
 
-def tool_state(q: Triple, qd: Triple, tool: Triple, anchors: Sequence[Triple], alpha_offset: float):
-    """The tool pose (x, z, alpha) and its rate from MuJoCo's refreshed kinematics.
-
-    ``tool`` is the tool site's world position (x, y, z) and ``anchors`` the three joint axes'
-    (MuJoCo's ``site_xpos`` and ``xanchor``): the Jacobian's columns are perp(tool - axis), so
-    xd = J qd needs no trigonometry. ``alpha_offset``: alpha at q = 0, rad.
-    """
-    tx, tz = tool[0], tool[2]
-    (o0x, _, o0z), (o1x, _, o1z), (o2x, _, o2z) = anchors
-    x = [tx, tz, q[0] + q[1] + q[2] + alpha_offset]
-    xd = [
-        (tz - o0z) * qd[0] + (tz - o1z) * qd[1] + (tz - o2z) * qd[2],
-        (o0x - tx) * qd[0] + (o1x - tx) * qd[1] + (o2x - tx) * qd[2],
-        qd[0] + qd[1] + qd[2],
-    ]
-    return x, xd
+def tool_state(params: PumaParameters, q: Triple, qd: Triple, ops) -> tuple[Triple, Triple]:
+    """The tool pose (x, z, alpha) at ``q`` and its rate J(q) qd, from the analytic kinematics
+    (``formulas``, tested against MuJoCo's sites and ``mj_jacSite``): one evaluation serves one arm
+    or a batch, and needs no MuJoCo position stage after the step."""
+    kin = formulas.kinematics(params, q, ops)
+    return [kin.tool[0], kin.tool[1], kin.alpha], formulas.matvec_3x3(formulas.jacobian_at(kin), qd)
 
 
 def measure(
@@ -87,7 +76,5 @@ def with_noise(state: Measurement, noise: Triple, params: PumaParameters, error_
     and the tool pose, its rate and the errors computed from the noisy joints (the state itself is untouched)."""
     q = [state.q[0] + noise[0], state.q[1] + noise[1], state.q[2] + noise[2]]
     qd = [state.qd[0] + noise[3], state.qd[1] + noise[4], state.qd[2] + noise[5]]
-    kin = formulas.kinematics(params, q, ops)
-    x = [kin.tool[0], kin.tool[1], kin.alpha]
-    xd = formulas.matvec_3x3(formulas.jacobian_at(kin), qd)
+    x, xd = tool_state(params, q, qd, ops)
     return measure(state.time, q, qd, x, xd, (state.joint_reference, state.task_reference), error_space)

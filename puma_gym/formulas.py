@@ -267,6 +267,23 @@ def inverse_dynamics_at(
     return [tau[i] + p.armature[i] * qdd[i] for i in range(3)]
 
 
+def joint_friction(
+    p: PumaParameters, qd: Sequence[Scalar], scale: float, smoothing: float, ops: Backend
+) -> list[Scalar]:
+    """The joint friction torque of the friction plant, smoothed for a solver, N m:
+    ``scale * (viscous * qd + coulomb * tanh(qd / smoothing))``, the coefficients the model file's
+    (``p.friction_viscous``, ``p.friction_coulomb``), ``smoothing`` in rad/s.
+
+    It opposes the motion, so a motion needs ``inverse_dynamics + joint_friction`` of its motors.
+    tanh(qd / eps) is within 2 exp(-2 |qd| / eps) of sign(qd), and equals it at rest (0): MuJoCo's
+    ``frictionloss`` is no function of qd but a constraint force anywhere in [-coulomb, coulomb]
+    that keeps a slow joint still, which only its bound ties to this one. ``ops`` needs ``tanh``.
+    """
+    return [
+        scale * (p.friction_viscous[i] * qd[i] + p.friction_coulomb[i] * ops.tanh(qd[i] / smoothing)) for i in range(3)
+    ]
+
+
 def coriolis_and_gravity_at(p: PumaParameters, kin: Kinematics, qd: Sequence[Scalar]) -> tuple[list, list]:
     """C(q, qd) qd and G(q) separately (N m), from already computed kinematics.
 

@@ -44,6 +44,12 @@ class PumaParameters:
         joint_limits: (lower, upper) per joint, rad (+-inf where the joint is unlimited).
         velocity_limits: joint speed limits for trajectory generation, rad/s.
         acceleration_limits: joint acceleration limits for trajectory generation, rad/s^2.
+        friction_viscous: the model file's documented viscous joint friction, N m s/rad, and
+        friction_coulomb: its Coulomb joint friction, N m (the ``friction_viscous`` and
+            ``friction_coulomb`` numerics, zeros for a file without them): what
+            ``puma_gym.models.apply_friction`` gives the joints at scale 1, whether or not the
+            compiled model applies it. The rigid-body formulas ignore them; planners of the
+            friction plant read them from here.
     """
 
     base: Vec2
@@ -61,6 +67,8 @@ class PumaParameters:
     joint_limits: tuple[Vec2, Vec2, Vec2]
     velocity_limits: Vec3
     acceleration_limits: Vec3
+    friction_viscous: Vec3
+    friction_coulomb: Vec3
 
     @property
     def joint_offsets(self) -> tuple[Vec2, Vec2]:
@@ -140,6 +148,8 @@ def read_parameters(model: mujoco.MjModel) -> PumaParameters:
         joint_limits=tuple(_joint_range(model, j) for j in joint_ids),
         velocity_limits=_positive_numeric(model, "velocity_limits"),
         acceleration_limits=_positive_numeric(model, "acceleration_limits"),
+        friction_viscous=_friction_numeric(model, "friction_viscous"),
+        friction_coulomb=_friction_numeric(model, "friction_coulomb"),
     )
 
 
@@ -299,4 +309,16 @@ def _positive_numeric(model: mujoco.MjModel, name: str) -> Vec3:
     values = tuple(float(v) for v in model.numeric_data[start : start + size])
     if len(values) != 3 or not all(math.isfinite(v) and v > 0 for v in values):
         raise ValueError(f"numeric {name!r} must hold 3 finite positive values, got {values}")
+    return values
+
+
+def _friction_numeric(model: mujoco.MjModel, name: str) -> Vec3:
+    """A friction numeric's 3 values (zeros if the file has none: such a model cannot load with friction)."""
+    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if index < 0:
+        return (0.0, 0.0, 0.0)
+    start, size = model.numeric_adr[index], model.numeric_size[index]
+    values = tuple(float(v) for v in model.numeric_data[start : start + size])
+    if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
+        raise ValueError(f"numeric {name!r} must hold 3 finite values >= 0, got {values}")
     return values

@@ -74,6 +74,13 @@ def casadi_model(robot: Puma) -> PumaCasadi:
     )
 
 
+def friction_function(robot: Puma, scale: float, smoothing: float) -> casadi.Function:
+    """qd -> the friction plant's smoothed joint friction (``formulas.joint_friction``), N m."""
+    qd = casadi.SX.sym("qd", 3)
+    friction = formulas.joint_friction(robot.params, _elements(qd), scale, smoothing, casadi)
+    return casadi.Function("joint_friction", [qd], [casadi.vertcat(*friction)], ["qd"], ["tau_friction"])
+
+
 def _elements(vector: casadi.SX) -> list[casadi.SX]:
     return [vector[i] for i in range(vector.shape[0])]
 

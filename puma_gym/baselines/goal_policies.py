@@ -102,7 +102,49 @@ def time_optimal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: fl
     """
     from puma_gym.planning.references import minimum_time_motion
 
-    plan = minimum_time_motion(robot, start, goal, TRACKING_HEADROOM)
+    return _held_motion(robot, start, goal, minimum_time_motion(robot, start, goal, TRACKING_HEADROOM), dt, 0.0)
+
+
+def plant_time_optimal_motion(
+    robot: Puma,
+    start: np.ndarray,
+    goal: np.ndarray,
+    dt: float,
+    *,
+    friction_scale: float = 0.0,
+    torque_limit_scale: float = 1.0,
+) -> Motion:
+    """``time_optimal_motion`` of the plant: the minimum-time motion of ``robot`` (its payload
+    included) with the joint friction times ``friction_scale``, at ``TRACKING_HEADROOM`` of the
+    motors' torque limits times ``torque_limit_scale``
+    (``puma_gym.planning.references.plant_min_time_motion``); the held torque is the mean of the
+    plan's inverse dynamics plus its friction. With neither, it is ``time_optimal_motion``.
+
+    Raises:
+        ValueError: if the planner finds no motion (status and message in the error).
+    """
+    from puma_gym.planning.references import plant_min_time_motion
+
+    plan = plant_min_time_motion(
+        robot, start, goal, torque_limit_scale=TRACKING_HEADROOM * torque_limit_scale, friction_scale=friction_scale
+    )
+    return _held_motion(robot, start, goal, plan, dt, friction_scale)
+
+
+def plant_motion_builder(friction_scale: float, torque_limit_scale: float) -> MotionBuilder:
+    """A ``MotionBuilder`` of ``plant_time_optimal_motion`` for one plant's friction and motors."""
+
+    def time_optimal_plant_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
+        return plant_time_optimal_motion(
+            robot, start, goal, dt, friction_scale=friction_scale, torque_limit_scale=torque_limit_scale
+        )
+
+    return time_optimal_plant_motion
+
+
+def _held_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, plan: Any, dt: float, friction: float) -> Motion:
+    """A solved plan on the control grid, with the zero-order-hold mean of its torque (inverse
+    dynamics, plus its joint friction times ``friction``) as the feedforward."""
     if not plan.success:
         raise ValueError(f"no time-optimal motion from {start.tolist()} to {goal.tolist()}: {plan.message}")
     trajectory = plan.trajectory()
@@ -111,7 +153,13 @@ def time_optimal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: fl
     offsets = (np.arange(HOLD_SAMPLES) + 0.5) * dt / HOLD_SAMPLES
     inside = trajectory.at((grid[:-1, None] + offsets[None, :]).ravel())
     columns = [list(a.T) for a in (inside.q, inside.qd, inside.qdd)]
-    torque = np.stack(np.broadcast_arrays(*formulas.inverse_dynamics(robot.params, *columns, formulas.NUMPY)), axis=1)
+    terms = formulas.inverse_dynamics(robot.params, *columns, formulas.NUMPY)
+    if friction > 0.0:
+        from puma_gym.planning.point_to_point import FRICTION_SMOOTHING
+
+        losses = formulas.joint_friction(robot.params, columns[1], friction, FRICTION_SMOOTHING, formulas.NUMPY)
+        terms = [t + f for t, f in zip(terms, losses)]
+    torque = np.stack(np.broadcast_arrays(*terms), axis=1)
     feedforward = torque.reshape(len(grid) - 1, HOLD_SAMPLES, 3).mean(axis=1)
     return Motion(point.q, point.qd, point.qdd, feedforward, plan.duration)
 

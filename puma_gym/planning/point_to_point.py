@@ -1,11 +1,12 @@
 """Minimum-time point-to-point motion on the full rigid-body dynamics (CasADi + IPOPT).
 
-From rest at q0 to rest at qf, subject to the torque limits (times a margin), the velocity
-limits (unless turned off) and the joint limits, with free final time. Transcription: direct
+From rest (or a given velocity) at q0 to rest at qf, subject to the torque limits (times a
+margin), the velocity limits (unless turned off) and the joint limits, with free final time. Transcription: direct
 multiple shooting with piecewise-constant joint acceleration on N equal intervals, integrated exactly
 (q_{k+1} = q_k + h qd_k + h^2/2 a_k, qd_{k+1} = qd_k + h a_k), the torque of the CasADi model
-(``puma_gym.symbolic``: the formulas that the tests prove equal to MuJoCo's) bounded at both
-ends of every interval. The NLP is built once per robot and options; each solve is warm-started
+(``puma_gym.symbolic``: the formulas that the tests prove equal to MuJoCo's), plus the joint
+friction of the friction plant if asked (``formulas.joint_friction``), bounded at both ends of
+every interval. The NLP is built once per robot and options; each solve is warm-started
 from the computeTf cubic.
 """
 
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 import casadi
 import numpy as np
 
+from puma_gym.models import FRICTION_SCALE_RANGE
 from puma_gym.parameters import PumaParameters
 from puma_gym.planning.results import (
     PlanResult,
@@ -26,9 +28,13 @@ from puma_gym.planning.results import (
     solve_nlp,
 )
 from puma_gym.robot import Puma
-from puma_gym.symbolic import casadi_model
+from puma_gym.symbolic import casadi_model, friction_function
 from puma_gym.trajectories import cubic, hold, min_duration
-from puma_gym.validation import check_count, check_finite
+from puma_gym.validation import check_count, check_finite, check_vector
+
+# rad/s: the Coulomb friction's sign is planned as tanh(qd / FRICTION_SMOOTHING). Sharper moves the
+# optimum by less than the solver's scatter and costs IPOPT iterations (18 at 0.01, 51 at 0.001 for home -> ready).
+FRICTION_SMOOTHING = 0.01
 
 
 @dataclass(frozen=True)
@@ -44,6 +50,10 @@ class PointToPointOptions:
         tolerance: IPOPT's convergence tolerance (1e-6 moves the duration by about 1e-5 of itself from 1e-8).
         velocity_limits: bound the joint speeds by the robot's velocity limits (the trajectory
             generators' limits); False leaves only the torque and joint limits, the arm's physical ones.
+        friction_scale: the motors also overcome the model file's joint friction times this, in
+            ``FRICTION_SCALE_RANGE`` (0: the rigid-body arm alone): the plan of the friction plant,
+            its torques ``inverse_dynamics + formulas.joint_friction``.
+        friction_smoothing: eps, rad/s, of the Coulomb friction's smooth sign tanh(qd / eps).
     """
 
     intervals: int = 100
@@ -52,6 +62,8 @@ class PointToPointOptions:
     max_iterations: int = 500
     tolerance: float = 1e-6
     velocity_limits: bool = True
+    friction_scale: float = 0.0
+    friction_smoothing: float = FRICTION_SMOOTHING
 
     def __post_init__(self) -> None:
         for name, minimum in (("intervals", 2), ("max_iterations", 1)):
@@ -69,6 +81,11 @@ class PointToPointOptions:
             raise ValueError(f"velocity_limits must be True or False, got {self.velocity_limits!r}")
         for name, value in (("torque_margin", margin), ("torque_rate_weight", weight), ("tolerance", tolerance)):
             object.__setattr__(self, name, value)
+        object.__setattr__(self, "friction_scale", FRICTION_SCALE_RANGE.check(self.friction_scale, "friction_scale"))
+        smoothing = check_finite(self.friction_smoothing, "friction_smoothing")
+        if not smoothing > 0.0:
+            raise ValueError(f"friction_smoothing must be > 0 rad/s, got {smoothing!r}")
+        object.__setattr__(self, "friction_smoothing", smoothing)
 
 
 class PointToPointPlanner:
@@ -93,6 +110,9 @@ class PointToPointPlanner:
         scale = casadi.DM(1.0 / (options.torque_margin * robot.torque_limits))
         tau_start = inverse_dynamics(q[:, :-1], qd[:, :-1], qdd)
         tau_end = inverse_dynamics(q[:, 1:], qd[:, 1:], qdd)
+        if options.friction_scale > 0.0:
+            friction = friction_function(robot, options.friction_scale, options.friction_smoothing).map(n)
+            tau_start, tau_end = tau_start + friction(qd[:, :-1]), tau_end + friction(qd[:, 1:])
         constraints = [
             casadi.vec(q[:, 1:] - q[:, :-1] - h * qd[:, :-1] - 0.5 * h**2 * qdd),
             casadi.vec(qd[:, 1:] - qd[:, :-1] - h * qdd),
@@ -138,19 +158,25 @@ class PointToPointPlanner:
         acceleration = np.diff(point.qd, axis=0) / (duration / n)
         return np.concatenate([[duration], point.q.ravel(), point.qd.ravel(), acceleration.ravel()])
 
-    def solve(self, q0: np.ndarray, qf: np.ndarray) -> PlanResult:
-        """The minimum-time rest-to-rest motion from q0 to qf (rad); see ``PlanResult``.
+    def solve(self, q0: np.ndarray, qf: np.ndarray, *, qd0: np.ndarray | None = None) -> PlanResult:
+        """The minimum-time motion from q0 to rest at qf (rad); see ``PlanResult``.
+
+        ``qd0``: the joint velocity at q0, rad/s (None: at rest, the rest-to-rest motion). A moving
+        start is what an arm that drifted before its first torque (an action delay) begins from.
 
         Raises:
-            ValueError: for q0 or qf of the wrong shape, not finite, or outside the joint limits.
+            ValueError: for q0 or qf of the wrong shape, not finite, or outside the joint limits,
+                or a qd0 that is not 3 finite numbers.
         """
         q0, qf = self.robot.check_configuration(q0, "q0"), self.robot.check_configuration(qf, "qf")
-        if np.array_equal(q0, qf):
+        velocity = np.zeros(3) if qd0 is None else check_vector(qd0, "qd0", 3)
+        moving = bool(np.any(velocity != 0.0))
+        if np.array_equal(q0, qf) and not moving:
             return _hold_result(self.robot, q0)
-        gravity = [np.abs(self.robot.gravity(q)) for q in (q0, qf)]
         limit = self.options.torque_margin * self.robot.torque_limits
-        for name, needed in zip(("start", "goal"), gravity):
-            if np.any(needed > limit):
+        for name, q in (("start", q0), ("goal", qf)):
+            needed = np.abs(self.robot.gravity(q))
+            if (name == "goal" or not moving) and np.any(needed > limit):
                 joint = int(np.argmax(needed / limit))
                 return PlanResult.failure(
                     PlanStatus.INFEASIBLE,
@@ -163,6 +189,8 @@ class PointToPointPlanner:
         for node, q in ((0, q0), (n, qf)):
             lower[1 + 3 * node : 4 + 3 * node] = q
             upper[1 + 3 * node : 4 + 3 * node] = q
+        start_velocity = slice(1 + 3 * (n + 1), 4 + 3 * (n + 1))
+        lower[start_velocity], upper[start_velocity] = velocity, velocity
         outcome = solve_nlp(
             self._solver,
             x0=self.initial_guess(q0, qf),
@@ -218,7 +246,8 @@ def min_time_point_to_point(robot: Puma, q0: np.ndarray, qf: np.ndarray, **optio
     """The minimum-time rest-to-rest motion of ``robot`` from q0 to qf (rad).
 
     ``options`` are the fields of ``PointToPointOptions`` (intervals, torque_margin,
-    torque_rate_weight, max_iterations, tolerance, velocity_limits). The NLP for a (robot, options) pair is built on
+    torque_rate_weight, max_iterations, tolerance, velocity_limits, friction_scale,
+    friction_smoothing). The NLP for a (robot, options) pair is built on
     the first call and reused (a few ms to build; the later solves skip it).
 
     Returns:

@@ -49,7 +49,8 @@ class PlanResult:
         q, qd, qdd: (N + 1, 3) joint positions (rad), velocities (rad/s), accelerations
             (rad/s^2); qdd at a node is that of the interval starting there (the last node repeats
             the last interval's).
-        tau: (N + 1, 3) joint torques from inverse dynamics at the nodes, N m.
+        tau: (N + 1, 3) the motors' torques at the nodes, N m: inverse dynamics, plus the joint
+            friction for a plan of the friction plant.
         duration: s (NaN-free: 0 when nothing was solved).
         iterations: solver iterations; solve_time: wall time of the solve, s.
     """

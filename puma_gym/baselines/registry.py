@@ -140,6 +140,15 @@ def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) 
     return build
 
 
+def _oracle_policy(env: gym.Env) -> GoalPolicy:
+    """``time_optimal`` planned on the plant ``env`` runs: told its friction scale, its torque limit
+    scale and its payload (the env's ``robot`` carries it), not its action delay."""
+    puma_env = _puma_env(env)
+    settings = puma_env.settings
+    plan = goal_policies.plant_motion_builder(settings.friction_scale, settings.torque_limit_scale)
+    return GoalPolicy(puma_env.robot, puma_env.dt, plan)
+
+
 def _pretrained(name: str) -> PolicySpec:
     model = PRETRAINED[name]
     return PolicySpec(
@@ -164,6 +173,12 @@ POLICIES: dict[str, PolicySpec] = {
         _goal_policy(goal_policies.time_optimal_motion, None),
         "the CasADi minimum-time motion at 98 % of the torque limits, zero-order-hold feedforward "
         "+ computed-torque feedback, clipped to the limits",
+        objective=MIN_TIME,
+    ),
+    "time_optimal_oracle": PolicySpec(
+        _oracle_policy,
+        "time_optimal planned on the episode's plant: told its friction, payload and torque limit scale "
+        "(not its action delay), the upper bound of what model knowledge gives",
         objective=MIN_TIME,
     ),
     "computed_torque_fastest_cubic": PolicySpec(

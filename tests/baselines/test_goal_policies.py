@@ -181,3 +181,59 @@ def test_a_tracked_cubic_demands_joint_pds_unclipped_torque_on_the_cubic():
         np.testing.assert_allclose(demanded, expected, rtol=1e-9, atol=1e-8)
         np.testing.assert_allclose(action, np.clip(expected / limits, -1, 1), rtol=0, atol=1e-6)
         observation, *_ = env.step(action)
+
+
+def oracle_and_time_optimal_gaps(**env_kwargs):
+    """Each policy's settled arrival (inf if it never settled) on the default move against the plant's
+    optimum, computed by ``plant_min_time_motion`` for the env's plant (the env's info holds the nominal one)."""
+    from puma_gym.planning.references import plant_min_time_motion
+
+    gaps, arrivals = {}, {}
+    for name in ("time_optimal_oracle", "time_optimal"):
+        env = gym.make(ENV_ID, **env_kwargs)
+        info = episode_on(env, name)
+        settings = env.unwrapped.settings
+        optimum = plant_min_time_motion(
+            env.unwrapped.robot,
+            HOME,
+            READY,
+            friction_scale=settings.friction_scale,
+            torque_limit_scale=settings.torque_limit_scale,
+        )
+        assert optimum.success and info["is_success"] == np.isfinite(info["time_to_goal"])
+        arrivals[name], gaps[name] = info["time_to_goal"], info["time_to_goal"] / optimum.duration - 1
+    return gaps, arrivals
+
+
+def episode_on(env, policy_name):
+    policy = make_policy(policy_name, env)
+    observation, _ = env.reset(seed=0)
+    while True:
+        observation, _, terminated, truncated, info = env.step(policy.predict(observation)[0])
+        if terminated or truncated:
+            return info
+
+
+def test_the_oracle_is_within_three_percent_of_the_friction_plants_optimum_where_time_optimal_is_not():
+    gaps, _ = oracle_and_time_optimal_gaps(friction_scale=1.0)
+    assert 0.0 < gaps["time_optimal_oracle"] <= 0.03  # +1.0 %
+    assert gaps["time_optimal"] > 0.4  # +50.8 %: the nominal plan's feedforward misses the friction
+
+
+def test_the_oracle_is_within_three_percent_of_the_plants_optimum_with_a_payload_and_weaker_motors():
+    gaps, _ = oracle_and_time_optimal_gaps(friction_scale=1.0, payload=2.0, torque_limit_scale=0.8)
+    assert 0.0 < gaps["time_optimal_oracle"] <= 0.03
+    assert gaps["time_optimal"] == np.inf  # planned for motors it does not have, it never settles
+
+
+def test_the_oracle_is_time_optimal_on_the_nominal_plant():
+    gaps, arrivals = oracle_and_time_optimal_gaps()
+    assert gaps["time_optimal"] == gaps["time_optimal_oracle"] < 0.03  # +1.7 %
+    assert arrivals["time_optimal_oracle"] == arrivals["time_optimal"]
+    env = gym.make(ENV_ID)
+    oracle, nominal = make_policy("time_optimal_oracle", env), make_policy("time_optimal", env)
+    observation, _ = env.reset(seed=0)
+    for _ in range(200):
+        action = nominal.predict(observation)[0]
+        np.testing.assert_array_equal(oracle.predict(observation)[0], action)
+        observation, *_ = env.step(action)

@@ -114,9 +114,9 @@ def test_any_coulomb_law_within_mujocos_frictionloss_bounds_has_its_optimum_in_a
 
 
 def test_friction_slows_a_lifting_move_but_hardly_changes_home_to_ready():
-    # Friction resists the acceleration and helps the braking. Lifting the arm against gravity
-    # (shoulder to -1 rad) the resistance wins (+3 %); home -> ready lowers it, where the braking
-    # is what limits, and the optimum moves by 0.2 % (0.4 ms, under a control step), shorter.
+    # Friction resists the acceleration but helps the braking. Lifting the arm against gravity
+    # (shoulder to -1 rad) it costs 3 %; home -> ready lowers it, and the optimum moves by 0.2 %
+    # (0.4 ms, under a control step), shorter.
     # That it is the plant's own is verified in MuJoCo below; at twice the friction, home -> ready
     # is slower too.
     nominal, friction = minimum_time_motion(Puma(), HOME, RISING), friction_plan(RISING)

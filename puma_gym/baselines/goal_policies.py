@@ -100,9 +100,9 @@ def time_optimal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: fl
     Raises:
         ValueError: if the planner finds no motion (status and message in the error).
     """
-    from puma_gym.planning.references import minimum_time_motion
+    from puma_gym.planning.references import min_time_motion
 
-    return _held_motion(robot, start, goal, minimum_time_motion(robot, start, goal, TRACKING_HEADROOM), dt, 0.0)
+    return _held_motion(robot, start, goal, min_time_motion(robot, start, goal, TRACKING_HEADROOM), dt, 0.0)
 
 
 def plant_time_optimal_motion(

@@ -1,5 +1,5 @@
 """Time-optimal motions for the tasks: the reach task's reference and the minimum-time task's optimum,
-of the nominal model (``minimum_time_motion``) and of the plant an episode runs (``plant_min_time_motion``).
+of the nominal model (``min_time_motion``) and of the plant an episode runs (``plant_min_time_motion``).
 
 The circle's time law lives beside it in ``puma_gym.planning.circle``.
 """
@@ -47,7 +47,7 @@ def time_optimal_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> 
 
 
 @functools.lru_cache(maxsize=256)
-def _minimum_time_motion(
+def _min_time_motion(
     params: PumaParameters, start: tuple[float, ...], goal: tuple[float, ...], torque_margin: float
 ) -> PlanResult:
     robot = Puma.from_parameters(params)
@@ -56,7 +56,7 @@ def _minimum_time_motion(
     )
 
 
-def minimum_time_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, torque_margin: float = 1.0) -> PlanResult:
+def min_time_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, torque_margin: float = 1.0) -> PlanResult:
     """The fastest rest-to-rest motion the arm's physical limits allow, from ``start`` to ``goal`` (3,) rad.
 
     ``min_time_point_to_point`` with the torque limits times ``torque_margin`` and the joint
@@ -66,7 +66,7 @@ def minimum_time_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, torque
     plant an episode runs (friction, payload, weaker motors, delay) is ``plant_min_time_motion``.
     """
     key = (tuple(np.asarray(start, dtype=float).tolist()), tuple(np.asarray(goal, dtype=float).tolist()))
-    return _minimum_time_motion(robot.params, *key, float(torque_margin))
+    return _min_time_motion(robot.params, *key, float(torque_margin))
 
 
 @functools.lru_cache(maxsize=256)
@@ -80,7 +80,7 @@ def _plant_min_time_motion(
     delay: float,
 ) -> PlanResult:
     if friction_scale == 0.0:  # the rigid-body arm: the nominal problem, solved once for both
-        plan = _minimum_time_motion(params, start, goal, torque_limit_scale)
+        plan = _min_time_motion(params, start, goal, torque_limit_scale)
     else:
         plan = min_time_point_to_point(
             Puma.from_parameters(params),
@@ -107,7 +107,7 @@ def plant_min_time_motion(
 ) -> PlanResult:
     """The fastest rest-to-rest motion of the plant an episode runs, from ``start`` to ``goal`` (3,) rad.
 
-    ``minimum_time_motion`` of the plant rather than of the nominal model:
+    ``min_time_motion`` of the plant rather than of the nominal model:
 
     - ``robot``: the plant's arm, its payload included (a ``PumaEnv``'s ``robot``);
     - ``torque_limit_scale``: its motors deliver this fraction of the torque limits, in (0, 1];
@@ -131,7 +131,7 @@ def plant_min_time_motion(
       instead of resting; from that sag the exact optimum differs by less than 0.2 % for delays up
       to 5 steps on home -> ready (shorter there, the sag going the move's way; a test measures it).
 
-    With no friction and ``action_delay`` 0 it is ``minimum_time_motion(robot, start, goal,
+    With no friction and ``action_delay`` 0 it is ``min_time_motion(robot, start, goal,
     torque_limit_scale)``, the same solve. Cached per argument set: deterministic resets solve
     once. A friction plan costs what a nominal one does (home -> ready, shared AMD EPYC: 0.07-0.08 s
     a solve, 20 iterations, both; the first, building the NLP, 0.57-0.60 s against 0.53 s). Never

@@ -163,17 +163,31 @@ def solve_pair(start: np.ndarray, goal: np.ndarray) -> dict[str, float] | None:
 
 
 def solver_record() -> dict[str, Any]:
-    """What a re-solve needs to reproduce the optima: the planner's options and the versions."""
+    """What a re-solve needs to reproduce the optima: the planner, its options per plant, IPOPT's
+    options and the versions."""
     import casadi
 
-    from puma_gym.planning.references import PLANT_OPTIONS, plant_solver_record
+    from puma_gym.planning.point_to_point import FRICTION_SMOOTHING, PointToPointOptions
+    from puma_gym.planning.results import ipopt_options
 
+    options = {
+        name: dataclasses.asdict(
+            PointToPointOptions(
+                torque_margin=1.0,
+                velocity_limits=False,
+                friction_scale=kwargs.get("friction_scale", 0.0),
+                friction_smoothing=FRICTION_SMOOTHING,
+            )
+        )
+        for name, kwargs in PLANTS.items()
+    }
+    defaults = PointToPointOptions()
     return {
         "planner": "puma_gym.planning.references.plant_min_time_motion",
-        "options": dataclasses.asdict(PLANT_OPTIONS),
-        **plant_solver_record(),
+        "options": options,
+        "ipopt": ipopt_options(defaults.max_iterations, defaults.tolerance),
         "casadi": casadi.__version__,
-        "dt": DT,
+        "model": "the bundled puma560_planar.xml (puma_gym.Puma())",
     }
 
 

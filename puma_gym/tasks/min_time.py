@@ -3,7 +3,7 @@
 The policy sees no reference, only the goal; the reward is -dt per control step until the arm is
 within tolerance at rest, when the episode ends. Each reset solves the fastest rest-to-rest motion
 for its start and goal on the nominal model with the env's own torque limits (CasADi,
-``puma_gym.planning.references.minimum_time_motion``), and the episode reports how much slower
+``puma_gym.planning.references.min_time_motion``), and the episode reports how much slower
 the policy was: ``optimality_gap = time_to_goal / optimal_time - 1``.
 """
 
@@ -24,8 +24,9 @@ from puma_gym.tasks.base import (
     noisy_start,
 )
 from puma_gym.tasks.documentation import Argument, TaskDoc
+from puma_gym.tasks.goal_bank import SPLITS, load_bank, plant_key
 from puma_gym.tasks.reach import PATH_SAMPLE_PERIOD, RANDOM_GOAL_MARGIN, fixed_goal
-from puma_gym.trajectories import JOINT, hold
+from puma_gym.trajectories import JOINT, cubic, hold
 from puma_gym.trajectories.task_space import to_task_space
 from puma_gym.validation import Interval
 
@@ -50,51 +51,56 @@ def min_time_task(
     context: TaskContext,
     *,
     goal: str | np.ndarray = "ready",
+    bank: str | None = None,
     reset_noise_scale: float = 0.0,
     time_limit_factor: float = TIME_LIMIT_FACTOR,
     settle_window: float = SETTLE_WINDOW,
 ) -> Task:
     """The minimum-time task in ``context``; the arguments are ``DOC``'s table.
 
+    ``reset(options={"start": q0, "goal": qf})`` runs that move (solved at reset and cached);
+    with a ``bank``, ``reset(options={"pair": k})`` runs the split's pair k (else a pair is drawn).
+
     Raises:
-        ValueError: for an argument outside its range, a goal outside the joint limits or an
-            unknown keyframe name.
+        ValueError: for an argument outside its range, a goal outside the joint limits, an unknown
+            keyframe name or bank split, a bank with a goal or start noise.
     """
-    robot, nominal, dt = context.robot, context.nominal, context.dt
+    robot, dt = context.robot, context.dt
     factor = TIME_LIMIT_FACTOR_RANGE.check(time_limit_factor, "time_limit_factor")
     window = SETTLE_WINDOW_RANGE.check(settle_window, "settle_window")
     home = np.array(context.keyframes["home"])
     noise = check_reset_noise(reset_noise_scale, home, robot.joint_limits)
+    pairs = _bank(bank, goal, noise)
     random_goal = isinstance(goal, str) and goal == "random"
-    goal_fixed = None if random_goal else fixed_goal(context, goal)
-    limits = robot.joint_limits
-    goal_low, goal_high = limits[:, 0] + RANDOM_GOAL_MARGIN, limits[:, 1] - RANDOM_GOAL_MARGIN
-    holdable = HOLDING_HEADROOM * context.torque_limit_scale * nominal.torque_limits
+    goal_fixed = None if random_goal or pairs is not None else fixed_goal(context, goal)
+    draw_goal = _goal_drawer(context)
     longest = episode_steps(LONGEST_EPISODE, dt, "the minimum-time episode")
+    plant = plant_key(context.friction_scale, context.payload, context.torque_limit_scale, context.action_delay)
 
-    def draw_goal(rng: np.random.Generator) -> np.ndarray:
-        for _ in range(GOAL_DRAWS):
-            candidate = rng.uniform(goal_low, goal_high)
-            if np.all(np.abs(nominal.gravity(candidate)) <= holdable):
-                return candidate
-        return candidate  # none holdable in GOAL_DRAWS draws: the planner reports it and the reset falls back
-
-    def reset(rng: np.random.Generator) -> EpisodeReferences:
-        # The goal is drawn before the start noise (the order fixes what a seed gives).
-        episode_goal = draw_goal(rng) if random_goal else goal_fixed.copy()
-        start = noisy_start(rng, home, noise)
-        plan, status, message = _optimum(context, start, episode_goal)
-        if plan is None:  # no motion to this goal under these limits: hold the start instead
-            episode_goal, optimal_time, path = start.copy(), 0.0, hold(start)
+    def episode(start: np.ndarray, episode_goal: np.ndarray, stored: dict[str, float] | None) -> EpisodeReferences:
+        optimum = _optima(context, start, episode_goal, stored, plant)
+        if optimum is None:  # no motion to this goal under these limits: hold the start instead
+            episode_goal, info = start.copy(), _fallback_info(context, start, episode_goal)
         else:
-            optimal_time, path = plan.duration, plan.trajectory()
+            info = optimum
         # Room for the settle window after an arrival at the time limit.
-        limit = max(factor * optimal_time, SHORTEST_TIME_LIMIT) + window
+        limit = max(factor * info["optimal_time"], SHORTEST_TIME_LIMIT) + window
         steps = min(math.ceil(limit / dt - 1e-9), longest)
         joint = hold(episode_goal)
+        # What the renderer draws: the tool along a cubic from start to goal (no plan is needed for it).
+        path = cubic(start, episode_goal, max(info["optimal_time"], dt))
         outline = to_task_space(path, robot).sample(PATH_SAMPLE_PERIOD)[1].q[:, :2]
-        info = {"optimal_time": optimal_time, "plan_status": status, "plan_message": message}
         return EpisodeReferences(start, joint, to_task_space(joint, robot), episode_goal, outline, steps, info)
+
+    def reset(rng: np.random.Generator, options: dict | None = None) -> EpisodeReferences:
+        if options:
+            return episode(*_from_options(context, options, pairs))
+        if pairs is not None:
+            pair = pairs[int(rng.integers(len(pairs)))]
+            return episode(pair.start.copy(), pair.goal.copy(), {**pair.optimal_time, "pair": pair.index})
+        # The goal is drawn before the start noise (the order fixes what a seed gives).
+        episode_goal = draw_goal(rng) if random_goal else goal_fixed.copy()
+        return episode(noisy_start(rng, home, noise), episode_goal, None)
 
     return Task(
         name="min_time",
@@ -104,22 +110,103 @@ def min_time_task(
         steps=longest,
         tracking_scale=TRACKING_SCALE,
         velocity_scale=VELOCITY_SCALE,
-        seed_independent=noise == 0.0 and not random_goal,
+        seed_independent=noise == 0.0 and not random_goal and pairs is None,
         objective=MIN_TIME,
     )
 
 
-def _optimum(context: TaskContext, start: np.ndarray, goal: np.ndarray):
-    """(plan or None, status, message) of the fastest motion from ``start`` to ``goal`` on the nominal
-    model with the env's torque limits; None when the planner found none (the reset falls back)."""
-    # Imported here: the planner pulls in CasADi, which the other tasks do not need.
-    from puma_gym.planning.references import minimum_time_motion
+def _bank(bank: str | None, goal: object, noise: float):
+    """The bank split's pairs, or None without a bank."""
+    if bank is None:
+        return None
+    if not (isinstance(goal, str) and goal == "ready"):
+        raise ValueError(f"give a goal or a bank, not both: goal={goal!r}, bank={bank!r}")
+    if noise:
+        raise ValueError("a bank's pairs have their own starts: reset_noise_scale must be 0 with a bank")
+    return load_bank(bank).pairs
 
-    plan = minimum_time_motion(context.nominal, start, goal, context.torque_limit_scale)
-    if plan.success:
-        return plan, plan.status.name, plan.message
+
+def _goal_drawer(context: TaskContext):
+    """Random goals within the joint limits by ``RANDOM_GOAL_MARGIN``, redrawn until holdable."""
+    limits, nominal = context.robot.joint_limits, context.nominal
+    goal_low, goal_high = limits[:, 0] + RANDOM_GOAL_MARGIN, limits[:, 1] - RANDOM_GOAL_MARGIN
+    holdable = HOLDING_HEADROOM * context.torque_limit_scale * nominal.torque_limits
+
+    def draw_goal(rng: np.random.Generator) -> np.ndarray:
+        for _ in range(GOAL_DRAWS):
+            candidate = rng.uniform(goal_low, goal_high)
+            if np.all(np.abs(nominal.gravity(candidate)) <= holdable):
+                return candidate
+        return candidate  # none holdable in GOAL_DRAWS draws: the planner reports it and the reset falls back
+
+    return draw_goal
+
+
+def _from_options(context: TaskContext, options: dict, pairs) -> tuple[np.ndarray, np.ndarray, dict | None]:
+    """(start, goal, stored optima) of ``reset(options=...)``: a bank pair, or a start and a goal."""
+    unknown = sorted(set(options) - {"pair", "start", "goal"})
+    if unknown:
+        raise ValueError(f"reset options must be 'pair' (with a bank) or 'start' and 'goal', got {unknown}")
+    if "pair" in options:
+        if pairs is None:
+            raise ValueError("reset option 'pair' needs a bank: make the env with bank='train', 'validation' or 'test'")
+        index = options["pair"]
+        if not (isinstance(index, (int, np.integer)) and 0 <= index < len(pairs)):
+            raise ValueError(f"reset option 'pair' must be an integer in [0, {len(pairs) - 1}], got {index!r}")
+        pair = pairs[int(index)]
+        return pair.start.copy(), pair.goal.copy(), {**pair.optimal_time, "pair": pair.index}
+    if set(options) != {"start", "goal"}:
+        raise ValueError(f"reset options 'start' and 'goal' go together, got {sorted(options)}")
+    start = context.robot.check_configuration(options["start"], "start")
+    return start, context.robot.check_configuration(options["goal"], "goal"), None
+
+
+def _optima(context: TaskContext, start, goal, stored: dict | None, plant: str | None) -> dict | None:
+    """The episode's info: the plant's optimum and the nominal one (s), from the bank when it holds
+    them, else solved (and cached); None when the plant's planner finds no motion."""
+    info: dict = {} if stored is None or "pair" not in stored else {"pair": stored["pair"]}
+    if stored is not None and plant is not None:
+        info.update(optimal_time=stored[plant], plan_status="BANK", plan_message="the bank's stored optimum")
+    else:
+        plan = _plant_plan(context, start, goal)
+        if not plan.success:
+            return None
+        info.update(optimal_time=plan.duration, plan_status=plan.status.name, plan_message=plan.message)
+    if stored is not None and context.torque_limit_scale == 1.0:
+        info["nominal_optimal_time"] = stored["nominal"]
+    else:
+        nominal = _nominal_plan(context, start, goal)
+        info["nominal_optimal_time"] = nominal.duration if nominal.success else math.nan
+    return info
+
+
+def _fallback_info(context: TaskContext, start: np.ndarray, goal: np.ndarray) -> dict:
+    plan = _plant_plan(context, start, goal)
     message = f"{plan.status.name}: {plan.message}; the episode holds the start instead"
-    return None, FALLBACK, message
+    return {"optimal_time": 0.0, "nominal_optimal_time": 0.0, "plan_status": FALLBACK, "plan_message": message}
+
+
+def _plant_plan(context: TaskContext, start: np.ndarray, goal: np.ndarray):
+    """The fastest motion of the env's own plant: its torque limits, payload, friction and delay."""
+    # Imported here: the planner pulls in CasADi, which the other tasks do not need.
+    from puma_gym.planning.references import plant_min_time_motion
+
+    return plant_min_time_motion(
+        context.robot,
+        start,
+        goal,
+        torque_limit_scale=context.torque_limit_scale,
+        friction_scale=context.friction_scale,
+        action_delay=context.action_delay,
+        dt=context.dt,
+    )
+
+
+def _nominal_plan(context: TaskContext, start: np.ndarray, goal: np.ndarray):
+    """The fastest motion of the nominal model (no friction, no payload) with the env's torque limits."""
+    from puma_gym.planning.references import min_time_motion
+
+    return min_time_motion(context.nominal, start, goal, context.torque_limit_scale)
 
 
 DOC = TaskDoc(
@@ -129,20 +216,25 @@ DOC = TaskDoc(
         "(0.096, 0.967, -1.061) rad, and stop there, as fast as its torque limits allow. The policy "
         "gets no reference: it observes the state, the goal and the time elapsed, and decides the "
         "motion itself. The reward is -dt per control step, so an episode's return is minus the time "
-        "it took. At each reset the environment solves the minimum-time rest-to-rest motion for the "
-        "episode's start and goal (CasADi and IPOPT on the rigid-body dynamics, 100 intervals, the "
-        "nominal model: the model file without friction or payload, with the env's own torque limits "
-        "times `torque_limit_scale` and its joint limits; no velocity limit, the motors have none): "
-        '`info["optimal_time"]`. When the episode ends, `info["time_to_goal"]` is when the arm arrived, '
-        "the start of the stay in the goal band that proved it (inf if it did not), and "
-        '`info["optimality_gap"]` = time_to_goal / max(optimal_time, dt) - 1, the number to report. The '
-        "gap can be slightly negative: the arm counts as arrived once it is within the tolerance band, "
-        "which the optimum (computed to the exact goal at rest) enters a few ms before its end. With "
-        "friction or a payload the optimum stays the nominal one: the gap "
-        "then includes what the mismatch costs."
+        "it took, the window the arm waits in the band to prove its stop refunded. The episode's optimum, "
+        '`info["optimal_time"]`, is the minimum-time rest-to-rest motion of the plant it runs, for its start '
+        "and goal (CasADi and IPOPT, 100 intervals, `plant_min_time_motion`: the env's torque limits times "
+        "`torque_limit_scale`, its payload, its joint friction (Coulomb's sign smoothed for the solver) and "
+        "its action delay's whole steps, its joint limits; no velocity limit, the motors have none), from "
+        "the goal bank when it holds it (`bank`), else solved at reset and cached; "
+        '`info["nominal_optimal_time"]` is the nominal model\'s (no friction, no payload). When the episode '
+        'ends, `info["time_to_goal"]` is when the arm arrived, the start of the stay in the goal band that '
+        'proved it (inf if it did not), and `info["optimality_gap"]` = time_to_goal / max(optimal_time, dt) '
+        "- 1, the number to report: what is left is the controller's, not the physics' "
+        '(`info["nominal_optimality_gap"]` is against the nominal optimum). The gap can be slightly '
+        "negative: the arm counts as arrived once it is within the tolerance band, which the optimum "
+        "(computed to the exact goal at rest) enters a few ms before its end."
     ),
     starting_state=(
-        "At rest at `home` plus U(-s, s) noise on each joint, s = `reset_noise_scale` (0 by default: "
+        "With `bank` (a split of the goal bank: train, validation, test), at rest at a pair's start, its "
+        'goal the pair\'s, drawn from the split (or `reset(options={"pair": k})`), its optima stored. '
+        'Else (or with `reset(options={"start": q0, "goal": qf})`, solved) '
+        "at rest at `home` plus U(-s, s) noise on each joint, s = `reset_noise_scale` (0 by default: "
         'every reset is the same and its optimum is solved once and cached). With `goal="random"` a '
         f"goal is drawn each reset, uniform within the joint limits shrunk by {RANDOM_GOAL_MARGIN:g} rad, "
         f"redrawn (up to {GOAL_DRAWS} times) until the motors can hold it against gravity with "
@@ -167,6 +259,12 @@ DOC = TaskDoc(
     ),
     arguments=(
         Argument("goal", "str or 3 floats", '`"random"`, a keyframe name, joint angles inside the limits', "rad"),
+        Argument(
+            "bank",
+            "str",
+            f"`None`, {', '.join(f'`{s!r}`' for s in SPLITS)}",
+            "draw each episode's start and goal from that split of the goal bank (its optima stored: no solve)",
+        ),
         Argument(
             "reset_noise_scale", "float", "[0, the start's distance to the nearest joint limit] rad", "start noise"
         ),

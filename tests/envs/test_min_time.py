@@ -48,11 +48,19 @@ def test_optimal_time_is_the_planners_minimum_time_for_the_episodes_start_and_go
     assert info["plan_status"] == "SOLVED"
     assert info["optimal_time"] == optimum(HOME, READY)
     assert 0.24 < info["optimal_time"] < 0.26  # without the generators' velocity limits: 0.25 s against 0.51 s
-    # The env's own torque limits: weaker motors, a slower optimum; a payload or friction: the nominal one.
+    assert info["nominal_optimal_time"] == info["optimal_time"]  # the nominal plant is the nominal model
+    # The plant's own optimum: weaker motors, a payload, friction each change it; the nominal one stays.
     weak = gym.make(ENV_ID, torque_limit_scale=0.8)
     assert weak.reset(seed=0)[1]["optimal_time"] == optimum(HOME, READY, 0.8) > info["optimal_time"]
-    for kwargs in ({"payload": 2.0}, {"friction_scale": 1.0}):
-        assert gym.make(ENV_ID, **kwargs).reset(seed=0)[1]["optimal_time"] == info["optimal_time"]
+    loaded = gym.make(ENV_ID, payload=2.0)
+    _, loaded_info = loaded.reset(seed=0)
+    heavy = min_time_point_to_point(loaded.unwrapped.robot, HOME, READY, torque_margin=1.0, velocity_limits=False)
+    assert loaded_info["optimal_time"] == heavy.duration > info["optimal_time"]  # the payload's arm, slower
+    _, rough = gym.make(ENV_ID, friction_scale=1.0).reset(seed=0)
+    rubbing = min_time_point_to_point(Puma(), HOME, READY, torque_margin=1.0, velocity_limits=False, friction_scale=1.0)
+    assert rough["optimal_time"] == rubbing.duration != info["optimal_time"]
+    for other in (loaded_info, rough):
+        assert other["nominal_optimal_time"] == info["optimal_time"]
 
 
 def test_random_goals_and_noisy_starts_get_their_own_optimum():
@@ -74,14 +82,14 @@ def test_random_goals_and_noisy_starts_get_their_own_optimum():
 
 
 def test_deterministic_resets_solve_once():
-    from puma_gym.planning.references import _minimum_time_motion
+    from puma_gym.planning.references import _min_time_motion
 
     env = gym.make(ENV_ID, goal=[0.3, 0.5, -0.4])
     env.reset(seed=0)
-    before = _minimum_time_motion.cache_info()
+    before = _min_time_motion.cache_info()
     for seed in range(1, 5):
         env.reset(seed=seed)
-    after = _minimum_time_motion.cache_info()
+    after = _min_time_motion.cache_info()
     assert after.misses == before.misses and after.hits == before.hits + 4
 
 

@@ -12,7 +12,7 @@ from puma_gym.baselines.goal_policies import FEEDBACK_KP, FEEDBACK_KV, plant_tim
 from puma_gym.models import load_model
 from puma_gym.planning import PlanStatus, PointToPointOptions, PointToPointPlanner
 from puma_gym.planning.point_to_point import FRICTION_SMOOTHING
-from puma_gym.planning.references import minimum_time_motion, plant_min_time_motion
+from puma_gym.planning.references import min_time_motion, plant_min_time_motion
 
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
 RISING = np.array([-1.0, 0.99, -0.36])  # the shoulder lifts the arm: friction and gravity both resist
@@ -60,8 +60,8 @@ def test_the_friction_plans_torques_are_mujocos_with_damping_plus_the_smoothed_c
 
 
 def test_without_friction_or_delay_the_plant_optimum_is_the_nominal_one():
-    assert plant_min_time_motion(Puma(), HOME, READY) is minimum_time_motion(Puma(), HOME, READY)
-    assert plant_min_time_motion(Puma(), HOME, READY, torque_limit_scale=0.9) is minimum_time_motion(
+    assert plant_min_time_motion(Puma(), HOME, READY) is min_time_motion(Puma(), HOME, READY)
+    assert plant_min_time_motion(Puma(), HOME, READY, torque_limit_scale=0.9) is min_time_motion(
         Puma(), HOME, READY, 0.9
     )
 
@@ -119,9 +119,9 @@ def test_friction_slows_a_lifting_move_but_hardly_changes_home_to_ready():
     # (0.4 ms, under a control step), shorter.
     # That it is the plant's own is verified in MuJoCo below; at twice the friction, home -> ready
     # is slower too.
-    nominal, friction = minimum_time_motion(Puma(), HOME, RISING), friction_plan(RISING)
+    nominal, friction = min_time_motion(Puma(), HOME, RISING), friction_plan(RISING)
     assert friction.duration > 1.02 * nominal.duration
-    nominal, friction = minimum_time_motion(Puma(), HOME, READY), friction_plan()
+    nominal, friction = min_time_motion(Puma(), HOME, READY), friction_plan()
     assert abs(friction.duration - nominal.duration) < 0.005 * nominal.duration
     assert plant_min_time_motion(Puma(), HOME, READY, friction_scale=2.0).duration > 1.02 * nominal.duration
 

@@ -1,11 +1,15 @@
 """Minimum-time reaching: each baseline's optimality gap, what a reset costs, and the planner's speed.
 
-Three tables, measured in one run (issue 14):
-- the optimality gap of every minimum-time policy on PumaReachMinTime-v0, on the default goal and
-  over ``--goals`` random goals (mean and worst), nominal and with the joint friction;
-- the reset time with the plan cache cold (a new start or goal: one solve; the first reset of a
-  process: the NLP built too) and warm (the same start and goal), beside PumaReach-v0's reset
-  (no plan) and an episode's simulation;
+Four tables, measured in one run:
+- the optimality gap of every minimum-time policy on PumaReachMinTime-v0 under settled arrival,
+  against the optimum of the plant the episode runs (and, for every policy, against the nominal
+  optimum), on the default goal and on the goal bank's test split (``--pairs`` of its pairs:
+  success rate, mean, median and worst gap over the pairs), nominal and with the joint friction;
+- the reset time from the bank (stored optimum: no solve), with the plan cache cold (a new start
+  or goal: one solve; the first reset of a process: the NLP built too) and warm (the same start
+  and goal), beside PumaReach-v0's reset (no plan) and an episode's simulation;
+- the native vector env on the bank (N = 256, random actions, whole episodes with their resets)
+  beside one env;
 - the warm point-to-point solve (100 intervals, the env's problem: rest to rest at the torque
   limits, no velocity limits) on home -> ready and the random goals, its accuracy (against the
   same problem solved to 1e-8 and on 400 intervals), beside toppra on the same start and goal
@@ -39,6 +43,8 @@ from puma_gym.planning.point_to_point import PointToPointOptions
 from puma_gym.planning.toppra_reference import toppra_duration
 from puma_gym.rollout import run_episode
 from puma_gym.tasks import MIN_TIME
+from puma_gym.tasks.goal_bank import load_bank
+from puma_gym.vector import make_vector_env
 
 ENV_ID = "PumaReachMinTime-v0"
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
@@ -56,7 +62,9 @@ print(time.perf_counter() - start)
 
 @dataclass
 class Args:
-    goals: int = 20
+    pairs: int = 250  # pairs of the test bank the gap table runs (all 250 by default)
+    goals: int = 20  # random goals the reset and planner timings use
+    vector_steps: int = 40_000  # env steps per timing of the vector table
     repeat: int = 5
     seed: int = 0  # the random goals are the reset seeds seed, seed + 1, ...
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
@@ -67,24 +75,33 @@ def percent(value: float) -> str:
 
 
 def gap_table(args: Args) -> tuple[list[str], dict]:
-    """Rows of the gap table and {(policy, condition): (default gap, mean, worst, arrived)}."""
+    """Rows of the gap table and {(policy, condition): figures} on the default goal and the test bank."""
     policies = [name for name in default_policies() if POLICIES[name].objective == MIN_TIME]
-    seeds = list(range(args.seed, args.seed + args.goals))
+    pairs = range(min(args.pairs, len(load_bank("test"))))
     rows, figures = [], {}
     for name in policies:
         for condition in ("nominal", "friction"):
-            default = run_episode(ENV_ID, name, 0, condition=condition).optimality_gap
-            gaps = [
-                run_episode(ENV_ID, name, s, condition=condition, env_kwargs={"goal": "random"}).optimality_gap
-                for s in seeds
+            default = run_episode(ENV_ID, name, 0, condition=condition)
+            episodes = [
+                run_episode(ENV_ID, name, k, condition=condition, env_kwargs={"bank": "test"}, options={"pair": k})
+                for k in pairs
             ]
+            gaps = [e.optimality_gap for e in episodes]
+            nominal = [e.nominal_optimality_gap for e in episodes]
             arrived = [g for g in gaps if math.isfinite(g)]
-            mean = statistics.fmean(arrived) if arrived else math.inf
-            worst = max(gaps)
-            figures[(name, condition)] = (default, mean, worst, len(arrived))
+            summary = {
+                "default": default.optimality_gap,
+                "success": len(arrived) / len(gaps),
+                "mean": statistics.fmean(arrived) if arrived else math.inf,
+                "median": statistics.median(gaps),
+                "worst": max(gaps),
+                "nominal_mean": statistics.fmean([g for g in nominal if math.isfinite(g)] or [math.inf]),
+            }
+            figures[(name, condition)] = summary
             rows.append(
-                f"| {name} | {condition} | {percent(default)} | {percent(mean)} | {percent(worst)} | "
-                f"{len(arrived)}/{len(gaps)} |"
+                f"| {name} | {condition} | {percent(summary['default'])} | {100 * summary['success']:.0f} % | "
+                f"{percent(summary['mean'])} | {percent(summary['median'])} | {percent(summary['worst'])} | "
+                f"{percent(summary['nominal_mean'])} |"
             )
     return rows, figures
 
@@ -113,9 +130,15 @@ def reset_table(args: Args) -> tuple[list[str], dict]:
     reach = gym.make("PumaReach-v0")
     reach.reset(seed=0)
     anchor = median_time(lambda k: reach.reset(seed=k), 50)
+    banked = gym.make(ENV_ID, bank="train", friction_scale=1.0)
+    banked.reset(seed=0)
+    bank = median_time(lambda k: banked.reset(seed=k), 50)
     episode = run_episode(ENV_ID, "time_optimal", 0)
     figures = {"first": min(firsts), "cold": cold, "warm": warm, "reach": anchor, "episode": episode.wall_time}
+    figures["bank"] = bank
     rows = [
+        f'| from the bank (`bank="train"`, with friction: a new pair, its optimum stored), median of 50 | '
+        f"{1e3 * bank:.3f} ({bank / anchor:.2f}x PumaReach-v0's) |",
         f"| first reset of a process (the NLP built, then solved), best of {args.repeat} | "
         f"{1e3 * figures['first']:.1f} |",
         f'| a new start or goal (`goal="random"`: one solve), median of {args.goals} | {1e3 * cold:.1f} |',
@@ -125,6 +148,38 @@ def reset_table(args: Args) -> tuple[list[str], dict]:
         f"{1e3 * episode.wall_time:.1f} |",
     ]
     return rows, figures
+
+
+def vector_table(args: Args) -> tuple[list[str], dict]:
+    """The native vector env on the train bank (N = 256) beside one env: random actions, whole episodes
+    with their resets (each from the bank), best of ``repeat`` alternate timings."""
+    count, kwargs = 256, {"bank": "train", "friction_scale": 1.0}
+    rng = np.random.default_rng(args.seed)
+    actions = rng.uniform(-1, 1, (64, count, 3)).astype(np.float32)
+    single_env, venv = gym.make(ENV_ID, **kwargs), make_vector_env(ENV_ID, count, **kwargs)
+    single_env.reset(seed=args.seed)
+    venv.reset(seed=args.seed)
+    singles, vectors, resets = [], [], 0
+    for _ in range(args.repeat):
+        start = time.perf_counter()
+        for k in range(args.vector_steps // 8):
+            *_, terminated, truncated, _ = single_env.step(actions[k % 64, 0])
+            if terminated or truncated:
+                single_env.reset()
+                resets += 1
+        singles.append((args.vector_steps // 8) / (time.perf_counter() - start))
+        batches = args.vector_steps // count
+        start = time.perf_counter()
+        for k in range(batches):
+            venv.step(actions[k % 64])
+        vectors.append(batches * count / (time.perf_counter() - start))
+    venv.close()
+    single, vector = max(singles), max(vectors)
+    rows = [
+        f"| one env (`gym.make`) | 1 | {single:,.0f} | 1.00x |",
+        f"| native `PumaVectorEnv` | {count} | {vector:,.0f} | {vector / single:.1f}x |",
+    ]
+    return rows, {"single": single, "vector": vector, "resets": resets}
 
 
 def planner_table(args: Args) -> tuple[list[str], dict]:
@@ -178,20 +233,26 @@ def main() -> None:
     args = parse(Args, description=__doc__)
     gap_rows, gaps = gap_table(args)
     reset_rows, resets = reset_table(args)
+    vector_rows, vector = vector_table(args)
     planner_rows, planner = planner_table(args)
     optimal = gaps[("time_optimal", "nominal")]
-    verdict = "ok" if optimal[0] <= GAP_TARGET else "missed"
+    verdict = "ok" if optimal["default"] <= GAP_TARGET else "missed"
+    oracle = {c: gaps.get(("time_optimal_oracle", c)) for c in ("nominal", "friction")}
     solve = planner["home -> ready"]
     solve_verdict = "ok" if solve <= SOLVE_TARGET else "missed"
+    pairs = min(args.pairs, len(load_bank("test")))
     lines = [
-        f"Optimality gap = time to the goal / optimal time - 1 (the optimum on the nominal model; with friction "
-        f"the gap includes what the mismatch costs). Default goal: home -> ready (optimum "
-        f"{planner['duration']:.4f} s); random goals: reset seeds {args.seed}..{args.seed + args.goals - 1} "
-        f'with `goal="random"`; mean over the episodes that arrive, worst over all. Target for time_optimal on the '
-        f"default goal: <= {100 * GAP_TARGET:.0f} % ({verdict}).",
+        "Optimality gap = time to the goal / optimal time - 1, under settled arrival (the arm must stay in the "
+        "goal band 0.1 s; its time is when that stay began), against the optimum of the plant the episode runs "
+        "(with friction: the friction plant's, from the bank or solved), the last column against the nominal "
+        f"model's. Default goal: home -> ready (nominal optimum {planner['duration']:.4f} s); test bank: the first "
+        f'{pairs} pairs of the goal bank\'s test split (`bank="test"`, `reset(options={{"pair": k}})`); mean '
+        f"over the episodes that arrive, median and worst over all (a failure is inf). Target for time_optimal on "
+        f"the default goal: <= {100 * GAP_TARGET:.0f} % ({verdict}).",
         "",
-        "| policy | condition | default goal | random goals, mean | worst | arrived |",
-        "|---|---|---|---|---|---|",
+        "| policy | condition | default goal | test bank: success | mean | median | worst | "
+        "mean vs the nominal optimum |",
+        "|---|---|---|---|---|---|---|---|",
         *gap_rows,
         "",
         "Reset time (ms); the plan cache holds 256 (start, goal) pairs.",
@@ -199,6 +260,14 @@ def main() -> None:
         "| reset | time (ms) |",
         "|---|---|",
         *reset_rows,
+        "",
+        f"The native vector env on the train bank with friction: random actions, {args.vector_steps:,} env steps "
+        f"per timing over whole episodes and their resets from the bank ({vector['resets']} resets of the one "
+        f"env in the run), best of {args.repeat} alternate timings:",
+        "",
+        "| env | N | steps/s | vs one env |",
+        "|---|---|---|---|",
+        *vector_rows,
         "",
         f"Planner (CasADi {casadi.__version__} with IPOPT, expanded SX graph, adaptive barrier, tolerance 1e-6; "
         f"solve-time target {1e3 * SOLVE_TARGET:.0f} ms: {solve_verdict}). Accuracy: the largest relative "
@@ -211,28 +280,32 @@ def main() -> None:
         *planner_rows,
         "",
         f"toppra's duration along the straight line: {planner['toppra_duration']:.4f} s (the free-path optimum: "
-        f"{planner['duration']:.4f} s). What limits the solve: IPOPT needs {planner['iterations']} iterations at "
-        f"{1e3 * planner['home -> ready'] / planner['iterations']:.1f} ms each on home -> ready "
-        "(on the Intel Xeon of 2026-12-15: half in the barrier update, a third in the sparse Hessian and "
-        "Jacobian evaluations, the rest in MUMPS) "
-        "for the 907 variables and 1200 constraints of 100 intervals; 50 intervals halve it but move the duration "
-        "by 0.3-0.7 %, and a warm start from the previous goal's solution takes more iterations, not fewer "
-        "(it starts in another goal's active set).",
+        f"{planner['duration']:.4f} s). IPOPT needs {planner['iterations']} iterations at "
+        f"{1e3 * planner['home -> ready'] / planner['iterations']:.1f} ms each on home -> ready.",
     ]
     friction = gaps[("time_optimal", "friction")]
     headline = (
-        f"time_optimal reaches the default goal {percent(optimal[0])} from the CasADi optimum "
-        f"({percent(optimal[1])} mean, {percent(optimal[2])} worst over {args.goals} random goals; "
-        f"{percent(friction[0])} with friction); a warm plan takes {1e3 * solve:.0f} ms "
-        f"(toppra along the straight line: {1e3 * planner['toppra']:.0f} ms), a cached reset "
-        f"{1e3 * resets['warm']:.2f} ms"
+        f"under settled arrival, time_optimal reaches the default goal {percent(optimal['default'])} from the "
+        f"optimum; on the test bank ({pairs} pairs) {percent(optimal['mean'])} mean nominally and "
+        f"{percent(friction['mean'])} with friction against the friction plant's optimum "
+        f"({percent(friction['nominal_mean'])} against the nominal one)"
     )
+    if oracle["friction"] is not None:
+        headline += (
+            f", the oracle planned on the plant {percent(oracle['nominal']['mean'])} and "
+            f"{percent(oracle['friction']['mean'])}"
+        )
     learned = gaps.get(("residual_sac_min_time", "friction"))
     if learned is not None:  # the bundled residual, when this checkout has it
         headline += (
-            f"; the bundled residual SAC, trained on the default goal with friction, {percent(learned[0])} there "
-            f"(random goals: {learned[3]}/{args.goals} arrive)"
+            f"; the bundled residual SAC (trained on the default goal with friction) {percent(learned['default'])} "
+            f"there, success {100 * learned['success']:.0f} % on the test bank"
         )
+    headline += (
+        f"; a bank reset takes {1e3 * resets['bank']:.2f} ms ({resets['bank'] / resets['reach']:.1f}x PumaReach-v0's), "
+        f"the vector env on the bank {vector['vector'] / vector['single']:.1f}x one env at N = 256; a warm plan "
+        f"{1e3 * solve:.0f} ms (toppra along the straight line: {1e3 * planner['toppra']:.0f} ms)"
+    )
     print(write_results("min_time", "Minimum-time reaching", "\n".join(lines), headline, args.out).read_text())
 
 

@@ -72,8 +72,9 @@ class Episode:
     success: bool
     diverged: bool
     wall_time: float  # s, policy and env together
-    optimal_time: float | None = None  # s, the minimum-time task's optimum (None for tracking tasks)
+    optimal_time: float | None = None  # s, the minimum-time task's optimum of the plant (None for tracking tasks)
     time_to_goal: float | None = None  # s, inf without success (None for tracking tasks)
+    nominal_optimal_time: float | None = None  # s, the nominal model's optimum (None for tracking tasks)
 
     @property
     def optimality_gap(self) -> float | None:
@@ -82,6 +83,14 @@ class Episode:
             return None
         dt = float(self.time[0]) if len(self.time) else 0.0
         return self.time_to_goal / max(self.optimal_time, dt) - 1.0
+
+    @property
+    def nominal_optimality_gap(self) -> float | None:
+        """The gap against the nominal model's optimum (as the env's ``nominal_optimality_gap``)."""
+        if self.time_to_goal is None or self.nominal_optimal_time is None:
+            return None
+        dt = float(self.time[0]) if len(self.time) else 0.0
+        return self.time_to_goal / max(self.nominal_optimal_time, dt) - 1.0
 
 
 def _env_arguments(task: str, condition: str, kwargs: dict[str, Any]) -> tuple[str, dict[str, Any]]:
@@ -217,9 +226,11 @@ def _episodes(
     dt: float,
     limits: np.ndarray,
     optimal_times: np.ndarray,
+    nominal_times: np.ndarray,
 ) -> list[Episode]:
-    """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` (arms,) is
-    the reset's minimum-time optimum per arm (NaN for a tracking task)."""
+    """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` and
+    ``nominal_times`` (arms,) are the reset's minimum-time optima per arm, the plant's and the
+    nominal model's (NaN for a tracking task)."""
     episodes = []
     for arm, seed in enumerate(seeds):
         last = int(recording.lengths[arm])
@@ -248,6 +259,7 @@ def _episodes(
                 wall_time=recording.wall_time,
                 optimal_time=None if math.isnan(optimal) else optimal,
                 time_to_goal=None if math.isnan(optimal) else (math.inf if math.isnan(arrival) else arrival),
+                nominal_optimal_time=None if math.isnan(nominal_times[arm]) else float(nominal_times[arm]),
             )
         )
     return episodes
@@ -263,16 +275,18 @@ def run_episode(
     policy: Any | None = None,
     env_kwargs: dict[str, Any] | None = None,
     on_step: Callable[[gym.Env, int], None] | None = None,
+    options: dict[str, Any] | None = None,
 ) -> Episode:
-    """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed)``.
+    """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed, options=options)``.
 
     ``policy`` (anything with SB3's ``predict``) replaces the registered one; the name then only
-    labels the episode. ``env_kwargs`` go to ``gymnasium.make``; ``on_step(env, k)`` is called
-    after the reset (k = 0) and after every step k (to render frames, say).
+    labels the episode. ``env_kwargs`` go to ``gymnasium.make``; ``options`` to the reset (e.g. a
+    goal bank's ``{"pair": k}``); ``on_step(env, k)`` is called after the reset (k = 0) and after
+    every step k (to render frames, say).
     """
     env = make_env(task, condition, **(env_kwargs or {}))
     policy = make_policy(policy_name, env) if policy is None else policy
-    observation, reset_info = env.reset(seed=seed)
+    observation, reset_info = env.reset(seed=seed, options=options)
     steps = episode_length(env, max_steps)  # after the reset: a minimum-time episode has its own length
     if on_step is not None:
         on_step(env, 0)
@@ -288,7 +302,8 @@ def run_episode(
     )
     env.close()
     optimal = _arm_values(reset_info, "optimal_time", 1, batched=False)
-    return _episodes(recording, task, condition, policy_name, [seed], env.unwrapped.dt, limits, optimal)[0]
+    nominal = _arm_values(reset_info, "nominal_optimal_time", 1, batched=False)
+    return _episodes(recording, task, condition, policy_name, [seed], env.unwrapped.dt, limits, optimal, nominal)[0]
 
 
 def run_batch(
@@ -311,4 +326,5 @@ def run_batch(
     recording = _record(venv.step, observations, policy, steps, limits, error_metric(task)[0])
     venv.close()
     optimal = _arm_values(reset_info, "optimal_time", len(seeds), batched=True)
-    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal)
+    nominal = _arm_values(reset_info, "nominal_optimal_time", len(seeds), batched=True)
+    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, nominal)

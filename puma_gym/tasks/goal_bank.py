@@ -32,7 +32,7 @@ from puma_gym.robot import Puma
 
 BANK_FILE = Path(__file__).resolve().parent / "banks" / "min_time_v1.json"
 BANK_VERSION = 1
-BANK_SHA256 = ""  # pinned when the bank is generated (its content's sha256)
+BANK_SHA256 = "e2ac7735a9cef01887e8bfea2fae2be795eecb13e8bae22b1041e883282bd46a"  # the bundled file's content
 SPLITS = ("train", "validation", "test")
 SPLIT_SIZES = {"train": 2000, "validation": 250, "test": 250}
 SPLIT_SEEDS = {"train": 101, "validation": 202, "test": 303}  # one stream per split

@@ -30,6 +30,7 @@ VARIANTS = [
     ("PumaReach-v0", {"hold_time": 0.0, "friction_scale": 2.5, "observation_noise": 1e-4, "action_delay": 1}),
     ("PumaReachMinTime-v0", {"friction_scale": 1.0}),
     ("PumaReachMinTime-v0", {"goal": "random", "time_limit_factor": 1.2, "payload": 1.0}),
+    ("PumaReachMinTime-v0", {"bank": "train", "friction_scale": 1.0}),
 ]
 # Every step rule is the single env's own code over the batch axis: equal to the last bit but for
 # numpy's transcendental functions (tanh, sin, cos), which may differ from libm's in the last bit.

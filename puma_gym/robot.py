@@ -267,10 +267,6 @@ class Puma:
         """Yoshikawa's manipulability sqrt(det(J J^T)) of the 3x3 pose Jacobian, = |det J|."""
         return abs(float(np.linalg.det(self.jacobian(q))))
 
-    def position_condition_number(self, q: np.ndarray) -> float:
-        """sigma_max / sigma_min of the 2x3 position Jacobian d(x, z)/dq (inf when singular)."""
-        return self.singularity_report(q).condition_position
-
     def singularity_report(self, q: np.ndarray) -> SingularityReport:
         """Both singularity measures at ``q``: det of the 3x3 J and the 2x3 position Jacobian's SVD."""
         jac = self.jacobian(q)

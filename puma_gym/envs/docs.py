@@ -8,7 +8,6 @@ keeps it equal to them. ``python -m puma_gym.envs.docs docs/environments.md`` re
 
 from __future__ import annotations
 
-import inspect
 from pathlib import Path
 
 from puma_gym.envs.arguments import COMMON_ARGUMENTS
@@ -180,18 +179,6 @@ def update_document(path: str | Path) -> None:
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
     path.write_text(f"{head}{BEGIN}\n{environments_document()}{END}{tail}")
-
-
-def undocumented_arguments(env_id: str) -> list[str]:
-    """Keyword arguments of the id's task builder and of ``PumaEnv`` that its page does not list."""
-    registration = REGISTRATIONS[env_id]
-    documented = {a.name for a in TASK_DOCS[registration.task].arguments} | {a.name for a in COMMON_ARGUMENTS}
-    names = []
-    for function in (TASKS[registration.task], PumaEnv.__init__):
-        for name, parameter in inspect.signature(function).parameters.items():
-            if parameter.kind is parameter.KEYWORD_ONLY and name not in documented:
-                names.append(name)
-    return names
 
 
 if __name__ == "__main__":

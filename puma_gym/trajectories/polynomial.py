@@ -96,14 +96,22 @@ class PiecewisePolynomial(Trajectory):
         index = np.clip(np.searchsorted(self._knots, t, side="right") - 1, 0, len(self._lists) - 1)
         tau = (t - self._knots[index])[:, None]
         return (
-            _horner(self._coefficients[index], tau),
-            _horner(self._derivative[index], tau),
-            _horner(self._second[index], tau),
+            horner(self._coefficients[index], tau),
+            horner(self._derivative[index], tau),
+            horner(self._second[index], tau),
         )
 
 
-def _horner(coefficients: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """sum_k coefficients[:, k, :] tau^k for (N, K, n) coefficients and (N, 1) tau."""
+def horner(coefficients: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """sum_k coefficients[:, k, :] tau^k by Horner's rule: N polynomials at once.
+
+    Args:
+        coefficients: (N, K, n) coefficients a0 ... a(K-1) of N polynomials with n coordinates.
+        tau: (N, 1) local time of each (one per polynomial, shared by its coordinates).
+
+    Returns:
+        (N, n) values; row i is polynomial i at tau[i].
+    """
     result = np.zeros((coefficients.shape[0], coefficients.shape[2]))
     for k in range(coefficients.shape[1] - 1, -1, -1):
         result = result * tau + coefficients[:, k, :]

@@ -21,6 +21,7 @@ from puma_gym.trajectories import (
     seed,
     to_joint_space,
 )
+from puma_gym.trajectories.polynomial import horner
 
 PI = math.pi
 EXACT = 1e-9  # "exact fractions of pi": agreement up to floating-point round-off
@@ -360,6 +361,14 @@ def test_scalar_and_array_evaluation_agree(joint_circle, via_spline, seed_blend)
 
 
 # ---------------------------------------------------------------- the container
+def test_horner_evaluates_each_row_at_its_own_time():
+    rng = np.random.default_rng(3)
+    coefficients = rng.normal(size=(5, 4, 3))  # 5 cubics in 3 coordinates
+    tau = rng.uniform(0.0, 2.0, size=(5, 1))
+    expected = [[np.polynomial.polynomial.polyval(t, c[:, j]) for j in range(3)] for c, (t,) in zip(coefficients, tau)]
+    np.testing.assert_allclose(horner(coefficients, tau), expected, rtol=1e-14, atol=0)
+
+
 def test_container_shapes_and_rows(via_spline, seed_circle, seed_blend):
     for trajectory, space in ((via_spline, JOINT), (seed_circle, TASK), (seed_blend, PATH)):
         assert trajectory.space is space

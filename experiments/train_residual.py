@@ -45,6 +45,7 @@ class Args:
     seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
     jobs: int = 2
     eval_every: int = 2_500
+    eval_seeds: list[int] = field(default_factory=lambda: list(TrainConfig.eval_seeds))  # evaluation episodes
     out: str = "runs/residual_experiment"
     docs: str = ""  # folder for the results page and figure (default docs/results, and README's headline)
     report_only: bool = False
@@ -73,6 +74,7 @@ def train_all(args: Args) -> dict:
             timesteps=args.timesteps,
             seed=seed,
             eval_every=args.eval_every,
+            eval_seeds=tuple(args.eval_seeds),
             out=args.out,
             progress=False,
         )
@@ -81,8 +83,11 @@ def train_all(args: Args) -> dict:
         for seed in args.seeds
     ]
     start = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(train, configs))
+    if args.jobs == 1:  # in this process: no worker to start and import torch again
+        results = [train(config) for config in configs]
+    else:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            results = list(pool.map(train, configs))
     hours = (time.perf_counter() - start) / 3600
     rows = []
     for friction in (False, True):

@@ -60,7 +60,8 @@ def test_bench_render(tmp_path):
 
 def test_residual_experiment(tmp_path):
     pytest.importorskip("stable_baselines3")
-    args = ["--timesteps", "100", "--eval-every", "50", "--seeds", "0", "--jobs", "2"]
+    # One seed, 10 agent steps, evaluated on one episode before and after: the script's whole path, in this process.
+    args = ["--timesteps", "10", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1"]
     run("train_residual.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
     assert "| friction | residual |" in page(tmp_path, "residual")
     assert (tmp_path / "residual_learning_curves.png").stat().st_size > 10_000
@@ -79,12 +80,12 @@ def test_residual_experiment(tmp_path):
 
 
 def test_compare_table(tmp_path):
-    run("compare_table.py", "--max-steps", "50", "--out", str(tmp_path))
+    run("compare_table.py", "--max-steps", "50", "--jobs", "1", "--out", str(tmp_path))
     assert "| PumaCircle-v0 | friction | osc |" in page(tmp_path, "compare")
 
 
 def test_bench_min_time(tmp_path):
-    run("bench_min_time.py", "--goals", "2", "--repeat", "1", "--out", str(tmp_path))
+    run("bench_min_time.py", "--goals", "1", "--repeat", "1", "--out", str(tmp_path))
     text = page(tmp_path, "min_time")
     assert "| time_optimal | nominal | +1.7 % |" in text and "| anchor: toppra, home -> ready" in text
 

@@ -111,18 +111,25 @@ def test_a_cell_is_its_episode_scored_with_the_comparisons_metrics(tmp_path):
         assert json.loads(row["condition"]) == {"payload": 2.0} and len(row["key"]) == 64
 
 
-def test_results_are_identical_across_worker_counts_and_a_rerun_runs_nothing(tmp_path):
-    one = sweep(tmp_path, SMALL, "one.sqlite", workers=1, plots=False)
+@pytest.fixture(scope="module")
+def small_table(tmp_path_factory):
+    """SMALL swept once, on one worker in this process: the table every other engine and run must give."""
+    folder = tmp_path_factory.mktemp("small")
+    result = sweep(folder, SMALL, "one.sqlite", workers=1, plots=False)
+    assert result.cells == result.done == 2 * 2 * 2 * 3
+    return table(folder / "one.sqlite")
+
+
+def test_results_are_identical_across_worker_counts_and_a_rerun_runs_nothing(tmp_path, small_table):
     two = sweep(tmp_path, SMALL, "two.sqlite", workers=2, plots=False)
-    assert one.cells == two.cells == 2 * 2 * 2 * 3 and one.done == two.done == one.cells
-    assert table(tmp_path / "one.sqlite") == table(tmp_path / "two.sqlite")
+    assert two.cells == two.done == len(small_table)
+    assert table(tmp_path / "two.sqlite") == small_table
     again = sweep(tmp_path, SMALL, "two.sqlite", workers=2, plots=False)
-    assert again.ran == 0 and table(tmp_path / "two.sqlite") == table(tmp_path / "one.sqlite")
+    assert again.ran == 0 and table(tmp_path / "two.sqlite") == small_table
 
 
-def test_a_sweep_killed_midway_resumes_to_the_same_table(tmp_path):
-    spec = {**SMALL, "tasks": ["PumaCircle-v0"], "seeds": [0, 1, 2, 3]}  # 24 cells of about 0.1 s
-    config = write(tmp_path, spec)
+def test_a_sweep_killed_midway_resumes_to_the_same_table(tmp_path, small_table):
+    config = write(tmp_path, SMALL)  # 24 cells of about 0.2 s
     store = tmp_path / "killed.sqlite"
     command = [sys.executable, "-m", "puma_gym.cli", "sweep", "--config", config, "--store", str(store),
                "--workers", "1", "--quiet", "--no-plots"]  # fmt: skip
@@ -137,9 +144,7 @@ def test_a_sweep_killed_midway_resumes_to_the_same_table(tmp_path):
     partial = len(table(store))
     assert 5 <= partial < 24, partial  # killed midway
     assert subprocess.run(command, capture_output=True, text=True).returncode == 0
-    uninterrupted = sweep(tmp_path, spec, "whole.sqlite", workers=1, plots=False)
-    assert uninterrupted.cells == 24
-    assert table(store) == table(tmp_path / "whole.sqlite")  # no duplicate, no missing cell
+    assert table(store) == small_table  # no duplicate, no missing cell
 
 
 def test_a_failing_cell_is_recorded_with_its_traceback_and_the_sweep_goes_on(tmp_path, monkeypatch):
@@ -178,13 +183,12 @@ def test_export_and_figures(tmp_path):
     assert f"| PumaCircle-v0 | 5 mm | computed_torque | {survived} |" in result.survival
 
 
-def test_the_ray_engine_matches_the_local_engine(tmp_path):
+def test_the_ray_engine_matches_the_local_engine(tmp_path, small_table):
     pytest.importorskip("ray", reason="the ray extra is not installed (pip install -e '.[ray]')")
-    spec = {**SMALL, "seeds": [0]}
-    local = sweep(tmp_path, spec, "local.sqlite", workers=2, plots=False)
-    remote = sweep(tmp_path, spec, "ray.sqlite", workers=2, engine="ray", plots=False)
-    assert remote.done == local.done == local.cells
-    assert table(tmp_path / "ray.sqlite") == table(tmp_path / "local.sqlite")
+    remote = sweep(tmp_path, {**SMALL, "seeds": [0]}, "ray.sqlite", workers=2, engine="ray", plots=False)
+    local = [row for row in small_table if row[COMPARED.index("seed")] == 0]
+    assert remote.done == remote.cells == len(local) == 12
+    assert table(tmp_path / "ray.sqlite") == local
 
 
 def test_the_core_package_does_not_import_ray():

@@ -110,6 +110,7 @@ def test_bench_vector(tmp_path):
     assert (tmp_path / "vector_throughput.png").stat().st_size > 10_000
 
 
+@pytest.mark.xdist_group("sweep")  # beside tests/sweep's Ray test, never at the same time: one Ray instance
 def test_bench_sweep(tmp_path):
     run("bench_sweep.py", "--scaling-cells", "12", "--ray-cells", "6", "--out", str(tmp_path))
     assert "| local, 2 workers |" in page(tmp_path, "sweep_engines")

@@ -18,6 +18,10 @@ from puma_gym.rollout import run_episode
 from puma_gym.sweep import SweepConfig, run
 from puma_gym.sweep.spec import DEFAULT_GRID, build_spec, default_spec
 
+# One worker runs this module (its tests share one sweep of SMALL) and benchmarks/bench_sweep.py's test:
+# one local Ray instance at a time.
+pytestmark = pytest.mark.xdist_group("sweep")
+
 SMALL = {
     "tasks": ["PumaCircle-v0", "PumaReach-v0"],
     "policies": ["computed_torque", "joint_pd"],

@@ -3,13 +3,15 @@ name behind in a page, a README beside the files, a docstring or a comment.
 
 A page's backticked token is a path when it holds a ``/`` or ends in a file type the repository
 keeps; it may be relative to the repository, to the package or to the page's own folder. A source
-file's path is any mention of a file or folder under a top-level folder of the repository, quoted or
-not. Not paths: a task variant (``PumaCircle-v0/time_optimal``), a template's placeholder (only its
-literal folder is checked), the commands' output folders that .gitignore keeps out of the repository
-(``out/compare/``), and the bare names of the files those commands write, which the package must
-spell as they are spelled on the page (``comparison.csv``).
+file's paths are its mentions of a file or folder under a top-level folder of the repository,
+quoted or not, and the backticked paths of its module docstring. Not paths: a task variant
+(``PumaCircle-v0/time_optimal``), a template's placeholder (only its literal folder is checked),
+the commands' output folders that .gitignore keeps out of the repository (``out/compare/``), and
+the bare names of the files those commands write, which the package must spell as they are spelled
+on the page (``comparison.csv``).
 """
 
+import ast
 import re
 from pathlib import Path
 
@@ -51,12 +53,14 @@ def page_paths(text: str) -> list[tuple[int, str]]:
 
 
 def source_paths(text: str) -> list[tuple[int, str]]:
-    """(line, path) of each mention of a path under a top-level folder in a source file."""
-    return [
+    """(line, path) of each mention of a path under a top-level folder in a source file, and of each
+    backticked path of its module docstring (its line counted from the docstring's first)."""
+    mentions = [
         (number, match.rstrip(".,;:"))
         for number, line in enumerate(text.splitlines(), 1)
         for match in SOURCE_PATH.findall(line)
     ]
+    return mentions + page_paths(ast.get_docstring(ast.parse(text), clean=False) or "")
 
 
 def exists(token: str, folder: Path) -> bool:
@@ -106,8 +110,12 @@ def test_the_check_finds_made_up_paths_and_passes_real_ones():
         "line 1: made_up.csv",
         "line 1: made_up/<name>.md",
     ]
-    source = '"""Checked in tests/test_robot.py."""\n# shown by tests/test_made_up.py, and benchmarks/made_up/.\n'
+    source = (
+        '"""Checked in tests/test_robot.py; writes ``docs/results/<name>.md`` with ``made_up.py``."""\n'
+        "# shown by tests/test_made_up.py, and benchmarks/made_up/.\n"
+    )
     assert missing(source_paths(source), ROOT / "tests") == [
         "line 2: tests/test_made_up.py",
         "line 2: benchmarks/made_up/",
+        "line 1: made_up.py",
     ]

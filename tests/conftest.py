@@ -4,6 +4,10 @@ import os
 
 # Rendering tests run headless; library code never sets this.
 os.environ.setdefault("MUJOCO_GL", "egl")
+# pytest-xdist runs one worker per core: torch's and BLAS's default of a thread per core would then
+# oversubscribe the cores, and their spinning threads double the CPU time of the RL tests. Set before
+# anything imports torch; the scripts the tests start inherit it.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import mujoco
 import numpy as np

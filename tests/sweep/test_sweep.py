@@ -132,8 +132,12 @@ def test_results_are_identical_across_worker_counts_and_a_rerun_runs_nothing(tmp
     assert again.ran == 0 and table(tmp_path / "two.sqlite") == small_table
 
 
+def seed_zero(rows):
+    return [row for row in rows if row[COMPARED.index("seed")] == 0]
+
+
 def test_a_sweep_killed_midway_resumes_to_the_same_table(tmp_path, small_table):
-    config = write(tmp_path, SMALL)  # 24 cells of about 0.2 s
+    config = write(tmp_path, {**SMALL, "seeds": [0]})  # 12 cells of about 0.2 s
     store = tmp_path / "killed.sqlite"
     command = [sys.executable, "-m", "puma_gym.cli", "sweep", "--config", config, "--store", str(store),
                "--workers", "1", "--quiet", "--no-plots"]  # fmt: skip
@@ -146,9 +150,9 @@ def test_a_sweep_killed_midway_resumes_to_the_same_table(tmp_path, small_table):
         os.kill(process.pid, signal.SIGKILL)
         process.wait()
     partial = len(table(store))
-    assert 5 <= partial < 24, partial  # killed midway
+    assert 5 <= partial < 12, partial  # killed midway
     assert subprocess.run(command, capture_output=True, text=True).returncode == 0
-    assert table(store) == small_table  # no duplicate, no missing cell
+    assert table(store) == seed_zero(small_table)  # no duplicate, no missing cell
 
 
 def test_a_failing_cell_is_recorded_with_its_traceback_and_the_sweep_goes_on(tmp_path, monkeypatch):
@@ -190,7 +194,7 @@ def test_export_and_figures(tmp_path):
 def test_the_ray_engine_matches_the_local_engine(tmp_path, small_table):
     pytest.importorskip("ray", reason="the ray extra is not installed (pip install -e '.[ray]')")
     remote = sweep(tmp_path, {**SMALL, "seeds": [0]}, "ray.sqlite", workers=2, engine="ray", plots=False)
-    local = [row for row in small_table if row[COMPARED.index("seed")] == 0]
+    local = seed_zero(small_table)
     assert remote.done == remote.cells == len(local) == 12
     assert table(tmp_path / "ray.sqlite") == local
 

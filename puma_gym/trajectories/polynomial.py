@@ -103,7 +103,15 @@ class PiecewisePolynomial(Trajectory):
 
 
 def horner(coefficients: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """sum_k coefficients[:, k, :] tau^k, (N, n), for (N, K, n) coefficients and (N, 1) tau (Horner's rule)."""
+    """sum_k coefficients[:, k, :] tau^k by Horner's rule: N polynomials at once.
+
+    Args:
+        coefficients: (N, K, n) coefficients a0 ... a(K-1) of N polynomials with n coordinates.
+        tau: (N, 1) local time of each (one per polynomial, shared by its coordinates).
+
+    Returns:
+        (N, n) values; row i is polynomial i at tau[i].
+    """
     result = np.zeros((coefficients.shape[0], coefficients.shape[2]))
     for k in range(coefficients.shape[1] - 1, -1, -1):
         result = result * tau + coefficients[:, k, :]

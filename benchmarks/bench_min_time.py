@@ -99,7 +99,7 @@ def gap_table(args: Args) -> tuple[list[str], dict]:
             }
             figures[(name, condition)] = summary
             rows.append(
-                f"| {name} | {condition} | {percent(summary['default'])} | {100 * summary['success']:.0f} % | "
+                f"| {name} | {condition} | {percent(summary['default'])} | {100 * summary['success']:.1f} % | "
                 f"{percent(summary['mean'])} | {percent(summary['median'])} | {percent(summary['worst'])} | "
                 f"{percent(summary['nominal_mean'])} |"
             )
@@ -299,7 +299,7 @@ def main() -> None:
     if learned is not None:  # the bundled residual, when this checkout has it
         headline += (
             f"; the bundled residual SAC (trained on the default goal with friction) {percent(learned['default'])} "
-            f"there, success {100 * learned['success']:.0f} % on the test bank"
+            f"there, success {100 * learned['success']:.1f} % on the test bank"
         )
     headline += (
         f"; a bank reset takes {1e3 * resets['bank']:.2f} ms ({resets['bank'] / resets['reach']:.1f}x PumaReach-v0's), "

@@ -125,6 +125,33 @@ def kinematics(p: PumaParameters, q: Sequence[Scalar], ops: Backend) -> Kinemati
     return Kinematics(joints, coms, point, angle + p.tool_angle)
 
 
+def tool_pose_and_rate(p: PumaParameters, q: Sequence[Scalar], qd: Sequence[Scalar], ops: Backend):
+    """The tool pose (x, z, alpha) at ``q`` and its rate J(q) qd: ``kinematics`` and ``jacobian_at``
+    without the centres of mass, the same arithmetic (so the same numbers) in fewer operations, for
+    the envs' every step. Returns two lists of three: m m rad, and m/s m/s rad/s."""
+    (bx, bz), (a0, b0), (a1, b1), (at, bt) = p.base, p.joint_offsets[0], p.joint_offsets[1], p.tool_in_hand
+    z0, z1, z2 = p.link_angle_at_zero
+    theta = 0.0 + q[0]
+    angle = z0 + theta
+    c, s = ops.cos(angle), ops.sin(angle)
+    x1, y1 = bx + a0 * c + b0 * s, bz - a0 * s + b0 * c
+    theta = theta + q[1]
+    angle = z1 + theta
+    c, s = ops.cos(angle), ops.sin(angle)
+    x2, y2 = x1 + a1 * c + b1 * s, y1 - a1 * s + b1 * c
+    theta = theta + q[2]
+    angle = z2 + theta
+    c, s = ops.cos(angle), ops.sin(angle)
+    tx, tz = x2 + at * c + bt * s, y2 - at * s + bt * c
+    v0, v1, v2 = qd[0], qd[1], qd[2]
+    rate = [
+        (tz - bz) * v0 + (tz - y1) * v1 + (tz - y2) * v2,
+        (bx - tx) * v0 + (x1 - tx) * v1 + (x2 - tx) * v2,
+        1.0 * v0 + 1.0 * v1 + 1.0 * v2,
+    ]
+    return [tx, tz, angle + p.tool_angle], rate
+
+
 def pose(p: PumaParameters, q: Sequence[Scalar], ops: Backend) -> list[Scalar]:
     """Tool pose (x, z, alpha): m, m, rad."""
     kin = kinematics(p, q, ops)

@@ -53,6 +53,32 @@ def test_pose_and_fk_equal_the_mujoco_tool_site(robot, mj_model, mj_data, random
         np.testing.assert_array_equal(fk[3], [0, 0, 0, 1])
 
 
+def test_the_envs_tool_pose_and_rate_equal_mujocos_site_and_jacobian(robot, mj_model, mj_data, random_states):
+    """formulas.tool_pose_and_rate, what both envs measure every step: the tool site's position and
+    mj_jacSite's rows times qd; one arm (floats) and a batch (numpy) give the same numbers."""
+    from puma_gym import formulas
+
+    site = tool_id(mj_model)
+    jacp, jacr = np.zeros((3, 3)), np.zeros((3, 3))
+    qs, qds = [], []
+    for q, qd, _ in random_states:
+        mujoco_state(mj_model, mj_data, q)
+        mujoco.mj_jacSite(mj_model, mj_data, jacp, jacr, site)
+        pose, rate = formulas.tool_pose_and_rate(robot.params, q.tolist(), qd.tolist(), formulas.MATH)
+        x, _, z = mj_data.site_xpos[site]
+        np.testing.assert_allclose(pose[:2], [x, z], rtol=0, atol=MUJOCO_TOL)
+        np.testing.assert_allclose(pose[2], robot.pose(q)[2], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(rate, np.vstack([jacp[0], jacp[2], jacr[1]]) @ qd, rtol=0, atol=MUJOCO_TOL)
+        qs.append(q)
+        qds.append(qd)
+    qs, qds = np.array(qs), np.array(qds)
+    batch_pose, batch_rate = formulas.tool_pose_and_rate(robot.params, list(qs.T), list(qds.T), formulas.NUMPY)
+    for i in range(len(qs)):
+        pose, rate = formulas.tool_pose_and_rate(robot.params, qs[i].tolist(), qds[i].tolist(), formulas.MATH)
+        np.testing.assert_array_equal([v[i] for v in batch_pose], pose)  # bit for bit on this numpy
+        np.testing.assert_array_equal([v[i] for v in batch_rate], rate)
+
+
 def test_pose_is_the_closed_form_of_design_md(robot, random_states):
     for q, _, _ in random_states:
         np.testing.assert_allclose(robot.pose(q), closed_form_pose(q), rtol=0, atol=MUJOCO_TOL)

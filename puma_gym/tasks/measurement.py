@@ -47,8 +47,7 @@ def tool_state(params: PumaParameters, q: Triple, qd: Triple, ops) -> tuple[Trip
     """The tool pose (x, z, alpha) at ``q`` and its rate J(q) qd, from the analytic kinematics
     (``formulas``, tested against MuJoCo's sites and ``mj_jacSite``): one evaluation serves one arm
     or a batch, and needs no MuJoCo position stage after the step."""
-    kin = formulas.kinematics(params, q, ops)
-    return [kin.tool[0], kin.tool[1], kin.alpha], formulas.matvec_3x3(formulas.jacobian_at(kin), qd)
+    return formulas.tool_pose_and_rate(params, q, qd, ops)
 
 
 def measure(

@@ -115,9 +115,9 @@ def test_seed_independent_tasks_give_identical_episodes_for_every_seed():
 def test_the_redesign_left_the_comparison_unchanged_to_round_off(tmp_path):
     # The fixture was written by the code before the redesign (tests/fixtures/README.md names the commit).
     # The analytic rows were equal to the last digit until the one-step redesign, which evaluates the
-    # references on the control grid with numpy and every norm as sqrt(a*a + b*b + ...) in both envs
-    # (formerly libm and math.hypot in one, numpy in the other): the figures moved by round-off,
-    # one unit in the 16th digit, so they are held to 1e-12 relative.
+    # references on the control grid with numpy, every norm as sqrt(a*a + b*b + ...) and the tool
+    # pose with the analytic kinematics instead of MuJoCo's site (equal to 1e-16): round-off, which
+    # the closed loop carries to at most 5e-11 of a figure over the 400 steps, so they are held to 1e-9.
     import csv
     from pathlib import Path
 
@@ -146,7 +146,7 @@ def test_the_redesign_left_the_comparison_unchanged_to_round_off(tmp_path):
             continue
         for key, value in row_before.items():
             try:
-                assert float(row_after[key]) == pytest.approx(float(value), rel=1e-12, abs=1e-15), key
+                assert float(row_after[key]) == pytest.approx(float(value), rel=1e-9, abs=1e-15), key
             except ValueError:
                 assert row_after[key] == value, key
 

@@ -74,6 +74,7 @@ class Episode:
     wall_time: float  # s, policy and env together
     optimal_time: float | None = None  # s, the minimum-time task's optimum (None for tracking tasks)
     time_to_goal: float | None = None  # s, inf without success (None for tracking tasks)
+    start: np.ndarray | None = None  # (3,) rad, the joint angles at the reset (row 0 is after one step)
 
     @property
     def optimality_gap(self) -> float | None:
@@ -97,6 +98,11 @@ def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
     ``kwargs`` go to ``gymnasium.make``. The env truncates itself at its own length."""
     env_id, arguments = _env_arguments(task, condition, kwargs)
     return gym.make(env_id, **arguments)
+
+
+def _slices(task: str) -> dict[str, slice]:
+    """The observation layout of ``task``: the minimum-time task observes the goal, not a reference."""
+    return GOAL_OBSERVATION_SLICES if resolve_task(task)[0] in MIN_TIME_IDS else OBSERVATION_SLICES
 
 
 def _references(task: str, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -217,10 +223,13 @@ def _episodes(
     dt: float,
     limits: np.ndarray,
     optimal_times: np.ndarray,
+    first_observations: np.ndarray,
 ) -> list[Episode]:
     """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` (arms,) is
-    the reset's minimum-time optimum per arm (NaN for a tracking task)."""
+    the reset's minimum-time optimum per arm (NaN for a tracking task), ``first_observations``
+    (arms, size) the reset's observations."""
     episodes = []
+    layout = _slices(task)
     for arm, seed in enumerate(seeds):
         last = int(recording.lengths[arm])
         states = recording.observations[:last, arm]
@@ -235,9 +244,9 @@ def _episodes(
                 policy=policy_name,
                 seed=int(seed),
                 time=(np.arange(last) + 1) * dt,
-                q=states[:, OBSERVATION_SLICES["q"]],
+                q=states[:, layout["q"]],
                 q_reference=q_reference,
-                x=states[:, OBSERVATION_SLICES["x"]],
+                x=states[:, layout["x"]],
                 x_reference=x_reference,
                 demanded_torque=recording.demanded[:last, arm],
                 applied_torque=recording.applied[:last, arm],
@@ -248,6 +257,7 @@ def _episodes(
                 wall_time=recording.wall_time,
                 optimal_time=None if math.isnan(optimal) else optimal,
                 time_to_goal=None if math.isnan(optimal) else (math.inf if math.isnan(arrival) else arrival),
+                start=np.array(first_observations[arm, layout["q"]], dtype=float),
             )
         )
     return episodes
@@ -288,7 +298,8 @@ def run_episode(
     )
     env.close()
     optimal = _arm_values(reset_info, "optimal_time", 1, batched=False)
-    return _episodes(recording, task, condition, policy_name, [seed], env.unwrapped.dt, limits, optimal)[0]
+    first = np.asarray(observation)[None]
+    return _episodes(recording, task, condition, policy_name, [seed], env.unwrapped.dt, limits, optimal, first)[0]
 
 
 def run_batch(
@@ -311,4 +322,4 @@ def run_batch(
     recording = _record(venv.step, observations, policy, steps, limits, error_metric(task)[0])
     venv.close()
     optimal = _arm_values(reset_info, "optimal_time", len(seeds), batched=True)
-    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal)
+    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, observations)

@@ -1,0 +1,128 @@
+"""The comparison's figures: every panel compare writes has data, legends stay off the data, and the
+minimum-time figure draws what the episodes and the planner say."""
+
+import math
+
+import numpy as np
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+import puma_gym.compare.plots as plots
+from puma_gym import Puma
+from puma_gym.compare import CompareConfig, compare
+from puma_gym.models import keyframes
+from puma_gym.planning.references import minimum_time_motion
+from puma_gym.tasks.min_time import POSITION_TOLERANCE
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """Every figure the comparison saves, by file name."""
+    figures = {}
+    save = plots.save_figure
+
+    def keep(figure, path, dpi):
+        figures[path.name] = figure
+        return save(figure, path, dpi)
+
+    monkeypatch.setattr(plots, "save_figure", keep)
+    return figures
+
+
+def data_lines(ax):
+    """The lines drawn in data coordinates with at least two distinct finite points (not axhline/axvline,
+    whose transform is blended with the axes', nor a marker alone)."""
+    lines = []
+    for line in ax.get_lines():
+        if line.get_transform() != ax.transData:
+            continue
+        points = np.asarray(line.get_xydata(), dtype=float)
+        points = points[np.all(np.isfinite(points), axis=1)]
+        if len(np.unique(points, axis=0)) >= 2:
+            lines.append(line)
+    return lines
+
+
+def check_every_panel_has_data_and_no_legend_covers_it(figures, out):
+    written = {path.name for path in out.glob("*.png")}
+    assert written and set(figures) == written  # every figure written was checked
+    for name, figure in figures.items():
+        FigureCanvasAgg(figure).draw()  # lay it out as saved, to measure where legend and panels are
+        renderer = figure.canvas.get_renderer()
+        legends = figure.legends
+        for ax in figure.axes:
+            assert data_lines(ax), f"{name}: the panel {ax.get_title()!r} is empty"
+            if "overlay" in name or "MinTime" in name:
+                assert ax.get_legend() is None, f"{name}: {ax.get_title()!r} has a legend inside"
+                for legend in legends:
+                    box = legend.get_window_extent(renderer)
+                    assert not box.overlaps(ax.get_window_extent(renderer)), f"{name}: the legend covers a panel"
+        if "overlay" in name or "MinTime" in name:
+            assert len(legends) == 1
+
+
+def test_every_panel_of_the_tracking_figures_has_data(tmp_path, drawn):
+    config = CompareConfig(
+        tasks=["PumaReach-v0", "PumaCircle-v0"], policies=["joint_pd", "osc"], seeds=[0], max_steps=60,
+        out=str(tmp_path), jobs=1,
+    )  # fmt: skip
+    compare(config)
+    check_every_panel_has_data_and_no_legend_covers_it(drawn, tmp_path)
+    assert len(drawn) == 2 * 2 + 2 * 2  # per task: two overlays, one figure per policy (nominal)
+
+
+def test_the_minimum_time_figures_show_paths_arrivals_and_torques_against_the_optimum(tmp_path, drawn):
+    policies = ["time_optimal", "joint_pd_computetf"]  # one arrives, the other does not
+    result = compare(CompareConfig(tasks=["PumaReachMinTime-v0"], policies=policies, seeds=[0], out=str(tmp_path)))
+    check_every_panel_has_data_and_no_legend_covers_it(drawn, tmp_path)
+    assert len(drawn) == 2 + 2
+    robot, ready, home = Puma(), np.array(keyframes()["ready"]), np.array(keyframes()["home"])
+    # The optimum, solved here from the task's documented start and goal (home -> ready).
+    optimum = minimum_time_motion(robot, home, ready)
+    assert optimum.success
+    for condition in ("nominal", "friction"):
+        figure = drawn[f"PumaReachMinTime-v0_{condition}_overlay.png"]
+        plane, distance, *torques = figure.axes
+        episodes = [result.episodes[("PumaReachMinTime-v0", condition, p)][0] for p in policies]
+        assert "distance to the goal" in distance.get_title() and "tracking" not in distance.get_title()
+        # The tool path of each policy from the start, as the pose of its joint angles, and the optimum's.
+        paths = data_lines(plane)
+        optimum_path = next(line for line in paths if line.get_linestyle() == "--")
+        np.testing.assert_allclose(optimum_path.get_xydata()[0], robot.pose(home)[:2], atol=1e-12)
+        np.testing.assert_allclose(optimum_path.get_xydata()[-1], robot.pose(ready)[:2], atol=1e-9)
+        for episode in episodes:
+            expected = np.array([robot.pose(q)[:2] for q in [home, *episode.q]])
+            assert any(
+                len(line.get_xydata()) == len(expected) and np.allclose(line.get_xydata(), expected, atol=1e-9)
+                for line in paths
+            ), episode.policy
+        # The distance to the goal: the largest joint error, on a log axis, the band at the tolerance.
+        assert distance.get_yscale() == "log"
+        for episode in episodes:
+            expected = np.max(np.abs(episode.q - ready), axis=1) * 1e3
+            drawn_curve = [line for line in data_lines(distance) if len(line.get_xdata()) == len(episode.time)]
+            assert any(
+                np.allclose(line.get_ydata(), np.maximum(expected, plots.DISTANCE_FLOOR)) for line in drawn_curve
+            )
+        band = [patch for patch in distance.patches]
+        assert len(band) == 1 and band[0].get_bbox().y1 == pytest.approx(POSITION_TOLERANCE * 1e3)
+        vertical = [line.get_xdata()[0] for line in distance.get_lines() if line.get_transform() != distance.transData]
+        assert vertical == [pytest.approx(optimum.duration)] and optimum.duration == episodes[0].optimal_time
+        # Each arrival marked at its time to the goal, and only the arrivals.
+        markers = [line for line in distance.get_lines() if line.get_marker() == "o"]
+        arrived = [e for e in episodes if math.isfinite(e.time_to_goal)]
+        assert len(markers) == len(arrived) >= 1
+        for marker, episode in zip(markers, arrived):
+            assert marker.get_xdata()[0] == pytest.approx(episode.time_to_goal, abs=1e-12)
+            assert marker.get_ydata()[0] < POSITION_TOLERANCE * 1e3  # it arrived inside the band
+        # Torques: applied and demanded per policy against both limits of each joint.
+        for joint, ax in enumerate(torques):
+            limits = sorted(line.get_ydata()[0] for line in ax.get_lines() if line.get_transform() != ax.transData)
+            assert limits == pytest.approx([-robot.torque_limits[joint], robot.torque_limits[joint]])
+            curves = [line.get_ydata() for line in data_lines(ax)]
+            for episode in episodes:
+                for torque in (episode.applied_torque, episode.demanded_torque):
+                    assert any(np.array_equal(curve, torque[:, joint]) for curve in curves)
+        texts = [text.get_text() for text in figure.legends[0].get_texts()]
+        assert any(t.startswith("joint_pd_computetf: no arrival") for t in texts)
+        assert any(t.startswith("time_optimal: arrived") for t in texts)

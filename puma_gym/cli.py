@@ -43,6 +43,11 @@ COMMANDS = {
         "puma_gym.compare:CompareConfig",
         "puma_gym.compare:report",
     ),
+    "evaluate": Command(
+        "score a policy (registered, SB3 zip or module:factory) on a fixed versioned protocol; scorecard",
+        "puma_gym.evaluate:EvaluateConfig",
+        "puma_gym.evaluate:report",
+    ),
     "train": Command(
         "train a residual (or from-scratch) SAC agent (needs the rl extra)",
         "puma_gym.baselines.train_config:TrainConfig",

@@ -75,14 +75,24 @@ class Episode:
     optimal_time: float | None = None  # s, the minimum-time task's optimum (None for tracking tasks)
     time_to_goal: float | None = None  # s, inf without success (None for tracking tasks)
     start: np.ndarray | None = None  # (3,) rad, the joint angles at the reset (row 0 is after one step)
+    # s, the nominal model's optimum where the reset reports it beside the plant's (None otherwise)
+    nominal_optimal_time: float | None = None
 
     @property
     def optimality_gap(self) -> float | None:
         """time_to_goal / max(optimal_time, dt) - 1 (as the env reports it), None for tracking tasks."""
-        if self.time_to_goal is None or self.optimal_time is None:
+        return self._gap(self.optimal_time)
+
+    @property
+    def nominal_optimality_gap(self) -> float | None:
+        """The gap against the nominal model's optimum, None where the reset did not report it."""
+        return self._gap(self.nominal_optimal_time)
+
+    def _gap(self, optimum: float | None) -> float | None:
+        if self.time_to_goal is None or optimum is None:
             return None
         dt = float(self.time[0]) if len(self.time) else 0.0
-        return self.time_to_goal / max(self.optimal_time, dt) - 1.0
+        return self.time_to_goal / max(optimum, dt) - 1.0
 
 
 def _env_arguments(task: str, condition: str, kwargs: dict[str, Any]) -> tuple[str, dict[str, Any]]:
@@ -224,10 +234,14 @@ def _episodes(
     limits: np.ndarray,
     optimal_times: np.ndarray,
     first_observations: np.ndarray,
+    nominal_optimal_times: np.ndarray | None = None,
 ) -> list[Episode]:
     """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` (arms,) is
-    the reset's minimum-time optimum per arm (NaN for a tracking task), ``first_observations``
+    the reset's minimum-time optimum per arm (NaN for a tracking task), ``nominal_optimal_times``
+    the nominal model's where the reset reports it (NaN where not), ``first_observations``
     (arms, size) the reset's observations."""
+    if nominal_optimal_times is None:
+        nominal_optimal_times = np.full(len(seeds), np.nan)
     episodes = []
     layout = _slices(task)
     for arm, seed in enumerate(seeds):
@@ -258,6 +272,9 @@ def _episodes(
                 optimal_time=None if math.isnan(optimal) else optimal,
                 time_to_goal=None if math.isnan(optimal) else (math.inf if math.isnan(arrival) else arrival),
                 start=np.array(first_observations[arm, layout["q"]], dtype=float),
+                nominal_optimal_time=None
+                if math.isnan(nominal_optimal_times[arm])
+                else float(nominal_optimal_times[arm]),
             )
         )
     return episodes
@@ -271,18 +288,24 @@ def run_episode(
     condition: str = "nominal",
     max_steps: int | None = None,
     policy: Any | None = None,
+    build: Callable[[gym.Env], Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    options: dict[str, Any] | None = None,
     on_step: Callable[[gym.Env, int], None] | None = None,
 ) -> Episode:
-    """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed)``.
+    """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed, options=options)``.
 
-    ``policy`` (anything with SB3's ``predict``) replaces the registered one; the name then only
-    labels the episode. ``env_kwargs`` go to ``gymnasium.make``; ``on_step(env, k)`` is called
-    after the reset (k = 0) and after every step k (to render frames, say).
+    ``policy`` (anything with SB3's ``predict``), or the one ``build(env)`` returns for the
+    episode's env, replaces the registered one; the name then only labels the episode.
+    ``env_kwargs`` go to ``gymnasium.make``; ``on_step(env, k)`` is called after the reset (k = 0)
+    and after every step k (to render frames, say).
     """
+    if policy is not None and build is not None:
+        raise ValueError("give policy or build, not both")
     env = make_env(task, condition, **(env_kwargs or {}))
-    policy = make_policy(policy_name, env) if policy is None else policy
-    observation, reset_info = env.reset(seed=seed)
+    if policy is None:
+        policy = make_policy(policy_name, env) if build is None else build(env)
+    observation, reset_info = env.reset(seed=seed, options=options)
     steps = episode_length(env, max_steps)  # after the reset: a minimum-time episode has its own length
     if on_step is not None:
         on_step(env, 0)
@@ -298,8 +321,10 @@ def run_episode(
     )
     env.close()
     optimal = _arm_values(reset_info, "optimal_time", 1, batched=False)
+    nominal = _arm_values(reset_info, "nominal_optimal_time", 1, batched=False)
     first = np.asarray(observation)[None]
-    return _episodes(recording, task, condition, policy_name, [seed], env.unwrapped.dt, limits, optimal, first)[0]
+    dt = env.unwrapped.dt
+    return _episodes(recording, task, condition, policy_name, [seed], dt, limits, optimal, first, nominal)[0]
 
 
 def run_batch(
@@ -322,4 +347,5 @@ def run_batch(
     recording = _record(venv.step, observations, policy, steps, limits, error_metric(task)[0])
     venv.close()
     optimal = _arm_values(reset_info, "optimal_time", len(seeds), batched=True)
-    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, observations)
+    nominal = _arm_values(reset_info, "nominal_optimal_time", len(seeds), batched=True)
+    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, observations, nominal)

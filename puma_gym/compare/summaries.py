@@ -31,11 +31,17 @@ class Summary:
     diverged: int = 0
     extra: dict = field(default_factory=dict)
     # The minimum-time task's (None for tracking tasks): the mean optimum and time to the goal over
-    # the episodes that arrived (s), and the mean and worst optimality gap over all (inf if one failed).
+    # the episodes that arrived (s), and the mean, median and worst optimality gap over all (an
+    # episode that did not arrive counts as inf); the nominal_ ones against the nominal model's
+    # optimum, where the episodes report it beside the plant's.
     optimal_time: float | None = None
     time_to_goal: float | None = None
     optimality_gap: float | None = None
     worst_gap: float | None = None
+    median_gap: float | None = None
+    nominal_gap: float | None = None
+    nominal_median_gap: float | None = None
+    nominal_worst_gap: float | None = None
 
 
 def summarize(episodes: Sequence[Episode]) -> Summary:
@@ -72,9 +78,18 @@ def _min_time_summary(episodes: Sequence[Episode]) -> dict[str, float | None]:
         return {}
     arrived = [e.time_to_goal for e in episodes if math.isfinite(e.time_to_goal)]
     gaps = [e.optimality_gap for e in episodes]
-    return {
+    columns = {
         "optimal_time": float(np.mean([e.optimal_time for e in episodes])),
         "time_to_goal": float(np.mean(arrived)) if arrived else math.inf,
         "optimality_gap": float(np.mean(gaps)),
         "worst_gap": float(np.max(gaps)),
+        "median_gap": float(np.median(gaps)),
     }
+    nominal = [e.nominal_optimality_gap for e in episodes]
+    if all(gap is not None for gap in nominal):
+        columns |= {
+            "nominal_gap": float(np.mean(nominal)),
+            "nominal_median_gap": float(np.median(nominal)),
+            "nominal_worst_gap": float(np.max(nominal)),
+        }
+    return columns

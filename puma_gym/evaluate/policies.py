@@ -1,0 +1,138 @@
+"""The policy a scorecard scores, from what the user typed: a registered name, an SB3 model zip with
+its algorithm, or ``package.module:factory``.
+
+``parse_policy`` reads the spec (no loading); ``load_builder`` loads it once per process and
+returns what ``rollout.run_episode`` builds the policy with on each episode's env (None for a
+registered name: the rollout builds it by name, as the comparison does).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import import_module
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from puma_gym.baselines import POLICIES
+
+# The stable-baselines3 algorithms whose models act on a Box action space, by their --algo name.
+SB3_ALGORITHMS = {"a2c": "A2C", "ddpg": "DDPG", "ppo": "PPO", "sac": "SAC", "td3": "TD3"}
+REGISTERED, SB3_ZIP, FACTORY = "registered", "sb3_zip", "factory"
+_FACTORY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
+
+
+@dataclass(frozen=True)
+class PolicySource:
+    """Where the scored policy comes from: ``kind`` is ``REGISTERED``, ``SB3_ZIP`` or ``FACTORY``."""
+
+    spec: str
+    kind: str
+    algo: str | None = None
+
+    @property
+    def label(self) -> str:
+        """Its name in the tables and file names: the registered name, the zip's stem, or the spec."""
+        return Path(self.spec).stem if self.kind == SB3_ZIP else self.spec
+
+    @property
+    def file_label(self) -> str:
+        return re.sub(r"[^A-Za-z0-9_.-]", "_", self.label)
+
+    def describe(self) -> dict[str, Any]:
+        """The scorecard's ``policy`` entry (a zip's sha256, so the scored file is named exactly)."""
+        digest = hashlib.sha256(Path(self.spec).read_bytes()).hexdigest() if self.kind == SB3_ZIP else None
+        return {"spec": self.spec, "kind": self.kind, "algo": self.algo, "label": self.label, "sha256": digest}
+
+
+def parse_policy(spec: str | None, algo: str | None = None) -> PolicySource:
+    """The ``PolicySource`` of ``spec``; a ValueError naming ``policy`` (or ``algo``) if it is none of the three."""
+    if not spec:
+        raise ValueError(
+            "policy must be given: a registered name, an SB3 model zip (with algo) or package.module:factory"
+        )
+    if algo is not None and algo not in SB3_ALGORITHMS:
+        raise ValueError(f"algo must be one of {list(SB3_ALGORITHMS)}, got {algo!r}")
+    if spec.endswith(".zip"):
+        if algo is None:
+            raise ValueError(f"algo must name the algorithm of the model zip {spec}: one of {list(SB3_ALGORITHMS)}")
+        if not Path(spec).is_file():
+            raise ValueError(f"policy {spec!r} is no file")
+        return PolicySource(spec, SB3_ZIP, algo)
+    if algo is not None:
+        raise ValueError(f"algo is for an SB3 model zip only, not the policy {spec!r}")
+    if spec in POLICIES:
+        if not POLICIES[spec].available():
+            raise ValueError(f"policy {spec!r} cannot run here (it needs the rl extra and its model file)")
+        return PolicySource(spec, REGISTERED)
+    if _FACTORY.fullmatch(spec):
+        return PolicySource(spec, FACTORY)
+    raise ValueError(
+        f"policy must be a registered name ({', '.join(POLICIES)}), an SB3 model zip (with algo) or "
+        f"package.module:factory, got {spec!r}"
+    )
+
+
+@functools.lru_cache(maxsize=8)
+def load_builder(source: PolicySource) -> Callable[[gym.Env], Any] | None:
+    """What builds ``source``'s policy for an env (None for a registered one); loads a zip or imports
+    a factory once per process. A ValueError naming the policy if it does not load."""
+    if source.kind == REGISTERED:
+        return None
+    if source.kind == SB3_ZIP:
+        model = _load_model(source)
+        return lambda env: _fitting(model, env, source)
+    module_name, name = source.spec.split(":")
+    try:
+        factory = getattr(import_module(module_name), name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"policy {source.spec!r} does not load: {error}") from None
+    if not callable(factory):
+        raise ValueError(f"policy {source.spec!r} is not callable: a factory takes the env and returns a policy")
+    return lambda env: _checked(factory(env), source)
+
+
+def _load_model(source: PolicySource) -> Any:
+    try:
+        import stable_baselines3
+    except ImportError as error:
+        raise ValueError(f"policy {source.spec!r} needs the rl extra (pip install -e '.[rl]'): {error}") from None
+    import torch
+
+    # One observation per call: a second thread only waits for the first (10x slower on a busy
+    # machine), and the rollouts already run one per process.
+    torch.set_num_threads(1)
+    algorithm = getattr(stable_baselines3, SB3_ALGORITHMS[source.algo])
+    try:
+        return algorithm.load(source.spec, device="cpu")
+    except Exception as error:  # any reason SB3 cannot read it: a clear error, not its traceback
+        reason = f"{type(error).__name__}: {error}"
+        raise ValueError(f"policy {source.spec!r} is not a {source.algo} model zip that loads ({reason})") from None
+
+
+def _checked(policy: Any, source: PolicySource) -> Any:
+    if not callable(getattr(policy, "predict", None)):
+        raise ValueError(
+            f"policy {source.spec!r} returned {type(policy).__name__}, which has no predict(observation, state, "
+            "episode_start, deterministic)"
+        )
+    return policy
+
+
+def _fitting(model: Any, env: gym.Env, source: PolicySource) -> Any:
+    """``model`` if it acts on ``env``'s observations and actions, else a ValueError saying why not."""
+    for what, theirs, ours in (
+        ("observations", model.observation_space, env.observation_space),
+        ("actions", model.action_space, env.action_space),
+    ):
+        if getattr(theirs, "shape", None) != ours.shape:
+            raise ValueError(
+                f"policy {source.spec!r} was trained on {what} of shape {getattr(theirs, 'shape', theirs)}, "
+                f"{env.spec.id} has {ours.shape}"
+            )
+    return model

@@ -1,0 +1,222 @@
+"""`puma-gym evaluate`: a registered policy, an SB3 zip and a module:factory policy scored on the
+tracking protocol, against hand rollouts and against `puma-gym compare`; bad input and nothing half-written."""
+
+import hashlib
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import puma_gym
+from puma_gym.baselines import make_policy
+from puma_gym.cli import main
+from puma_gym.compare import CompareConfig, compare
+from puma_gym.evaluate import PROTOCOLS, EvaluateConfig, evaluate, selected_episodes, validate
+from puma_gym.evaluate.scorecard import read_number
+from puma_gym.rollout import CONDITIONS
+
+TRACKING = PROTOCOLS["tracking"]
+TEST_SEEDS = list(range(200_000, 200_020))  # version 1's test seeds: pinned here, a change is a new version
+
+
+def hand_rms(env_id, condition, seed, policy_of, metric):
+    """The RMS of the tracking error of one episode rolled out here, in mm or mrad: an independent loop."""
+    env = gym.make(env_id, **CONDITIONS[condition])
+    policy = policy_of(env)
+    observation, _ = env.reset(seed=seed)
+    errors, successes = [], []
+    while True:
+        action, _ = policy.predict(observation, deterministic=True)
+        observation, _, terminated, truncated, info = env.step(action)
+        errors.append(info[metric])
+        successes.append(info["is_success"])
+        if terminated or truncated:
+            break
+    env.close()
+    return 1e3 * math.sqrt(sum(e * e for e in errors) / len(errors)), successes[-1], len(errors)
+
+
+def check_files(result):
+    card = json.loads(result.files["json"].read_text())
+    validate(card)
+    assert card == json.loads(json.dumps(result.card))
+    assert result.files["md"].read_text().startswith(f"# Scorecard: {card['policy']['label']} on tracking v1")
+    assert result.files["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    return card
+
+
+@pytest.fixture(scope="module")
+def joint_pd_card(tmp_path_factory):
+    out = tmp_path_factory.mktemp("joint_pd")
+    result = evaluate(EvaluateConfig(policy="joint_pd", protocol="tracking", episodes=2, out=str(out), jobs=2))
+    return result, check_files(result)
+
+
+def test_a_registered_policy_is_scored_on_the_reduced_protocol(joint_pd_card):
+    result, card = joint_pd_card
+    assert card["protocol"] | {"description": ""} == {
+        "name": "tracking", "version": 1, "objective": "tracking", "split": "test", "description": "",
+        "tasks": ["PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0"],
+        "conditions": {"nominal": {}, "friction": {"friction_scale": 1.0}},
+        "episodes_per_group": 2, "complete": False,
+        "source": {"seeds": {"PumaReach-v0": TEST_SEEDS, "PumaCircle-v0": TEST_SEEDS[:1],
+                             "PumaCircleBlend-v0": TEST_SEEDS[:1]}},
+    }  # fmt: skip
+    assert card["package"] == {"name": "puma_gym", "version": puma_gym.__version__}
+    assert card["policy"] == {
+        "spec": "joint_pd",
+        "kind": "registered",
+        "algo": None,
+        "label": "joint_pd",
+        "sha256": None,
+    }
+    # Reach: the first 2 test seeds, the circles once, each nominal and with friction.
+    keys = [(r["task"], r["condition"], r["seed"]) for r in card["episodes"]]
+    assert keys == [
+        (task, condition, seed)
+        for task, seeds in (("PumaReach-v0", TEST_SEEDS[:2]), ("PumaCircle-v0", TEST_SEEDS[:1]),
+                            ("PumaCircleBlend-v0", TEST_SEEDS[:1]))
+        for condition in ("nominal", "friction")
+        for seed in seeds
+    ]  # fmt: skip
+    for row in card["episodes"]:
+        metric = "joint_error" if row["task"] == "PumaReach-v0" else "position_error"
+        rms, success, steps = hand_rms(
+            row["task"], row["condition"], row["seed"], lambda env: make_policy("joint_pd", env), metric
+        )
+        assert row["rms_error"] == pytest.approx(rms, rel=1e-12) and row["success"] == success and row["steps"] == steps
+    # The aggregates: the RMS over every step of a group's episodes, the mean success.
+    reach = [r for r in card["episodes"] if r["task"] == "PumaReach-v0" and r["condition"] == "friction"]
+    aggregate = next(a for a in card["aggregates"] if a["task"] == "PumaReach-v0" and a["condition"] == "friction")
+    pooled = math.sqrt(sum(r["rms_error"] ** 2 * r["steps"] for r in reach) / sum(r["steps"] for r in reach))
+    assert aggregate["rms_error"] == pytest.approx(pooled, rel=1e-12) and aggregate["episodes"] == 2
+    assert [r["policy"]["label"] for r in card["references"]] == ["computed_torque"]
+    assert "| computed_torque (reference) | PumaCircle-v0 | friction | 1 |" in result.files["md"].read_text()
+
+
+def test_compare_gives_the_same_numbers_for_the_same_episodes(joint_pd_card, tmp_path):
+    _, card = joint_pd_card
+    rows = {}
+    # Reach on the protocol's two seeds, the circles on their one (compare would repeat a
+    # seed-independent episode for each seed given; the aggregate of two copies is not the one's).
+    for tasks, seeds in ((["PumaReach-v0"], TEST_SEEDS[:2]), (["PumaCircle-v0", "PumaCircleBlend-v0"], TEST_SEEDS[:1])):
+        config = CompareConfig(tasks=tasks, policies=["joint_pd"], seeds=seeds, out=str(tmp_path), plots=False, jobs=1)
+        rows |= {(s.task, s.condition): s for s in compare(config).summaries}
+    assert len(rows) == len(card["aggregates"]) == 6
+    for aggregate in card["aggregates"]:
+        summary = rows[(aggregate["task"], aggregate["condition"])]
+        assert summary.episodes == aggregate["episodes"] and summary.unit == aggregate["unit"]
+        for name in ("rms_error", "max_error", "final_error", "success_rate"):
+            assert read_number(aggregate[name]) == getattr(summary, name), name  # the same code: to the last digit
+
+
+def test_a_factory_policy_is_scored_and_jobs_do_not_change_the_scorecard(tmp_path):
+    spec = "scorecard_policies:gravity_hold"
+    cards = []
+    for jobs in (1, 2):
+        config = EvaluateConfig(policy=spec, episodes=1, references=False, out=str(tmp_path / str(jobs)), jobs=jobs)
+        cards.append(check_files(evaluate(config)))
+    assert cards[0] == cards[1]
+    card = cards[0]
+    assert card["policy"] == {"spec": spec, "kind": "factory", "algo": None, "label": spec, "sha256": None}
+    assert card["references"] == []
+    from scorecard_policies import gravity_hold
+
+    row = card["episodes"][0]
+    rms, success, _ = hand_rms(row["task"], row["condition"], row["seed"], gravity_hold, "joint_error")
+    assert row["rms_error"] == pytest.approx(rms, rel=1e-12) and row["success"] == success
+    assert (tmp_path / "1" / "scorecard_policies_gravity_hold_tracking_test.json").is_file()
+
+
+def test_an_sb3_zip_is_scored_with_its_algorithm(tmp_path):
+    import torch
+    from stable_baselines3 import SAC
+
+    torch.set_num_threads(1)  # as the training code does: one core per run
+    env = gym.make("PumaReach-v0")
+    model = SAC("MlpPolicy", env, seed=0, learning_starts=10, buffer_size=200)
+    model.learn(50)  # a tiny, barely trained agent
+    path = tmp_path / "tiny_sac.zip"
+    model.save(path)
+    result = evaluate(EvaluateConfig(policy=str(path), algo="sac", episodes=1, references=False, out=str(tmp_path)))
+    card = check_files(result)
+    assert card["policy"] == {"spec": str(path), "kind": "sb3_zip", "algo": "sac", "label": "tiny_sac",
+                              "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}  # fmt: skip
+    loaded = SAC.load(path, device="cpu")
+    row = card["episodes"][1]  # PumaReach-v0 with friction
+    rms, success, steps = hand_rms(row["task"], row["condition"], row["seed"], lambda env: loaded, "joint_error")
+    assert row["rms_error"] == pytest.approx(rms, rel=1e-12) and row["steps"] == steps and row["success"] == success
+
+
+def test_a_zip_that_does_not_load_or_does_not_fit_is_refused_before_anything_runs(tmp_path):
+    from stable_baselines3 import SAC
+
+    broken = tmp_path / "broken.zip"
+    broken.write_bytes(b"not a zip at all")
+    with pytest.raises(ValueError, match=r"policy '.*broken.zip' is not a sac model zip that loads"):
+        evaluate(EvaluateConfig(policy=str(broken), algo="sac", out=str(tmp_path / "a")))
+    other = tmp_path / "min_time_agent.zip"
+    SAC("MlpPolicy", gym.make("PumaReachMinTime-v0"), seed=0).save(other)  # 16 observations, not 37
+    with pytest.raises(ValueError, match=r"was trained on observations of shape \(16,\), PumaReach-v0 has \(37,\)"):
+        evaluate(EvaluateConfig(policy=str(other), algo="sac", out=str(tmp_path / "b")))
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_a_policy_that_fails_mid_run_leaves_nothing_written(tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(RuntimeError, match="the policy broke"):
+        evaluate(EvaluateConfig(policy="scorecard_policies:failing", episodes=1, out=str(out), jobs=1))
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (
+            ["--policy", "joint_pd", "--protocol", "golf"],
+            "protocol must be one of ['tracking', 'min_time'], got 'golf'",
+        ),
+        (["--policy", "joint_pd", "--split", "train"], "split must be one of ['validation', 'test'] for the tracking"),
+        (["--policy", "joint_pd", "--episodes", "0"], "episodes must be an integer >= 1, got 0"),
+        (
+            ["--policy", "joint_pd", "--episodes", "21"],
+            "episodes must be an integer in [1, 20] for the tracking protocol",
+        ),
+        (["--policy", "joint_pd", "--jobs", "0"], "jobs must be an integer >= 1, got 0"),
+        ([], "policy must be given"),
+        (["--policy", "magic"], "policy must be a registered name (joint_pd, "),
+        (["--policy", "time_optimal"], "policy 'time_optimal' is a min_time policy, not for PumaReach-v0"),
+        (["--policy", "joint_pd", "--algo", "sac"], "algo is for an SB3 model zip only"),
+        (["--policy", "model.zip"], "algo must name the algorithm of the model zip model.zip"),
+        (["--policy", "model.zip", "--algo", "dqn"], "algo must be one of ['a2c', 'ddpg', 'ppo', 'sac', 'td3']"),
+        (["--policy", "missing.zip", "--algo", "sac"], "policy 'missing.zip' is no file"),
+        (["--policy", "no_such_module:factory"], "policy 'no_such_module:factory' does not load: No module named"),
+        (["--policy", "scorecard_policies:absent"], "policy 'scorecard_policies:absent' does not load"),
+        (["--policy", "scorecard_policies:NOT_CALLABLE"], "is not callable"),
+        (["--policy", "scorecard_policies:no_predict"], "returned object, which has no predict"),
+    ],
+)
+def test_bad_input_is_a_clear_error_naming_the_argument_and_writes_nothing(tmp_path, capsys, flags, message):
+    out = tmp_path / "out"
+    assert main(["evaluate", *flags, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_out_must_not_be_a_file(tmp_path):
+    target = tmp_path / "file"
+    target.write_text("")
+    with pytest.raises(ValueError, match="out must be a folder"):
+        EvaluateConfig(policy="joint_pd", out=str(target))
+
+
+def test_the_reduced_protocol_keeps_the_first_episodes_of_each_group():
+    full = TRACKING.episodes("test")
+    reduced = selected_episodes(TRACKING, "test", 3)
+    assert [s.seed for s in reduced if s.group == ("PumaReach-v0", "friction")] == TEST_SEEDS[:3]
+    assert [s for s in full if s in reduced] == reduced and len(reduced) == 3 * 2 + 4
+    assert selected_episodes(TRACKING, "test", None) == full
+    assert not np.isin(TEST_SEEDS, [s.seed for s in TRACKING.episodes("validation")]).any()

@@ -72,11 +72,10 @@ class Episode:
     success: bool
     diverged: bool
     wall_time: float  # s, policy and env together
-    optimal_time: float | None = None  # s, the minimum-time task's optimum (None for tracking tasks)
+    optimal_time: float | None = None  # s, the minimum-time task's optimum of the plant (None for tracking tasks)
     time_to_goal: float | None = None  # s, inf without success (None for tracking tasks)
+    nominal_optimal_time: float | None = None  # s, the nominal model's optimum (None for tracking tasks)
     start: np.ndarray | None = None  # (3,) rad, the joint angles at the reset (row 0 is after one step)
-    # s, the nominal model's optimum where the reset reports it beside the plant's (None otherwise)
-    nominal_optimal_time: float | None = None
 
     @property
     def optimality_gap(self) -> float | None:
@@ -85,7 +84,7 @@ class Episode:
 
     @property
     def nominal_optimality_gap(self) -> float | None:
-        """The gap against the nominal model's optimum, None where the reset did not report it."""
+        """The gap against the nominal model's optimum (as the env's ``nominal_optimality_gap``)."""
         return self._gap(self.nominal_optimal_time)
 
     def _gap(self, optimum: float | None) -> float | None:
@@ -233,15 +232,12 @@ def _episodes(
     dt: float,
     limits: np.ndarray,
     optimal_times: np.ndarray,
+    nominal_times: np.ndarray,
     first_observations: np.ndarray,
-    nominal_optimal_times: np.ndarray | None = None,
 ) -> list[Episode]:
-    """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` (arms,) is
-    the reset's minimum-time optimum per arm (NaN for a tracking task), ``nominal_optimal_times``
-    the nominal model's where the reset reports it (NaN where not), ``first_observations``
-    (arms, size) the reset's observations."""
-    if nominal_optimal_times is None:
-        nominal_optimal_times = np.full(len(seeds), np.nan)
+    """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` and
+    ``nominal_times`` (arms,) are the reset's minimum-time optima per arm, the plant's and the
+    nominal model's (NaN for a tracking task); ``first_observations`` (arms, size) the reset's observations."""
     episodes = []
     layout = _slices(task)
     for arm, seed in enumerate(seeds):
@@ -271,10 +267,8 @@ def _episodes(
                 wall_time=recording.wall_time,
                 optimal_time=None if math.isnan(optimal) else optimal,
                 time_to_goal=None if math.isnan(optimal) else (math.inf if math.isnan(arrival) else arrival),
+                nominal_optimal_time=None if math.isnan(nominal_times[arm]) else float(nominal_times[arm]),
                 start=np.array(first_observations[arm, layout["q"]], dtype=float),
-                nominal_optimal_time=None
-                if math.isnan(nominal_optimal_times[arm])
-                else float(nominal_optimal_times[arm]),
             )
         )
     return episodes
@@ -290,15 +284,16 @@ def run_episode(
     policy: Any | None = None,
     build: Callable[[gym.Env], Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
-    options: dict[str, Any] | None = None,
     on_step: Callable[[gym.Env, int], None] | None = None,
+    options: dict[str, Any] | None = None,
 ) -> Episode:
     """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed, options=options)``.
 
     ``policy`` (anything with SB3's ``predict``), or the one ``build(env)`` returns for the
     episode's env, replaces the registered one; the name then only labels the episode.
-    ``env_kwargs`` go to ``gymnasium.make``; ``on_step(env, k)`` is called after the reset (k = 0)
-    and after every step k (to render frames, say).
+    ``env_kwargs`` go to ``gymnasium.make``; ``options`` to the reset (e.g. a goal bank's
+    ``{"pair": k}``); ``on_step(env, k)`` is called after the reset (k = 0) and after every step k
+    (to render frames, say).
     """
     if policy is not None and build is not None:
         raise ValueError("give policy or build, not both")
@@ -324,7 +319,7 @@ def run_episode(
     nominal = _arm_values(reset_info, "nominal_optimal_time", 1, batched=False)
     first = np.asarray(observation)[None]
     dt = env.unwrapped.dt
-    return _episodes(recording, task, condition, policy_name, [seed], dt, limits, optimal, first, nominal)[0]
+    return _episodes(recording, task, condition, policy_name, [seed], dt, limits, optimal, nominal, first)[0]
 
 
 def run_batch(
@@ -348,4 +343,4 @@ def run_batch(
     venv.close()
     optimal = _arm_values(reset_info, "optimal_time", len(seeds), batched=True)
     nominal = _arm_values(reset_info, "nominal_optimal_time", len(seeds), batched=True)
-    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, observations, nominal)
+    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, nominal, observations)

@@ -60,7 +60,8 @@ def test_bench_render(tmp_path):
 
 def test_residual_experiment(tmp_path):
     pytest.importorskip("stable_baselines3")
-    args = ["--timesteps", "100", "--eval-every", "50", "--seeds", "0", "--jobs", "2"]
+    # One seed, 10 agent steps, evaluated on one episode before and after: the script's whole path, in this process.
+    args = ["--timesteps", "10", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1"]
     run("train_residual.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
     assert "| friction | residual |" in page(tmp_path, "residual")
     assert (tmp_path / "residual_learning_curves.png").stat().st_size > 10_000
@@ -79,14 +80,16 @@ def test_residual_experiment(tmp_path):
 
 
 def test_compare_table(tmp_path):
-    run("compare_table.py", "--max-steps", "50", "--out", str(tmp_path))
+    run("compare_table.py", "--max-steps", "50", "--jobs", "1", "--out", str(tmp_path))
     assert "| PumaCircle-v0 | friction | osc |" in page(tmp_path, "compare")
 
 
 def test_bench_min_time(tmp_path):
-    run("bench_min_time.py", "--goals", "2", "--repeat", "1", "--out", str(tmp_path))
+    run("bench_min_time.py", "--pairs", "2", "--goals", "1", "--vector-steps", "2048", "--repeat", "1",
+        "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "min_time")
-    assert "| time_optimal | nominal | +1.7 % |" in text and "| anchor: toppra, home -> ready" in text
+    assert "| time_optimal | nominal | +1.7 % | 100.0 % |" in text and "| anchor: toppra, home -> ready" in text
+    assert "| native `PumaVectorEnv` | 256 |" in text and "from the bank" in text
 
 
 def test_bench_vector(tmp_path):
@@ -110,6 +113,7 @@ def test_bench_vector(tmp_path):
     assert (tmp_path / "vector_throughput.png").stat().st_size > 10_000
 
 
+@pytest.mark.xdist_group("sweep")  # beside tests/sweep's Ray test, never at the same time: one Ray instance
 def test_bench_sweep(tmp_path):
     run("bench_sweep.py", "--scaling-cells", "12", "--ray-cells", "6", "--out", str(tmp_path))
     assert "| local, 2 workers |" in page(tmp_path, "sweep_engines")

@@ -24,13 +24,15 @@ def test_the_loop_over_arms_that_end_at_different_steps_gives_each_arms_own_epis
     observations, reset_info = venv.reset(seed=seeds)
     recording = _record(venv.step, observations, policy, steps, limits, "joint_error")
     optimal = np.where(reset_info["_optimal_time"], reset_info["optimal_time"], np.nan)
+    nominal = np.where(reset_info["_nominal_optimal_time"], reset_info["nominal_optimal_time"], np.nan)
     batched = _episodes(recording, "PumaReachMinTime-v0", "nominal", "computed_torque_fastest_cubic", seeds, dt,
-                        limits, optimal, observations)  # fmt: skip
+                        limits, optimal, nominal, observations)  # fmt: skip
     alone = [run_episode("PumaReachMinTime-v0", "computed_torque_fastest_cubic", s, env_kwargs=kwargs) for s in seeds]
     assert len(alone[0].time) != len(alone[1].time)  # the arms' episodes end at different steps
     for episode, reference in zip(batched, alone):
         assert episode.success and math.isfinite(episode.time_to_goal)
         assert episode.time_to_goal == reference.time_to_goal and episode.optimal_time == reference.optimal_time
+        assert episode.nominal_optimal_time == reference.nominal_optimal_time is not None
         names = ("time", "q", "q_reference", "x", "x_reference", "demanded_torque", "applied_torque", "error", "start")
         for name in names:
             np.testing.assert_array_equal(getattr(episode, name), getattr(reference, name), err_msg=name)

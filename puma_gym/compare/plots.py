@@ -20,7 +20,7 @@ from matplotlib.patches import Patch
 from puma_gym.models import JOINT_NAMES
 from puma_gym.registration import MIN_TIME_IDS
 from puma_gym.robot import Puma
-from puma_gym.rollout import ERROR_SCALE, Episode, error_metric, resolve_task
+from puma_gym.rollout import CONDITIONS, ERROR_SCALE, Episode, error_metric, resolve_task
 from puma_gym.tasks.min_time import POSITION_TOLERANCE
 from puma_gym.trajectories.plots import save_figure
 
@@ -107,13 +107,15 @@ def _arrival_label(episode: Episode) -> str:
 
 
 def _optimum(episode: Episode):
-    """The minimum-time motion of the episode's start and goal (the plan its reset solved), or None."""
+    """The minimum-time motion of the episode's plant from its start to its goal (the plan behind its
+    ``optimal_time``: solved at the reset, or stored in the goal bank), or None."""
     # Imported here: the planner pulls in CasADi, which the tracking figures do not need.
-    from puma_gym.planning.references import minimum_time_motion
+    from puma_gym.planning.references import plant_min_time_motion
 
     if episode.start is None or not episode.optimal_time:
         return None
-    plan = minimum_time_motion(Puma(), episode.start, episode.q_reference[0])
+    friction = CONDITIONS[episode.condition].get("friction_scale", 0.0)
+    plan = plant_min_time_motion(Puma(), episode.start, episode.q_reference[0], friction_scale=friction)
     return plan.trajectory() if plan.success else None
 
 
@@ -136,10 +138,15 @@ def _min_time_figure(episodes: Sequence[Episode], path: Path, subtitle: str) -> 
         reached = np.max(np.abs(optimum.at(times).q - first.q_reference[0]), axis=1) * MRAD
         keep = reached > DISTANCE_FLOOR
         distance.semilogy(times[keep], reached[keep], color="black", linestyle="--", linewidth=1.5)
-        handles.append(Line2D([], [], color="black", linestyle="--", label="optimum (the reset's plan)"))
+        handles.append(Line2D([], [], color="black", linestyle="--", label="the plant's optimum"))
     if first.optimal_time:
         distance.axvline(first.optimal_time, color="black", linestyle=":", linewidth=1.5)
-        handles.append(Line2D([], [], color="black", linestyle=":", label=f"optimal time {first.optimal_time:.3f} s"))
+        label = f"the plant's optimal time {first.optimal_time:.3f} s"
+        handles.append(Line2D([], [], color="black", linestyle=":", label=label))
+    nominal = first.nominal_optimal_time
+    if nominal and first.optimal_time and abs(nominal - first.optimal_time) > first.time[0] / 2:
+        distance.axvline(nominal, color="grey", linestyle="-.", linewidth=1)
+        handles.append(Line2D([], [], color="grey", linestyle="-.", label=f"nominal optimal time {nominal:.3f} s"))
     for k, episode in enumerate(episodes):
         color = f"C{k}"
         start = robot.pose(episode.start)[None, :2] if episode.start is not None else np.empty((0, 2))

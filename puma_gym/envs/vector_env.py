@@ -28,7 +28,6 @@ from mujoco.batch import Batch, SimulationError
 from puma_gym.envs.actuation import MotorQueue
 from puma_gym.envs.env import PumaEnv
 from puma_gym.formulas import NUMPY
-from puma_gym.models import TOOL_SITE
 from puma_gym.tasks import EpisodeReferences, Progress
 from puma_gym.tasks.measurement import Measurement, measure, tool_state, with_noise
 from puma_gym.tasks.objectives import common_info, diverged_info
@@ -109,13 +108,11 @@ class PumaVectorEnv(VectorEnv):
     def _bind(self) -> None:
         batch = self._batch
         self._qpos, self._qvel, self._ctrl, self._time = (batch.bind(f) for f in ("qpos", "qvel", "ctrl", "time"))
-        site = self.env.model.site(TOOL_SITE).id
-        self._tool = batch.bind("site_xpos")[:, site]  # (n, 3), refreshed by each call's position stage
-        self._anchors = batch.bind("xanchor")  # (n, 3 joints, 3)
 
     # ---------------------------------------------------------------- reset
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
-        """Reset every arm; ``seed`` s seeds arm i with s + i (or a list gives each arm its seed)."""
+        """Reset every arm; ``seed`` s seeds arm i with s + i (or a list gives each arm its seed);
+        ``options`` go to every arm's task reset (as ``PumaEnv.reset``'s; autoresets take none)."""
         if seed is not None:
             seeds = (
                 list(seed) if isinstance(seed, (list, tuple, np.ndarray)) else [seed + i for i in range(self.num_envs)]
@@ -124,21 +121,20 @@ class PumaVectorEnv(VectorEnv):
                 raise ValueError(f"seed must be one int or {self.num_envs} of them, got {len(seeds)}")
             self._rngs = [seeding.np_random(int(s))[0] for s in seeds]
         every = np.ones(self.num_envs, dtype=bool)
-        self._reset_envs(every)
+        self._reset_envs(every, options)
         self._started = True
         self._autoreset[:] = False
         state = self._measure()
         observations = self._observe(state, keep=~every)
         return observations.copy(), _masked(self._reset_info(state, every), every)
 
-    def _reset_envs(self, mask: np.ndarray) -> None:
+    def _reset_envs(self, mask: np.ndarray, options: dict[str, Any] | None = None) -> None:
         """Draw the arms' episodes and put them at rest at their starts (as PumaEnv.reset does)."""
         ids = np.flatnonzero(mask).astype(np.int32)
-        episodes = [self.task.reset(self._rngs[i]) for i in ids]
+        episodes = [self.task.draw(self._rngs[i], options) for i in ids]
         self._batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         for i, episode in zip(ids, episodes):
             self._start_episode(int(i), episode)
-        self._batch.forward(ids, stage=mujoco.mjtStage.mjSTAGE_POS)
         self._steps[mask] = 0
         self._motors.reset(mask)
         self._memory[mask] = self.task.success.initial()
@@ -250,7 +246,8 @@ class PumaVectorEnv(VectorEnv):
             return diverged
         self._ctrl[ids] = actions[ids] * self._ctrl_per_action
         try:
-            self._batch.step(ids, nstep=self.env.frame_skip, stage=mujoco.mjtStage.mjSTAGE_POS)
+            # No stage after the step: the measurement needs only qpos and qvel (the analytic kinematics).
+            self._batch.step(ids, nstep=self.env.frame_skip)
         except SimulationError as error:  # MuJoCo failed on those arms: they kept their state
             diverged[error.ids] = True
         finite = np.isfinite(self._qpos).all(axis=1) & np.isfinite(self._qvel).all(axis=1)
@@ -263,8 +260,7 @@ class PumaVectorEnv(VectorEnv):
     def _measure(self) -> Measurement:
         """Every arm's state after its last call and its references at its time (``PumaEnv._measure``'s)."""
         q, qd, time = list(self._qpos.copy().T), list(self._qvel.copy().T), np.array(self._time)
-        anchors = self._anchors.transpose(1, 2, 0)  # (joint, coordinate, arm)
-        x, xd = tool_state(q, qd, list(self._tool.T), [list(a) for a in anchors], self.env.alpha_offset)
+        x, xd = tool_state(self.robot.params, q, qd, NUMPY)
         rows = self._references.values_at(time, self._steps).T
         references = (
             (list(rows[0:3]), list(rows[3:6]), list(rows[6:9])),

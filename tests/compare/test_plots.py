@@ -11,7 +11,7 @@ import puma_gym.compare.plots as plots
 from puma_gym import Puma
 from puma_gym.compare import CompareConfig, compare
 from puma_gym.models import keyframes
-from puma_gym.planning.references import minimum_time_motion
+from puma_gym.planning.references import plant_min_time_motion
 from puma_gym.tasks.min_time import POSITION_TOLERANCE
 
 
@@ -77,10 +77,10 @@ def test_the_minimum_time_figures_show_paths_arrivals_and_torques_against_the_op
     check_every_panel_has_data_and_no_legend_covers_it(drawn, tmp_path)
     assert len(drawn) == 2 + 2
     robot, ready, home = Puma(), np.array(keyframes()["ready"]), np.array(keyframes()["home"])
-    # The optimum, solved here from the task's documented start and goal (home -> ready).
-    optimum = minimum_time_motion(robot, home, ready)
-    assert optimum.success
-    for condition in ("nominal", "friction"):
+    for condition, friction in (("nominal", 0.0), ("friction", 1.0)):
+        # The plant's optimum, solved here from the task's documented start and goal (home -> ready).
+        optimum = plant_min_time_motion(robot, home, ready, friction_scale=friction)
+        assert optimum.success
         figure = drawn[f"PumaReachMinTime-v0_{condition}_overlay.png"]
         plane, distance, *torques = figure.axes
         episodes = [result.episodes[("PumaReachMinTime-v0", condition, p)][0] for p in policies]
@@ -107,7 +107,15 @@ def test_the_minimum_time_figures_show_paths_arrivals_and_torques_against_the_op
         band = [patch for patch in distance.patches]
         assert len(band) == 1 and band[0].get_bbox().y1 == pytest.approx(POSITION_TOLERANCE * 1e3)
         vertical = [line.get_xdata()[0] for line in distance.get_lines() if line.get_transform() != distance.transData]
-        assert vertical == [pytest.approx(optimum.duration)] and optimum.duration == episodes[0].optimal_time
+        first = episodes[0]
+        assert first.optimal_time == pytest.approx(optimum.duration, abs=1e-6)
+        # The plant's optimal time, and the nominal one beside it where they differ by more than half
+        # a step (on home -> ready friction moves the optimum by 0.4 ms only: one line).
+        apart = abs(first.nominal_optimal_time - first.optimal_time) > first.time[0] / 2
+        expected = [first.optimal_time] + ([first.nominal_optimal_time] if apart else [])
+        assert vertical == expected and first.nominal_optimal_time == pytest.approx(
+            plant_min_time_motion(robot, home, ready).duration, abs=1e-6
+        )
         # Each arrival marked at its time to the goal, and only the arrivals.
         markers = [line for line in distance.get_lines() if line.get_marker() == "o"]
         arrived = [e for e in episodes if math.isfinite(e.time_to_goal)]

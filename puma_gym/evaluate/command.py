@@ -31,7 +31,7 @@ class EvaluateConfig:
         None, "a registered policy name, an SB3 model zip (with --algo), or package.module:factory (factory(env))"
     )
     algo: str | None = option(None, "the algorithm of an SB3 model zip: a2c, ddpg, ppo, sac or td3")
-    protocol: str = option("tracking", f"the evaluation protocol: {' or '.join(PROTOCOLS)}")
+    protocol: str | None = option(None, f"the evaluation protocol: {' or '.join(PROTOCOLS)}")
     split: str = option("test", "the protocol's split: test (to report) or validation (to choose a model on)")
     episodes: int | None = option(
         None, "score only the first N episodes of each task and condition (a reduced protocol, marked in the scorecard)"

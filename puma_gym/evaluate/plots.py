@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from puma_gym.evaluate.scorecard import read_number
 from puma_gym.tasks import MIN_TIME
@@ -65,6 +66,7 @@ def _gaps(ax, series: list[tuple[str, list[dict[str, Any]]]]) -> None:
             ax.plot(ranks[~reached], np.full((~reached).sum(), top), "x", color=f"C{k}", clip_on=False)
     ax.axhline(0.0, color="black", linewidth=0.8)
     ax.set_ylim(top=top)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if missed:
         ax.annotate("x: not reached (gap inf)", (0.01, 0.98), xycoords="axes fraction", va="top", fontsize=8)
 

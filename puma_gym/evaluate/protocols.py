@@ -145,7 +145,9 @@ PROTOCOLS = {
 }
 
 
-def check_protocol(name: str) -> Protocol:
+def check_protocol(name: str | None) -> Protocol:
+    if name is None:
+        raise ValueError(f"protocol must be given: one of {list(PROTOCOLS)}")
     if name not in PROTOCOLS:
         raise ValueError(f"protocol must be one of {list(PROTOCOLS)}, got {name!r}")
     return PROTOCOLS[name]

@@ -134,3 +134,22 @@ def test_the_minimum_time_figures_show_paths_arrivals_and_torques_against_the_op
         texts = [text.get_text() for text in figure.legends[0].get_texts()]
         assert any(t.startswith("joint_pd_computetf: no arrival") for t in texts)
         assert any(t.startswith("time_optimal: arrived") for t in texts)
+
+
+def test_a_bank_pair_with_friction_shows_the_plants_optimum_and_the_nominal_time_beside_it(tmp_path):
+    from puma_gym.rollout import run_episode
+    from puma_gym.tasks.goal_bank import load_bank
+
+    pair = load_bank("test").pairs[0]  # friction lengthens its optimum by 22 ms
+    kwargs = {"condition": "friction", "env_kwargs": {"bank": "test"}, "options": {"pair": 0}}
+    episodes = [run_episode("PumaReachMinTime-v0", p, 0, **kwargs) for p in ("time_optimal", "time_optimal_oracle")]
+    figure = plots.plot_overlay(episodes, tmp_path / "bank.png")
+    plane, distance, *_ = figure.axes
+    vertical = [line.get_xdata()[0] for line in distance.get_lines() if line.get_transform() != distance.transData]
+    assert vertical == [pair.optimal_time["friction"], pair.optimal_time["nominal"]]
+    robot = Puma()
+    optimum = next(line for line in data_lines(plane) if line.get_linestyle() == "--").get_xydata()
+    np.testing.assert_allclose(optimum[[0, -1]], [robot.pose(pair.start)[:2], robot.pose(pair.goal)[:2]], atol=1e-9)
+    # The drawn optimum is the stored one: its duration, re-solved here, to the bank's 1e-6 s.
+    plan = plant_min_time_motion(robot, pair.start, pair.goal, friction_scale=1.0)
+    assert plan.duration == pytest.approx(pair.optimal_time["friction"], abs=1e-6)

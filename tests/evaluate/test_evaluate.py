@@ -116,7 +116,9 @@ def test_a_factory_policy_is_scored_and_jobs_do_not_change_the_scorecard(tmp_pat
     spec = "scorecard_policies:gravity_hold"
     cards = []
     for jobs in (1, 2):
-        config = EvaluateConfig(policy=spec, episodes=1, references=False, out=str(tmp_path / str(jobs)), jobs=jobs)
+        config = EvaluateConfig(
+            protocol="tracking", policy=spec, episodes=1, references=False, out=str(tmp_path / str(jobs)), jobs=jobs
+        )
         cards.append(check_files(evaluate(config)))
     assert cards[0] == cards[1]
     card = cards[0]
@@ -140,7 +142,11 @@ def test_an_sb3_zip_is_scored_with_its_algorithm(tmp_path):
     model.learn(50)  # a tiny, barely trained agent
     path = tmp_path / "tiny_sac.zip"
     model.save(path)
-    result = evaluate(EvaluateConfig(policy=str(path), algo="sac", episodes=1, references=False, out=str(tmp_path)))
+    result = evaluate(
+        EvaluateConfig(
+            protocol="tracking", policy=str(path), algo="sac", episodes=1, references=False, out=str(tmp_path)
+        )
+    )
     card = check_files(result)
     assert card["policy"] == {"spec": str(path), "kind": "sb3_zip", "algo": "sac", "label": "tiny_sac",
                               "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}  # fmt: skip
@@ -156,18 +162,20 @@ def test_a_zip_that_does_not_load_or_does_not_fit_is_refused_before_anything_run
     broken = tmp_path / "broken.zip"
     broken.write_bytes(b"not a zip at all")
     with pytest.raises(ValueError, match=r"policy '.*broken.zip' is not a sac model zip that loads"):
-        evaluate(EvaluateConfig(policy=str(broken), algo="sac", out=str(tmp_path / "a")))
+        evaluate(EvaluateConfig(protocol="tracking", policy=str(broken), algo="sac", out=str(tmp_path / "a")))
     other = tmp_path / "min_time_agent.zip"
     SAC("MlpPolicy", gym.make("PumaReachMinTime-v0"), seed=0).save(other)  # 16 observations, not 37
     with pytest.raises(ValueError, match=r"was trained on observations of shape \(16,\), PumaReach-v0 has \(37,\)"):
-        evaluate(EvaluateConfig(policy=str(other), algo="sac", out=str(tmp_path / "b")))
+        evaluate(EvaluateConfig(protocol="tracking", policy=str(other), algo="sac", out=str(tmp_path / "b")))
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 
 def test_a_policy_that_fails_mid_run_leaves_nothing_written(tmp_path):
     out = tmp_path / "out"
     with pytest.raises(RuntimeError, match="the policy broke"):
-        evaluate(EvaluateConfig(policy="scorecard_policies:failing", episodes=1, out=str(out), jobs=1))
+        evaluate(
+            EvaluateConfig(protocol="tracking", policy="scorecard_policies:failing", episodes=1, out=str(out), jobs=1)
+        )
     assert not out.exists()
 
 
@@ -186,6 +194,7 @@ def test_a_policy_that_fails_mid_run_leaves_nothing_written(tmp_path):
         ),
         (["--policy", "joint_pd", "--jobs", "0"], "jobs must be an integer >= 1, got 0"),
         ([], "policy must be given"),
+        (["--policy", "joint_pd"], "protocol must be given: one of ['tracking', 'min_time']"),
         (["--policy", "magic"], "policy must be a registered name (joint_pd, "),
         (["--policy", "time_optimal"], "policy 'time_optimal' is a min_time policy, not for PumaReach-v0"),
         (["--policy", "joint_pd", "--algo", "sac"], "algo is for an SB3 model zip only"),
@@ -200,7 +209,8 @@ def test_a_policy_that_fails_mid_run_leaves_nothing_written(tmp_path):
 )
 def test_bad_input_is_a_clear_error_naming_the_argument_and_writes_nothing(tmp_path, capsys, flags, message):
     out = tmp_path / "out"
-    assert main(["evaluate", *flags, "--out", str(out)]) == 2
+    protocol = [] if "--protocol" in flags or flags == ["--policy", "joint_pd"] else ["--protocol", "tracking"]
+    assert main(["evaluate", *flags, *protocol, "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert not out.exists()
@@ -210,7 +220,7 @@ def test_out_must_not_be_a_file(tmp_path):
     target = tmp_path / "file"
     target.write_text("")
     with pytest.raises(ValueError, match="out must be a folder"):
-        EvaluateConfig(policy="joint_pd", out=str(target))
+        EvaluateConfig(protocol="tracking", policy="joint_pd", out=str(target))
 
 
 def test_the_reduced_protocol_keeps_the_first_episodes_of_each_group():

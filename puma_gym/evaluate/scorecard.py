@@ -12,6 +12,8 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 import puma_gym
 from puma_gym.compare import Summary, summarize
 from puma_gym.evaluate.policies import PolicySource
@@ -85,8 +87,15 @@ def aggregate_rows(specs: Sequence[EpisodeSpec], episodes: Sequence[Episode], ob
             arrived = [e.time_to_goal for e in group if math.isfinite(e.time_to_goal)]
             row |= {
                 "mean_time_to_goal": summary.time_to_goal if arrived else None,
-                "gap": _statistics(summary.optimality_gap, summary.median_gap, summary.worst_gap),
-                "nominal_gap": _statistics(summary.nominal_gap, summary.nominal_median_gap, summary.nominal_worst_gap),
+                "gap": _statistics(
+                    summary.optimality_gap, summary.median_gap, summary.worst_gap, [e.optimality_gap for e in group]
+                ),
+                "nominal_gap": _statistics(
+                    summary.nominal_gap,
+                    summary.nominal_median_gap,
+                    summary.nominal_worst_gap,
+                    [e.nominal_optimality_gap for e in group],
+                ),
             }
         else:
             row |= _errors(summary)
@@ -94,8 +103,16 @@ def aggregate_rows(specs: Sequence[EpisodeSpec], episodes: Sequence[Episode], ob
     return rows
 
 
-def _statistics(mean: float, median: float, worst: float) -> dict[str, float | str]:
-    return {"mean": number(mean), "median": number(median), "worst": number(worst)}
+def _statistics(mean: float, median: float, worst: float, gaps: Sequence[float]) -> dict[str, float | str | None]:
+    """The summary's gap statistics over every episode, and the mean over the arrivals alone (what
+    the policy achieved where it did arrive; None if it arrived nowhere)."""
+    arrived = [gap for gap in gaps if math.isfinite(gap)]
+    return {
+        "mean": number(mean),
+        "median": number(median),
+        "worst": number(worst),
+        "arrived_mean": float(np.mean(arrived)) if arrived else None,
+    }
 
 
 def scorecard(
@@ -161,11 +178,14 @@ def markdown(card: dict[str, Any]) -> str:
     ]
     if protocol["objective"] == MIN_TIME:
         header = ["policy", "task", "condition", "episodes", "success", "mean time to goal (s)",
-                  "gap mean / median / worst", "nominal gap mean / median / worst"]  # fmt: skip
+                  "gap mean / median / worst (arrivals' mean)", "nominal gap (the same)"]  # fmt: skip
         cells = lambda a: [  # noqa: E731
             _cell(a["mean_time_to_goal"]),
-            " / ".join(_cell(a["gap"][k], True) for k in ("mean", "median", "worst")),
-            " / ".join(_cell(a["nominal_gap"][k], True) for k in ("mean", "median", "worst")),
+            *(
+                " / ".join(_cell(a[key][k], True) for k in ("mean", "median", "worst"))
+                + f" ({_cell(a[key]['arrived_mean'], True)})"
+                for key in ("gap", "nominal_gap")
+            ),
         ]
     else:
         header = ["policy", "task", "condition", "episodes", "success", "RMS error", "max error", "final error", "unit"]
@@ -173,6 +193,8 @@ def markdown(card: dict[str, Any]) -> str:
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for label, aggregates in rows:
         for a in aggregates:
-            common = [label, a["task"], a["condition"], str(a["episodes"]), f"{100 * a['success_rate']:.0f} %"]
+            # The count, not a rounded percentage: 249 of 250 is not 100 %.
+            successes = round(a["success_rate"] * a["episodes"])
+            common = [label, a["task"], a["condition"], str(a["episodes"]), f"{successes} / {a['episodes']}"]
             lines.append("| " + " | ".join(common + cells(a)) + " |")
     return "\n".join(lines) + "\n"

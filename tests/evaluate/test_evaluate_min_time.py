@@ -76,6 +76,7 @@ def test_a_registered_policy_is_scored_on_the_test_pairs_with_the_envs_own_figur
         for key in ("gap", "nominal_gap"):
             gaps = np.array([read_number(r[key]) for r in rows])
             expected = {"mean": gaps.mean(), "median": np.median(gaps), "worst": gaps.max()}
+            expected["arrived_mean"] = gaps[np.isfinite(gaps)].mean()
             assert {k: read_number(v) for k, v in aggregate[key].items()} == pytest.approx(expected, rel=1e-12)
         assert aggregate["success_rate"] == np.mean([r["success"] for r in rows])
         arrived = [read_number(r["time_to_goal"]) for r in rows if r["success"]]
@@ -90,7 +91,7 @@ def test_the_references_are_the_oracle_beside_time_optimal(scored):
     # The oracle knows the friction: it is closer to the plant's optimum than time_optimal.
     assert read_number(friction["gap"]["worst"]) < read_number(ours["gap"]["mean"])
     text = scored.files["md"].read_text()
-    assert "| time_optimal_oracle (reference) | PumaReachMinTime-v0 | friction | 3 | 100 % |" in text
+    assert "| time_optimal_oracle (reference) | PumaReachMinTime-v0 | friction | 3 | 3 / 3 |" in text
     assert scored.files["png"].read_bytes()[:4] == b"\x89PNG"
 
 

@@ -68,7 +68,13 @@ def test_a_min_time_scorecard_holds_the_gaps_against_both_optima():
     (aggregate,) = card["aggregates"]
     assert aggregate["success_rate"] == pytest.approx(2 / 3)
     assert aggregate["mean_time_to_goal"] == pytest.approx((0.21 + 0.36) / 2)
-    assert aggregate["gap"] == {"mean": "inf", "median": pytest.approx(0.2), "worst": "inf"}
+    arrived = (0.21 / 0.2 - 1 + 0.36 / 0.3 - 1) / 2
+    assert aggregate["gap"] == {
+        "mean": "inf",
+        "median": pytest.approx(0.2),
+        "worst": "inf",
+        "arrived_mean": pytest.approx(arrived),
+    }
     assert aggregate["nominal_gap"]["median"] == pytest.approx(0.36 / 0.28 - 1)
 
 
@@ -137,6 +143,7 @@ MIN_TIME_BREAKS = [
     _set(["aggregates", 0, "gap", "mean"], "nan"),
     _delete(["aggregates", 0, "nominal_gap", "worst"]),
     _set(["aggregates", 0, "mean_time_to_goal"], "inf"),
+    _set(["aggregates", 0, "gap", "arrived_mean"], "inf"),  # over arrivals: always finite
 ]
 
 

@@ -41,14 +41,28 @@ class EvaluateConfig:
     jobs: int = option(min(2, os.cpu_count() or 1), "processes for the rollouts")
 
     def __post_init__(self) -> None:
-        self.source = parse_policy(self.policy, self.algo)
-        self.chosen = check_protocol(self.protocol)
-        self.chosen.check_split(self.split)
+        # What is given is checked here; the policy and the protocol, which have no default, when run.
+        if self.policy is not None or self.algo is not None:
+            parse_policy(self.policy, self.algo)
+        if self.protocol is not None:
+            check_protocol(self.protocol).check_split(self.split)
         if self.episodes is not None:
             self.episodes = check_count(self.episodes, "episodes")
         self.jobs = check_count(self.jobs, "jobs")
         if Path(self.out).is_file():
             raise ValueError(f"out must be a folder, {self.out} is a file")
+
+    @property
+    def source(self) -> PolicySource:
+        """The policy to score; a ValueError if none was given."""
+        return parse_policy(self.policy, self.algo)
+
+    @property
+    def chosen(self) -> Protocol:
+        """The protocol, its split checked; a ValueError if none was given."""
+        protocol = check_protocol(self.protocol)
+        protocol.check_split(self.split)
+        return protocol
 
 
 @dataclass

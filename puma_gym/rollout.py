@@ -75,22 +75,23 @@ class Episode:
     optimal_time: float | None = None  # s, the minimum-time task's optimum of the plant (None for tracking tasks)
     time_to_goal: float | None = None  # s, inf without success (None for tracking tasks)
     nominal_optimal_time: float | None = None  # s, the nominal model's optimum (None for tracking tasks)
+    start: np.ndarray | None = None  # (3,) rad, the joint angles at the reset (row 0 is after one step)
 
     @property
     def optimality_gap(self) -> float | None:
         """time_to_goal / max(optimal_time, dt) - 1 (as the env reports it), None for tracking tasks."""
-        if self.time_to_goal is None or self.optimal_time is None:
-            return None
-        dt = float(self.time[0]) if len(self.time) else 0.0
-        return self.time_to_goal / max(self.optimal_time, dt) - 1.0
+        return self._gap(self.optimal_time)
 
     @property
     def nominal_optimality_gap(self) -> float | None:
         """The gap against the nominal model's optimum (as the env's ``nominal_optimality_gap``)."""
-        if self.time_to_goal is None or self.nominal_optimal_time is None:
+        return self._gap(self.nominal_optimal_time)
+
+    def _gap(self, optimum: float | None) -> float | None:
+        if self.time_to_goal is None or optimum is None:
             return None
         dt = float(self.time[0]) if len(self.time) else 0.0
-        return self.time_to_goal / max(self.nominal_optimal_time, dt) - 1.0
+        return self.time_to_goal / max(optimum, dt) - 1.0
 
 
 def _env_arguments(task: str, condition: str, kwargs: dict[str, Any]) -> tuple[str, dict[str, Any]]:
@@ -106,6 +107,11 @@ def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
     ``kwargs`` go to ``gymnasium.make``. The env truncates itself at its own length."""
     env_id, arguments = _env_arguments(task, condition, kwargs)
     return gym.make(env_id, **arguments)
+
+
+def _slices(task: str) -> dict[str, slice]:
+    """The observation layout of ``task``: the minimum-time task observes the goal, not a reference."""
+    return GOAL_OBSERVATION_SLICES if resolve_task(task)[0] in MIN_TIME_IDS else OBSERVATION_SLICES
 
 
 def _references(task: str, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -227,11 +233,13 @@ def _episodes(
     limits: np.ndarray,
     optimal_times: np.ndarray,
     nominal_times: np.ndarray,
+    first_observations: np.ndarray,
 ) -> list[Episode]:
     """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` and
     ``nominal_times`` (arms,) are the reset's minimum-time optima per arm, the plant's and the
-    nominal model's (NaN for a tracking task)."""
+    nominal model's (NaN for a tracking task); ``first_observations`` (arms, size) the reset's observations."""
     episodes = []
+    layout = _slices(task)
     for arm, seed in enumerate(seeds):
         last = int(recording.lengths[arm])
         states = recording.observations[:last, arm]
@@ -246,9 +254,9 @@ def _episodes(
                 policy=policy_name,
                 seed=int(seed),
                 time=(np.arange(last) + 1) * dt,
-                q=states[:, OBSERVATION_SLICES["q"]],
+                q=states[:, layout["q"]],
                 q_reference=q_reference,
-                x=states[:, OBSERVATION_SLICES["x"]],
+                x=states[:, layout["x"]],
                 x_reference=x_reference,
                 demanded_torque=recording.demanded[:last, arm],
                 applied_torque=recording.applied[:last, arm],
@@ -260,6 +268,7 @@ def _episodes(
                 optimal_time=None if math.isnan(optimal) else optimal,
                 time_to_goal=None if math.isnan(optimal) else (math.inf if math.isnan(arrival) else arrival),
                 nominal_optimal_time=None if math.isnan(nominal_times[arm]) else float(nominal_times[arm]),
+                start=np.array(first_observations[arm, layout["q"]], dtype=float),
             )
         )
     return episodes
@@ -273,19 +282,24 @@ def run_episode(
     condition: str = "nominal",
     max_steps: int | None = None,
     policy: Any | None = None,
+    build: Callable[[gym.Env], Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     on_step: Callable[[gym.Env, int], None] | None = None,
     options: dict[str, Any] | None = None,
 ) -> Episode:
     """Roll out ``policy_name`` on ``task`` under ``condition`` from ``reset(seed=seed, options=options)``.
 
-    ``policy`` (anything with SB3's ``predict``) replaces the registered one; the name then only
-    labels the episode. ``env_kwargs`` go to ``gymnasium.make``; ``options`` to the reset (e.g. a
-    goal bank's ``{"pair": k}``); ``on_step(env, k)`` is called after the reset (k = 0) and after
-    every step k (to render frames, say).
+    ``policy`` (anything with SB3's ``predict``), or the one ``build(env)`` returns for the
+    episode's env, replaces the registered one; the name then only labels the episode.
+    ``env_kwargs`` go to ``gymnasium.make``; ``options`` to the reset (e.g. a goal bank's
+    ``{"pair": k}``); ``on_step(env, k)`` is called after the reset (k = 0) and after every step k
+    (to render frames, say).
     """
+    if policy is not None and build is not None:
+        raise ValueError("give policy or build, not both")
     env = make_env(task, condition, **(env_kwargs or {}))
-    policy = make_policy(policy_name, env) if policy is None else policy
+    if policy is None:
+        policy = make_policy(policy_name, env) if build is None else build(env)
     observation, reset_info = env.reset(seed=seed, options=options)
     steps = episode_length(env, max_steps)  # after the reset: a minimum-time episode has its own length
     if on_step is not None:
@@ -303,7 +317,9 @@ def run_episode(
     env.close()
     optimal = _arm_values(reset_info, "optimal_time", 1, batched=False)
     nominal = _arm_values(reset_info, "nominal_optimal_time", 1, batched=False)
-    return _episodes(recording, task, condition, policy_name, [seed], env.unwrapped.dt, limits, optimal, nominal)[0]
+    first = np.asarray(observation)[None]
+    dt = env.unwrapped.dt
+    return _episodes(recording, task, condition, policy_name, [seed], dt, limits, optimal, nominal, first)[0]
 
 
 def run_batch(
@@ -327,4 +343,4 @@ def run_batch(
     venv.close()
     optimal = _arm_values(reset_info, "optimal_time", len(seeds), batched=True)
     nominal = _arm_values(reset_info, "nominal_optimal_time", len(seeds), batched=True)
-    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, nominal)
+    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, nominal, observations)

@@ -26,7 +26,7 @@ import statistics
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi
 import gymnasium as gym
@@ -63,6 +63,7 @@ print(time.perf_counter() - start)
 @dataclass
 class Args:
     pairs: int = 250  # pairs of the test bank the gap table runs (all 250 by default)
+    policies: list[str] = field(default_factory=list)  # the gap table's policies (default: every minimum-time one)
     goals: int = 20  # random goals the reset and planner timings use
     vector_steps: int = 40_000  # env steps per timing of the vector table
     repeat: int = 5
@@ -76,7 +77,7 @@ def percent(value: float) -> str:
 
 def gap_table(args: Args) -> tuple[list[str], dict]:
     """Rows of the gap table and {(policy, condition): figures} on the default goal and the test bank."""
-    policies = [name for name in default_policies() if POLICIES[name].objective == MIN_TIME]
+    policies = args.policies or [name for name in default_policies() if POLICIES[name].objective == MIN_TIME]
     pairs = range(min(args.pairs, len(load_bank("test"))))
     rows, figures = [], {}
     for name in policies:

@@ -144,7 +144,7 @@ def test_an_sb3_zip_is_scored_with_its_algorithm(tmp_path):
     model.save(path)
     result = evaluate(
         EvaluateConfig(
-            protocol="tracking", policy=str(path), algo="sac", episodes=1, references=False, out=str(tmp_path)
+            protocol="tracking", policy=str(path), algo="sac", episodes=1, references=False, out=str(tmp_path), jobs=1
         )
     )
     card = check_files(result)

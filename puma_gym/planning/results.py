@@ -178,8 +178,11 @@ class SolverOutcome:
         return None
 
 
-# Largest constraint or bound violation accepted from a solve (IPOPT's "acceptable" level allows 1e-2).
-VIOLATION_TOLERANCE = 1e-6
+# Largest constraint or bound violation accepted from a solve: IPOPT's own constr_viol_tol (its default,
+# 1e-4), the feasibility its Solve_Succeeded guarantees (its "acceptable" level allows 1e-2). At 1e-6
+# this check refused converged plans that IPOPT had accepted (a torque bound missed by 1.01e-6 N m on
+# the goal bank's test pair 229), and the planned baselines then fell back to a slow cubic.
+VIOLATION_TOLERANCE = 1e-4
 
 
 def ipopt_options(max_iterations: int, tolerance: float) -> dict[str, object]:

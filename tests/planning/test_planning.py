@@ -240,3 +240,19 @@ def test_time_optimal_circle_env_runs_faster_than_the_blend_within_the_limits():
     assert np.all(np.abs(tau) <= MARGIN * robot.torque_limits * 1.03)  # the grid's accuracy: 2 %
     np.testing.assert_allclose(ring.at(ring.duration).q, ring.at(0.0).q, atol=1e-9)  # back at the start
     np.testing.assert_allclose(ring.at(0.0).qd, 0.0, atol=1e-12)
+
+
+def test_a_plan_ipopt_converged_on_is_not_refused_for_a_micro_violation():
+    """The goal bank's test pair 229 at 98 % of the torque limits: IPOPT converges with a torque bound
+    missed by about 1e-6 N m, within its own feasibility tolerance; the plan is kept, and it is
+    feasible to that tolerance (checked here on its own torques and end points)."""
+    from puma_gym.tasks.goal_bank import load_bank
+
+    pair = load_bank("test")[229]
+    robot = Puma()
+    plan = min_time_point_to_point(robot, pair.start, pair.goal, torque_margin=0.98, velocity_limits=False)
+    assert plan.success, plan.message
+    assert np.all(np.abs(plan.tau) <= 0.98 * robot.torque_limits * (1 + 1e-5))  # the bound, to 1e-5 of itself
+    np.testing.assert_array_equal(plan.q[0], pair.start)
+    np.testing.assert_array_equal(plan.q[-1], pair.goal)
+    assert plan.duration >= pair.optimal_time["nominal"]  # slower motors, no faster motion

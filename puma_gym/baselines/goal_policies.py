@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from puma_gym import formulas
+from puma_gym.baselines.protocol import PredictsTorque
 from puma_gym.controllers import Controller
 from puma_gym.parameters import PumaParameters
 from puma_gym.robot import Puma
@@ -181,7 +182,7 @@ def _key(q: np.ndarray) -> tuple[float, ...]:
     return tuple(np.asarray(q, dtype=float).tolist())
 
 
-class GoalPolicy:
+class GoalPolicy(PredictsTorque):
     """A motion planned from each episode's start to its goal, tracked on the control grid.
 
     ``predict`` follows SB3 (one observation (16,) or a batch (n, 16) of the minimum-time task;
@@ -230,17 +231,6 @@ class GoalPolicy:
         torques = np.array([self._torque(i, row, bool(starts.reshape(-1)[i])) for i, row in enumerate(batch)])
         actions = np.clip(torques / self.torque_limits, -1.0, 1.0).astype(np.float32)
         return (actions[0], state, torques[0]) if single else (actions, state, torques)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """Normalised torques in [-1, 1] (float32) for one observation or a batch; SB3's signature."""
-        action, state, _ = self.predict_torque(observation, state, episode_start, deterministic)
-        return action, state
 
     def _torque(self, row: int, values: np.ndarray, started: bool) -> list[float]:
         q, qd, goal = values[_Q], values[_QD], values[_GOAL]

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from puma_gym.baselines.protocol import PredictsTorque
 from puma_gym.controllers import Controller
 from puma_gym.tasks.observation import OBSERVATION_SIZE, OBSERVATION_SLICES
 from puma_gym.validation import check_rows, check_vector
@@ -21,7 +22,7 @@ _Q, _QD = OBSERVATION_SLICES["q"], OBSERVATION_SLICES["qd"]
 _REFERENCE = {"joint": OBSERVATION_SLICES["joint_reference"], "task": OBSERVATION_SLICES["task_reference"]}
 
 
-class ControllerPolicy:
+class ControllerPolicy(PredictsTorque):
     """An analytic controller acting through the observation; actions are normalised torques.
 
     ``predict`` accepts one observation (37,) or a batch (n, 37), like an SB3 model, and returns
@@ -81,14 +82,3 @@ class ControllerPolicy:
         batch, _ = check_rows(array, "observation", OBSERVATION_SIZE)  # raises: not one valid observation
         tau = self._many(batch)
         return np.clip(tau * self._inverse_limit_array, -1.0, 1.0).astype(np.float32), state, tau
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """Normalised torques in [-1, 1] (float32) for one observation or a batch; SB3's signature."""
-        action, state, _ = self.predict_torque(observation, state, episode_start, deterministic)
-        return action, state

@@ -46,3 +46,19 @@ class TorquePolicy(Policy, Protocol):
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any, np.ndarray]: ...
+
+
+class PredictsTorque:
+    """What a ``TorquePolicy`` class inherits: ``predict`` is its ``predict_torque`` with the torque
+    dropped, SB3's signature and calling convention (one observation or a batch)."""
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """The action, float32 in [-1, 1] (torque over its limit), and the policy's state."""
+        action, state, _ = self.predict_torque(observation, state, episode_start, deterministic)
+        return action, state

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
+from puma_gym.baselines.protocol import PredictsTorque
 from puma_gym.baselines.residual_wrapper import base_action, combine
 from puma_gym.validation import check_rows
 
@@ -130,7 +131,7 @@ class ResidualState(NamedTuple):
 
 
 @dataclass
-class ResidualPolicy:
+class ResidualPolicy(PredictsTorque):
     """A trained residual agent and its base, run control step by control step as in the wrapper.
 
     The agent decides on an env's first control step and every ``action_repeat`` steps after,
@@ -150,18 +151,6 @@ class ResidualPolicy:
     def initial_state(self, count: int) -> ResidualState:
         """The state of ``count`` envs at the start of their episodes."""
         return ResidualState(np.zeros(count, dtype=np.int64), np.zeros((count, 3)))
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: ResidualState | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, ResidualState]:
-        """clip(base + scale * residual, -1, 1) (float32) for one observation or a batch (n, size),
-        size the agent's observation size (37 on the tracking tasks, 16 on the minimum-time one)."""
-        action, state, _ = self.predict_torque(observation, state, episode_start, deterministic)
-        return action, state
 
     def predict_torque(
         self,

@@ -21,6 +21,16 @@ MUJOCO_TOL = 1e-12
 N_STATES = 200
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The tests marked heavy first, each group in its collected order.
+
+    pytest-xdist hands tests out in this order as workers free up: a test of 10-20 s handed out
+    last would keep one worker busy while the other idles (the suite's wall time is its CPU time
+    halved only if the long tests start early).
+    """
+    items.sort(key=lambda item: item.get_closest_marker("heavy") is None)
+
+
 @pytest.fixture(scope="session")
 def robot() -> Puma:
     return Puma()

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
 
 
 def run(script, *args, folder="benchmarks"):

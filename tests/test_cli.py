@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from puma_gym.cli import main
 
 
@@ -28,6 +30,7 @@ def test_console_script_entry_point_runs():
     assert "singularities" in result.stdout
 
 
+@pytest.mark.heavy
 def test_trajectories_command_prints_table_2_and_writes_figures(capsys, tmp_path):
     assert main(["trajectories", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

@@ -15,6 +15,7 @@ def blocks(path, language):
     return re.findall(rf"```{language}\n(.*?)```", path.read_text(), flags=re.DOTALL)
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize("path", PAGES, ids=lambda p: p.name)
 def test_python_examples_run(path, monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)  # examples that write files write them here

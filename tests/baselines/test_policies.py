@@ -162,6 +162,7 @@ def manual_returns(name, seeds, episodes_per_seed, **env_kwargs):
     return sorted(returns)
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize("name", sorted(POLICIES))
 def test_every_policy_runs_under_sb3_evaluate_policy_on_a_vector_env(name):
     # SB3 always passes a batch, (n_envs, 37) or (n_envs, 16), and threads a stateful policy's state

@@ -47,6 +47,7 @@ def test_run_episode_records_what_the_env_reports():
         run_episode("PumaReach-v0", "joint_pd", seed=0, condition="icy")
 
 
+@pytest.mark.heavy
 def test_compare_command_runs_end_to_end_on_a_tiny_budget(tmp_path, capsys):
     out = tmp_path / "compare"
     argv = ["compare", "--tasks", "PumaReach-v0", "PumaCircle-v0", "--policies", "joint_pd", "osc"]

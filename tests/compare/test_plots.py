@@ -61,6 +61,7 @@ def check_every_panel_has_data_and_no_legend_covers_it(figures, out):
             assert len(legends) == 1
 
 
+@pytest.mark.heavy
 def test_every_panel_of_the_tracking_figures_has_data(tmp_path, drawn):
     config = CompareConfig(
         tasks=["PumaReach-v0", "PumaCircle-v0"], policies=["joint_pd", "osc"], seeds=[0], max_steps=60,
@@ -71,9 +72,12 @@ def test_every_panel_of_the_tracking_figures_has_data(tmp_path, drawn):
     assert len(drawn) == 2 * 2 + 2 * 2  # per task: two overlays, one figure per policy (nominal)
 
 
+@pytest.mark.heavy
 def test_the_minimum_time_figures_show_paths_arrivals_and_torques_against_the_optimum(tmp_path, drawn):
     policies = ["time_optimal", "joint_pd_computetf"]  # one arrives, the other does not
-    result = compare(CompareConfig(tasks=["PumaReachMinTime-v0"], policies=policies, seeds=[0], out=str(tmp_path)))
+    result = compare(
+        CompareConfig(tasks=["PumaReachMinTime-v0"], policies=policies, seeds=[0], out=str(tmp_path), jobs=1)
+    )
     check_every_panel_has_data_and_no_legend_covers_it(drawn, tmp_path)
     assert len(drawn) == 2 + 2
     robot, ready, home = Puma(), np.array(keyframes()["ready"]), np.array(keyframes()["home"])

@@ -66,6 +66,7 @@ def test_sb3_checker_passes(env_id):
     assert undocumented_warnings(lambda: sb3_check_env(env.unwrapped, warn=True)) == []
 
 
+@pytest.mark.heavy
 def test_sb3_subprocess_workers_find_the_ids_in_the_module_form():
     # SB3's workers start fresh (forkserver) and never ran `import puma_gym`: the bare id is
     # unknown there, "puma_gym:PumaCircle-v0" imports the package first (documented).
@@ -736,6 +737,7 @@ def test_friction_scale_multiplies_mujocos_friction_parameters():
         make("PumaCircle-v0", friction=True)
 
 
+@pytest.mark.heavy
 def test_observation_noise_is_seeded_gaussian_on_what_the_policy_sees_only():
     sigma = 1e-3
     noisy, clean = make("PumaCircle-v0", observation_noise=sigma), make("PumaCircle-v0")

@@ -196,7 +196,8 @@ def test_render_is_the_first_arm():
     venv.close()
 
 
-def test_memory_stays_flat_over_a_million_steps():
+@pytest.mark.heavy
+def test_memory_stays_flat_over_a_quarter_million_steps():
     count = 256
     venv = make_vector_env("PumaCircle-v0", count, laps=0.2)  # 500-step episodes: many autoresets
     venv.reset(seed=0)
@@ -209,9 +210,10 @@ def test_memory_stays_flat_over_a_million_steps():
     for k in range(500):  # warm-up
         venv.step(actions[k % 64])
     before = rss_mb()
-    for k in range(1_000_000 // count):
+    for k in range(1000):  # 256,000 env steps: every arm through two autoresets
         venv.step(actions[k % 64])
-    assert rss_mb() - before < 20.0
+    # A leak of one observation batch (256 x 37 floats, 76 kB) per step would be 76 MB.
+    assert rss_mb() - before < 10.0
     venv.close()
 
 

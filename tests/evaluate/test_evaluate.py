@@ -1,5 +1,5 @@
-"""`puma-gym evaluate`: a registered policy, an SB3 zip and a module:factory policy scored on the
-tracking protocol, against hand rollouts and against `puma-gym compare`; bad input and nothing half-written."""
+"""`puma-gym evaluate`: a registered policy, an SB3 zip and a module:factory policy scored on
+their protocols, against hand rollouts and against `puma-gym compare`; bad input and nothing half-written."""
 
 import hashlib
 import json
@@ -112,6 +112,7 @@ def test_compare_gives_the_same_numbers_for_the_same_episodes(joint_pd_card, tmp
             assert read_number(aggregate[name]) == getattr(summary, name), name  # the same code: to the last digit
 
 
+@pytest.mark.heavy
 def test_a_factory_policy_is_scored_and_jobs_do_not_change_the_scorecard(tmp_path):
     spec = "scorecard_policies:gravity_hold"
     cards = []
@@ -132,28 +133,41 @@ def test_a_factory_policy_is_scored_and_jobs_do_not_change_the_scorecard(tmp_pat
     assert (tmp_path / "1" / "scorecard_policies_gravity_hold_tracking_test.json").is_file()
 
 
+@pytest.mark.heavy
 def test_an_sb3_zip_is_scored_with_its_algorithm(tmp_path):
     import torch
     from stable_baselines3 import SAC
 
     torch.set_num_threads(1)  # as the training code does: one core per run
-    env = gym.make("PumaReach-v0")
+    # On the minimum-time protocol: its two episodes (one pair, nominal and with friction) are
+    # short, and SAC's predict, not the physics, is what such a test pays for per step.
+    env = gym.make("PumaReachMinTime-v0")
     model = SAC("MlpPolicy", env, seed=0, learning_starts=10, buffer_size=200)
     model.learn(50)  # a tiny, barely trained agent
     path = tmp_path / "tiny_sac.zip"
     model.save(path)
     result = evaluate(
         EvaluateConfig(
-            protocol="tracking", policy=str(path), algo="sac", episodes=1, references=False, out=str(tmp_path), jobs=1
+            protocol="min_time", policy=str(path), algo="sac", episodes=1, references=False, out=str(tmp_path), jobs=1
         )
     )
-    card = check_files(result)
+    card = json.loads(result.files["json"].read_text())
+    validate(card)
     assert card["policy"] == {"spec": str(path), "kind": "sb3_zip", "algo": "sac", "label": "tiny_sac",
                               "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}  # fmt: skip
     loaded = SAC.load(path, device="cpu")
-    row = card["episodes"][1]  # PumaReach-v0 with friction
-    rms, success, steps = hand_rms(row["task"], row["condition"], row["seed"], lambda env: loaded, "joint_error")
-    assert row["rms_error"] == pytest.approx(rms, rel=1e-12) and row["steps"] == steps and row["success"] == success
+    row = card["episodes"][1]  # the test bank's first pair, with friction
+    assert (row["condition"], row["pair"]) == ("friction", 0)
+    hand = gym.make("PumaReachMinTime-v0", bank="test", **CONDITIONS["friction"])
+    observation, _ = hand.reset(seed=0, options={"pair": 0})
+    steps = 0
+    while True:  # an independent loop: the loaded agent on the env, no rollout module
+        observation, _, terminated, truncated, info = hand.step(loaded.predict(observation, deterministic=True)[0])
+        steps += 1
+        if terminated or truncated:
+            break
+    assert row["steps"] == steps and row["success"] == info["is_success"]
+    assert read_number(row["time_to_goal"]) == info["time_to_goal"]
 
 
 def test_a_zip_that_does_not_load_or_does_not_fit_is_refused_before_anything_runs(tmp_path):

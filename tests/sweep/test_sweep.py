@@ -136,6 +136,7 @@ def seed_zero(rows):
     return [row for row in rows if row[COMPARED.index("seed")] == 0]
 
 
+@pytest.mark.heavy
 def test_a_sweep_killed_midway_resumes_to_the_same_table(tmp_path, small_table):
     config = write(tmp_path, {**SMALL, "seeds": [0]})  # 12 cells of about 0.2 s
     store = tmp_path / "killed.sqlite"
@@ -191,6 +192,7 @@ def test_export_and_figures(tmp_path):
     assert f"| PumaCircle-v0 | 5 mm | computed_torque | {survived} |" in result.survival
 
 
+@pytest.mark.heavy
 def test_the_ray_engine_matches_the_local_engine(tmp_path, small_table):
     pytest.importorskip("ray", reason="the ray extra is not installed (pip install -e '.[ray]')")
     remote = sweep(tmp_path, {**SMALL, "seeds": [0]}, "ray.sqlite", workers=2, engine="ray", plots=False)

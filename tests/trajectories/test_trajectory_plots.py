@@ -37,6 +37,7 @@ def test_blend_figure_draws_beta_rate_and_bound(tmp_path):
     assert bounds == [-2 * math.pi / 25, 2 * math.pi / 25]
 
 
+@pytest.mark.heavy
 def test_task_trajectory_figures(tmp_path):
     task = circle((0.6, 0.35), 0.2, period=5.0)
     figure = plot_derivatives(task, tmp_path / "circle.png")

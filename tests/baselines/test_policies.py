@@ -175,11 +175,14 @@ def test_every_policy_runs_under_sb3_evaluate_policy_on_a_vector_env(name):
     if not POLICIES[name].available():
         pytest.skip(f"{name} needs the rl extra and its model file")
     kwargs = {"reset_noise_scale": 0.01}  # so that the two envs' episodes differ
+    circle = env_for(name) == "PumaCircle-v0"
+    if circle:
+        kwargs["laps"] = 0.2  # a fifth of the circle: 500 steps, enough for the batch and the state
     venv = make_vec_env(env_for(name), n_envs=2, seed=7, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
     policy = make_policy(name, venv.envs[0])
     rewards, lengths = evaluate_policy(policy, venv, n_eval_episodes=4, return_episode_rewards=True)
-    if env_for(name) == "PumaCircle-v0":
-        assert lengths == [2500] * 4
+    if circle:
+        assert lengths == [500] * 4
     np.testing.assert_allclose(sorted(rewards), manual_returns(name, [7, 8], 2, **kwargs), rtol=1e-6)
     venv.close()
 

@@ -235,7 +235,8 @@ def test_residual_policy_demands_base_plus_residual_before_the_clip():
 # ---------------------------------------------------------------- the CLI and the bundled model
 @pytest.mark.heavy
 def test_train_command_smoke_run(tmp_path, capsys):
-    argv = ["train", "--timesteps", "200", "--eval-every", "100", "--friction-scale", "1", "--out", str(tmp_path)]
+    argv = ["train", "--timesteps", "200", "--eval-every", "100", "--friction-scale", "1", "--eval-seeds", "1000"]
+    argv += ["--out", str(tmp_path)]
     argv.append("--no-progress")
     assert main(argv) == 0
     out = capsys.readouterr().out

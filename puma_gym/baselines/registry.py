@@ -19,6 +19,8 @@ from typing import Any
 import gymnasium as gym
 
 from puma_gym.baselines import goal_policies
+from puma_gym.baselines.adaptive import AdaptiveFriction
+from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
@@ -42,7 +44,7 @@ class Pretrained:
     objective: str = TRACKING
 
     def present(self) -> bool:
-        return self.path.is_file() and self.path.with_suffix(".json").is_file()
+        return self.path.is_file() and sidecar_path(self.path).is_file()
 
 
 # residual_sac: experiments/train_residual.py's seed-0 run with friction. residual_sac_min_time:
@@ -111,15 +113,29 @@ def residual_policy(path: str | Path, env: gym.Env) -> Any:
         ValueError: when the model was trained on another task than ``env``'s, or the rl extra is
             missing (see ``residual_agent.load_agent`` for the file checks).
     """
+    return residual_from(load_residual(path), env)
+
+
+def load_residual(path: str | Path) -> tuple[Any, dict[str, Any]]:
+    """(agent, sidecar) of a residual agent saved by ``puma-gym train`` (its sha256 checked): load it
+    once, then ``residual_from`` builds its policy for each env. A ValueError without the rl extra."""
     try:
-        from puma_gym.baselines.residual_agent import ResidualPolicy, load_agent
+        from puma_gym.baselines.residual_agent import load_agent
     except ImportError as error:
         raise ValueError(f"a residual agent needs the rl extra (pip install -e '.[rl]'): {error}") from None
+    return load_agent(path)
+
+
+def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
+    """The ``ResidualPolicy`` of a loaded (agent, sidecar) for ``env``, its base built by name for ``env``;
+    a ValueError when the agent was trained on another task than ``env``'s."""
+    from puma_gym.baselines.residual_agent import ResidualPolicy
+
+    agent, sidecar = loaded
     puma_env = _puma_env(env)
-    agent, sidecar = load_agent(path)
     trained_on = sidecar.get("env_id")
     if trained_on in REGISTRATIONS and REGISTRATIONS[trained_on].task != puma_env.task.name:
-        raise ValueError(f"the model at {path} was trained on {trained_on}, not the {puma_env.task.name} task")
+        raise ValueError(f"the model was trained on {trained_on}, not the {puma_env.task.name} task")
     base_name = sidecar.get("base_policy")
     base = None if base_name in (None, "none") else make_policy(base_name, env)
     return ResidualPolicy(
@@ -129,6 +145,12 @@ def residual_policy(path: str | Path, env: gym.Env) -> Any:
         action_repeat=int(sidecar["action_repeat"]),
         torque_limits=puma_env.robot.torque_limits,
     )
+
+
+def _adaptive(env: gym.Env) -> AdaptiveFriction:
+    """``osc_adaptive``: ``osc`` on the nominal model and an online friction estimate from zero."""
+    robot = nominal_robot(env)
+    return AdaptiveFriction(ControllerPolicy(OperationalSpace(robot)), robot, _puma_env(env).dt)
 
 
 def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) -> Callable[[gym.Env], GoalPolicy]:
@@ -167,6 +189,11 @@ POLICIES: dict[str, PolicySpec] = {
     ),
     "osc": PolicySpec(_analytic(OperationalSpace), "operational-space control (Khatib), damped near singularities"),
     "computed_torque": PolicySpec(_analytic(ComputedTorque), "joint-space computed torque"),
+    "osc_adaptive": PolicySpec(
+        _adaptive,
+        "osc + each joint's viscous and Coulomb friction estimated online (recursive least squares, "
+        "forgetting 0.998), never told the friction",
+    ),
     "residual_sac": _pretrained("residual_sac"),
     # The minimum-time task: a motion planned at the episode's start, tracked (goal_policies).
     "time_optimal": PolicySpec(

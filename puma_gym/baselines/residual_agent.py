@@ -23,11 +23,10 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
+from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.protocol import PredictsTorque
 from puma_gym.baselines.residual_wrapper import base_action, combine
 from puma_gym.validation import check_rows
-
-SIDECAR_SUFFIX = ".json"
 
 # One set of hyperparameters for the residual agent and for SAC from scratch (issue 7).
 HYPERPARAMETERS: dict[str, Any] = {
@@ -91,7 +90,7 @@ def save_agent(model: SAC, path: str | Path, info: dict[str, Any]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
     sidecar = {**info, "versions": versions(), "sha256": sha256(path)}
-    path.with_suffix(SIDECAR_SUFFIX).write_text(json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
+    sidecar_path(path).write_text(json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
     return path
 
 
@@ -103,12 +102,12 @@ def load_agent(path: str | Path) -> tuple[SAC, dict[str, Any]]:
             sha256 (a tampered or replaced file is never unpickled).
     """
     path = Path(path)
-    sidecar_path = path.with_suffix(SIDECAR_SUFFIX)
-    if not path.is_file() or not sidecar_path.is_file():
+    sidecar_file = sidecar_path(path)
+    if not path.is_file() or not sidecar_file.is_file():
         raise ValueError(
-            f"a model needs both {path.name} and its sidecar {sidecar_path.name}; missing in {path.parent}"
+            f"a model needs both {path.name} and its sidecar {sidecar_file.name}; missing in {path.parent}"
         )
-    sidecar = json.loads(sidecar_path.read_text())
+    sidecar = json.loads(sidecar_file.read_text())
     actual = sha256(path)
     if actual != sidecar.get("sha256"):
         raise ValueError(

@@ -43,6 +43,11 @@ class TrainConfig:
     action_repeat: int = option(10, "control steps per agent step: 10 = the agent acts at 50 Hz")
     eval_every: int = option(5_000, "agent steps between evaluations")
     eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
+    bank: bool = option(
+        False,
+        "minimum-time task: train on the goal bank's train split and choose the checkpoint on its validation split",
+    )
+    eval_pairs: int = option(25, "with --bank: the validation pairs 0 .. N-1 the checkpoint is chosen on")
     out: str = option("runs/residual", "folder for the model, sidecar and learning curve")
     progress: bool = option(True, "no progress bar")
     env_kwargs: dict[str, Any] = option(dict, "further env kwargs", cli=False, factory=True)
@@ -51,7 +56,11 @@ class TrainConfig:
         if self.env_id not in ENV_IDS:
             raise ValueError(f"env_id must be one of {ENV_IDS}, got {self.env_id!r}")
         self.friction_scale = FRICTION_SCALE.check(self.friction_scale, "friction_scale")
-        for name in ("timesteps", "eval_every", "action_repeat"):
+        if self.bank and not self.min_time:
+            raise ValueError(f"bank is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
+        if self.bank and "bank" in self.env_kwargs:
+            raise ValueError("give bank=True or env_kwargs['bank'], not both")
+        for name in ("timesteps", "eval_every", "action_repeat", "eval_pairs"):
             setattr(self, name, check_count(getattr(self, name), name))
         if not self.eval_seeds:
             raise ValueError("eval_seeds must name at least one seed")
@@ -74,16 +83,35 @@ class TrainConfig:
     @property
     def run_name(self) -> str:
         kind = "pure_sac" if self.base == "none" else f"residual_{self.base}"
-        return f"{self.env_id}_{self.condition}_{kind}_seed{self.seed}"
+        episodes = "_bank" if self.bank else ""
+        return f"{self.env_id}_{self.condition}{episodes}_{kind}_seed{self.seed}"
 
-    def make_env(self, *, shaped: bool = True) -> gym.Env:
-        """The training env: ``env_id`` with start noise, in a ``ResidualWrapper`` around ``base``;
-        the minimum-time task's reward shaped for learning (``MinTimeShaping``) unless ``shaped``
-        is False (the evaluation env: the task's own reward)."""
-        kwargs = {"friction_scale": self.friction_scale, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
-        env = gym.make(self.env_id, **kwargs)
+    def env_arguments(self, split: str) -> dict[str, Any]:
+        """The env kwargs of the ``split`` ("train" or "validation") episodes: with ``bank``, that
+        split of the goal bank (a bank pair starts at rest at its own start: no start noise); else
+        the start noise, the same for both (the evaluation episodes differ by their seeds)."""
+        if self.bank:
+            return {"friction_scale": self.friction_scale, "bank": split, **self.env_kwargs}
+        return {"friction_scale": self.friction_scale, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
+
+    def evaluation_env(self) -> gym.Env:
+        """The env the checkpoints are chosen on: the task's own reward, the validation episodes."""
+        env = gym.make(self.env_id, **self.env_arguments("validation"))
+        return wrap(env, self.base, self.scale, self.action_repeat)
+
+    def evaluation_episodes(self) -> list[dict[str, Any]]:
+        """The ``reset`` keyword arguments of each validation episode: the bank's validation pairs
+        0 .. eval_pairs - 1, or the evaluation seeds."""
+        if self.bank:
+            return [{"seed": 0, "options": {"pair": k}} for k in range(self.eval_pairs)]
+        return [{"seed": seed} for seed in self.eval_seeds]
+
+    def make_env(self) -> gym.Env:
+        """The training env: the train episodes (``env_arguments("train")``) in a ``ResidualWrapper``
+        around ``base``; on the minimum-time task the reward shaped for learning (``MinTimeShaping``)."""
+        env = gym.make(self.env_id, **self.env_arguments("train"))
         wrapped = wrap(env, self.base, self.scale, self.action_repeat)
-        if self.min_time and shaped:
+        if self.min_time:
             return MinTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
         return wrapped
 

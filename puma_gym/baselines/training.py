@@ -27,14 +27,15 @@ from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_R
 CURVE_COLUMNS = ["steps", "minutes", "score", "rms_error", "max_error", "reward", "gap", "success"]
 
 
-def evaluate(model: Any, env: gym.Env, seeds: tuple[int, ...]) -> dict[str, float]:
-    """Deterministic episodes on ``seeds``: RMS and max tool position error (m), mean reward per
-    step, and the ``score`` the best model is chosen by (lower is better): the RMS error, or on the
-    minimum-time task the mean optimality gap with a failed episode counted at its time limit
+def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[str, float]:
+    """Deterministic episodes, one per ``reset`` keyword arguments in ``episodes`` (e.g. ``{"seed": 1000}``
+    or ``{"seed": 0, "options": {"pair": 3}}``): RMS and max tool position error (m), mean reward
+    per step, and the ``score`` the best model is chosen by (lower is better): the RMS error, or on
+    the minimum-time task the mean optimality gap with a failed episode counted at its time limit
     (``gap`` is the mean over the episodes that arrived, ``success`` their fraction)."""
     errors, rewards, counted_gaps, gaps, arrived = [], [], [], [], []
-    for seed in seeds:
-        observation, reset_info = env.reset(seed=seed)
+    for reset in episodes:
+        observation, reset_info = env.reset(**reset)
         done = False
         while not done:
             action, _ = model.predict(observation, deterministic=True)
@@ -82,7 +83,7 @@ class TrackingEvalCallback(BaseCallback):
         self.started = time.perf_counter()
 
     def _evaluate(self) -> None:
-        result = evaluate(self.model, self.eval_env, self.config.eval_seeds)
+        result = evaluate(self.model, self.eval_env, self.config.evaluation_episodes())
         result.update(steps=self.num_timesteps, minutes=(time.perf_counter() - self.started) / 60)
         self.history.append(result)
         if result["score"] < self.best:
@@ -119,9 +120,12 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "train_reset_noise": TRAIN_RESET_NOISE,
         "eval_seeds": list(config.eval_seeds),
     }
+    if config.bank:  # trained on the train split, chosen on the validation split's first pairs
+        info.update(goal_bank={"trained_on": "train", "chosen_on": "validation", "validation_pairs": config.eval_pairs})
+        del info["eval_seeds"], info["train_reset_noise"]
     if config.min_time:
         info["reward_shaping"] = {"weight": SHAPING_WEIGHT, "gamma": AGENT_GAMMA, "potential": "-|q - goal|"}
-    callback = TrackingEvalCallback(config, config.make_env(shaped=False), out / "best_model.zip", info)
+    callback = TrackingEvalCallback(config, config.evaluation_env(), out / "best_model.zip", info)
     start = time.perf_counter()
     model.learn(total_timesteps=config.timesteps, callback=callback, progress_bar=config.progress)
     minutes = (time.perf_counter() - start) / 60

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,6 +21,8 @@ from typing import Any
 import gymnasium as gym
 
 from puma_gym.baselines import POLICIES
+from puma_gym.baselines.agent_files import sidecar_path
+from puma_gym.baselines.registry import load_residual, residual_from
 
 # The stable-baselines3 algorithms whose models act on a Box action space, by their --algo name.
 SB3_ALGORITHMS = {"a2c": "A2C", "ddpg": "DDPG", "ppo": "PPO", "sac": "SAC", "td3": "TD3"}
@@ -85,6 +88,8 @@ def load_builder(source: PolicySource) -> Callable[[gym.Env], Any] | None:
     if source.kind == REGISTERED:
         return None
     if source.kind == SB3_ZIP:
+        if is_residual_zip(source.spec):
+            return _residual_builder(source)
         model = _load_model(source)
         return lambda env: _fitting(model, env, source)
     module_name, name = source.spec.split(":")
@@ -95,6 +100,30 @@ def load_builder(source: PolicySource) -> Callable[[gym.Env], Any] | None:
     if not callable(factory):
         raise ValueError(f"policy {source.spec!r} is not callable: a factory takes the env and returns a policy")
     return lambda env: _checked(factory(env), source)
+
+
+def is_residual_zip(spec: str) -> bool:
+    """Whether the zip ``spec`` is a residual agent saved by ``puma-gym train``: its sidecar JSON
+    beside it names the base policy its actions are added to."""
+    sidecar = sidecar_path(spec)
+    try:
+        return "base_policy" in json.loads(sidecar.read_text())
+    except (OSError, ValueError):
+        return False
+
+
+def _residual_builder(source: PolicySource) -> Callable[[gym.Env], Any]:
+    # Its actions are corrections to its base's, at its action repeat: scored as the trained
+    # policy, not as a bare agent acting on the env (which is what the zip alone would say).
+    if source.algo != "sac":
+        raise ValueError(
+            f"policy {source.spec!r} is a residual agent of puma-gym train: its algo is sac, not {source.algo}"
+        )
+    try:
+        loaded = load_residual(source.spec)
+    except ValueError as error:
+        raise ValueError(f"policy {source.spec!r} does not load: {error}") from None
+    return lambda env: residual_from(loaded, env)
 
 
 def _load_model(source: PolicySource) -> Any:

@@ -13,6 +13,7 @@ from puma_gym.baselines import make_policy
 from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TrainConfig, wrap
 from puma_gym.rollout import run_episode
+from puma_gym.tasks.goal_bank import load_bank
 
 ENV_ID = "PumaReachMinTime-v0"
 DT = 0.002
@@ -38,7 +39,7 @@ def test_the_shaping_is_potential_based_it_telescopes_to_the_starts_distance():
 def test_the_training_env_is_shaped_and_the_evaluation_env_is_not():
     config = TrainConfig(env_id=ENV_ID, base="time_optimal", timesteps=10, progress=False)
     assert config.min_time and config.run_name == f"{ENV_ID}_nominal_residual_time_optimal_seed0"
-    train_env, eval_env = config.make_env(), config.make_env(shaped=False)
+    train_env, eval_env = config.make_env(), config.evaluation_env()
     assert isinstance(train_env, MinTimeShaping) and isinstance(eval_env, ResidualWrapper)
     assert (train_env.gamma, train_env.weight) == (AGENT_GAMMA, SHAPING_WEIGHT)
     train_env.reset(seed=3)
@@ -99,3 +100,65 @@ def test_bundled_min_time_residual_is_held_to_its_published_figure_under_settled
     assert gaps["residual_sac_min_time"] == pytest.approx(0.689, abs=0.02)  # no gain once arrival means stopping
     with pytest.raises(ValueError, match="is for"):
         make_policy("residual_sac_min_time", gym.make("PumaCircle-v0"))
+
+
+def test_a_bank_run_trains_on_the_train_split_and_is_chosen_on_the_validation_pairs():
+    config = TrainConfig(env_id=ENV_ID, base="time_optimal", bank=True, eval_pairs=3, friction_scale=1.0)
+    assert config.run_name == f"{ENV_ID}_friction_bank_residual_time_optimal_seed0"
+    assert config.evaluation_episodes() == [{"seed": 0, "options": {"pair": k}} for k in range(3)]
+    train_env, eval_env = config.make_env(), config.evaluation_env()
+    assert train_env.unwrapped.spec.kwargs["bank"] == "train" and eval_env.unwrapped.spec.kwargs["bank"] == "validation"
+    validation = load_bank("validation")
+    observation, info = eval_env.reset(seed=0, options={"pair": 2})
+    np.testing.assert_array_equal(observation[:3], validation.pairs[2].start)
+    assert info["optimal_time"] == validation.pairs[2].optimal_time["friction"]
+    # The train split's pairs, none of the validation's, are what training draws.
+    validation_starts = {tuple(p.start) for p in validation.pairs}
+    for seed in range(20):
+        observation, _ = train_env.reset(seed=seed)
+        assert tuple(observation[:3].astype(float)) not in validation_starts
+    for bad, message in (
+        ({"env_id": "PumaCircle-v0", "bank": True}, "bank is for the minimum-time task"),
+        ({"env_id": ENV_ID, "bank": True, "env_kwargs": {"bank": "test"}}, "not both"),
+        ({"env_id": ENV_ID, "bank": True, "eval_pairs": 0}, "eval_pairs"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            TrainConfig(**bad)
+
+
+class _Constant:
+    """A model whose every action is ``action``: SB3's predict, for ``training.evaluate``."""
+
+    def __init__(self, action):
+        self.action = np.asarray(action, dtype=np.float32)
+
+    def predict(self, observation, deterministic=True):
+        return self.action, None
+
+
+def test_a_failed_or_diverged_episode_scores_at_its_time_limit_whenever_it_ended():
+    from puma_gym.baselines.training import evaluate
+
+    limit = gym.make(ENV_ID).unwrapped
+    optimum = limit.reset(seed=0)[1]["optimal_time"]
+    at_the_limit = limit.episode_steps * DT / optimum - 1.0  # the episode's own limit, set at reset
+    # No torque at all (SAC from scratch's zero): the arm falls and never arrives, truncated at the limit.
+    fails = evaluate(_Constant(np.zeros(3)), wrap(gym.make(ENV_ID), "none", 1.0, 10), [{"seed": 0}])
+    assert fails["success"] == 0.0 and fails["score"] == pytest.approx(at_the_limit, rel=1e-12)
+    assert fails["gap"] == math.inf
+    # A model that makes the simulation diverge at its third step (an infinite joint speed): the
+    # episode ends there, and is scored at its time limit too.
+    env = wrap(gym.make(ENV_ID), "none", 1.0, 1)
+
+    class Diverging(_Constant):
+        calls = 0
+
+        def predict(self, observation, deterministic=True):
+            Diverging.calls += 1
+            if Diverging.calls == 3:
+                env.unwrapped.data.qvel[0] = np.inf
+            return super().predict(observation, deterministic)
+
+    diverged = evaluate(Diverging(np.zeros(3)), env, [{"seed": 0}])
+    assert Diverging.calls == 3  # it did end at the divergence, long before its time limit
+    assert diverged["success"] == 0.0 and diverged["score"] == pytest.approx(at_the_limit, rel=1e-12)

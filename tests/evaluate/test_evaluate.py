@@ -244,3 +244,23 @@ def test_the_reduced_protocol_keeps_the_first_episodes_of_each_group():
     assert [s for s in full if s in reduced] == reduced and len(reduced) == 3 * 2 + 4
     assert selected_episodes(TRACKING, "test", None) == full
     assert not np.isin(TEST_SEEDS, [s.seed for s in TRACKING.episodes("validation")]).any()
+
+
+@pytest.mark.heavy
+def test_a_residual_zip_of_puma_gym_train_is_scored_as_its_residual_policy(tmp_path):
+    # The bundled minimum-time model is such a zip (+ sidecar naming its base): given as a file it
+    # must score what the registered name scores, not a bare agent's actions on the env.
+    from puma_gym.baselines.registry import PRETRAINED
+
+    bundled = PRETRAINED["residual_sac_min_time"]
+    if not bundled.present():
+        pytest.skip("no bundled model in this checkout")
+    cards = [
+        evaluate(EvaluateConfig(protocol="min_time", policy=spec, algo=algo, episodes=1, references=False,
+                                out=str(tmp_path / name), jobs=1)).card
+        for name, spec, algo in (("zip", str(bundled.path), "sac"), ("name", "residual_sac_min_time", None))
+    ]  # fmt: skip
+    assert cards[0]["policy"]["kind"] == "sb3_zip" and cards[1]["policy"]["kind"] == "registered"
+    assert cards[0]["episodes"] == cards[1]["episodes"] and cards[0]["aggregates"] == cards[1]["aggregates"]
+    with pytest.raises(ValueError, match=r"is a residual agent of puma-gym train: its algo is sac, not td3"):
+        evaluate(EvaluateConfig(protocol="min_time", policy=str(bundled.path), algo="td3", out=str(tmp_path / "b")))

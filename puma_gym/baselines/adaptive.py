@@ -1,0 +1,171 @@
+"""``osc_adaptive``: operational-space control with an online estimate of each joint's friction.
+
+The control engineer's answer to an unmodelled friction, beside the learned residual: ``osc`` on
+the nominal model plus a feedforward ``b_i qd_i + c_i tanh(qd_i / COULOMB_WIDTH)`` per joint, whose
+viscous ``b_i`` (N m s/rad) and Coulomb ``c_i`` (N m) are estimated while it runs by recursive
+least squares with a forgetting factor, from what the controller itself sees: the measured q and
+qd of two consecutive control steps and the torque it applied in between. The torque the nominal
+model explains, ``M(q) qdd + C(q, qd) qd + G(q)`` with ``qdd`` the finite difference of qd over
+the step, leaves the residual ``tau_applied - tau_model``, which is minus the joint's friction;
+``b`` and ``c`` are its least-squares fit on ``(qd, tanh(qd / COULOMB_WIDTH))``. It is never told
+the friction: it starts from zero and reads only the observation. (The plant's friction is
+MuJoCo's joint ``damping`` and ``frictionloss``; see ``puma_gym.models.apply_friction``.)
+
+Everything runs on batches: one observation is a batch of one, a vector env's observations one
+row per arm, and the estimate of each row is its own (``AdaptiveState``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from puma_gym import formulas
+from puma_gym.baselines.policies import ControllerPolicy
+from puma_gym.baselines.protocol import PredictsTorque
+from puma_gym.robot import Puma
+from puma_gym.tasks.observation import OBSERVATION_SIZE, OBSERVATION_SLICES
+from puma_gym.validation import check_positive, check_rows
+
+# Per control step: the estimate's memory is about 1 / (1 - FORGETTING) = 500 steps (1 s at 500 Hz),
+# long enough to average the finite-difference noise, short enough to follow a change of load.
+FORGETTING = 0.998
+# The initial covariance, times the identity: no prior on b ((N m s/rad)^2) or c ((N m)^2).
+INITIAL_COVARIANCE = 1e3
+# rad/s: the Coulomb term's smooth sign, tanh(qd / width); MuJoCo's frictionloss saturates as fast.
+COULOMB_WIDTH = 0.01
+# rad/s: below this speed a joint's row is not updated (no information on b or c, only windup).
+MIN_SPEED = 1e-3
+
+_Q, _QD = OBSERVATION_SLICES["q"], OBSERVATION_SLICES["qd"]
+
+
+class AdaptiveState(NamedTuple):
+    """What ``osc_adaptive`` carries from one control step to the next, one row per env.
+
+    estimate: (n, 3, 2) each joint's (b, c), N m s/rad and N m; covariance: (n, 3, 2, 2) its RLS
+    covariance; q, qd: (n, 3) the last measured state, rad and rad/s; torque: (n, 3) the torque
+    applied since, N m; started: (n,) whether a last step exists (False at an episode's start).
+    """
+
+    estimate: np.ndarray
+    covariance: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    torque: np.ndarray
+    started: np.ndarray
+
+
+def friction_regressor(qd: np.ndarray) -> np.ndarray:
+    """(..., 3, 2): per joint (qd, tanh(qd / COULOMB_WIDTH)), the friction b qd + c sign(qd) is linear in."""
+    return np.stack([qd, np.tanh(qd / COULOMB_WIDTH)], axis=-1)
+
+
+def model_torque(robot: Puma, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """(n, 3) N m: the nominal model's M(q) qdd + C(q, qd) qd + G(q) for (n, 3) rows (no friction)."""
+    kin = formulas.kinematics(robot.params, list(q.T), formulas.NUMPY)
+    tau = formulas.inverse_dynamics_at(robot.params, kin, list(qd.T), list(qdd.T))
+    return np.stack(np.broadcast_arrays(*tau), axis=1)
+
+
+def rls_update(
+    estimate: np.ndarray, covariance: np.ndarray, regressor: np.ndarray, target: np.ndarray, forgetting: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """One recursive-least-squares step with forgetting, per row: estimate (..., 2), covariance
+    (..., 2, 2), regressor (..., 2), target (...): the new (estimate, covariance)."""
+    p_phi = np.einsum("...ij,...j->...i", covariance, regressor)
+    gain = p_phi / (forgetting + np.einsum("...i,...i->...", regressor, p_phi))[..., None]
+    error = target - np.einsum("...i,...i->...", regressor, estimate)
+    estimate = estimate + gain * error[..., None]
+    covariance = (covariance - gain[..., :, None] * p_phi[..., None, :]) / forgetting
+    return estimate, covariance
+
+
+@dataclass
+class AdaptiveFriction(PredictsTorque):
+    """A tracking controller's policy plus an online friction feedforward (see the module).
+
+    Stateful like SB3's recurrent policies: pass back the ``AdaptiveState`` that ``predict``
+    returns and mark new episodes in ``episode_start`` (``state=None`` starts every row with no
+    estimate). ``dt`` is the control step, s.
+    """
+
+    base: ControllerPolicy
+    robot: Puma
+    dt: float
+    forgetting: float = FORGETTING
+
+    def __post_init__(self) -> None:
+        self.dt = check_positive(self.dt, "dt")
+        if not 0.0 < self.forgetting <= 1.0:
+            raise ValueError(f"forgetting must be in (0, 1], got {self.forgetting!r}")
+
+    def initial_state(self, count: int) -> AdaptiveState:
+        """The state of ``count`` envs at the start of their episodes: no estimate, no last step."""
+        covariance = np.broadcast_to(INITIAL_COVARIANCE * np.eye(2), (count, 3, 2, 2)).copy()
+        zeros = np.zeros((count, 3))
+        return AdaptiveState(np.zeros((count, 3, 2)), covariance, zeros, zeros.copy(), zeros.copy(),
+                             np.zeros(count, dtype=bool))  # fmt: skip
+
+    def _estimated(self, state: AdaptiveState, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The estimate and covariance after learning from the step from ``state``'s (q, qd) to these."""
+        estimate, covariance = state.estimate.copy(), state.covariance.copy()
+        rows = state.started
+        if not rows.any():
+            return estimate, covariance
+        qdd = (qd[rows] - state.qd[rows]) / self.dt
+        middle = 0.5 * (qd[rows] + state.qd[rows])  # the speed the friction acted at over the step
+        friction = state.torque[rows] - model_torque(self.robot, state.q[rows], middle, qdd)  # = b qd + c sign
+        regressor = friction_regressor(middle)
+        new_estimate, new_covariance = rls_update(
+            estimate[rows], covariance[rows], regressor, friction, self.forgetting
+        )
+        moving = np.abs(middle) > MIN_SPEED  # a joint at rest tells nothing: its row is kept
+        estimate[rows] = np.where(moving[..., None], new_estimate, estimate[rows])
+        covariance[rows] = np.where(moving[..., None, None], new_covariance, covariance[rows])
+        return estimate, covariance
+
+    def predict_torque(
+        self,
+        observation: np.ndarray,
+        state: AdaptiveState | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, AdaptiveState, np.ndarray]:
+        """``predict``'s action and state, and the torque asked for before clipping, (3,) or (n, 3) N m."""
+        batch, single = check_rows(observation, "observation", OBSERVATION_SIZE)
+        count = len(batch)
+        if state is None:
+            state = self.initial_state(count)
+        elif not isinstance(state, AdaptiveState) or state.started.shape != (count,):
+            raise ValueError(f"state must be the AdaptiveState that predict returned for these {count} observations")
+        if episode_start is not None:
+            starting = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (count,))
+            if starting.any():  # those rows start again from no estimate
+                fresh = self.initial_state(count)
+                state = AdaptiveState(*(np.where(_rows(starting, old), new, old) for old, new in zip(state, fresh)))
+        q, qd = batch[:, _Q].astype(np.float64), batch[:, _QD].astype(np.float64)
+        estimate, covariance = self._estimated(state, q, qd)
+        # The feedforward with the estimate made dissipative (b, c >= 0): a transient negative fit
+        # would push the joint along its motion.
+        compensation = np.einsum("nij,nij->ni", friction_regressor(qd), np.maximum(estimate, 0.0))
+        _, _, base = self.base.predict_torque(batch)
+        requested = base + compensation
+        limits = self.base.torque_limits
+        applied = np.clip(requested, -limits, limits)
+        action = (applied / limits).astype(np.float32)
+        new_state = AdaptiveState(estimate, covariance, q, qd, applied, np.ones(count, dtype=bool))
+        if single:
+            return action[0], new_state, requested[0]
+        return action, new_state, requested
+
+
+def _rows(mask: np.ndarray, array: np.ndarray) -> np.ndarray:
+    return mask.reshape((-1,) + (1,) * (array.ndim - 1))
+
+
+def estimates(state: AdaptiveState) -> dict[str, np.ndarray]:
+    """The estimate of ``state`` in words: ``viscous`` (n, 3) N m s/rad and ``coulomb`` (n, 3) N m."""
+    return {"viscous": state.estimate[..., 0].copy(), "coulomb": state.estimate[..., 1].copy()}

@@ -1,9 +1,10 @@
 """Training the residual (or from-scratch) SAC agent: `puma-gym train` is ``report``.
 
-A run trains SAC on a ``ResidualWrapper``-ed env, evaluates it deterministically on fixed seeds
-every ``eval_every`` agent steps (scored by the tool's RMS tracking error, or on the minimum-time
-task by the optimality gap with a failed episode counted at its time limit), keeps the best model
-as an SB3 zip with its sidecar JSON, and writes the learning curve as CSV.
+A run trains SAC on a ``ResidualWrapper``-ed env, evaluates it deterministically on its
+validation episodes every ``eval_every`` agent steps (scored by the tool's RMS tracking error
+after the start transient, or on the minimum-time task by the optimality gap with a failed
+episode counted at its time limit), keeps the best model as an SB3 zip with its sidecar JSON,
+and writes the learning curve as CSV.
 """
 
 from __future__ import annotations
@@ -23,24 +24,31 @@ from stable_baselines3.common.monitor import Monitor
 
 from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_RESET_NOISE, TrainConfig
+from puma_gym.rollout import START_TRANSIENT, after_start
 
-CURVE_COLUMNS = ["steps", "minutes", "score", "rms_error", "max_error", "reward", "gap", "success"]
+CURVE_COLUMNS = ["steps", "minutes", "score", "rms_error", "rms_after_start", "max_error", "reward", "gap", "success"]
 
 
 def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[str, float]:
-    """Deterministic episodes, one per ``reset`` keyword arguments in ``episodes`` (e.g. ``{"seed": 1000}``
-    or ``{"seed": 0, "options": {"pair": 3}}``): RMS and max tool position error (m), mean reward
-    per step, and the ``score`` the best model is chosen by (lower is better): the RMS error, or on
-    the minimum-time task the mean optimality gap with a failed episode counted at its time limit
-    (``gap`` is the mean over the episodes that arrived, ``success`` their fraction)."""
-    errors, rewards, counted_gaps, gaps, arrived = [], [], [], [], []
+    """Deterministic episodes, one per ``reset`` keyword arguments in ``episodes`` (e.g.
+    ``{"seed": 1000}`` or ``{"seed": 0, "options": {"pair": 3}}``): RMS and max tool position
+    error (m), mean reward per step, and the ``score`` the best model is chosen by (lower is
+    better): the RMS error after the start transient (``rms_after_start``: the steps after
+    ``rollout.START_TRANSIENT``, the transient every policy pays alike), or on the minimum-time
+    task the mean optimality gap with a failed episode counted at its time limit (``gap`` is the
+    mean over the episodes that arrived, ``success`` their fraction)."""
+    errors, weights, late, rewards, counted_gaps, gaps, arrived = [], [], [], [], [], [], []
     for reset in episodes:
         observation, reset_info = env.reset(**reset)
         done = False
         while not done:
             action, _ = model.predict(observation, deterministic=True)
             observation, reward, terminated, truncated, info = env.step(action)
+            # An agent step's error is the RMS over its control steps: weighted by how many ran.
             errors.append(info["position_error"])
+            weights.append(info.get("control_steps", 1))
+            # (START_TRANSIENT is a whole number of agent steps: the agent step that ends at it is the transient's.)
+            late.append(bool(after_start(info["time"])))
             rewards.append(reward)
             done = terminated or truncated
         if "optimal_time" in reset_info:
@@ -51,9 +59,12 @@ def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[s
                 counted_gaps.append(info["optimality_gap"])
             else:  # truncated or diverged: at its time limit, whenever it ended
                 counted_gaps.append(env.unwrapped.episode_steps * env.unwrapped.dt / optimum - 1.0)
-    errors = np.array(errors)
+    errors, weights, late = np.array(errors), np.array(weights, dtype=float), np.array(late)
+    squares = errors**2 * weights
+    mean_late = squares[late].sum() / weights[late].sum() if late.any() else math.inf
     result = {
-        "rms_error": float(np.sqrt(np.mean(errors**2))),
+        "rms_error": float(np.sqrt(squares.sum() / weights.sum())),
+        "rms_after_start": float(np.sqrt(mean_late)),
         "max_error": float(errors.max()),
         "reward": float(np.mean(rewards)),
     }
@@ -64,7 +75,7 @@ def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[s
             success=float(np.mean(arrived)),
         )
     else:
-        result.update(score=result["rms_error"], gap=math.nan, success=math.nan)
+        result.update(score=result["rms_after_start"], gap=math.nan, success=math.nan)
     return result
 
 
@@ -152,7 +163,10 @@ def _score(config: TrainConfig, row: dict[str, float]) -> str:
     if config.min_time:
         gap = f"optimality gap {100 * row['score']:+.1f} % (failures at the time limit)"
         return f"{gap}, success {row['success']:.0%}"
-    return f"RMS error {1e3 * row['rms_error']:.3f} mm, reward {row['reward']:.4f}"
+    return (
+        f"RMS error {1e3 * row['rms_error']:.3f} mm ({1e3 * row['rms_after_start']:.3f} mm after the first "
+        f"{START_TRANSIENT:g} s), reward {row['reward']:.4f}"
+    )
 
 
 def report(config: TrainConfig) -> str:

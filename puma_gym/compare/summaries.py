@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from puma_gym.rollout import ERROR_SCALE, Episode, error_metric
+from puma_gym.rollout import ERROR_SCALE, Episode, after_start, error_metric
 
 
 @dataclass
@@ -29,6 +29,8 @@ class Summary:
     effort: float  # RMS of the applied torque / limit over steps and joints
     wall_time: float  # s for all episodes of the row
     diverged: int = 0
+    # A tracking task's RMS error over the steps after START_TRANSIENT (None for minimum time).
+    rms_after_start: float | None = None
     extra: dict = field(default_factory=dict)
     # The minimum-time task's (None for tracking tasks): the mean optimum and time to the goal over
     # the episodes that arrived (s), and the mean, median and worst optimality gap over all (an
@@ -68,8 +70,17 @@ def summarize(episodes: Sequence[Episode]) -> Summary:
         effort=float(np.sqrt(np.mean(applied**2))),
         wall_time=float(sum(e.wall_time for e in episodes)),
         diverged=sum(e.diverged for e in episodes),
+        rms_after_start=_rms_after_start(finite, scale) if first.optimality_gap is None else None,
         **_min_time_summary(episodes),
     )
+
+
+def _rms_after_start(finite: Sequence[Episode], scale: float) -> float:
+    """The RMS error over the steps after the start transient (``rollout.after_start``) of every
+    episode that did not diverge, in the display unit (inf if none is left)."""
+    after = [e.error[after_start(e.time)] for e in finite]
+    errors = np.concatenate(after) if after else np.array([])
+    return float(np.sqrt(np.mean(errors**2))) * scale if errors.size else math.inf
 
 
 def _min_time_summary(episodes: Sequence[Episode]) -> dict[str, float | None]:

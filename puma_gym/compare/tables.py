@@ -8,12 +8,14 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from puma_gym.compare.summaries import Summary
+from puma_gym.rollout import START_TRANSIENT
 
 COLUMNS = (
     ("task", "task"),
     ("condition", "condition"),
     ("policy", "policy"),
     ("rms_error", "RMS error"),
+    ("rms_after_start", f"RMS after {START_TRANSIENT:g} s"),
     ("max_error", "max error"),
     ("final_error", "final error"),
     ("unit", "unit"),
@@ -28,8 +30,8 @@ COLUMNS = (
 
 
 def _cell(name: str, value: object, summary: Summary) -> str:
-    if name in ("time_to_goal", "optimality_gap") and value is None:
-        return "-"  # a tracking task
+    if name in ("time_to_goal", "optimality_gap", "rms_after_start") and value is None:
+        return "-"  # a tracking task's, or a minimum-time task's
     if name == "time_to_goal":
         return f"{value:.4f}"
     if name == "optimality_gap":
@@ -40,7 +42,7 @@ def _cell(name: str, value: object, summary: Summary) -> str:
         return f"{100 * value:.0f} %"
     if name == "saturated_fraction":
         return f"{100 * value:.1f} %"
-    if name in ("rms_error", "max_error", "final_error"):
+    if name in ("rms_error", "rms_after_start", "max_error", "final_error"):
         return f"{value:.3f}"
     if name in ("effort", "wall_time"):
         return f"{value:.2f}"
@@ -82,7 +84,7 @@ def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
             ["task", "condition", "policy", "episodes", "unit", "rms_error", "max_error", "final_error",
              "success_rate", "peak_torque_shoulder", "peak_torque_elbow", "peak_torque_wrist",
              "saturated_fraction", "effort", "wall_time_s", "diverged",
-             "optimal_time_s", "time_to_goal_s", "optimality_gap", "worst_optimality_gap"]
+             "optimal_time_s", "time_to_goal_s", "optimality_gap", "worst_optimality_gap", "rms_error_after_start"]
         )  # fmt: skip
         for s in summaries:
             minimum_time = [
@@ -91,7 +93,7 @@ def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
             writer.writerow(
                 [s.task, s.condition, s.policy, s.episodes, s.unit, s.rms_error, s.max_error, s.final_error,
                  s.success_rate, *s.peak_torque, s.saturated_fraction, s.effort, s.wall_time, s.diverged,
-                 *minimum_time]
+                 *minimum_time, "" if s.rms_after_start is None else s.rms_after_start]
             )  # fmt: skip
     md_path.write_text(markdown_table(summaries) + "\n")
     return csv_path, md_path

@@ -270,3 +270,33 @@ def test_bundled_sidecars_name_the_plant_they_were_trained_on_in_the_envs_words(
     assert sidecar["env_id"] == model.env_id and sidecar["env_kwargs"] == {"friction_scale": 1.0}
     env = gym.make(sidecar["env_id"], **sidecar["env_kwargs"])  # the kwargs replay on today's env
     np.testing.assert_array_equal(env.unwrapped.model.dof_damping, [10, 5, 0.5])
+
+
+def test_a_tracking_checkpoint_is_scored_by_its_rms_after_the_start_transient():
+    from puma_gym.baselines.train_config import TRAIN_RESET_NOISE, TrainConfig
+    from puma_gym.baselines.training import evaluate
+    from puma_gym.rollout import START_TRANSIENT
+
+    class Untrained:  # a residual of zero: the base alone
+        def predict(self, observation, deterministic=True):
+            return np.zeros(3, dtype=np.float32), None
+
+    config = TrainConfig(friction_scale=1.0)
+    scored = evaluate(Untrained(), config.evaluation_env(), config.evaluation_episodes()[:1])
+    # The same episode by hand, control step by control step: task_pd on the validation seed's start.
+    env = gym.make("PumaCircle-v0", friction_scale=1.0, reset_noise_scale=TRAIN_RESET_NOISE)
+    policy = make_policy("task_pd", env)
+    observation, _ = env.reset(seed=config.eval_seeds[0])
+    errors, times = [], []
+    while True:
+        observation, _, terminated, truncated, info = env.step(policy.predict(observation)[0])
+        errors.append(info["position_error"])
+        times.append(info["time"])
+        if terminated or truncated:
+            break
+    errors, times = np.array(errors), np.array(times)
+    assert scored["rms_error"] == pytest.approx(np.sqrt(np.mean(errors**2)), rel=1e-9)
+    after = errors[
+        times > START_TRANSIENT + 1e-9
+    ]  # the step at 0.2 s (0.2 + 3e-17 on MuJoCo's clock) is the transient's
+    assert scored["score"] == scored["rms_after_start"] == pytest.approx(np.sqrt(np.mean(after**2)), rel=1e-9)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from puma_gym.cli import main
-from puma_gym.compare import summarize
+from puma_gym.compare import CompareConfig, compare, summarize
 from puma_gym.rollout import Episode, run_episode
 
 
@@ -196,3 +196,29 @@ def test_min_time_rows_report_the_time_to_goal_and_the_gap_the_env_reports(tmp_p
     assert circle["optimality_gap"] == "" and math.isfinite(float(circle["rms_error"]))
     markdown = (tmp_path / "comparison.md").read_text()
     assert "| PumaReachMinTime-v0 | nominal | time_optimal |" in markdown and "+1.7 % / +1.7 %" in markdown
+
+
+def test_the_rms_after_the_start_transient_is_the_episodes_own_and_ranks_the_friction_answers(tmp_path):
+    from puma_gym.rollout import START_TRANSIENT
+
+    policies = ["task_pd", "osc", "osc_adaptive"]
+    config = CompareConfig(
+        tasks=["PumaCircle-v0"], policies=policies, seeds=[0], out=str(tmp_path), plots=False, jobs=1
+    )
+    rows = {(s.condition, s.policy): s for s in compare(config).summaries}
+    for (condition, policy), summary in rows.items():
+        episode = run_episode("PumaCircle-v0", policy, 0, condition=condition)  # an independent rollout
+        after = episode.error[episode.time > START_TRANSIENT + 1e-9]  # the step at 0.2 s is the transient's
+        assert summary.rms_after_start == pytest.approx(1e3 * np.sqrt(np.mean(after**2)), rel=1e-12)
+        if policy != "task_pd":  # osc's largest error is the start's (task_pd lags more as the circle runs)
+            assert summary.rms_after_start < summary.rms_error
+    for condition in ("nominal", "friction"):
+        assert rows[(condition, "osc")].rms_after_start < rows[(condition, "task_pd")].rms_after_start
+    # The friction: osc 1.6 mm after the start, osc_adaptive learns it online (0.03 mm); nominally equal.
+    assert rows[("friction", "osc")].rms_after_start > 1.0
+    assert rows[("friction", "osc_adaptive")].rms_after_start < 0.05
+    assert rows[("nominal", "osc_adaptive")].rms_after_start == pytest.approx(
+        rows[("nominal", "osc")].rms_after_start, abs=1e-3
+    )
+    header = (tmp_path / "comparison.csv").read_text().splitlines()[0].split(",")
+    assert header[-1] == "rms_error_after_start"

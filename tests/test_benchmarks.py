@@ -138,3 +138,38 @@ def test_robustness_sweep_experiment(tmp_path):
     run("robustness_sweep.py", *args, folder="experiments")
     assert "| PumaReach-v0 | 20 mrad | joint_pd |" in page(tmp_path, "sweep")
     assert (tmp_path / "sweep_PumaReach-v0.png").is_file()
+
+
+def test_min_time_learning_experiment(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    # One residual run of 20 agent steps, chosen on one validation pair, scored on one test pair.
+    args = ["--timesteps", "20", "--eval-every", "10", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0",
+            "--kinds", "time_optimal", "--jobs", "1"]  # fmt: skip
+    run("train_min_time.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
+    text = page(tmp_path, "min_time_learning")
+    assert (
+        "| friction | time_optimal_oracle (analytic) |" in text
+        and "| friction | residual SAC on time_optimal |" in text
+    )
+    assert (tmp_path / "min_time_learning_curves.csv").read_text().startswith("kind,seed,steps,minutes,score")
+    (tmp_path / "min_time_learning.md").unlink()
+    run("train_min_time.py", "--report-only", "--out", str(tmp_path / "runs"), "--docs", str(tmp_path),
+        folder="experiments")  # fmt: skip
+    assert "| friction | residual SAC on time_optimal |" in page(tmp_path, "min_time_learning")
+
+
+def test_residual_on_osc_experiment(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",
+            "--max-steps", "150"]  # fmt: skip
+    run("train_residual_osc.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
+    text = page(tmp_path, "residual_osc")
+    assert "| PumaCircleBlend-v0 | friction |" in text and "Target with friction after the start" in text
+    assert (tmp_path / "residual_osc_curves.png").stat().st_size > 10_000
+
+
+def test_bench_adaptive(tmp_path):
+    run("bench_adaptive.py", "--scales", "0", "1", "--laps", "0.2", "--out", str(tmp_path))
+    text = page(tmp_path, "adaptive")
+    assert "| 1 | elbow |" in text and "| 0 | " in text
+    assert (tmp_path / "adaptive_convergence.png").stat().st_size > 10_000

@@ -1,0 +1,146 @@
+"""osc_adaptive's friction estimate: how fast it converges, and what it buys across the friction axis.
+
+On PumaCircle-v0 (one lap, the default episode) at each friction scale, runs ``osc_adaptive``
+(never told the friction: it starts from zero) and records its estimate of every joint's viscous
+and Coulomb friction at every control step, against the plant's (the documented friction times the
+scale, read from the model file for this page only). Reports the time each estimate first stays
+within 5 % of the plant's value, the estimate at the end of the lap, and the RMS tracking error
+after the start transient of ``osc`` and ``osc_adaptive`` at every scale. Writes
+``docs/results/adaptive.md`` and the convergence figure ``docs/results/adaptive_convergence.png``.
+
+    python benchmarks/bench_adaptive.py [--scales 0 0.5 1 2 3] [--laps 1]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from _common import RESULTS_DIR, write_results
+from matplotlib.figure import Figure
+
+import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym.baselines import make_policy
+from puma_gym.baselines.adaptive import FORGETTING, estimates
+from puma_gym.robot import Puma
+from puma_gym.rollout import START_TRANSIENT, after_start
+
+ENV_ID = "PumaCircle-v0"
+TOLERANCE = 0.05  # an estimate has converged once it stays within 5 % of the plant's value
+JOINTS = ("shoulder", "elbow", "wrist")
+
+
+@dataclass
+class Args:
+    scales: list[float] = field(default_factory=lambda: [0.0, 0.5, 1.0, 2.0, 3.0])
+    laps: float = 1.0
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
+
+
+def run(name: str, friction_scale: float, laps: float) -> dict[str, np.ndarray]:
+    """One episode of ``name``: time (s), position error (m) and, for osc_adaptive, the estimates per step."""
+    env = gym.make(ENV_ID, friction_scale=friction_scale, laps=laps)
+    policy = make_policy(name, env)
+    observation, _ = env.reset(seed=0)
+    state, times, errors, viscous, coulomb = None, [], [], [], []
+    while True:
+        action, state = policy.predict(observation, state)
+        observation, _, terminated, truncated, info = env.step(action)
+        times.append(info["time"])
+        errors.append(info["position_error"])
+        if state is not None:
+            found = estimates(state)
+            viscous.append(found["viscous"][0])
+            coulomb.append(found["coulomb"][0])
+        if terminated or truncated:
+            break
+    env.close()
+    return {"time": np.array(times), "error": np.array(errors), "viscous": np.array(viscous),
+            "coulomb": np.array(coulomb)}  # fmt: skip
+
+
+def settling_time(time: np.ndarray, estimate: np.ndarray, truth: float) -> float:
+    """The first time after which ``estimate`` stays within ``TOLERANCE`` of ``truth`` (inf if never)."""
+    off = np.abs(estimate - truth) > TOLERANCE * abs(truth)
+    if not off.any():
+        return float(time[0])
+    last = int(np.flatnonzero(off)[-1])
+    return float(time[last + 1]) if last + 1 < len(time) else float("inf")
+
+
+def rms_after_start(episode: dict[str, np.ndarray]) -> float:
+    late = episode["error"][after_start(episode["time"])]
+    return 1e3 * float(np.sqrt(np.mean(late**2)))
+
+
+def main() -> None:
+    from puma_gym.config import parse
+
+    args = parse(Args, description=__doc__)
+    params = Puma().params
+    documented = {"viscous": np.array(params.friction_viscous), "coulomb": np.array(params.friction_coulomb)}
+    episodes = {s: (run("osc", s, args.laps), run("osc_adaptive", s, args.laps)) for s in args.scales}
+    lines = [
+        f"{ENV_ID}, {args.laps:g} lap(s), the default episode; `osc_adaptive` (forgetting {FORGETTING}) starts "
+        "from no estimate and is never told the friction. Converged: the first time after which the estimate "
+        f"stays within {100 * TOLERANCE:.0f} % of the plant's value (the documented friction times the scale).",
+        "",
+        "| friction scale | joint | viscous: plant / at the end (N m s/rad) | converged at (s) | "
+        "Coulomb: plant / at the end (N m) | converged at (s) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for scale, (_, adaptive) in episodes.items():
+        if scale == 0.0:
+            continue  # nothing to converge to: the estimate's end values are in the figure
+        for j, joint in enumerate(JOINTS):
+            cells = []
+            for kind in ("viscous", "coulomb"):
+                truth = scale * documented[kind][j]
+                estimate = adaptive[kind][:, j]
+                cells.append(
+                    f"{truth:.3f} / {estimate[-1]:.3f} | {settling_time(adaptive['time'], estimate, truth):.2f}"
+                )
+            lines.append(f"| {scale:g} | {joint} | {' | '.join(cells)} |")
+    lines += [
+        "",
+        f"RMS tool position error after the first {START_TRANSIENT:g} s (mm):",
+        "",
+        "| friction scale | osc | osc_adaptive |",
+        "|---|---|---|",
+        *(f"| {s:g} | {rms_after_start(o):.3f} | {rms_after_start(a):.3f} |" for s, (o, a) in episodes.items()),
+        "",
+        "![the estimates against the plant's friction](adaptive_convergence.png)",
+    ]
+    folder = Path(args.out) if args.out else RESULTS_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    figure = Figure(figsize=(12, 6), layout="constrained")
+    axes = figure.subplots(2, 3, sharex=True)
+    for row, kind, unit in ((0, "viscous", "N m s/rad"), (1, "coulomb", "N m")):
+        for j, joint in enumerate(JOINTS):
+            ax = axes[row, j]
+            for k, (scale, (_, adaptive)) in enumerate(episodes.items()):
+                ax.plot(adaptive["time"], adaptive[kind][:, j], color=f"C{k}", label=f"scale {scale:g}")
+                ax.axhline(scale * documented[kind][j], color=f"C{k}", linestyle="--", linewidth=0.8)
+            ax.set(title=f"{joint}: {kind} estimate [{unit}]", xlabel="time [s]" if row else "")
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize=8, title="dashed: the plant's")
+    figure.savefig(folder / "adaptive_convergence.png", dpi=110)
+    one = episodes.get(1.0)
+    if one is None:
+        headline = "osc_adaptive's friction estimates against the plant's"
+    else:
+        time, adaptive = one[1]["time"], one[1]
+        converged = max(settling_time(time, adaptive[k][:, j], documented[k][j]) for k in documented for j in range(3))
+        headline = (
+            f"with the documented friction osc_adaptive tracks PumaCircle-v0 at {rms_after_start(adaptive):.3f} mm "
+            f"after the start (osc {rms_after_start(one[0]):.3f} mm), its estimates within "
+            f"{100 * TOLERANCE:.0f} % of the plant's by {converged:.2f} s"
+        )
+    print(write_results("adaptive", "osc_adaptive: the online friction estimate", "\n".join(lines), headline,
+                        args.out).read_text())  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -17,6 +17,7 @@ from _common import write_results
 
 from puma_gym.compare import CompareConfig, compare, markdown_table
 from puma_gym.config import parse
+from puma_gym.rollout import START_TRANSIENT
 
 
 @dataclass
@@ -42,9 +43,15 @@ def main() -> None:
             markdown_table(result.summaries),
         ]
     )
-    circle = [rows.get(("PumaCircle-v0", "friction", name)) for name in ("task_pd", "osc", "residual_sac")]
-    parts = [f"{s.policy} {s.rms_error:.2f} mm" for s in circle if s is not None]
-    headline = "RMS tracking error on PumaCircle-v0 with the unmodelled joint friction: " + ", ".join(parts)
+    # After the start transient (the same for every policy): what the friction costs each of them.
+    names = {"task_pd": "task_pd", "osc": "osc", "osc_adaptive": "osc_adaptive",
+             "residual_sac": "residual_sac (the bundled seed 0 on task_pd)"}  # fmt: skip
+    circle = [(label, rows.get(("PumaCircle-v0", "friction", name))) for name, label in names.items()]
+    parts = [f"{label} {s.rms_after_start:.3f} mm" for label, s in circle if s is not None]
+    headline = (
+        "RMS tracking error on PumaCircle-v0 with the unmodelled joint friction, after the first "
+        f"{START_TRANSIENT:g} s: " + ", ".join(parts)
+    )
     print(write_results("compare", "Comparison", body, headline, args.out).read_text())
 
 

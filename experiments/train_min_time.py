@@ -1,16 +1,20 @@
-"""The learned minimum-time policies: a residual SAC on time_optimal and SAC from scratch, nominal and with friction.
+"""The learned minimum-time policies on the goal bank: a residual SAC on time_optimal and SAC from scratch.
 
-For each condition (PumaReachMinTime-v0 nominal and with the joint friction) and seed, trains the
-residual agent on the ``time_optimal`` base and SAC from scratch with the same hyperparameters,
-observation, shaped reward and budget (``puma_gym.baselines.training``; ``MinTimeShaping``),
-``--jobs`` runs at a time (one per core). Every best model is then evaluated deterministically on
-the default env (home to ready, as `puma-gym compare` runs it) by its optimality gap, and the
-table (mean +- std over seeds, beside the analytic baselines of the same run) and the learning
-curves of the gap are written to ``docs/results/min_time_learning.md`` and
-``docs/results/min_time_learning_curves.png``. ``--report-only`` rewrites them from the runs
-already in ``--out``, without training.
+Three splits, never mixed (the goal bank's, ``puma_gym.tasks.goal_bank``): each run trains on the
+``train`` pairs with the documented joint friction, its checkpoint is chosen on the first
+``--eval-pairs`` ``validation`` pairs (every ``--eval-every`` agent steps, the untrained agent
+included: chosen, it is reported as "no gain"), and the chosen model is scored by `puma-gym
+evaluate`'s ``min_time`` protocol on the ``test`` pairs (settled arrival, against the optimum of the
+plant each episode runs), nominal and with friction, beside ``time_optimal`` and the oracle scored
+the same way. The residual agent and SAC from scratch share the hyperparameters, observation,
+shaped reward and budget (``puma_gym.baselines.training``; ``MinTimeShaping``); ``--jobs`` runs at
+a time (one per core). Every figure is a mean +- std over the seeds with each seed's value.
 
-    python experiments/train_min_time.py [--timesteps 30000] [--seeds 0 1] [--jobs 2]
+Writes ``docs/results/min_time_learning.md``, the learning curves (validation score against agent
+steps and wall time, per seed) as ``docs/results/min_time_learning_curves.png`` and their data as
+``docs/results/min_time_learning_curves.csv``. ``--report-only`` rewrites them from the runs in ``--out``.
+
+    python experiments/train_min_time.py [--timesteps 40000] [--seeds 0 1 2] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -31,130 +35,166 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from _common import RESULTS_DIR, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
-from puma_gym.baselines.registry import residual_policy
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.config import parse
-from puma_gym.rollout import CONDITIONS, make_env, run_episode
+from puma_gym.evaluate import EvaluateConfig, evaluate
+from puma_gym.evaluate.scorecard import read_number
+from puma_gym.rollout import CONDITIONS
+from puma_gym.tasks.goal_bank import load_bank
 
 ENV_ID = "PumaReachMinTime-v0"
 KINDS = {"residual SAC on time_optimal": "time_optimal", "SAC from scratch": "none"}
-BASELINES = ("time_optimal", "computed_torque_fastest_cubic", "joint_pd_fastest_cubic")
-
-
-def friction_scale(condition: str) -> float:
-    """The friction_scale of a comparison condition (nominal: 0, friction: 1)."""
-    return CONDITIONS[condition].get("friction_scale", 0.0)
+REFERENCES = ("time_optimal", "time_optimal_oracle")
+TRAIN_FRICTION = 1.0  # the documented joint friction, unmodelled by time_optimal's plan
+CURVE_FILE = "min_time_learning_curves"
 
 
 @dataclass
 class Args:
-    timesteps: int = 30_000
-    seeds: list[int] = field(default_factory=lambda: [0, 1])
+    timesteps: int = 40_000
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    kinds: list[str] = field(default_factory=lambda: list(KINDS.values()))  # bases: time_optimal, none (scratch)
     jobs: int = 2
     eval_every: int = 2_500
+    eval_pairs: int = 25  # validation pairs the checkpoints are chosen on
+    test_pairs: int = 0  # test pairs scored (0: all of the split, the protocol's complete figure)
     out: str = "runs/min_time_experiment"
     docs: str = ""  # folder for the results page and figure (default docs/results, and README's headline)
     report_only: bool = False
 
 
-def gap_on_default_env(condition: str, policy: str, model: str | None = None) -> float:
-    """The optimality gap of a deterministic episode on the default env under ``condition`` (inf if it
-    does not arrive)."""
-    if model is None:
-        return run_episode(ENV_ID, policy, 0, condition=condition).optimality_gap
-    env = make_env(ENV_ID, condition)
-    return run_episode(ENV_ID, policy, 0, condition=condition, policy=residual_policy(model, env)).optimality_gap
-
-
-def train_all(args: Args) -> dict:
-    """Train every (condition, kind, seed); evaluate the best models; save and return the rows."""
-    from puma_gym.baselines.training import train
-
-    # Seeding: each run's SAC, env resets and action noise are seeded by its own seed.
-    configs = [
+def configs(args: Args) -> list[TrainConfig]:
+    # Seeding: each run's SAC, its draws of train pairs and its action noise, by its own seed.
+    return [
         TrainConfig(
             env_id=ENV_ID,
             base=base,
-            friction_scale=friction_scale(condition),
+            friction_scale=TRAIN_FRICTION,
+            bank=True,
+            eval_pairs=args.eval_pairs,
             timesteps=args.timesteps,
             seed=seed,
             eval_every=args.eval_every,
             out=args.out,
             progress=False,
         )
-        for condition in CONDITIONS
-        for base in KINDS.values()
+        for base in args.kinds
         for seed in args.seeds
     ]
+
+
+def scored(policy: str, args: Args, folder: Path) -> dict:
+    """The test-split aggregates of ``policy`` (a registered name or a trained zip), per condition."""
+    zipped = policy.endswith(".zip")
+    config = EvaluateConfig(
+        protocol="min_time",
+        split="test",
+        policy=policy,
+        algo="sac" if zipped else None,
+        episodes=args.test_pairs or None,
+        references=False,
+        out=str(folder),
+        jobs=args.jobs,
+    )
+    card = evaluate(config).card
+    return {a["condition"]: a for a in card["aggregates"]}
+
+
+def train_all(args: Args) -> dict:
+    """Train every (kind, seed); score each chosen model and the references on the test split; save."""
+    from puma_gym.baselines.training import train
+
     start = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(train, configs))
+        results = list(pool.map(train, configs(args)))
     hours = (time.perf_counter() - start) / 3600
-    rows = []
-    for condition in CONDITIONS:
-        for name in BASELINES:
-            rows.append((condition, name, [gap_on_default_env(condition, name)], None, None, None, None))
-        for kind, base in KINDS.items():
-            runs = [r for r in results if r["config"]["friction_scale"] == friction_scale(condition)]
-            runs = [r for r in runs if r["config"]["base"] == base]
-            gaps = [gap_on_default_env(condition, kind, r["model"]) for r in runs]
-            minutes = float(np.mean([r["minutes"] for r in runs]))
-            curves = [r["learning_curve"] for r in runs]
-            models = [r["model"] for r in runs]
-            rows.append((condition, kind, gaps, minutes, [r["best"]["steps"] for r in runs], curves, models))
-    saved = {"rows": rows, "hours": hours, "timesteps": args.timesteps, "seeds": args.seeds, "jobs": args.jobs}
-    Path(args.out).mkdir(parents=True, exist_ok=True)
-    (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1, default=float))
+    out = Path(args.out)
+    runs = []
+    for result in results:
+        config = result["config"]
+        kind = next(k for k, base in KINDS.items() if base == config["base"])
+        test = scored(result["model"], args, out / "scorecards" / Path(result["model"]).parent.name)
+        runs.append(
+            {
+                "kind": kind,
+                "seed": config["seed"],
+                "chosen_at": result["best"]["steps"],
+                "validation": result["best"]["score"],
+                "minutes": result["minutes"],
+                "curve": result["learning_curve"],
+                "test": test,
+            }
+        )
+    references = {name: scored(name, args, out / "scorecards" / name) for name in REFERENCES}
+    saved = {
+        "runs": runs,
+        "references": references,
+        "hours": hours,
+        "timesteps": args.timesteps,
+        "seeds": args.seeds,
+        "jobs": args.jobs,
+        "eval_pairs": args.eval_pairs,
+        "eval_every": args.eval_every,
+        "test_pairs": args.test_pairs or len(load_bank("test")),
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(saved, indent=1))
     return saved
 
 
-def percent(value: float) -> str:
-    return f"{100 * value:+.1f} %" if math.isfinite(value) else "does not arrive"
+def percent(value: float | None) -> str:
+    return f"{100 * value:+.1f} %" if value is not None and math.isfinite(value) else "-"
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
-    saved = json.loads((Path(args.out) / "results.json").read_text()) if args.report_only else train_all(args)
+def figures(aggregate: dict) -> tuple[float, float, float]:
+    """(success rate, mean gap over the pairs that arrived, median gap over all pairs) of a test aggregate."""
+    gap = aggregate["gap"]
+    arrived = gap["arrived_mean"] if gap["arrived_mean"] is not None else math.inf
+    return aggregate["success_rate"], arrived, read_number(gap["median"])
+
+
+def seed_cell(run: dict, condition: str) -> str:
+    success, arrived, _ = figures(run["test"][condition])
+    untrained = " (step 0 chosen: no gain)" if run["chosen_at"] == 0 else ""
+    return f"seed {run['seed']}: {percent(arrived)}, {success:.0%}{untrained}"
+
+
+def spread(values: list[float], scale: float = 100.0, unit: str = " %") -> str:
+    values = np.array(values, dtype=float)
+    if not np.all(np.isfinite(values)):
+        return "-"
+    return f"{scale * values.mean():+.1f} +- {scale * values.std():.1f}{unit}"
+
+
+def table(saved: dict) -> tuple[list[str], dict]:
     lines = [
-        f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "
-        f"{saved['jobs']} runs in parallel, {saved['hours']:.2f} h in all; reward shaped for learning "
-        "(-1 per agent step + 10 per rad of potential-based progress to the goal, `MinTimeShaping`), "
-        f"training starts with 0.01 rad of noise. Each best model evaluated deterministically on the default "
-        f"{ENV_ID} (home to ready; optimum 0.2498 s), beside the analytic baselines of the same run.",
-        "",
-        "| condition | policy | optimality gap, mean +- std | per seed | training (min/run) | best at step |",
-        "|---|---|---|---|---|---|",
+        "| condition | policy | test: mean gap (arrived) | median gap | success | per seed: mean gap, success | "
+        "chosen at step | training (min/run) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     summary = {}
-    for condition, kind, gaps, minutes, best, _, _ in saved["rows"]:
-        finite = [g for g in gaps if math.isfinite(g)]
-        mean = float(np.mean(gaps)) if len(finite) == len(gaps) else math.inf
-        std = float(np.std(gaps)) if len(finite) == len(gaps) else math.nan
-        summary[(condition, kind)] = mean
-        if minutes is None:
-            lines.append(f"| {condition} | {kind} (analytic) | {percent(mean)} | - | - | - |")
-            continue
-        spread = f" +- {100 * std:.1f} %" if math.isfinite(std) else ""
-        seeds = ", ".join(percent(g) for g in gaps)
-        lines.append(
-            f"| {condition} | {kind} | {percent(mean)}{spread} | {seeds} | {minutes:.1f} | "
-            f"{', '.join(str(b) for b in best)} |"
-        )
-    folder = Path(args.docs) if args.docs else RESULTS_DIR
-    folder.mkdir(parents=True, exist_ok=True)
-    plot_curves(saved["rows"], summary, folder / "min_time_learning_curves.png")
-    lines += ["", "![learning curves of the gap](min_time_learning_curves.png)"]
-    residual, base = summary[("friction", "residual SAC on time_optimal")], summary[("friction", "time_optimal")]
-    headline = (
-        f"with the unmodelled friction the residual SAC brings time_optimal's gap on {ENV_ID} from {percent(base)} "
-        f"to {percent(residual)} ({saved['timesteps']:,} agent steps, {len(saved['seeds'])} seeds); "
-        f"SAC from scratch: {percent(summary[('friction', 'SAC from scratch')])}"
-    )
-    print(
-        write_results(
-            "min_time_learning", "Learning minimum-time reaching", "\n".join(lines), headline, args.docs
-        ).read_text()
-    )
+    for condition in CONDITIONS:
+        for name, aggregates in saved["references"].items():
+            success, arrived, median = figures(aggregates[condition])
+            summary[(condition, name)] = (arrived, success)
+            cells = f"{percent(arrived)} | {percent(median)} | {success:.1%}"
+            lines.append(f"| {condition} | {name} (analytic) | {cells} | - | - | - |")
+        for kind in trained_kinds(saved):
+            runs = [r for r in saved["runs"] if r["kind"] == kind]
+            values = [figures(r["test"][condition]) for r in runs]
+            success = [v[0] for v in values]
+            summary[(condition, kind)] = (float(np.mean([v[1] for v in values])), float(np.mean(success)))
+            lines.append(
+                f"| {condition} | {kind} | {spread([v[1] for v in values])} | {spread([v[2] for v in values])} | "
+                f"{spread(success, 100, ' %').lstrip('+')} | {'; '.join(seed_cell(r, condition) for r in runs)} | "
+                f"{', '.join(str(r['chosen_at']) for r in runs)} | {np.mean([r['minutes'] for r in runs]):.1f} |"
+            )
+    return lines, summary
+
+
+def trained_kinds(saved: dict) -> list[str]:
+    """The kinds of ``KINDS`` that ``saved`` has runs of, in ``KINDS``' order."""
+    return [kind for kind in KINDS if any(run["kind"] == kind for run in saved["runs"])]
 
 
 def read_curve(path: str) -> list[dict[str, str]]:
@@ -162,27 +202,74 @@ def read_curve(path: str) -> list[dict[str, str]]:
         return list(csv.DictReader(handle))
 
 
-def plot_curves(rows, summary, path: Path) -> None:
-    """The evaluation gap (failures at the time limit) against agent steps, mean +- std over seeds."""
+def write_curves(saved: dict, folder: Path) -> None:
+    """Every run's validation curve as one CSV (kind, seed, steps, minutes, score, success) and a figure:
+    the score against agent steps and against wall time, each seed a thin line, the mean +- std a band."""
+    rows = [
+        {"kind": run["kind"], "seed": run["seed"], **{k: row[k] for k in ("steps", "minutes", "score", "success")}}
+        for run in saved["runs"]
+        for row in read_curve(run["curve"])
+    ]
+    with (folder / f"{CURVE_FILE}.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=["kind", "seed", "steps", "minutes", "score", "success"])
+        writer.writeheader()
+        writer.writerows(rows)
     figure = Figure(figsize=(12, 4.5), layout="constrained")
-    axes = figure.subplots(1, 2, sharey=True)
-    curves = {(condition, kind): paths for condition, kind, _, _, _, paths, _ in rows if paths}
-    for ax, condition in zip(axes, CONDITIONS):
-        for k, kind in enumerate(KINDS):
-            runs = [read_curve(p) for p in curves[(condition, kind)]]
-            steps = np.array([float(row["steps"]) for row in runs[0]])
-            scores = np.array([[100 * float(row["score"]) for row in run][: len(steps)] for run in runs])
-            mean, std = scores.mean(axis=0), scores.std(axis=0)
-            ax.plot(steps, mean, color=f"C{k}", label=kind)
-            ax.fill_between(steps, mean - std, mean + std, color=f"C{k}", alpha=0.25)
-        for k, name in enumerate(BASELINES[:2]):
-            if math.isfinite(summary[(condition, name)]):
-                ax.axhline(100 * summary[(condition, name)], color=f"C{k + 2}", linestyle="--", linewidth=1, label=name)
-        ax.set(title=f"{ENV_ID}, {condition}", xlabel="agent steps", yscale="symlog")
+    by_steps, by_minutes = figure.subplots(1, 2, sharey=True)
+    for k, kind in enumerate(trained_kinds(saved)):
+        curves = [[r for r in rows if r["kind"] == kind and r["seed"] == seed] for seed in saved["seeds"]]
+        length = min(len(c) for c in curves)
+        steps = np.array([float(r["steps"]) for r in curves[0][:length]])
+        scores = np.array([[100 * float(r["score"]) for r in c[:length]] for c in curves])
+        for curve, score in zip(curves, scores):
+            minutes = [float(r["minutes"]) for r in curve[:length]]
+            by_steps.plot(steps, score, color=f"C{k}", linewidth=0.6, alpha=0.6)
+            by_minutes.plot(minutes, score, color=f"C{k}", linewidth=0.8, label=f"{kind}, seed {curve[0]['seed']}")
+        mean, std = scores.mean(axis=0), scores.std(axis=0)
+        by_steps.plot(steps, mean, color=f"C{k}", linewidth=2, label=f"{kind}, mean of {len(curves)} seeds")
+        by_steps.fill_between(steps, mean - std, mean + std, color=f"C{k}", alpha=0.2)
+    for ax, label in ((by_steps, "agent steps"), (by_minutes, "wall time of the run [min]")):
+        ax.set(xlabel=label, yscale="symlog", title=f"{ENV_ID} with friction: validation pairs")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best")
-    axes[0].set_ylabel("evaluation gap [%] (a failure at the time limit)")
-    figure.savefig(path, dpi=110)
+        ax.legend(loc="best", fontsize=7)
+    by_steps.set_ylabel("validation score: mean gap [%], a failure at its time limit")
+    figure.savefig(folder / f"{CURVE_FILE}.png", dpi=110)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    saved = json.loads((Path(args.out) / "results.json").read_text()) if args.report_only else train_all(args)
+    rows, summary = table(saved)
+    lines = [
+        f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "
+        f"{saved['jobs']} runs in parallel, {saved['hours']:.2f} h in all. Trained on the goal bank's train "
+        f"pairs with the documented joint friction (`friction_scale=1`); reward shaped for learning (-1 per agent "
+        "step + 10 per rad of potential-based progress to the goal, `MinTimeShaping`). The checkpoint of each "
+        f"seed chosen every {saved['eval_every']:,} agent steps on validation pairs 0-{saved['eval_pairs'] - 1} "
+        "(the mean gap, a failure at its time limit; the untrained agent is a checkpoint too); reported on the "
+        f"test split ({saved['test_pairs']} pairs) by `puma-gym evaluate --protocol min_time`: settled arrival, "
+        "the gap against the optimum of the plant each episode runs, nominal and with friction. Mean gap over "
+        "the pairs that arrived; a learned row is the mean +- std over the seeds, each seed beside it.",
+        "",
+        *rows,
+        "",
+        f"![validation curves]({CURVE_FILE}.png) (data: [{CURVE_FILE}.csv]({CURVE_FILE}.csv))",
+    ]
+    folder = Path(args.docs) if args.docs else RESULTS_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    write_curves(saved, folder)
+    residual = summary[("friction", "residual SAC on time_optimal")]
+    base, oracle = summary[("friction", "time_optimal")], summary[("friction", "time_optimal_oracle")]
+    scratch = summary.get(("friction", "SAC from scratch"))
+    headline = (
+        f"on the test bank with the unmodelled friction, the residual SAC on time_optimal (chosen on validation "
+        f"pairs, {len(saved['seeds'])} seeds, {saved['timesteps']:,} agent steps) has a mean gap of "
+        f"{percent(residual[0])} with {residual[1]:.0%} of the pairs reached, time_optimal {percent(base[0])} "
+        f"({base[1]:.0%}), the oracle {percent(oracle[0])}"
+        + (f"; SAC from scratch reaches {scratch[1]:.0%} of the pairs" if scratch else "")
+    )
+    print(write_results("min_time_learning", "Learning minimum-time reaching", "\n".join(lines), headline, args.docs)
+          .read_text())  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -256,7 +256,9 @@ def test_bundled_residual_sac_is_registered_for_the_circle():
     policy = make_policy("residual_sac", circle_env(friction_scale=1.0))
     episode = run_episode("PumaCircle-v0", "residual_sac", 0, condition="friction", policy=policy)
     base = run_episode("PumaCircle-v0", "task_pd", 0, condition="friction")
-    assert np.sqrt(np.mean(episode.error**2)) < 0.6 * np.sqrt(np.mean(base.error**2))  # at least 40 % better
+    # Its published figure: docs/results/residual.md, the friction row's seed 0 (the bundled run), 1.719 mm.
+    assert 1e3 * np.sqrt(np.mean(episode.error**2)) == pytest.approx(1.719, rel=0.10)
+    assert np.sqrt(np.mean(episode.error**2)) < 0.2 * np.sqrt(np.mean(base.error**2))  # task_pd: 13.3 mm
     with pytest.raises(ValueError, match="is for"):
         make_policy("residual_sac", gym.make("PumaReach-v0"))
 

@@ -48,6 +48,13 @@ def test_plan_command_prints_durations_side_by_side(capsys, tmp_path):
         assert row in out
     assert "0.8516" in out  # the computeTf duration home -> ready
     assert (tmp_path / "plan_min_time.png").stat().st_size > 20_000
+    # The minimum-time task's optimum beside the generators': the one PumaReachMinTime-v0 reports.
+    import gymnasium as gym
+
+    _, info = gym.make("PumaReachMinTime-v0").reset(seed=0)
+    task_line = next(line for line in out.splitlines() if "the plant's limits" in line)
+    assert f"{info['optimal_time']:.4f}" in task_line and "no velocity limit" in task_line
+    assert "95% torque + velocity limits" in out
 
 
 def test_plan_command_reports_bad_names(capsys):

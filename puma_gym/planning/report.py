@@ -13,6 +13,7 @@ from puma_gym.models import keyframes
 from puma_gym.planning.path_parameterization import JointPath, time_optimal_path
 from puma_gym.planning.plots import plot_plan
 from puma_gym.planning.point_to_point import min_time_point_to_point
+from puma_gym.planning.references import min_time_motion
 from puma_gym.planning.results import fastest_feasible_cubic
 from puma_gym.robot import Puma
 from puma_gym.trajectories import cubic, min_duration
@@ -50,6 +51,11 @@ def plan_report(config: PlanConfig) -> str:
     optimum_wall = time.perf_counter() - began
     if not optimum.success:
         raise ValueError(f"the minimum-time problem failed: {optimum.status.name} ({optimum.message})")
+    # The minimum-time task's optimum: the motors' full torque limits and no velocity limit (the
+    # motors have none), what PumaReachMinTime-v0 reports as info["optimal_time"] for this move.
+    began = time.perf_counter()
+    task_optimum = min_time_motion(robot, start, goal)
+    task_wall = time.perf_counter() - began
     line = np.linspace(start, goal, 5)
     grid = 4 * config.intervals + 1
     began = time.perf_counter()
@@ -60,9 +66,14 @@ def plan_report(config: PlanConfig) -> str:
         ("computeTf cubic (velocity and acceleration limits)", computetf, ""),
         (f"fastest cubic within {margin:.0%} of the torque limits and the velocity limits", fastest, ""),
         (
-            f"CasADi minimum time, free path ({config.intervals} intervals)",
+            f"CasADi minimum time, free path ({config.intervals} intervals), {margin:.0%} torque + velocity limits",
             optimum.duration,
             f"{optimum_wall:.3f} ({optimum.iterations} it.)",
+        ),
+        (
+            "CasADi minimum time, the plant's limits (100 % torque, no velocity limit): the task's",
+            task_optimum.duration,
+            f"{task_wall:.3f} ({task_optimum.iterations} it.)",
         ),
         (
             f"straight joint line, CasADi path parameterisation ({grid} grid points)",
@@ -75,11 +86,17 @@ def plan_report(config: PlanConfig) -> str:
         rows.append(
             ("straight joint line, toppra (same path, grid and limits)", toppra_result[0], f"{toppra_result[1]:.3f}")
         )
-    lines = [f"{config.start} -> {config.goal}: minimum-time motion from rest to rest (torque margin {margin})", ""]
-    lines.append(f"  {'trajectory':<76} {'duration (s)':>12} {'vs optimum':>11} {'wall (s)':>10}")
+    lines = [
+        f"{config.start} -> {config.goal}: minimum-time motion from rest to rest. The trajectory generators' "
+        f"optimum plans within {margin:.0%} of the torque limits and the velocity limits ('vs optimum' is against "
+        "it); the minimum-time task's plans at the plant's own limits, so it is shorter.",
+        "",
+    ]
+    width = max(len(name) for name, _, _ in rows)
+    lines.append(f"  {'trajectory':<{width}} {'duration (s)':>12} {'vs optimum':>11} {'wall (s)':>10}")
     for name, duration, wall in rows:
         versus = "-" if duration == optimum.duration else f"{100 * (duration / optimum.duration - 1):+.1f} %"
-        lines.append(f"  {name:<76} {duration:>12.4f} {versus:>11} {wall:>10}")
+        lines.append(f"  {name:<{width}} {duration:>12.4f} {versus:>11} {wall:>10}")
     if config.plots:
         out = Path(config.out)
         title = (

@@ -2,12 +2,14 @@
 
 import csv
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
+from puma_gym.baselines import make_policy
 from puma_gym.cli import main
 from puma_gym.compare import CompareConfig, compare, summarize
-from puma_gym.rollout import Episode, run_episode
+from puma_gym.rollout import CONDITIONS, Episode, run_episode
 
 
 def synthetic_episode(error, demanded, applied, success=True):
@@ -59,7 +61,16 @@ def test_compare_command_runs_end_to_end_on_a_tiny_budget(tmp_path, capsys):
         rows = list(csv.DictReader(handle))
     assert len(rows) == 2 * 2 * 2  # tasks x conditions x policies
     assert {row["unit"] for row in rows} == {"mrad", "mm"}
-    assert all(float(row["rms_error"]) >= 0 for row in rows)
+    for row in rows:  # each figure is its episode's, rolled out here in a plain loop of 60 steps
+        env = gym.make(row["task"], **CONDITIONS[row["condition"]])
+        policy = make_policy(row["policy"], env)
+        observation, _ = env.reset(seed=0)
+        metric = "joint_error" if row["task"] == "PumaReach-v0" else "position_error"
+        errors = []
+        for _ in range(60):
+            observation, _, _, _, info = env.step(policy.predict(observation)[0])
+            errors.append(info[metric])
+        assert float(row["rms_error"]) == pytest.approx(1e3 * np.sqrt(np.mean(np.square(errors))), rel=1e-9)
     assert (out / "comparison.md").read_text().startswith("| task | condition | policy |")
     for name in ("PumaReach-v0_nominal_joint_pd.png", "PumaCircle-v0_friction_overlay.png"):
         assert (out / name).stat().st_size > 10_000

@@ -23,7 +23,7 @@ _AVERAGED = ("reward_tracking", "reward_velocity", "reward_control")
 _RMS = ("position_error", "orientation_error", "joint_error")
 
 
-def _check_scale(scale: object) -> float:
+def check_scale(scale: object) -> float:
     if not (is_real(scale) and 0.0 < float(scale) <= 2.0):
         raise ValueError(f"scale must be a number in (0, 2] (a fraction of the torque limits), got {scale!r}")
     return float(scale)
@@ -68,7 +68,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if not isinstance(env.action_space, Box) or env.action_space.shape != (3,):
             raise ValueError("env must have a Box(-1, 1, (3,)) action space (a puma_gym env)")
         self.base_policy = base_policy
-        self.scale = _check_scale(scale)
+        self.scale = check_scale(scale)
         self.action_repeat = check_count(action_repeat, "action_repeat")
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
         self._observation: np.ndarray | None = None

@@ -48,6 +48,8 @@ class TrainConfig:
         "minimum-time task: train on the goal bank's train split and choose the checkpoint on its validation split",
     )
     eval_pairs: int = option(25, "with --bank: the validation pairs 0 .. N-1 the checkpoint is chosen on")
+    n_envs: int = option(1, "arms trained on at once: above 1, in one native PumaVectorEnv (tracking tasks)")
+    gradient_steps: int = option(1, "gradient steps per step of the n_envs arms (n_envs: one per agent step)")
     out: str = option("runs/residual", "folder for the model, sidecar and learning curve")
     progress: bool = option(True, "no progress bar")
     env_kwargs: dict[str, Any] = option(dict, "further env kwargs", cli=False, factory=True)
@@ -60,7 +62,10 @@ class TrainConfig:
             raise ValueError(f"bank is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
         if self.bank and "bank" in self.env_kwargs:
             raise ValueError("give bank=True or env_kwargs['bank'], not both")
-        for name in ("timesteps", "eval_every", "action_repeat", "eval_pairs"):
+        if self.n_envs != 1 and self.min_time:
+            # Its episodes end between agent steps and its reward is shaped per env: not batched yet.
+            raise ValueError(f"n_envs > 1 is for the tracking tasks; {self.env_id} trains on one env (n_envs=1)")
+        for name in ("timesteps", "eval_every", "action_repeat", "eval_pairs", "n_envs", "gradient_steps"):
             setattr(self, name, check_count(getattr(self, name), name))
         if not self.eval_seeds:
             raise ValueError("eval_seeds must name at least one seed")
@@ -84,7 +89,8 @@ class TrainConfig:
     def run_name(self) -> str:
         kind = "pure_sac" if self.base == "none" else f"residual_{self.base}"
         episodes = "_bank" if self.bank else ""
-        return f"{self.env_id}_{self.condition}{episodes}_{kind}_seed{self.seed}"
+        arms = f"_{self.n_envs}arms" if self.n_envs > 1 else ""
+        return f"{self.env_id}_{self.condition}{episodes}_{kind}{arms}_seed{self.seed}"
 
     def env_arguments(self, split: str) -> dict[str, Any]:
         """The env kwargs of the ``split`` ("train" or "validation") episodes: with ``bank``, that
@@ -114,6 +120,16 @@ class TrainConfig:
         if self.min_time:
             return MinTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
         return wrapped
+
+    def make_vec_env(self) -> Any:
+        """The training env of ``n_envs`` arms: a ``PumaVectorEnv`` of the train episodes, its SB3 face,
+        in a ``ResidualVecEnv`` around ``base`` (needs the rl extra)."""
+        from puma_gym.baselines.residual_vec_env import ResidualVecEnv
+        from puma_gym.vector import as_sb3_vec_env, make_vector_env
+
+        venv = make_vector_env(self.env_id, self.n_envs, autoreset_mode="same_step", **self.env_arguments("train"))
+        base = None if self.base in (None, "none") else make_policy(self.base, venv.unwrapped.env)
+        return ResidualVecEnv(as_sb3_vec_env(venv), base, scale=self.scale, action_repeat=self.action_repeat)
 
 
 def wrap(env: gym.Env, base: str | None, scale: float, action_repeat: int) -> ResidualWrapper:

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import VecMonitor
 
 from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_RESET_NOISE, TrainConfig
@@ -103,10 +104,14 @@ class TrackingEvalCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._evaluate()
+        self._next = self.config.eval_every
 
     def _on_step(self) -> bool:
-        if self.num_timesteps % self.config.eval_every == 0:
+        # With n_envs arms the count grows by n_envs per step: evaluate at the first step past each mark.
+        if self.num_timesteps >= self._next:
             self._evaluate()
+            while self._next <= self.num_timesteps:
+                self._next += self.config.eval_every
         return True
 
 
@@ -114,10 +119,14 @@ def train(config: TrainConfig) -> dict[str, Any]:
     """Run ``config``; return the paths written, the learning curve and the best evaluation."""
     torch.set_num_threads(1)  # one core per run: two seeds train side by side on this machine
     out = Path(config.out) / config.run_name
-    env = Monitor(config.make_env())
-    env.reset(seed=config.seed)
+    if config.n_envs == 1:
+        env = Monitor(config.make_env())
+        env.reset(seed=config.seed)
+    else:  # the arms' resets seeded from the run's seed: arm i by seed + i
+        env = VecMonitor(config.make_vec_env())
+        env.seed(config.seed)
     env.action_space.seed(config.seed)
-    model = make_agent(env, config.seed)
+    model = make_agent(env, config.seed, gradient_steps=config.gradient_steps)
     info = {
         "env_id": config.env_id,
         "env_kwargs": {"friction_scale": config.friction_scale, **config.env_kwargs},
@@ -125,11 +134,12 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "scale": config.scale,
         "action_repeat": config.action_repeat,
         "algorithm": "SAC",
-        "hyperparameters": {**HYPERPARAMETERS, "initial_std": INITIAL_STD},
+        "hyperparameters": {**HYPERPARAMETERS, "gradient_steps": config.gradient_steps, "initial_std": INITIAL_STD},
         "timesteps": config.timesteps,
         "seed": config.seed,
         "train_reset_noise": TRAIN_RESET_NOISE,
         "eval_seeds": list(config.eval_seeds),
+        "n_envs": config.n_envs,
     }
     if config.bank:  # trained on the train split, chosen on the validation split's first pairs
         info.update(goal_bank={"trained_on": "train", "chosen_on": "validation", "validation_pairs": config.eval_pairs})

@@ -173,3 +173,10 @@ def test_bench_adaptive(tmp_path):
     text = page(tmp_path, "adaptive")
     assert "| 1 | elbow |" in text and "| 0 | " in text
     assert (tmp_path / "adaptive_convergence.png").stat().st_size > 10_000
+
+
+def test_bench_training(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    run("bench_training.py", "--timesteps", "40", "--eval-every", "40", "--n-envs", "2", "--out", str(tmp_path))
+    text = page(tmp_path, "training")
+    assert "| one env (today) |" in text and "| native vector env, 2 arms, 2 gradient steps per batch step |" in text

@@ -116,7 +116,7 @@ class TrackingEvalCallback(BaseCallback):
 
 
 def train(config: TrainConfig) -> dict[str, Any]:
-    """Run ``config``; return the paths written, the learning curve and the best evaluation."""
+    """Run ``config``; return the paths written, the learning curve (file and rows), the best evaluation."""
     torch.set_num_threads(1)  # one core per run: two seeds train side by side on this machine
     out = Path(config.out) / config.run_name
     if config.n_envs == 1:
@@ -164,6 +164,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "learning_curve": str(curve),
         "best": best,
         "untrained": callback.history[0],
+        "history": callback.history,
         "minutes": minutes,
     }
 

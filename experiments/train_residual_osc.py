@@ -198,10 +198,9 @@ def main() -> None:
     write_curves(saved, folder)
     references = saved["references"]
     headline = (
-        f"on {TRAIN_ENV} with the unmodelled friction, after the first {START_TRANSIENT:g} s: osc "
-        f"{references['osc'][key]['after']:.3f} mm, the residual SAC on osc {cell(after)} mm "
-        f"({len(runs)} seeds, {saved['timesteps']:,} agent steps, chosen on validation starts), osc_adaptive "
-        f"(online friction estimate) {references['osc_adaptive'][key]['after']:.3f} mm"
+        f"{TRAIN_ENV} with friction, RMS after {START_TRANSIENT:g} s: osc {references['osc'][key]['after']:.3f} mm, "
+        f"residual SAC on osc {cell(after)} mm ({len(runs)} seeds), osc_adaptive "
+        f"{references['osc_adaptive'][key]['after']:.3f} mm"
     )
     print(write_results("residual_osc", "A residual on osc", "\n".join(lines), headline, args.docs).read_text())
 

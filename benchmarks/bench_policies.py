@@ -22,7 +22,7 @@ from _common import per_call_us, write_results
 
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym.baselines import POLICIES, ControllerPolicy, make_policy
-from puma_gym.compare import default_policies, runs_for
+from puma_gym.compare import CompareConfig, default_policies, runs_for
 from puma_gym.config import parse
 from puma_gym.rollout import TASK_NAMES
 from puma_gym.tasks import TRACKING
@@ -117,7 +117,8 @@ def main() -> None:
         compare_text = f"; the bare `puma-gym compare` takes {elapsed:.1f} s"
         lines += [
             "",
-            f"Bare `puma-gym compare` ({runs} episodes, tables and figures, 2 processes): {elapsed:.1f} s "
+            f"Bare `puma-gym compare` ({runs} episodes, tables and figures, {CompareConfig().jobs} processes): "
+            f"{elapsed:.1f} s "
             f"(target {COMPARE_TARGET_S:.0f} s: {verdict}).",
         ]
     osc, sac = figures.get("osc", (0, 0)), next((v for k, v in figures.items() if k.startswith("anchor")), None)

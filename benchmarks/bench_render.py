@@ -94,10 +94,6 @@ def main() -> None:
             f"| {quality} | {settings[quality]} | {env_ms:.1f} | {bare_ms:.1f} | {env_ms - bare_ms:+.1f} | {target} |"
         )
     fast = rows[0][1]
-    lines += [
-        "",
-        f"A `RecordVideo` of one 2500-step episode at every step renders 2500 frames: {2.5 * fast:.0f} s in fast mode.",
-    ]
     headline = (
         f"a {args.size}x{args.size} rgb_array frame takes {fast:.1f} ms in fast mode (target {TARGET_MS:g} ms), "
         f"{rows[1][1]:.1f} ms pretty (MuJoCo's bare renderer: {rows[0][2]:.1f} and {rows[1][2]:.1f} ms)"

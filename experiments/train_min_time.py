@@ -142,6 +142,30 @@ def train_all(args: Args) -> dict:
     return saved
 
 
+def constant_residual_arrivals(pairs: int, outputs=(0.0, 0.05, 0.1, 0.25, 0.5)) -> dict[str, int]:
+    """How many of the first ``pairs`` validation pairs (with friction) time_optimal still reaches when
+    the residual agent's output is a constant: what the residual's range leaves of settled arrival."""
+    import gymnasium as gym
+    import numpy as np
+
+    from puma_gym.baselines.train_config import wrap
+
+    scale = TrainConfig(env_id=ENV_ID, base="time_optimal").scale
+    arrivals = {}
+    for output in outputs:
+        env = wrap(gym.make(ENV_ID, friction_scale=TRAIN_FRICTION, bank="validation"), "time_optimal", scale, 10)
+        reached = 0
+        for pair in range(pairs):
+            env.reset(seed=0, options={"pair": pair})
+            while True:
+                _, _, terminated, truncated, info = env.step(np.full(3, output, dtype=np.float32))
+                if terminated or truncated:
+                    break
+            reached += bool(info["is_success"])
+        arrivals[f"{output:g}"] = reached
+    return arrivals
+
+
 def percent(value: float | None) -> str:
     return f"{100 * value:+.1f} %" if value is not None and math.isfinite(value) else "-"
 
@@ -239,7 +263,15 @@ def write_curves(saved: dict, folder: Path) -> None:
 def main() -> None:
     args = parse(Args, description=__doc__)
     saved = json.loads((Path(args.out) / "results.json").read_text()) if args.report_only else train_all(args)
+    if "constant_residual" not in saved:  # measured once, kept beside the runs
+        saved["constant_residual"] = constant_residual_arrivals(saved["eval_pairs"])
+        (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
     rows, summary = table(saved)
+    scale = TrainConfig(env_id=ENV_ID, base="time_optimal").scale
+    constant = "; ".join(
+        f"{100 * scale * float(output):g} % of the torque limits: {reached}"
+        for output, reached in saved["constant_residual"].items()
+    )
     lines = [
         f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "
         f"{saved['jobs']} runs in parallel, {saved['hours']:.2f} h in all. Trained on the goal bank's train "
@@ -253,6 +285,11 @@ def main() -> None:
         "",
         *rows,
         "",
+        f"What the residual's range leaves of settled arrival: time_optimal with a constant residual on every "
+        f"joint, of the first {saved['eval_pairs']} validation pairs with friction reaching and staying in the goal "
+        f"band: {constant}. The agent's actions span +-{100 * scale:g} % of the torque limits; at the goal its "
+        "output must stay within a few percent of zero, or the arm leaves the 5 mrad band.",
+        "",
         f"![validation curves]({CURVE_FILE}.png) (data: [{CURVE_FILE}.csv]({CURVE_FILE}.csv))",
     ]
     folder = Path(args.docs) if args.docs else RESULTS_DIR
@@ -261,11 +298,17 @@ def main() -> None:
     residual = summary[("friction", "residual SAC on time_optimal")]
     base, oracle = summary[("friction", "time_optimal")], summary[("friction", "time_optimal_oracle")]
     scratch = summary.get(("friction", "SAC from scratch"))
+    residual_runs = [r for r in saved["runs"] if r["kind"] == "residual SAC on time_optimal"]
+    untrained = sum(r["chosen_at"] == 0 for r in residual_runs)
+    learned = (
+        f"no gain: every seed's best validation checkpoint is the untrained one (= time_optimal, {percent(base[0])})"
+        if untrained == len(residual_runs)
+        else f"a mean gap of {percent(residual[0])} with {residual[1]:.0%} of the pairs reached "
+        f"({untrained} of {len(residual_runs)} seeds at step 0; time_optimal {percent(base[0])})"
+    )
     headline = (
-        f"on the test bank with the unmodelled friction, the residual SAC on time_optimal (chosen on validation "
-        f"pairs, {len(saved['seeds'])} seeds, {saved['timesteps']:,} agent steps) has a mean gap of "
-        f"{percent(residual[0])} with {residual[1]:.0%} of the pairs reached, time_optimal {percent(base[0])} "
-        f"({base[1]:.0%}), the oracle {percent(oracle[0])}"
+        f"test bank with friction: the residual SAC on time_optimal ({len(saved['seeds'])} seeds, "
+        f"{saved['timesteps']:,} agent steps, chosen on validation pairs) {learned}; the oracle {percent(oracle[0])}"
         + (f"; SAC from scratch reaches {scratch[1]:.0%} of the pairs" if scratch else "")
     )
     print(write_results("min_time_learning", "Learning minimum-time reaching", "\n".join(lines), headline, args.docs)

@@ -17,6 +17,7 @@ row per arm, and the estimate of each row is its own (``AdaptiveState``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -83,6 +84,28 @@ def rls_update(
     return estimate, covariance
 
 
+def _rls_row(
+    estimate: list[float],
+    covariance: list[list[float]],
+    regressor: tuple[float, float],
+    target: float,
+    forgetting: float,
+) -> tuple[list[float], list[list[float]]]:
+    """``rls_update`` for one joint on plain floats (the one-observation path: no numpy per call)."""
+    (p00, p01), (p10, p11) = covariance
+    phi0, phi1 = regressor
+    pp0, pp1 = p00 * phi0 + p01 * phi1, p10 * phi0 + p11 * phi1
+    denominator = forgetting + phi0 * pp0 + phi1 * pp1
+    g0, g1 = pp0 / denominator, pp1 / denominator
+    error = target - (phi0 * estimate[0] + phi1 * estimate[1])
+    new_estimate = [estimate[0] + g0 * error, estimate[1] + g1 * error]
+    new_covariance = [
+        [(p00 - g0 * pp0) / forgetting, (p01 - g0 * pp1) / forgetting],
+        [(p10 - g1 * pp0) / forgetting, (p11 - g1 * pp1) / forgetting],
+    ]
+    return new_estimate, new_covariance
+
+
 @dataclass
 class AdaptiveFriction(PredictsTorque):
     """A tracking controller's policy plus an online friction feedforward (see the module).
@@ -101,6 +124,7 @@ class AdaptiveFriction(PredictsTorque):
         self.dt = check_positive(self.dt, "dt")
         if not 0.0 < self.forgetting <= 1.0:
             raise ValueError(f"forgetting must be in (0, 1], got {self.forgetting!r}")
+        self._limits = self.base.torque_limits.tolist()
 
     def initial_state(self, count: int) -> AdaptiveState:
         """The state of ``count`` envs at the start of their episodes: no estimate, no last step."""
@@ -127,6 +151,33 @@ class AdaptiveFriction(PredictsTorque):
         covariance[rows] = np.where(moving[..., None, None], new_covariance, covariance[rows])
         return estimate, covariance
 
+    def _one(self, state: AdaptiveState, observation: np.ndarray) -> tuple[np.ndarray, AdaptiveState, np.ndarray]:
+        """The batch path's arithmetic for one observation on plain floats: an env's step is a few
+        microseconds, and numpy's cost per call on one row would be twenty times osc's."""
+        values = observation.tolist()
+        q, qd = values[_Q], values[_QD]
+        estimate, covariance = state.estimate[0].tolist(), state.covariance[0].tolist()
+        if state.started[0]:
+            last_q, last_qd, torque = state.q[0].tolist(), state.qd[0].tolist(), state.torque[0].tolist()
+            middle = [0.5 * (a + b) for a, b in zip(qd, last_qd)]
+            qdd = [(a - b) / self.dt for a, b in zip(qd, last_qd)]
+            kin = formulas.kinematics(self.robot.params, last_q, formulas.MATH)
+            model = formulas.inverse_dynamics_at(self.robot.params, kin, middle, qdd)
+            for j in range(3):
+                if abs(middle[j]) > MIN_SPEED:
+                    regressor = (middle[j], math.tanh(middle[j] / COULOMB_WIDTH))
+                    estimate[j], covariance[j] = _rls_row(
+                        estimate[j], covariance[j], regressor, torque[j] - model[j], self.forgetting
+                    )
+        compensation = [max(b, 0.0) * v + max(c, 0.0) * math.tanh(v / COULOMB_WIDTH) for (b, c), v in zip(estimate, qd)]
+        base = self.base.predict_torque(observation)[2].tolist()
+        requested = [t + f for t, f in zip(base, compensation)]
+        applied = [min(limit, max(-limit, r)) for r, limit in zip(requested, self._limits)]
+        action = np.array([a / limit for a, limit in zip(applied, self._limits)], dtype=np.float32)
+        new_state = AdaptiveState(np.array([estimate]), np.array([covariance]), np.array([q]), np.array([qd]),
+                                  np.array([applied]), np.ones(1, dtype=bool))  # fmt: skip
+        return action, new_state, np.array(requested)
+
     def predict_torque(
         self,
         observation: np.ndarray,
@@ -146,6 +197,8 @@ class AdaptiveFriction(PredictsTorque):
             if starting.any():  # those rows start again from no estimate
                 fresh = self.initial_state(count)
                 state = AdaptiveState(*(np.where(_rows(starting, old), new, old) for old, new in zip(state, fresh)))
+        if single:
+            return self._one(state, batch[0])
         q, qd = batch[:, _Q].astype(np.float64), batch[:, _QD].astype(np.float64)
         estimate, covariance = self._estimated(state, q, qd)
         # The feedforward with the estimate made dissipative (b, c >= 0): a transient negative fit
@@ -156,10 +209,7 @@ class AdaptiveFriction(PredictsTorque):
         limits = self.base.torque_limits
         applied = np.clip(requested, -limits, limits)
         action = (applied / limits).astype(np.float32)
-        new_state = AdaptiveState(estimate, covariance, q, qd, applied, np.ones(count, dtype=bool))
-        if single:
-            return action[0], new_state, requested[0]
-        return action, new_state, requested
+        return action, AdaptiveState(estimate, covariance, q, qd, applied, np.ones(count, dtype=bool)), requested
 
 
 def _rows(mask: np.ndarray, array: np.ndarray) -> np.ndarray:

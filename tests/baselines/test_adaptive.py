@@ -96,11 +96,15 @@ def test_a_batch_is_its_rows_and_episode_start_forgets_a_rows_estimate():
         observations.append(observation)
         observation, *_ = env.step(policy.predict(observation, None)[0])
     # Two rows fed the same observations (one shifted by a step) keep two estimates, each equal to the row alone.
+    # (One observation takes the float path, a batch the numpy one: the same arithmetic.)
     single, batch = None, None
     for k in range(1, 50):
-        _, single = policy.predict(observations[k], single)
-        _, batch = policy.predict(np.stack([observations[k], observations[k - 1]]), batch)
-    np.testing.assert_array_equal(batch.estimate[0], single.estimate[0])
+        action, single = policy.predict(observations[k], single)
+        actions, batch = policy.predict(np.stack([observations[k], observations[k - 1]]), batch)
+        np.testing.assert_allclose(actions[0], action, rtol=1e-6)  # float32 actions
+    np.testing.assert_allclose(batch.estimate[0], single.estimate[0], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(batch.covariance[0], single.covariance[0], rtol=1e-9, atol=1e-9)
+    assert np.any(single.estimate != 0.0)
     _, restarted = policy.predict(np.stack([observations[0]] * 2), batch, episode_start=np.array([False, True]))
     assert np.all(restarted.estimate[1] == 0.0)  # row 1 starts again from no estimate
     assert np.any(restarted.estimate[0] != 0.0)

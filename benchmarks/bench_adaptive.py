@@ -25,7 +25,7 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.adaptive import FORGETTING, estimates
 from puma_gym.robot import Puma
-from puma_gym.rollout import START_TRANSIENT, after_start
+from puma_gym.tasks.transient import START_TRANSIENT, after_start
 
 ENV_ID = "PumaCircle-v0"
 TOLERANCE = 0.05  # an estimate has converged once it stays within 5 % of the plant's value

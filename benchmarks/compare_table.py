@@ -17,7 +17,7 @@ from _common import write_results
 
 from puma_gym.compare import CompareConfig, compare, markdown_table
 from puma_gym.config import parse
-from puma_gym.rollout import START_TRANSIENT
+from puma_gym.tasks.transient import START_TRANSIENT
 
 
 @dataclass

@@ -3,7 +3,7 @@
 Trains the residual agent on the ``osc`` base on PumaCircle-v0 with the documented joint friction,
 one run per seed (``--jobs`` at a time), each checkpoint chosen on the validation episodes (the
 evaluation seeds' starts, 0.01 rad of start noise) by the RMS error after the start transient
-(``rollout.START_TRANSIENT``). The chosen models are reported on other episodes, the test ones:
+(``tasks.transient.START_TRANSIENT``). The chosen models are reported on other episodes, the test ones:
 the default episodes of PumaCircle-v0 and PumaCircleBlend-v0 (the arm starting exactly on the
 circle, as `puma-gym compare` runs them), nominal and with friction, beside ``osc`` and
 ``osc_adaptive`` (osc with an online friction estimate, never told the friction). Target (the
@@ -37,7 +37,8 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import load_residual, residual_from
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.config import parse
-from puma_gym.rollout import CONDITIONS, START_TRANSIENT, after_start, run_episode
+from puma_gym.rollout import CONDITIONS, run_episode
+from puma_gym.tasks.transient import START_TRANSIENT, after_start
 
 TRAIN_ENV = "PumaCircle-v0"
 TEST_ENVS = ("PumaCircle-v0", "PumaCircleBlend-v0")

@@ -25,21 +25,6 @@ from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLIC
 
 # A condition is env kwargs: nominal is the model the controllers know; friction adds the documented
 # joint friction (friction_scale 1), which they do not model.
-# s: the start transient a tracking episode's RMS after the start leaves out (compare's
-# ``rms_after_start``, the training score). Every tracking episode starts with the references'
-# first step ahead of the arm at rest, and every policy pays the same transient for it (osc's
-# whole-episode RMS on the nominal circle is 0.48 mm, 0.017 mm after it): what differs between
-# policies, e.g. what an unmodelled friction costs, is measured after it.
-START_TRANSIENT = 0.2
-
-
-def after_start(time: np.ndarray | float) -> np.ndarray | bool:
-    """Whether a step at ``time`` (s, info["time"]) is after ``START_TRANSIENT``. MuJoCo's clock
-    is a sum of physics steps, so the step at 0.2 s may read 0.2 + 3e-17: 1e-9 s absorbs that
-    round-off, and the step at the boundary is the transient's, whatever its last bit."""
-    return np.asarray(time) > START_TRANSIENT + 1e-9
-
-
 CONDITIONS = {"nominal": {}, "friction": {"friction_scale": 1.0}}
 # Tasks beyond the registered ids: an id with keyword arguments. The circle with its reference at
 # the torque limits shows what each controller does when the reference uses the whole budget.

@@ -25,7 +25,7 @@ from stable_baselines3.common.vec_env import VecMonitor
 
 from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_RESET_NOISE, TrainConfig
-from puma_gym.rollout import START_TRANSIENT, after_start
+from puma_gym.tasks.transient import START_TRANSIENT, after_start
 
 CURVE_COLUMNS = ["steps", "minutes", "score", "rms_error", "rms_after_start", "max_error", "reward", "gap", "success"]
 
@@ -35,7 +35,7 @@ def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[s
     ``{"seed": 1000}`` or ``{"seed": 0, "options": {"pair": 3}}``): RMS and max tool position
     error (m), mean reward per step, and the ``score`` the best model is chosen by (lower is
     better): the RMS error after the start transient (``rms_after_start``: the steps after
-    ``rollout.START_TRANSIENT``, the transient every policy pays alike), or on the minimum-time
+    ``tasks.transient.START_TRANSIENT``, the transient every policy pays alike), or on the minimum-time
     task the mean optimality gap with a failed episode counted at its time limit (``gap`` is the
     mean over the episodes that arrived, ``success`` their fraction)."""
     errors, weights, late, rewards, counted_gaps, gaps, arrived = [], [], [], [], [], [], []

@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from puma_gym.rollout import ERROR_SCALE, Episode, after_start, error_metric
+from puma_gym.rollout import ERROR_SCALE, Episode, error_metric
+from puma_gym.tasks.transient import after_start
 
 
 @dataclass
@@ -76,7 +77,7 @@ def summarize(episodes: Sequence[Episode]) -> Summary:
 
 
 def _rms_after_start(finite: Sequence[Episode], scale: float) -> float:
-    """The RMS error over the steps after the start transient (``rollout.after_start``) of every
+    """The RMS error over the steps after the start transient (``tasks.transient.after_start``) of every
     episode that did not diverge, in the display unit (inf if none is left)."""
     after = [e.error[after_start(e.time)] for e in finite]
     errors = np.concatenate(after) if after else np.array([])

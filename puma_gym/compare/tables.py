@@ -8,7 +8,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from puma_gym.compare.summaries import Summary
-from puma_gym.rollout import START_TRANSIENT
+from puma_gym.tasks.transient import START_TRANSIENT
 
 COLUMNS = (
     ("task", "task"),

@@ -277,7 +277,7 @@ def test_bundled_sidecars_name_the_plant_they_were_trained_on_in_the_envs_words(
 def test_a_tracking_checkpoint_is_scored_by_its_rms_after_the_start_transient():
     from puma_gym.baselines.train_config import TRAIN_RESET_NOISE, TrainConfig
     from puma_gym.baselines.training import evaluate
-    from puma_gym.rollout import START_TRANSIENT
+    from puma_gym.tasks.transient import START_TRANSIENT
 
     class Untrained:  # a residual of zero: the base alone
         def predict(self, observation, deterministic=True):

@@ -210,7 +210,7 @@ def test_min_time_rows_report_the_time_to_goal_and_the_gap_the_env_reports(tmp_p
 
 
 def test_the_rms_after_the_start_transient_is_the_episodes_own_and_ranks_the_friction_answers(tmp_path):
-    from puma_gym.rollout import START_TRANSIENT
+    from puma_gym.tasks.transient import START_TRANSIENT
 
     policies = ["task_pd", "osc", "osc_adaptive"]
     config = CompareConfig(

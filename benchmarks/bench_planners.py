@@ -25,6 +25,7 @@ from puma_gym.config import parse
 from puma_gym.models import keyframes
 from puma_gym.planning import JointPath, PointToPointPlanner, time_optimal_path
 from puma_gym.planning.circle import circle_joint_path
+from puma_gym.planning.references import min_time_motion
 from puma_gym.planning.toppra_reference import toppra_duration
 from puma_gym.trajectories import seed as tasks
 
@@ -108,8 +109,12 @@ def main() -> None:
 
     lines += ["", "`puma-gym plan --no-plots` in the same run (wall time of each whole call):", "", "```"]
     lines += [plan_report(PlanConfig(plots=False)), "```"]
+    # Two optima, each with its limits: the generators' (95 % torque + velocity limits, the planner's
+    # defaults) and the minimum-time task's (the plant's full torque, no velocity limit).
+    task_optimum = min_time_motion(robot, np.zeros(3), np.array(READY)).duration
     headline = (
-        f"minimum time home -> ready {plan.duration:.4f} s, warm solve {warm:.3f} s; TOPP of 3 circle laps "
+        f"home -> ready {plan.duration:.4f} s at 95 % torque + velocity limits, {task_optimum:.4f} s at the "
+        f"plant's (the task's), warm solve {warm:.3f} s; TOPP of 3 circle laps "
         f"{laps_plan.duration:.4f} s in {laps:.3f} s (toppra: {toppra_laps[0]:.4f} s in {toppra_laps[1]:.3f} s)"
     )
     print(write_results("planners", "Planners", "\n".join(lines), headline, args.out).read_text())

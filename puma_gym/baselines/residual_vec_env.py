@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from puma_gym.baselines.residual_wrapper import check_scale, combine
+from puma_gym.baselines.residual_wrapper import check_scale, check_stateless, combine
 from puma_gym.validation import check_count
 
 
@@ -31,6 +31,7 @@ class ResidualVecEnv(VecEnvWrapper):
         super().__init__(venv)
         if base_policy is not None and not callable(getattr(base_policy, "predict", None)):
             raise ValueError("base_policy must have predict(observation, state, episode_start), or be None")
+        check_stateless(base_policy)  # validated and scored through ResidualWrapper / ResidualPolicy
         self.base_policy = base_policy
         self.scale = check_scale(scale)
         self.action_repeat = check_count(action_repeat, "action_repeat")

@@ -29,6 +29,17 @@ def check_scale(scale: object) -> float:
     return float(scale)
 
 
+def check_stateless(base_policy: Any | None) -> None:
+    """A ValueError for a base that carries a state between control steps (``initial_state``, e.g.
+    ``osc_adaptive``): the residual's base is called without one, here and in ``ResidualPolicy``, so
+    such a base would run as its stateless part (``osc``) without a word."""
+    if base_policy is not None and callable(getattr(base_policy, "initial_state", None)):
+        raise ValueError(
+            f"base_policy {type(base_policy).__name__} carries a state between control steps; a residual on a "
+            "stateful base (e.g. osc_adaptive) is not supported: use a stateless one (osc, computed_torque, ...)"
+        )
+
+
 def base_action(base_policy: Any | None, observation: np.ndarray) -> np.ndarray:
     """``base_policy``'s deterministic action for ``observation`` (37,) or (n, 37): (3,) or (n, 3)
     float64, zeros without a base."""
@@ -65,6 +76,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.Wrapper.__init__(self, env)
         if base_policy is not None and not callable(getattr(base_policy, "predict", None)):
             raise ValueError("base_policy must have predict(observation, deterministic=True), or be None")
+        check_stateless(base_policy)
         if not isinstance(env.action_space, Box) or env.action_space.shape != (3,):
             raise ValueError("env must have a Box(-1, 1, (3,)) action space (a puma_gym env)")
         self.base_policy = base_policy

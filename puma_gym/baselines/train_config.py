@@ -90,7 +90,8 @@ class TrainConfig:
         kind = "pure_sac" if self.base == "none" else f"residual_{self.base}"
         episodes = "_bank" if self.bank else ""
         arms = f"_{self.n_envs}arms" if self.n_envs > 1 else ""
-        return f"{self.env_id}_{self.condition}{episodes}_{kind}{arms}_seed{self.seed}"
+        updates = f"_{self.gradient_steps}gs" if self.gradient_steps != 1 else ""
+        return f"{self.env_id}_{self.condition}{episodes}_{kind}{arms}{updates}_seed{self.seed}"
 
     def env_arguments(self, split: str) -> dict[str, Any]:
         """The env kwargs of the ``split`` ("train" or "validation") episodes: with ``bank``, that

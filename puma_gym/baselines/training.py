@@ -39,17 +39,24 @@ def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[s
     task the mean optimality gap with a failed episode counted at its time limit (``gap`` is the
     mean over the episodes that arrived, ``success`` their fraction)."""
     errors, weights, late, rewards, counted_gaps, gaps, arrived = [], [], [], [], [], [], []
+    diverged = False
+    dt = env.unwrapped.dt
     for reset in episodes:
         observation, reset_info = env.reset(**reset)
-        done = False
+        done, first_step = False, 1  # the episode's control step the next agent step starts at
         while not done:
             action, _ = model.predict(observation, deterministic=True)
             observation, reward, terminated, truncated, info = env.step(action)
             # An agent step's error is the RMS over its control steps: weighted by how many ran.
+            steps = info.get("control_steps", 1)
             errors.append(info["position_error"])
-            weights.append(info.get("control_steps", 1))
-            # (START_TRANSIENT is a whole number of agent steps: the agent step that ends at it is the transient's.)
-            late.append(bool(after_start(info["time"])))
+            weights.append(steps)
+            # After the start if all its control steps are: counted on the episode's own clock, since a
+            # diverged step reports MuJoCo's reset time. (With the default repeat, 0.2 s is a whole
+            # number of agent steps and this is compare's mask exactly.)
+            late.append(bool(after_start(first_step * dt)))
+            first_step += steps
+            diverged |= bool(info.get("diverged", False))
             rewards.append(reward)
             done = terminated or truncated
         if "optimal_time" in reset_info:
@@ -62,9 +69,10 @@ def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[s
                 counted_gaps.append(env.unwrapped.episode_steps * env.unwrapped.dt / optimum - 1.0)
     errors, weights, late = np.array(errors), np.array(weights, dtype=float), np.array(late)
     squares = errors**2 * weights
-    mean_late = squares[late].sum() / weights[late].sum() if late.any() else math.inf
+    mean_late = squares[late].sum() / weights[late].sum() if late.any() and not diverged else math.inf
     result = {
-        "rms_error": float(np.sqrt(squares.sum() / weights.sum())),
+        # A checkpoint whose validation episode diverged is never the best tracker.
+        "rms_error": float(np.sqrt(squares.sum() / weights.sum())) if not diverged else math.inf,
         "rms_after_start": float(np.sqrt(mean_late)),
         "max_error": float(errors.max()),
         "reward": float(np.mean(rewards)),

@@ -302,3 +302,35 @@ def test_a_tracking_checkpoint_is_scored_by_its_rms_after_the_start_transient():
         times > START_TRANSIENT + 1e-9
     ]  # the step at 0.2 s (0.2 + 3e-17 on MuJoCo's clock) is the transient's
     assert scored["score"] == scored["rms_after_start"] == pytest.approx(np.sqrt(np.mean(after**2)), rel=1e-9)
+
+
+def test_a_tracking_checkpoint_whose_validation_episode_diverges_is_never_the_best():
+    # A diverged step reports MuJoCo's reset clock (t = 0.002 s) and an infinite error: the score must
+    # not leave it out as "before the start", it must be inf.
+    from puma_gym.baselines.train_config import TrainConfig
+    from puma_gym.baselines.training import evaluate
+
+    config = TrainConfig(friction_scale=1.0)
+    env = config.evaluation_env()
+
+    class DivergesAtAgentStep30:
+        calls = 0
+
+        def predict(self, observation, deterministic=True):
+            DivergesAtAgentStep30.calls += 1
+            if DivergesAtAgentStep30.calls == 30:
+                env.unwrapped.data.qvel[0] = np.inf
+            return np.zeros(3, dtype=np.float32), None
+
+    scored = evaluate(DivergesAtAgentStep30(), env, config.evaluation_episodes()[:1])
+    assert DivergesAtAgentStep30.calls == 30  # it ended there
+    assert scored["score"] == scored["rms_after_start"] == scored["rms_error"] == np.inf
+
+
+def test_a_stateful_base_is_refused_rather_than_run_without_its_state():
+    from puma_gym.baselines.train_config import TrainConfig
+
+    with pytest.raises(ValueError, match="carries a state between control steps"):
+        TrainConfig(base="osc_adaptive", friction_scale=1.0).make_env()
+    with pytest.raises(ValueError, match="carries a state between control steps"):
+        TrainConfig(base="osc_adaptive", friction_scale=1.0, n_envs=2).make_vec_env()

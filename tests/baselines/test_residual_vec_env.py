@@ -70,7 +70,7 @@ def test_training_on_the_vector_env_runs_and_is_refused_for_min_time(tmp_path):
     config = TrainConfig(base="osc", friction_scale=1.0, n_envs=4, gradient_steps=4, timesteps=80, eval_every=40,
                          eval_seeds=(1000,), out=str(tmp_path), progress=False)  # fmt: skip
     result = train(config)
-    assert config.run_name.endswith("_osc_4arms_seed0")
+    assert config.run_name.endswith("_osc_4arms_4gs_seed0")
     with open(result["learning_curve"]) as handle:
         assert [line.split(",")[0] for line in handle.read().splitlines()[1:]] == ["0", "40", "80"]
     assert result["untrained"]["steps"] == 0 and result["best"]["score"] > 0

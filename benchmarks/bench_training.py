@@ -70,9 +70,9 @@ def main() -> None:
     ]
     one, same, fewer = figures.values()
     headline = (
-        f"{args.timesteps:,} agent steps of the residual on osc: one env {one[0]:.0f} s ({one[3]:.3f} mm), "
-        f"{args.n_envs} arms {same[0]:.0f} s ({same[3]:.3f} mm), with 1/{args.n_envs} of the updates "
-        f"{fewer[0]:.0f} s ({fewer[3]:.3f} mm)"
+        f"{args.timesteps:,} agent steps of the residual on osc, seed {args.seed}, best validation RMS after 0.2 s: "
+        f"one env {one[0]:.0f} s, {one[3]:.3f} mm; {args.n_envs} arms {same[0]:.0f} s, {same[3]:.3f} mm; "
+        f"1/{args.n_envs} of the updates {fewer[0]:.0f} s, {fewer[3]:.3f} mm"
     )
     print(write_results("training", "Training on the vector env", "\n".join(lines), headline, args.out).read_text())
 

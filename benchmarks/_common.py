@@ -8,6 +8,7 @@ the script that measured them (a test keeps README and pages in agreement).
 
 from __future__ import annotations
 
+import csv
 import os
 import platform
 import re
@@ -41,6 +42,12 @@ def machine() -> str:
         f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}, "
         f"Python {platform.python_version()}, " + ", ".join(versions)
     )
+
+
+def read_curve(path: str | Path) -> list[dict[str, str]]:
+    """The rows of a learning curve CSV (``puma-gym train``'s learning_curve.csv), as strings."""
+    with open(path) as handle:
+        return list(csv.DictReader(handle))
 
 
 def write_results(name: str, title: str, body: str, headline: str, out: str | Path | None = None) -> Path:

@@ -32,7 +32,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, write_results
+from _common import RESULTS_DIR, read_curve, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.train_config import TrainConfig
@@ -219,11 +219,6 @@ def table(saved: dict) -> tuple[list[str], dict]:
 def trained_kinds(saved: dict) -> list[str]:
     """The kinds of ``KINDS`` that ``saved`` has runs of, in ``KINDS``' order."""
     return [kind for kind in KINDS if any(run["kind"] == kind for run in saved["runs"])]
-
-
-def read_curve(path: str) -> list[dict[str, str]]:
-    with open(path) as handle:
-        return list(csv.DictReader(handle))
 
 
 def write_curves(saved: dict, folder: Path) -> None:

@@ -14,7 +14,6 @@ already in ``--out`` (their results.json and learning curves), without training.
 
 from __future__ import annotations
 
-import csv
 import json
 import sys
 import time
@@ -26,7 +25,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, write_results
+from _common import RESULTS_DIR, read_curve, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import residual_policy
@@ -147,11 +146,6 @@ def main() -> None:
     print(
         write_results("residual", "Residual reinforcement learning", "\n".join(lines), headline, args.docs).read_text()
     )
-
-
-def read_curve(path: str) -> list[dict[str, str]]:
-    with open(path) as handle:
-        return list(csv.DictReader(handle))
 
 
 def plot_curves(rows, base_by_condition, path: Path) -> None:

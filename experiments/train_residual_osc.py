@@ -31,7 +31,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, write_results
+from _common import RESULTS_DIR, read_curve, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import load_residual, residual_from
@@ -109,11 +109,6 @@ def train_all(args: Args) -> dict:
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
     return saved
-
-
-def read_curve(path: str) -> list[dict[str, str]]:
-    with open(path) as handle:
-        return list(csv.DictReader(handle))
 
 
 def write_curves(saved: dict, folder: Path) -> None:

@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.adaptive import FORGETTING, estimates
+from puma_gym.config import parse
 from puma_gym.robot import Puma
 from puma_gym.tasks.transient import START_TRANSIENT, after_start
 
@@ -76,8 +77,6 @@ def rms_after_start(episode: dict[str, np.ndarray]) -> float:
 
 
 def main() -> None:
-    from puma_gym.config import parse
-
     args = parse(Args, description=__doc__)
     params = Puma().params
     documented = {"viscous": np.array(params.friction_viscous), "coulomb": np.array(params.friction_coulomb)}

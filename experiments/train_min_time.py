@@ -28,6 +28,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -35,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from _common import RESULTS_DIR, read_curve, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
-from puma_gym.baselines.train_config import TrainConfig
+from puma_gym.baselines.train_config import TrainConfig, wrap
 from puma_gym.config import parse
 from puma_gym.evaluate import EvaluateConfig, evaluate
 from puma_gym.evaluate.scorecard import read_number
@@ -145,11 +146,6 @@ def train_all(args: Args) -> dict:
 def constant_residual_arrivals(pairs: int, outputs=(0.0, 0.05, 0.1, 0.25, 0.5)) -> dict[str, int]:
     """How many of the first ``pairs`` validation pairs (with friction) time_optimal still reaches when
     the residual agent's output is a constant: what the residual's range leaves of settled arrival."""
-    import gymnasium as gym
-    import numpy as np
-
-    from puma_gym.baselines.train_config import wrap
-
     scale = TrainConfig(env_id=ENV_ID, base="time_optimal").scale
     arrivals = {}
     for output in outputs:

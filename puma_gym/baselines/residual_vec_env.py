@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from puma_gym.baselines.residual_wrapper import check_scale, check_stateless, combine
+from puma_gym.baselines.residual_wrapper import base_action, check_scale, check_stateless, combine
 from puma_gym.validation import check_count
 
 
@@ -30,31 +30,20 @@ class ResidualVecEnv(VecEnvWrapper):
     def __init__(self, venv: Any, base_policy: Any | None, scale: float = 0.2, action_repeat: int = 1) -> None:
         super().__init__(venv)
         if base_policy is not None and not callable(getattr(base_policy, "predict", None)):
-            raise ValueError("base_policy must have predict(observation, state, episode_start), or be None")
+            raise ValueError("base_policy must have predict(observation, deterministic=True), or be None")
         check_stateless(base_policy)  # validated and scored through ResidualWrapper / ResidualPolicy
         self.base_policy = base_policy
         self.scale = check_scale(scale)
         self.action_repeat = check_count(action_repeat, "action_repeat")
         self._observations: np.ndarray | None = None
         self._actions: np.ndarray | None = None
-        self._base_state: Any = None
-        self._starting = np.ones(self.num_envs, dtype=bool)
 
     def reset(self) -> np.ndarray:
         self._observations = self.venv.reset()
-        self._base_state, self._starting = None, np.ones(self.num_envs, dtype=bool)
         return self._observations
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3), -1.0, 1.0)
-
-    def _base(self, observations: np.ndarray) -> np.ndarray:
-        if self.base_policy is None:
-            return np.zeros((self.num_envs, 3))
-        action, self._base_state = self.base_policy.predict(
-            observations, self._base_state, self._starting, deterministic=True
-        )
-        return np.asarray(action, dtype=np.float64)
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         if self._observations is None or self._actions is None:
@@ -66,7 +55,7 @@ class ResidualVecEnv(VecEnvWrapper):
         infos: list[dict[str, Any]] = [{} for _ in range(count)]
         for _ in range(self.action_repeat):
             residual = np.where(acting[:, None], self._actions, 0.0)
-            applied, _, _ = combine(self._base(self._observations), residual, self.scale)
+            applied, _, _ = combine(base_action(self.base_policy, self._observations), residual, self.scale)
             self._observations, rewards, done, step_infos = self.venv.step(applied)
             total += np.where(acting, rewards, 0.0)
             steps += acting
@@ -75,7 +64,6 @@ class ResidualVecEnv(VecEnvWrapper):
             ended = done & acting
             dones |= ended
             acting &= ~done
-            self._starting = done  # a base with a state starts those arms' episodes again
             if not acting.any():
                 break
         return self._observations, (total / steps).astype(np.float32), dones, infos

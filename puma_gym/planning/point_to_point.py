@@ -6,8 +6,11 @@ multiple shooting with piecewise-constant joint acceleration on N equal interval
 (q_{k+1} = q_k + h qd_k + h^2/2 a_k, qd_{k+1} = qd_k + h a_k), the torque of the CasADi model
 (``puma_gym.symbolic``: the formulas that the tests prove equal to MuJoCo's), plus the joint
 friction of the friction plant if asked (``formulas.joint_friction``), bounded at both ends of
-every interval. The NLP is built once per robot and options; each solve is warm-started
-from the computeTf cubic.
+every interval. The NLP is one interval's SX function mapped over the N intervals, its numeric
+options (torque margin, friction scale and smoothing, torque-rate weight) parameters; its functions
+are compiled C, cached per machine (``planning.compiled``: a new process loads them in milliseconds
+instead of building the NLP), or without a compiler evaluated by CasADi. Each solve is
+warm-started from the computeTf cubic.
 """
 
 from __future__ import annotations
@@ -18,8 +21,10 @@ from dataclasses import dataclass
 import casadi
 import numpy as np
 
+from puma_gym import formulas
 from puma_gym.models import FRICTION_SCALE_RANGE
 from puma_gym.parameters import PumaParameters
+from puma_gym.planning.compiled import ipopt_solver
 from puma_gym.planning.results import (
     PlanResult,
     PlanStatus,
@@ -28,13 +33,17 @@ from puma_gym.planning.results import (
     solve_nlp,
 )
 from puma_gym.robot import Puma
-from puma_gym.symbolic import casadi_model, friction_function
+from puma_gym.symbolic import casadi_model
 from puma_gym.trajectories import cubic, hold, min_duration
 from puma_gym.validation import check_count, check_finite, check_vector
 
 # rad/s: the Coulomb friction's sign is planned as tanh(qd / FRICTION_SMOOTHING). Sharper moves the
 # optimum by less than the solver's scatter and costs IPOPT iterations (18 at 0.01, 51 at 0.001 for home -> ready).
 FRICTION_SMOOTHING = 0.01
+# The NLP's parameters: the torques' scale (3), the friction scale, its smoothing, the torque-rate weight.
+PARAMETERS = 6
+# Bump when the NLP's formulation changes: the compiled libraries of the old one are then not loaded.
+FORMULATION = 1
 
 
 @dataclass(frozen=True)
@@ -100,44 +109,40 @@ class PointToPointPlanner:
 
     def _build(self) -> None:
         n, robot, options = self.options.intervals, self.robot, self.options
-        model = casadi_model(robot)
-        inverse_dynamics = model.inverse_dynamics.map(n)
+        # One interval's constraints as an SX function, mapped over the N intervals: the NLP's functions
+        # are one loop (C code that compiles in seconds, ``planning.compiled``), not N copies.
+        interval = interval_function(robot, n)
+        rate = options.torque_rate_weight > 0.0
         duration = casadi.MX.sym("T")
         q = casadi.MX.sym("q", 3, n + 1)
         qd = casadi.MX.sym("qd", 3, n + 1)
         qdd = casadi.MX.sym("qdd", 3, n)
-        h = duration / n
-        scale = casadi.DM(1.0 / (options.torque_margin * robot.torque_limits))
-        tau_start = inverse_dynamics(q[:, :-1], qd[:, :-1], qdd)
-        tau_end = inverse_dynamics(q[:, 1:], qd[:, 1:], qdd)
-        if options.friction_scale > 0.0:
-            friction = friction_function(robot, options.friction_scale, options.friction_smoothing).map(n)
-            tau_start, tau_end = tau_start + friction(qd[:, :-1]), tau_end + friction(qd[:, 1:])
-        constraints = [
-            casadi.vec(q[:, 1:] - q[:, :-1] - h * qd[:, :-1] - 0.5 * h**2 * qdd),
-            casadi.vec(qd[:, 1:] - qd[:, :-1] - h * qdd),
-            casadi.vec(tau_start * casadi.repmat(scale, 1, n)),
-            casadi.vec(tau_end * casadi.repmat(scale, 1, n)),
-        ]
-        objective = duration
-        if options.torque_rate_weight > 0.0:
-            jumps = (tau_start[:, 1:] - tau_end[:, :-1]) * casadi.repmat(casadi.DM(1.0 / robot.torque_limits), 1, n - 1)
-            objective = objective + options.torque_rate_weight * casadi.sumsqr(jumps) / n
-        variables = casadi.vertcat(duration, casadi.vec(q), casadi.vec(qd), casadi.vec(qdd))
-        equalities = 6 * n
-        self._constraint_lower = np.concatenate([np.zeros(equalities), -np.ones(6 * n)])
-        self._constraint_upper = np.concatenate([np.zeros(equalities), np.ones(6 * n)])
-        # The expanded (SX) graph gives IPOPT exact, sparse second derivatives at a fraction of the
-        # MX graph's cost; the adaptive barrier update needs fewer iterations on this problem.
-        solver_options = {**ipopt_options(options.max_iterations, options.tolerance), "expand": True}
-        solver_options["ipopt.mu_strategy"] = "adaptive"
-        self._solver = casadi.nlpsol(
-            "min_time_point_to_point",
-            "ipopt",
-            {"x": variables, "f": objective, "g": casadi.vertcat(*constraints)},
-            solver_options,
+        # The options that are numbers are the NLP's parameters, so one compiled NLP serves them all.
+        parameters = casadi.MX.sym("p", PARAMETERS)
+        torque_scale, friction, smoothing, weight = parameters[:3], parameters[3], parameters[4], parameters[5]
+        gaps, scaled, tau_start, tau_end = interval.map(n)(
+            duration, q[:, :-1], qd[:, :-1], q[:, 1:], qd[:, 1:], qdd, torque_scale, friction, smoothing
         )
-        self._torques = casadi.Function("node_torques", [variables], [tau_start, tau_end])
+        objective = duration
+        if rate:
+            jumps = (tau_start[:, 1:] - tau_end[:, :-1]) * casadi.repmat(casadi.DM(1.0 / robot.torque_limits), 1, n - 1)
+            objective = objective + weight * casadi.sumsqr(jumps) / n
+        variables = casadi.vertcat(duration, casadi.vec(q), casadi.vec(qd), casadi.vec(qdd))
+        self._constraint_lower = np.concatenate([np.zeros(6 * n), -np.ones(6 * n)])
+        self._constraint_upper = np.concatenate([np.zeros(6 * n), np.ones(6 * n)])
+        self._parameters = np.concatenate(
+            [
+                1.0 / (options.torque_margin * robot.torque_limits),
+                [options.friction_scale, options.friction_smoothing, options.torque_rate_weight],
+            ]
+        )
+        # The adaptive barrier update needs fewer iterations on this problem.
+        solver_options = {**ipopt_options(options.max_iterations, options.tolerance), "ipopt.mu_strategy": "adaptive"}
+        constraints = casadi.vertcat(casadi.vec(gaps), casadi.vec(scaled))
+        nlp = {"x": variables, "p": parameters, "f": objective, "g": constraints}
+        key = {"problem": "min_time_point_to_point", "version": FORMULATION, "robot": robot.params, "intervals": n}
+        self._solver = ipopt_solver("min_time_point_to_point", nlp, solver_options, {**key, "torque_rate": rate})
+        self._torques = casadi.Function("node_torques", [variables, parameters], [tau_start, tau_end])
         limits = robot.joint_limits
         speed = robot.velocity_limits if options.velocity_limits else np.full(3, np.inf)
         lower = np.concatenate([[1e-3], np.tile(limits[:, 0], n + 1), np.tile(-speed, n + 1)])
@@ -198,6 +203,7 @@ class PointToPointPlanner:
             ubx=upper,
             lbg=self._constraint_lower,
             ubg=self._constraint_upper,
+            p=self._parameters,
         )
         failure = outcome.failure()
         if failure is not None:
@@ -210,7 +216,7 @@ class PointToPointPlanner:
         q = variables[1 : 1 + 3 * (n + 1)].reshape(n + 1, 3)
         qd = variables[1 + 3 * (n + 1) : 1 + 6 * (n + 1)].reshape(n + 1, 3)
         qdd = variables[1 + 6 * (n + 1) :].reshape(n, 3)
-        tau_start, tau_end = (np.array(t).T for t in self._torques(variables))
+        tau_start, tau_end = (np.array(t).T for t in self._torques(variables, self._parameters))
         times = np.linspace(0.0, duration, n + 1)
         trajectory = constant_acceleration_trajectory(times, q, qd, np.vstack([qdd, qdd[-1:]]))
         return PlanResult(
@@ -226,6 +232,35 @@ class PointToPointPlanner:
             solve_time=elapsed,
             _trajectory=trajectory,
         )
+
+
+def interval_function(robot: Puma, intervals: int) -> casadi.Function:
+    """One shooting interval of the minimum-time problem, an SX function.
+
+    Inputs: the duration T (s), the nodes' (q, qd) at the interval's start and end, its joint
+    acceleration (3,), the torques' scale 1 / (margin * limits) (3,), the friction scale and its
+    smoothing (rad/s). Outputs: the exact integration's gaps (6,: zero when the nodes connect), the
+    scaled torques at both ends (6,: within [-1, 1]), and the torques at the start and end (3, each,
+    N m: ``inverse_dynamics`` plus the friction plant's ``formulas.joint_friction``).
+    """
+    model = casadi_model(robot)
+    duration = casadi.SX.sym("T")
+    q0, qd0, q1, qd1, acceleration, scale = (casadi.SX.sym(name, 3) for name in ("q0", "qd0", "q1", "qd1", "a", "s"))
+    friction, smoothing = casadi.SX.sym("friction"), casadi.SX.sym("smoothing")
+    h = duration / intervals
+
+    def losses(qd: casadi.SX) -> casadi.SX:
+        elements = [qd[i] for i in range(3)]
+        return casadi.vertcat(*formulas.joint_friction(robot.params, elements, friction, smoothing, casadi))
+
+    tau_start = model.inverse_dynamics(q0, qd0, acceleration) + losses(qd0)
+    tau_end = model.inverse_dynamics(q1, qd1, acceleration) + losses(qd1)
+    gaps = casadi.vertcat(q1 - q0 - h * qd0 - 0.5 * h**2 * acceleration, qd1 - qd0 - h * acceleration)
+    return casadi.Function(
+        "interval",
+        [duration, q0, qd0, q1, qd1, acceleration, scale, friction, smoothing],
+        [gaps, casadi.vertcat(tau_start * scale, tau_end * scale), tau_start, tau_end],
+    )
 
 
 def _hold_result(robot: Puma, q: np.ndarray) -> PlanResult:
@@ -247,8 +282,9 @@ def min_time_point_to_point(robot: Puma, q0: np.ndarray, qf: np.ndarray, **optio
 
     ``options`` are the fields of ``PointToPointOptions`` (intervals, torque_margin,
     torque_rate_weight, max_iterations, tolerance, velocity_limits, friction_scale,
-    friction_smoothing). The NLP for a (robot, options) pair is built on
-    the first call and reused (a few ms to build; the later solves skip it).
+    friction_smoothing). The planner of a (robot, options) pair is built on the first call and
+    reused (loading its cached compiled NLP takes milliseconds; the first time on a machine it is
+    compiled, a few seconds; without a compiler CasADi builds it, about a second).
 
     Returns:
         A ``PlanResult``: ``status`` SOLVED with the nodes and ``trajectory()``, or INFEASIBLE,

@@ -133,9 +133,8 @@ def plant_min_time_motion(
 
     With no friction and ``action_delay`` 0 it is ``min_time_motion(robot, start, goal,
     torque_limit_scale)``, the same solve. Cached per argument set: deterministic resets solve
-    once. A friction plan costs what a nominal one does (home -> ready, shared AMD EPYC: 0.07-0.08 s
-    a solve, 20 iterations, both; the first, building the NLP, 0.57-0.60 s against 0.53 s). Never
-    raises from the solver: a failure is the result's status and message.
+    once. A friction plan costs what a nominal one does (the same compiled NLP, its friction a parameter:
+    docs/results/planner_speed.md). Never raises from the solver: a failure is the result's status and message.
 
     Raises:
         ValueError: for an argument outside its range, or a start or goal outside the joint limits.

@@ -1,0 +1,198 @@
+"""The minimum-time planner's speed: warm and cold solves, compiled and in CasADi's virtual machine.
+
+The problem is the minimum-time task's (rest to rest at the full torque limits, no velocity
+limits, 100 intervals), nominal and with the documented friction, on home -> ready and on random
+goals from home (the task's ``goal="random"`` draws). Measured in one run:
+
+- warm: a solve of a planner already built (median over the goals, best of ``--repeat`` on
+  home -> ready), its IPOPT iterations, and the duration's largest relative difference from the
+  same problem solved to tolerance 1e-8 (the target: within 0.1 %);
+- cold: a new Python process's first plan, from building the planner to the solved plan (the
+  imports excluded), best of ``--repeat`` processes: with the compiled library cached, in CasADi's
+  virtual machine (``PUMA_GYM_COMPILE=0``, the fallback), and the first ever (an empty cache: the
+  library generated and compiled, once per machine and problem);
+- the anchor: toppra on home -> ready along the straight joint line at the same torque limits, in
+  the same run (a simpler problem: one given path).
+
+    python benchmarks/bench_planner.py [--goals 20] [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+
+import casadi
+import gymnasium as gym
+import numpy as np
+from _common import write_results
+
+import puma_gym  # noqa: F401  (registers the ids)
+from puma_gym import Puma
+from puma_gym.config import parse
+from puma_gym.models import keyframes
+from puma_gym.planning import JointPath, PointToPointPlanner
+from puma_gym.planning.compiled import COMPILE_FLAGS, cache_dir, compiler
+from puma_gym.planning.point_to_point import PointToPointOptions
+from puma_gym.planning.toppra_reference import toppra_duration
+
+HOME, READY = (np.array(keyframes()[name]) for name in ("home", "ready"))
+WARM_TARGET, COLD_TARGET, ACCURACY_TARGET = 0.030, 0.3, 1e-3  # s, s, relative
+PLANTS = {"nominal": 0.0, "friction": 1.0}
+COLD = """
+import json, sys, time
+import numpy as np
+from puma_gym import Puma
+from puma_gym.config import parse
+from puma_gym.planning.point_to_point import PointToPointOptions, PointToPointPlanner
+robot = Puma()
+start = time.perf_counter()
+planner = PointToPointPlanner(robot, PointToPointOptions(torque_margin=1.0, velocity_limits=False, friction_scale={f}))
+built = time.perf_counter()
+plan = planner.solve(np.array({home}), np.array({ready}))
+done = time.perf_counter()
+print(json.dumps({{"build": built - start, "total": done - start, "duration": plan.duration}}))
+"""
+
+
+@dataclass
+class Args:
+    goals: int = 20  # random goals from home (the task's goal="random" reset seeds 0 ..)
+    repeat: int = 5
+    out: str = ""  # folder for the results page (default docs/results, and README's headline)
+
+
+def options(friction: float, **extra: float) -> PointToPointOptions:
+    return PointToPointOptions(torque_margin=1.0, velocity_limits=False, friction_scale=friction, **extra)
+
+
+def random_goals(count: int) -> list[np.ndarray]:
+    env = gym.make("PumaReachMinTime-v0", goal="random")
+    goals = []
+    for seed in range(count):
+        env.reset(seed=seed)
+        goals.append(env.unwrapped.goal)
+    return goals
+
+
+def planner(friction: float, compiled: bool, **extra: float) -> PointToPointPlanner:
+    os.environ["PUMA_GYM_COMPILE"] = "1" if compiled else "0"
+    try:
+        return PointToPointPlanner(Puma(), options(friction, **extra))
+    finally:
+        del os.environ["PUMA_GYM_COMPILE"]
+
+
+def warm(subject: PointToPointPlanner, reference: PointToPointPlanner, goals: list, repeat: int) -> dict:
+    """Warm solves of home -> each goal: times (s), iterations, largest relative error vs ``reference``."""
+    times, iterations, errors = [], [], []
+    for goal in goals:
+        best = np.inf
+        for _ in range(repeat):
+            start = time.perf_counter()
+            plan = subject.solve(HOME, goal)
+            best = min(best, time.perf_counter() - start)
+        times.append(best)
+        iterations.append(plan.iterations)
+        errors.append(abs(plan.duration / reference.solve(HOME, goal).duration - 1))
+    return {"median": statistics.median(times), "max": max(times), "iterations": statistics.median(iterations),
+            "error": max(errors)}  # fmt: skip
+
+
+def cold(friction: float, repeat: int, environment: dict[str, str]) -> dict:
+    """The best of ``repeat`` new processes' first plan (build + solve, s)."""
+    code = COLD.format(f=friction, home=HOME.tolist(), ready=READY.tolist())
+    runs = []
+    for _ in range(repeat):
+        result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                                env={**os.environ, **environment})  # fmt: skip
+        runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
+    return min(runs, key=lambda run: run["total"])
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    goals = random_goals(args.goals)
+    rows, figures = [], {}
+    for plant, friction in PLANTS.items():
+        reference = planner(friction, True, tolerance=1e-8)
+        for path, compiled in (("compiled", True), ("CasADi VM", False)):
+            subject = planner(friction, compiled)
+            subject.solve(HOME, READY)
+            home = warm(subject, reference, [READY], args.repeat)
+            spread = warm(subject, reference, goals, 1)
+            figures[(plant, path)] = {**home, "error": max(home["error"], spread["error"])}
+            rows.append(
+                f"| {plant} | {path} | {1e3 * home['median']:.1f} | {home['iterations']:.0f} | "
+                f"{1e3 * spread['median']:.1f} (max {1e3 * spread['max']:.1f}) | {spread['iterations']:.0f} | "
+                f"{100 * max(home['error'], spread['error']):.4f} % |"
+            )
+    colds, cold_rows = {}, []
+    with tempfile.TemporaryDirectory() as empty:
+        cases = (
+            ("compiled, cached (the usual case)", {"PUMA_GYM_COMPILE": "1"}),
+            ("CasADi VM (no compiler: the fallback)", {"PUMA_GYM_COMPILE": "0"}),
+            ("compiled, first ever (empty cache: generate and compile)", {"PUMA_GYM_CACHE_DIR": empty}),
+        )
+        for label, environment in cases:
+            repeats = 1 if "first ever" in label else args.repeat
+            run = cold(0.0, repeats, environment)
+            colds[label] = run
+            cold_rows.append(f"| {label} | {1e3 * run['build']:.0f} | {1e3 * run['total']:.0f} | {repeats} |")
+    line = np.linspace(HOME, READY, 5)
+    grid = np.linspace(0.0, 1.0, 101)
+    runs = [toppra_duration(Puma(), JointPath(line), grid, torque_margin=1.0, velocity_limits=False)
+            for _ in range(args.repeat)]  # fmt: skip
+    toppra_time = min(elapsed for _, elapsed in runs)
+    fast, slow = figures[("nominal", "compiled")]["median"], figures[("nominal", "CasADi VM")]["median"]
+    cached = colds[cases[0][0]]["total"]
+    fallback, first = colds[cases[1][0]]["total"], colds[cases[2][0]]["total"]
+    worst_error = max(f["error"] for f in figures.values())
+
+    def verdict(ok: bool) -> str:
+        return "met" if ok else "missed"
+
+    lines = [
+        f"CasADi {casadi.__version__} with IPOPT (adaptive barrier, tolerance 1e-6), 100 intervals, the minimum-time "
+        f"task's problem (full torque limits, no velocity limits). Compiled: the NLP's functions as C ({compiler()} "
+        f"{' '.join(COMPILE_FLAGS)}), cached in {cache_dir()}; CasADi VM: the same NLP expanded and evaluated by "
+        f"CasADi (what runs without a compiler). Random goals: {args.goals}, from home.",
+        "",
+        "| plant | path | home -> ready, warm (ms) | iterations | random goals, warm median (ms) | iterations | "
+        "duration vs tolerance 1e-8, worst |",
+        "|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+        "A new process's first plan (nominal), from building the planner to the solved plan (the imports excluded):",
+        "",
+        "| first plan of a process | build or load (ms) | build + solve (ms) | processes |",
+        "|---|---|---|---|",
+        *cold_rows,
+        "",
+        f"Anchor, the same run: toppra, home -> ready along the straight joint line (101 grid points), best of "
+        f"{args.repeat}: {1e3 * toppra_time:.1f} ms.",
+        "",
+        f"Targets: warm <= {1e3 * WARM_TARGET:.0f} ms ({verdict(fast <= WARM_TARGET)}: {1e3 * fast:.1f} ms), cold <= "
+        f"{COLD_TARGET} s ({verdict(cached <= COLD_TARGET)}: {cached:.3f} s once the library is cached; "
+        f"{fallback:.3f} s without a compiler; {first:.1f} s the first time on a machine), the duration within "
+        f"{100 * ACCURACY_TARGET:.1f} % of the tolerance-1e-8 solve ({verdict(worst_error <= ACCURACY_TARGET)}: "
+        f"{100 * worst_error:.4f} %).",
+    ]
+    headline = (
+        f"a warm minimum-time solve (home -> ready) takes {1e3 * fast:.1f} ms compiled, {1e3 * slow:.1f} ms in "
+        f"CasADi's VM (target {1e3 * WARM_TARGET:.0f} ms; toppra on one path: {1e3 * toppra_time:.1f} ms); a process's "
+        f"first plan {cached:.2f} s with the cached library ({fallback:.2f} s without a compiler, {first:.1f} s the "
+        "first time on a machine)"
+    )
+    print(write_results("planner_speed", "The minimum-time planner's speed", "\n".join(lines), headline,
+                        args.out).read_text())  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""The planner's compiled NLP: the same plans as CasADi's own evaluation, cached, and every way it can
+be missing falling back to that evaluation with one clear message."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from puma_gym.models import keyframes
+from puma_gym.planning import compiled
+from puma_gym.planning.point_to_point import PointToPointOptions, PointToPointPlanner
+from puma_gym.robot import Puma
+
+pytestmark = pytest.mark.heavy  # compiles C code (seconds)
+
+HOME, READY = (np.array(keyframes()[name]) for name in ("home", "ready"))
+# A small problem: its library compiles in about a second.
+OPTIONS = PointToPointOptions(intervals=20, velocity_limits=False, torque_margin=1.0, friction_scale=1.0)
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("PUMA_GYM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("PUMA_GYM_COMPILE", raising=False)
+    monkeypatch.setattr(compiled, "_SAID", set())
+    return tmp_path / "cache"
+
+
+def plan(**environment):
+    """Build the planner and solve home -> ready; (result, the warnings it raised)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = PointToPointPlanner(Puma(), OPTIONS).solve(HOME, READY)
+    return result, [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+
+
+def libraries(cache):
+    return sorted((cache / "casadi").glob("*.so"))
+
+
+def test_the_compiled_nlp_plans_what_casadi_evaluates(cache, monkeypatch):
+    fast, said = plan()
+    assert said == [] and len(libraries(cache)) == 1
+    monkeypatch.setenv("PUMA_GYM_COMPILE", "0")
+    reference, said = plan()
+    assert said == []  # turned off on purpose: nothing to say
+    assert fast.success and reference.success
+    # The same NLP evaluated by other code: equal up to rounding, which IPOPT's iterations carry to
+    # about 1e-8 of the duration (far inside the solver's own tolerance, 1e-6).
+    assert fast.duration == pytest.approx(reference.duration, rel=1e-7)
+    # The motions may differ where the optimum is not unique (the wrist, by 2e-5 rad here, is not
+    # what limits the time): each is a plan of the same problem, its torques within the limits.
+    limits = Puma().torque_limits
+    for result in (fast, reference):
+        assert np.all(np.abs(result.tau) <= limits * (1 + 1e-6))
+        np.testing.assert_array_equal(result.q[[0, -1]], [HOME, READY])
+
+
+def test_a_second_planner_loads_the_cached_library_without_compiling(cache, monkeypatch):
+    first, _ = plan()
+    (library,) = libraries(cache)
+    stamp = library.stat().st_mtime_ns
+
+    def no_compiler(*args):
+        raise AssertionError("compiled again")
+
+    monkeypatch.setattr(compiled, "_compile", no_compiler)
+    second, said = plan()
+    assert said == [] and library.stat().st_mtime_ns == stamp
+    assert second.duration == first.duration
+
+
+def test_a_changed_problem_gets_its_own_library(cache):
+    plan()
+    PointToPointPlanner(Puma(), PointToPointOptions(intervals=21, velocity_limits=False))
+    assert len(libraries(cache)) == 2
+
+
+def test_no_compiler_falls_back_with_one_message(cache, monkeypatch):
+    monkeypatch.setenv("CC", "no-such-compiler-here")
+    result, said = plan()
+    again, said_again = plan()
+    assert result.success and again.duration == result.duration  # the same code twice: bit for bit
+    assert len(said) == 1 and "no C compiler found" in said[0] and "virtual machine" in said[0]
+    assert said_again == []  # said once per process
+    assert not (cache / "casadi").exists() or libraries(cache) == []
+
+
+def test_an_unwritable_cache_folder_falls_back_with_one_message(tmp_path, cache, monkeypatch):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("PUMA_GYM_CACHE_DIR", str(blocker / "cache"))  # a folder inside a file: cannot exist
+    result, said = plan()
+    assert result.success
+    assert len(said) == 1 and "is not writable" in said[0] and str(blocker) in said[0]
+
+
+def test_a_corrupt_cache_file_is_rebuilt(cache):
+    reference, _ = plan()
+    (library,) = libraries(cache)
+    library.write_bytes(b"\x7fELF truncated")
+    result, said = plan()
+    assert len(said) == 1 and "does not load" in said[0] and "rebuilding" in said[0]
+    assert result.duration == pytest.approx(reference.duration, rel=1e-12)
+    assert library.stat().st_size > 10_000  # the rebuilt library
+
+
+def test_a_corrupt_file_that_cannot_be_rebuilt_falls_back(cache, monkeypatch):
+    reference, _ = plan()
+    (library,) = libraries(cache)
+    library.write_bytes(b"garbage")
+    monkeypatch.setenv("CC", "no-such-compiler-here")
+    result, said = plan()
+    assert len(said) == 2 and "rebuilding" in said[0] and "no C compiler found" in said[1]
+    assert result.duration == pytest.approx(reference.duration, rel=1e-7)
+
+
+def test_a_failing_compile_falls_back(cache, tmp_path, monkeypatch):
+    failing = tmp_path / "cc"
+    failing.write_text("#!/bin/sh\necho 'cc: internal error' >&2\nexit 1\n")
+    failing.chmod(0o755)
+    monkeypatch.setenv("CC", str(failing))
+    result, said = plan()
+    assert result.success
+    assert len(said) == 1 and "failed: cc: internal error" in said[0]
+    assert list((cache / "casadi").iterdir()) == []  # no half-built file, no build folder left behind

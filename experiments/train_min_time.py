@@ -59,6 +59,8 @@ class Args:
     eval_every: int = 2_500
     eval_pairs: int = 25  # validation pairs the checkpoints are chosen on
     test_pairs: int = 0  # test pairs scored (0: all of the split, the protocol's complete figure)
+    fade_radius: float = 0.0  # rad: the residual weighed by min(1, |q - goal| / R) (0: whole, as before)
+    name: str = "min_time_learning"  # the results page (and its curves) the run writes
     out: str = "runs/min_time_experiment"
     docs: str = ""  # folder for the results page and figure (default docs/results, and README's headline)
     report_only: bool = False
@@ -76,6 +78,7 @@ def configs(args: Args) -> list[TrainConfig]:
             timesteps=args.timesteps,
             seed=seed,
             eval_every=args.eval_every,
+            fade_radius=(args.fade_radius or None) if base != "none" else None,
             out=args.out,
             progress=False,
         )
@@ -137,6 +140,7 @@ def train_all(args: Args) -> dict:
         "eval_pairs": args.eval_pairs,
         "eval_every": args.eval_every,
         "test_pairs": args.test_pairs or len(load_bank("test")),
+        "fade_radius": args.fade_radius,
     }
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(saved, indent=1))
@@ -217,7 +221,7 @@ def trained_kinds(saved: dict) -> list[str]:
     return [kind for kind in KINDS if any(run["kind"] == kind for run in saved["runs"])]
 
 
-def write_curves(saved: dict, folder: Path) -> None:
+def write_curves(saved: dict, folder: Path, name: str = CURVE_FILE) -> None:
     """Every run's validation curve as one CSV (kind, seed, steps, minutes, score, success) and a figure:
     the score against agent steps and against wall time, each seed a thin line, the mean +- std a band."""
     rows = [
@@ -225,7 +229,7 @@ def write_curves(saved: dict, folder: Path) -> None:
         for run in saved["runs"]
         for row in read_curve(run["curve"])
     ]
-    with (folder / f"{CURVE_FILE}.csv").open("w", newline="") as handle:
+    with (folder / f"{name}.csv").open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=["kind", "seed", "steps", "minutes", "score", "success"])
         writer.writeheader()
         writer.writerows(rows)
@@ -248,7 +252,7 @@ def write_curves(saved: dict, folder: Path) -> None:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=7)
     by_steps.set_ylabel("validation score: mean gap [%], a failure at its time limit")
-    figure.savefig(folder / f"{CURVE_FILE}.png", dpi=110)
+    figure.savefig(folder / f"{name}.png", dpi=110)
 
 
 def main() -> None:
@@ -258,6 +262,14 @@ def main() -> None:
         saved["constant_residual"] = constant_residual_arrivals(saved["eval_pairs"])
         (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
     rows, summary = table(saved)
+    curves = CURVE_FILE if args.name == "min_time_learning" else f"{args.name}_curves"
+    fade = saved.get("fade_radius", 0.0)
+    faded = (
+        f" The residual fades near the goal: weighed by min(1, |q - goal| / {fade:g} rad), it vanishes where "
+        "a held residual keeps the arm from settling (`--fade-radius`)."
+        if fade
+        else ""
+    )
     scale = TrainConfig(env_id=ENV_ID, base="time_optimal").scale
     constant = "; ".join(
         f"{100 * scale * float(output):g} % of the torque limits: {reached}"
@@ -272,7 +284,7 @@ def main() -> None:
         "(the mean gap, a failure at its time limit; the untrained agent is a checkpoint too); reported on the "
         f"test split ({saved['test_pairs']} pairs) by `puma-gym evaluate --protocol min_time`: settled arrival, "
         "the gap against the optimum of the plant each episode runs, nominal and with friction. Mean gap over "
-        "the pairs that arrived; a learned row is the mean +- std over the seeds, each seed beside it.",
+        "the pairs that arrived; a learned row is the mean +- std over the seeds, each seed beside it." + faded,
         "",
         *rows,
         "",
@@ -281,11 +293,11 @@ def main() -> None:
         f"band: {constant}. The agent's actions span +-{100 * scale:g} % of the torque limits; at the goal its "
         "output must stay within a few percent of zero, or the arm leaves the 5 mrad band.",
         "",
-        f"![validation curves]({CURVE_FILE}.png) (data: [{CURVE_FILE}.csv]({CURVE_FILE}.csv))",
+        f"![validation curves]({curves}.png) (data: [{curves}.csv]({curves}.csv))",
     ]
     folder = Path(args.docs) if args.docs else RESULTS_DIR
     folder.mkdir(parents=True, exist_ok=True)
-    write_curves(saved, folder)
+    write_curves(saved, folder, curves)
     residual = summary[("friction", "residual SAC on time_optimal")]
     base, oracle = summary[("friction", "time_optimal")], summary[("friction", "time_optimal_oracle")]
     scratch = summary.get(("friction", "SAC from scratch"))
@@ -298,12 +310,13 @@ def main() -> None:
         f"({untrained} of {len(residual_runs)} seeds at step 0; time_optimal {percent(base[0])})"
     )
     headline = (
-        f"test bank with friction: the residual SAC on time_optimal ({len(saved['seeds'])} seeds, "
+        f"test bank with friction: the residual SAC on time_optimal{' fading near the goal' if fade else ''} "
+        f"({len(saved['seeds'])} seeds, "
         f"{saved['timesteps']:,} agent steps, chosen on validation pairs) {learned}; the oracle {percent(oracle[0])}"
         + (f"; SAC from scratch reaches {scratch[1]:.0%} of the pairs" if scratch else "")
     )
-    print(write_results("min_time_learning", "Learning minimum-time reaching", "\n".join(lines), headline, args.docs)
-          .read_text())  # fmt: skip
+    title = "Learning minimum-time reaching" + (f", the residual fading within {fade:g} rad" if fade else "")
+    print(write_results(args.name, title, "\n".join(lines), headline, args.docs).read_text())
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ from puma_gym.baselines.registry import residual_policy
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.config import parse
 from puma_gym.rollout import CONDITIONS, make_env, run_episode
+from puma_gym.tasks.transient import START_TRANSIENT, after_start
 
 ENV_ID = "PumaCircle-v0"
 KINDS = {"residual": "task_pd", "pure SAC": "none"}
@@ -54,13 +55,16 @@ class Args:
     report_only: bool = False
 
 
-def rms_on_default_env(condition: str, model: str | None) -> float:
-    """RMS tool position error (m) of a deterministic episode on the default env under ``condition``."""
+def rms_on_default_env(condition: str, model: str | None) -> tuple[float, float]:
+    """RMS tool position error (m) of a deterministic episode on the default env under ``condition``:
+    after the start transient (``tasks.transient.START_TRANSIENT``) and over the whole episode."""
     if model is None:
-        return float(np.sqrt(np.mean(run_episode(ENV_ID, "task_pd", 0, condition=condition).error ** 2)))
-    env = make_env(ENV_ID, condition)
-    episode = run_episode(ENV_ID, "", 0, condition=condition, policy=residual_policy(model, env))
-    return float(np.sqrt(np.mean(episode.error**2)))
+        episode = run_episode(ENV_ID, "task_pd", 0, condition=condition)
+    else:
+        env = make_env(ENV_ID, condition)
+        episode = run_episode(ENV_ID, "", 0, condition=condition, policy=residual_policy(model, env))
+    late = episode.error[after_start(episode.time)]
+    return float(np.sqrt(np.mean(late**2))), float(np.sqrt(np.mean(episode.error**2)))
 
 
 def train_all(args: Args) -> dict:
@@ -101,7 +105,8 @@ def train_all(args: Args) -> dict:
             minutes = float(np.mean([r["minutes"] for r in runs]))
             curves = [r["learning_curve"] for r in runs]
             rows.append((condition, kind, rms, minutes, [r["best"]["steps"] for r in runs], curves))
-    saved = {"rows": rows, "hours": hours, "timesteps": args.timesteps, "seeds": args.seeds, "jobs": args.jobs}
+    saved = {"rows": rows, "hours": hours, "timesteps": args.timesteps, "seeds": args.seeds, "jobs": args.jobs,
+             "eval_seeds": args.eval_seeds}  # fmt: skip
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1, default=float))
     return saved
@@ -113,25 +118,30 @@ def main() -> None:
     lines = [
         f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10: {10 * saved['timesteps']:,} "
         f"control steps), seeds {saved['seeds']}, {saved['jobs']} runs in parallel, {saved['hours']:.2f} h in all. "
-        f"Each best model evaluated deterministically on the default {ENV_ID}; RMS over all 2500 control steps.",
+        f"Each seed's checkpoint chosen on the validation episodes (reset seeds {saved.get('eval_seeds')}, 0.01 rad "
+        f"start noise) by the RMS after the first {START_TRANSIENT:g} s; reported on the test episode, the default "
+        f"{ENV_ID} (no start noise, as `puma-gym compare` runs it): RMS tool position error in mm after the first "
+        f"{START_TRANSIENT:g} s, over all 2500 control steps in brackets. The bundled `residual_sac` is an earlier "
+        "seed-0 run of this study (its own figure: docs/results/compare.md).",
         "",
-        "| condition | policy | RMS error (mm), mean +- std | per seed (mm) | vs TaskPD | training (min/run) "
-        "| best at step |",
+        f"| condition | policy | RMS after {START_TRANSIENT:g} s (whole), mean +- std | per seed | vs TaskPD | "
+        "training (min/run) | best at step |",
         "|---|---|---|---|---|---|---|",
     ]
     base_by_condition, summary = {}, {}
     for condition, kind, rms, minutes, best, _ in saved["rows"]:
-        mean, std = 1e3 * np.mean(rms), 1e3 * np.std(rms)
+        after, whole = (1e3 * np.array([r[k] for r in rms]) for k in (0, 1))
+        mean, std = after.mean(), after.std()
         summary[(condition, kind)] = (mean, std)
         if kind.startswith("TaskPD"):
             base_by_condition[condition] = mean
-            lines.append(f"| {condition} | {kind} | {mean:.3f} | - | - | - | - |")
+            lines.append(f"| {condition} | {kind} | {mean:.3f} ({whole.mean():.3f}) | - | - | - | - |")
             continue
         change = 100 * (mean / base_by_condition[condition] - 1)
-        seeds = ", ".join(f"{1e3 * r:.3f}" for r in rms)
+        seeds = ", ".join(f"{a:.3f}" for a in after)
         lines.append(
-            f"| {condition} | {kind} | {mean:.3f} +- {std:.3f} | {seeds} | {change:+.0f} % | {minutes:.1f} | "
-            f"{', '.join(str(b) for b in best)} |"
+            f"| {condition} | {kind} | {mean:.3f} +- {std:.3f} ({whole.mean():.3f} +- {whole.std():.3f}) | {seeds} | "
+            f"{change:+.0f} % | {minutes:.1f} | {', '.join(str(b) for b in best)} |"
         )
     folder = Path(args.docs) if args.docs else RESULTS_DIR
     folder.mkdir(parents=True, exist_ok=True)
@@ -139,8 +149,9 @@ def main() -> None:
     lines += ["", "![learning curves](residual_learning_curves.png)"]
     friction, base = summary[("friction", "residual")], base_by_condition["friction"]
     headline = (
-        f"with the unmodelled joint friction the residual SAC cuts TaskPD's RMS tracking error on {ENV_ID} from "
-        f"{base:.1f} mm to {friction[0]:.1f} +- {friction[1]:.1f} mm ({saved['timesteps']:,} agent steps, "
+        f"with the unmodelled joint friction the residual SAC cuts TaskPD's RMS tracking error on {ENV_ID} after "
+        f"{START_TRANSIENT:g} s from {base:.1f} mm to {friction[0]:.2f} +- {friction[1]:.2f} mm "
+        f"({saved['timesteps']:,} agent steps, "
         f"{len(saved['seeds'])} seeds); SAC from scratch reaches {summary[('friction', 'pure SAC')][0]:.0f} mm"
     )
     print(
@@ -156,7 +167,7 @@ def plot_curves(rows, base_by_condition, path: Path) -> None:
         for k, kind in enumerate(KINDS):
             runs = [read_curve(p) for p in curves[(condition, kind)]]
             steps = np.array([float(row["steps"]) for row in runs[0]])
-            errors = np.array([[1e3 * float(row["rms_error"]) for row in run][: len(steps)] for run in runs])
+            errors = np.array([[1e3 * float(row["rms_after_start"]) for row in run][: len(steps)] for run in runs])
             mean, std = errors.mean(axis=0), errors.std(axis=0)
             ax.plot(steps, mean, color=f"C{k}", label=kind)
             ax.fill_between(steps, mean - std, mean + std, color=f"C{k}", alpha=0.25)
@@ -164,7 +175,7 @@ def plot_curves(rows, base_by_condition, path: Path) -> None:
         ax.set(title=f"{ENV_ID}, {condition}", xlabel="agent steps", yscale="log")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best")
-    axes[0].set_ylabel("evaluation RMS tracking error [mm] (mean +- std over seeds)")
+    axes[0].set_ylabel(f"validation RMS after {START_TRANSIENT:g} s [mm] (mean +- std over seeds)")
     figure.savefig(path, dpi=110)
 
 

@@ -111,14 +111,21 @@ def train_all(args: Args) -> dict:
     return saved
 
 
-def write_curves(saved: dict, folder: Path) -> None:
-    """Every seed's validation curve (CSV) and the figure: the score against agent steps and wall time."""
+def write_curves(
+    saved: dict,
+    folder: Path,
+    name: str = CURVES,
+    title: str = f"residual on osc, {TRAIN_ENV} with friction: validation",
+    target: float | None = TARGET_MEAN,
+) -> None:
+    """Every seed's validation curve (``name``.csv) and the figure (``name``.png): the score against
+    agent steps and wall time, with the ``target`` line (mm) if given."""
     rows = [
         {"seed": run["seed"], **{k: row[k] for k in ("steps", "minutes", "rms_error", "rms_after_start")}}
         for run in saved["runs"]
         for row in read_curve(run["curve"])
     ]
-    with (folder / f"{CURVES}.csv").open("w", newline="") as handle:
+    with (folder / f"{name}.csv").open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=["seed", "steps", "minutes", "rms_error", "rms_after_start"])
         writer.writeheader()
         writer.writerows(rows)
@@ -135,12 +142,13 @@ def write_curves(saved: dict, folder: Path) -> None:
     by_steps.plot(steps, mean, color="k", linewidth=2, label=f"mean of {len(curves)} seeds")
     by_steps.fill_between(steps, mean - std, mean + std, color="k", alpha=0.15)
     for ax, label in ((by_steps, "agent steps"), (by_minutes, "wall time of the run [min]")):
-        ax.axhline(TARGET_MEAN, color="C3", linestyle="--", linewidth=1, label=f"target {TARGET_MEAN} mm")
-        ax.set(xlabel=label, yscale="log", title=f"residual on osc, {TRAIN_ENV} with friction: validation")
+        if target is not None:
+            ax.axhline(target, color="C3", linestyle="--", linewidth=1, label=f"target {target} mm")
+        ax.set(xlabel=label, yscale="log", title=title)
         ax.grid(True, alpha=0.3)
     by_steps.legend(loc="best", fontsize=8)
     by_steps.set_ylabel(f"validation RMS after {START_TRANSIENT:g} s [mm]")
-    figure.savefig(folder / f"{CURVES}.png", dpi=110)
+    figure.savefig(folder / f"{name}.png", dpi=110)
 
 
 def cell(values: list[float]) -> str:

@@ -144,6 +144,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         scale=float(sidecar["scale"]),
         action_repeat=int(sidecar["action_repeat"]),
         torque_limits=puma_env.robot.torque_limits,
+        fade_radius=sidecar.get("fade_radius"),
     )
 
 

@@ -25,7 +25,7 @@ from stable_baselines3 import SAC
 
 from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.protocol import PredictsTorque
-from puma_gym.baselines.residual_wrapper import base_action, combine
+from puma_gym.baselines.residual_wrapper import base_action, combine, fade
 from puma_gym.validation import check_rows
 
 # One set of hyperparameters for the residual agent and for SAC from scratch (issue 7).
@@ -146,6 +146,7 @@ class ResidualPolicy(PredictsTorque):
     scale: float
     action_repeat: int
     torque_limits: np.ndarray
+    fade_radius: float | None = None  # the residual weighed by residual_wrapper.fade, as in training
 
     def initial_state(self, count: int) -> ResidualState:
         """The state of ``count`` envs at the start of their episodes."""
@@ -176,5 +177,7 @@ class ResidualPolicy(PredictsTorque):
             residual[deciding] = np.asarray(decided, dtype=np.float64).reshape(-1, 3)
         # One observation takes the base's float path, a batch its vectorised one.
         base = base_action(self.base_policy, batch[0] if single else batch)
-        applied, requested, _ = combine(base, residual[0] if single else residual, self.scale)
+        held = residual[0] if single else residual
+        weight = fade(batch[0] if single else batch, self.fade_radius)
+        applied, requested, _ = combine(base, np.asarray(weight)[..., None] * held, self.scale)
         return applied, ResidualState(steps + 1, residual), requested * self.torque_limits

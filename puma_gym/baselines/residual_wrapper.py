@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.spaces import Box
 
-from puma_gym.validation import check_count, check_vector, is_real
+from puma_gym.validation import check_count, check_positive, check_vector, is_real
 
 # Per-step info entries the wrapper aggregates over a repeat: averaged, and as RMS.
 _AVERAGED = ("reward_tracking", "reward_velocity", "reward_control")
@@ -48,6 +48,31 @@ def base_action(base_policy: Any | None, observation: np.ndarray) -> np.ndarray:
     return np.asarray(base_policy.predict(observation, deterministic=True)[0], dtype=np.float64)
 
 
+def check_fade_radius(fade_radius: object, observation_size: int) -> float | None:
+    """``fade_radius`` (rad, > 0) if the observation is the minimum-time task's, None if None; else a ValueError."""
+    if fade_radius is None:
+        return None
+    from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE
+
+    radius = check_positive(fade_radius, "fade_radius")
+    if observation_size != GOAL_OBSERVATION_SIZE:
+        raise ValueError("fade_radius is for the minimum-time task: the residual fades with the distance to its goal")
+    return radius
+
+
+def fade(observation: np.ndarray, radius: float | None) -> np.ndarray:
+    """The residual's weight min(1, |q - goal| / radius) of a minimum-time observation (16,) or (n, 16):
+    () or (n,), 1 without a radius. It vanishes at the goal, where a held residual keeps the arm
+    from settling, and is whole once the arm is ``radius`` rad (Euclidean, over the joints) away."""
+    if radius is None:
+        return np.ones(np.shape(observation)[:-1])
+    from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
+
+    q, goal = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["goal"]
+    distance = np.linalg.norm(np.asarray(observation)[..., q] - np.asarray(observation)[..., goal], axis=-1)
+    return np.minimum(1.0, distance / radius)
+
+
 def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The applied action clip(base + scale * residual, -1, 1) (float32), the unclipped sum
     (float64, what was asked for) and whether it clipped (a bool per row), for (3,) or (n, 3)."""
@@ -64,14 +89,22 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     env rewards (so the reward keeps the env's per-step scale), and the last info with, over the
     control steps of the repeat, the ``reward_*`` terms averaged (so they still sum to the
     reward) and ``position_error``, ``orientation_error``, ``joint_error`` as RMS values, plus
-    ``base_action`` (the last control step's), ``residual`` (scale * a, the agent's contribution),
+    ``base_action`` (the last control step's), ``residual`` (scale * a, the agent's contribution
+    before a ``fade_radius`` weighs it: ``fade``),
     ``saturated`` (whether base + residual was clipped at any of the control steps) and
     ``control_steps`` (how many ran).
     """
 
-    def __init__(self, env: gym.Env, base_policy: Any | None, scale: float = 0.2, action_repeat: int = 1) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        base_policy: Any | None,
+        scale: float = 0.2,
+        action_repeat: int = 1,
+        fade_radius: float | None = None,
+    ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
-            self, base_policy=base_policy, scale=scale, action_repeat=action_repeat
+            self, base_policy=base_policy, scale=scale, action_repeat=action_repeat, fade_radius=fade_radius
         )
         gym.Wrapper.__init__(self, env)
         if base_policy is not None and not callable(getattr(base_policy, "predict", None)):
@@ -82,6 +115,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.base_policy = base_policy
         self.scale = check_scale(scale)
         self.action_repeat = check_count(action_repeat, "action_repeat")
+        self.fade_radius = check_fade_radius(fade_radius, env.observation_space.shape[0])
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
         self._observation: np.ndarray | None = None
 
@@ -105,7 +139,8 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         base = np.zeros(3)
         while steps < self.action_repeat and not (terminated or truncated):
             base = self.base_action(self._observation)
-            applied, _, clipped = combine(base, residual, self.scale)
+            weight = fade(self._observation, self.fade_radius)
+            applied, _, clipped = combine(base, weight * residual, self.scale)
             saturated |= bool(clipped)
             self._observation, reward, terminated, truncated, info = self.env.step(applied)
             total += float(reward)

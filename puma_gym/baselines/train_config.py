@@ -10,11 +10,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from puma_gym.baselines.registry import make_policy
 from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
+from puma_gym.envs.random_friction import RandomFriction
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS
 from puma_gym.validation import check_count
 
@@ -26,6 +28,8 @@ SHAPING_WEIGHT = 10.0
 AGENT_GAMMA = 0.98
 # The env's own range for friction_scale, so that a bad value is refused before training starts.
 FRICTION_SCALE = RANGES["friction_scale"]
+# With a friction range: the scales each validation seed runs at (its ends and middle, equally spaced).
+VALIDATION_FRICTION_POINTS = 3
 
 
 @dataclass
@@ -37,10 +41,18 @@ class TrainConfig:
     friction_scale: float = option(
         0.0, f"the documented joint friction times this, in {FRICTION_SCALE} (0: none, 1: the documented friction)"
     )
+    friction_range: tuple[float, ...] | None = option(
+        None,
+        "LOW HIGH: draw friction_scale per training episode uniformly from [LOW, HIGH] (tracking tasks; "
+        "the checkpoint is chosen at its ends and middle)",
+    )
     timesteps: int = option(100_000, "agent steps")
     seed: int = option(0, "seed of SAC, the env resets and the action noise")
     scale: float | None = option(None, "action bound, fraction of the torque limits (0.2; 1 with --base none)")
     action_repeat: int = option(10, "control steps per agent step: 10 = the agent acts at 50 Hz")
+    fade_radius: float | None = option(
+        None, "minimum-time task: the residual weighed by min(1, |q - goal| / R), R in rad (none: whole)"
+    )
     eval_every: int = option(5_000, "agent steps between evaluations")
     eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
     bank: bool = option(
@@ -58,6 +70,8 @@ class TrainConfig:
         if self.env_id not in ENV_IDS:
             raise ValueError(f"env_id must be one of {ENV_IDS}, got {self.env_id!r}")
         self.friction_scale = FRICTION_SCALE.check(self.friction_scale, "friction_scale")
+        if self.friction_range is not None:
+            self._check_friction_range()
         if self.bank and not self.min_time:
             raise ValueError(f"bank is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
         if self.bank and "bank" in self.env_kwargs:
@@ -69,9 +83,35 @@ class TrainConfig:
             setattr(self, name, check_count(getattr(self, name), name))
         if not self.eval_seeds:
             raise ValueError("eval_seeds must name at least one seed")
+        if self.fade_radius is not None and not self.min_time:
+            raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
         if self.scale is None:
             # A residual corrects the base; from scratch the agent needs the whole torque range.
             self.scale = 1.0 if self.base == "none" else 0.2
+
+    def _check_friction_range(self) -> None:
+        if len(self.friction_range) != 2:
+            raise ValueError(f"friction_range must be (low, high), got {self.friction_range!r}")
+        low, high = (FRICTION_SCALE.check(v, "friction_range") for v in self.friction_range)
+        if low > high:
+            raise ValueError(f"friction_range must have low <= high, got {self.friction_range!r}")
+        if self.friction_scale != 0.0:
+            raise ValueError("give friction_scale or friction_range, not both (the range draws the scale)")
+        if self.min_time:
+            raise ValueError(
+                f"friction_range is for the tracking tasks: {self.env_id}'s optimum depends on the friction"
+            )
+        if self.n_envs != 1:
+            # The native vector env's arms share one model, hence one friction.
+            raise ValueError("friction_range trains on one env (n_envs=1): the vector env's arms share one friction")
+        self.friction_range = (low, high)
+
+    @property
+    def validation_friction(self) -> tuple[float, ...]:
+        """The friction scales every validation seed is run at: the range's ends and middle, or the run's one scale."""
+        if self.friction_range is None:
+            return (self.friction_scale,)
+        return tuple(float(v) for v in np.linspace(*self.friction_range, VALIDATION_FRICTION_POINTS))
 
     @property
     def min_time(self) -> bool:
@@ -81,6 +121,8 @@ class TrainConfig:
     @property
     def condition(self) -> str:
         """The plant in words: nominal (no friction), friction (the documented one), or friction<scale>x."""
+        if self.friction_range is not None:
+            return f"friction{self.friction_range[0]:g}-{self.friction_range[1]:g}x"
         if self.friction_scale == 0.0:
             return "nominal"
         return "friction" if self.friction_scale == 1.0 else f"friction{self.friction_scale:g}x"
@@ -91,7 +133,8 @@ class TrainConfig:
         episodes = "_bank" if self.bank else ""
         arms = f"_{self.n_envs}arms" if self.n_envs > 1 else ""
         updates = f"_{self.gradient_steps}gs" if self.gradient_steps != 1 else ""
-        return f"{self.env_id}_{self.condition}{episodes}_{kind}{arms}{updates}_seed{self.seed}"
+        fading = f"_fade{self.fade_radius:g}" if self.fade_radius is not None else ""
+        return f"{self.env_id}_{self.condition}{episodes}_{kind}{fading}{arms}{updates}_seed{self.seed}"
 
     def env_arguments(self, split: str) -> dict[str, Any]:
         """The env kwargs of the ``split`` ("train" or "validation") episodes: with ``bank``, that
@@ -103,24 +146,35 @@ class TrainConfig:
 
     def evaluation_env(self) -> gym.Env:
         """The env the checkpoints are chosen on: the task's own reward, the validation episodes."""
-        env = gym.make(self.env_id, **self.env_arguments("validation"))
-        return wrap(env, self.base, self.scale, self.action_repeat)
+        env = self._randomised(gym.make(self.env_id, **self.env_arguments("validation")))
+        return wrap(env, self.base, self.scale, self.action_repeat, self.fade_radius)
 
     def evaluation_episodes(self) -> list[dict[str, Any]]:
         """The ``reset`` keyword arguments of each validation episode: the bank's validation pairs
-        0 .. eval_pairs - 1, or the evaluation seeds."""
+        0 .. eval_pairs - 1, or the evaluation seeds (with ``friction_range``, each seed at every
+        scale of ``validation_friction``)."""
         if self.bank:
             return [{"seed": 0, "options": {"pair": k}} for k in range(self.eval_pairs)]
-        return [{"seed": seed} for seed in self.eval_seeds]
+        if self.friction_range is None:
+            return [{"seed": seed} for seed in self.eval_seeds]
+        return [
+            {"seed": seed, "options": {"friction_scale": scale}}
+            for scale in self.validation_friction
+            for seed in self.eval_seeds
+        ]
 
     def make_env(self) -> gym.Env:
         """The training env: the train episodes (``env_arguments("train")``) in a ``ResidualWrapper``
         around ``base``; on the minimum-time task the reward shaped for learning (``MinTimeShaping``)."""
         env = gym.make(self.env_id, **self.env_arguments("train"))
-        wrapped = wrap(env, self.base, self.scale, self.action_repeat)
+        wrapped = wrap(self._randomised(env), self.base, self.scale, self.action_repeat, self.fade_radius)
         if self.min_time:
             return MinTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
         return wrapped
+
+    def _randomised(self, env: gym.Env) -> gym.Env:
+        """``env``, with ``friction_range`` its friction drawn per episode (``RandomFriction``)."""
+        return env if self.friction_range is None else RandomFriction(env, *self.friction_range)
 
     def make_vec_env(self) -> Any:
         """The training env of ``n_envs`` arms: a ``PumaVectorEnv`` of the train episodes, its SB3 face,
@@ -133,7 +187,9 @@ class TrainConfig:
         return ResidualVecEnv(as_sb3_vec_env(venv), base, scale=self.scale, action_repeat=self.action_repeat)
 
 
-def wrap(env: gym.Env, base: str | None, scale: float, action_repeat: int) -> ResidualWrapper:
+def wrap(
+    env: gym.Env, base: str | None, scale: float, action_repeat: int, fade_radius: float | None = None
+) -> ResidualWrapper:
     """``env`` with the named base policy (or none, SAC from scratch) in a ``ResidualWrapper``."""
     base_policy = None if base in (None, "none") else make_policy(base, env)
-    return ResidualWrapper(env, base_policy, scale=scale, action_repeat=action_repeat)
+    return ResidualWrapper(env, base_policy, scale=scale, action_repeat=action_repeat, fade_radius=fade_radius)

@@ -138,8 +138,10 @@ def train(config: TrainConfig) -> dict[str, Any]:
     info = {
         "env_id": config.env_id,
         "env_kwargs": {"friction_scale": config.friction_scale, **config.env_kwargs},
+        "friction_range": None if config.friction_range is None else list(config.friction_range),
         "base_policy": config.base,
         "scale": config.scale,
+        "fade_radius": config.fade_radius,
         "action_repeat": config.action_repeat,
         "algorithm": "SAC",
         "hyperparameters": {**HYPERPARAMETERS, "gradient_steps": config.gradient_steps, "initial_std": INITIAL_STD},

@@ -1,0 +1,199 @@
+"""A residual SAC on ``osc`` trained across the friction axis, run through the robustness sweep's friction grid.
+
+Trains the residual agent on the ``osc`` base on PumaCircle-v0 with the joint friction drawn per
+training episode uniformly from ``--friction-range`` (``RandomFriction``: 0-2x the documented
+friction), one run per seed (``--jobs`` at a time). Each seed's checkpoint is chosen on the
+validation episodes (the evaluation seeds' starts, 0.01 rad of start noise, each at the range's
+ends and middle) by the pooled RMS error after the start transient. The chosen models are then
+run, beside ``osc`` and ``osc_adaptive``, on the test episodes: the default robustness sweep's
+friction grid (``puma_gym.sweep.spec.DEFAULT_GRID``) on PumaCircle-v0's default episodes (no start
+noise), scored as the sweep scores a cell (``compare.summaries.summarize``) and by the sweep's
+survival rule (``sweep.figures.survival_table``: the largest scale up to which the median RMS stays
+within the task's tolerance). Target (the learned-baselines issue): below ``osc`` at every scale
+above 0, and surviving at least as far.
+
+Writes ``docs/results/random_friction.md``, the validation curves of every seed as
+``docs/results/random_friction_curves.png`` and their data as ``docs/results/random_friction_curves.csv``.
+``--report-only`` rewrites them from the runs in ``--out``.
+
+    python experiments/train_random_friction.py [--timesteps 30000] [--seeds 0 1 2] [--jobs 2]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from _common import RESULTS_DIR, write_results
+from train_residual_osc import write_curves
+
+import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym.baselines.registry import load_residual, residual_from
+from puma_gym.baselines.train_config import TrainConfig
+from puma_gym.compare.summaries import summarize
+from puma_gym.config import parse
+from puma_gym.rollout import run_episode
+from puma_gym.sweep.figures import TOLERANCES, survival_table
+from puma_gym.sweep.spec import DEFAULT_GRID, DEFAULT_SEEDS
+from puma_gym.tasks.transient import START_TRANSIENT
+
+TASK = "PumaCircle-v0"
+BASE = "osc"
+REFERENCES = ("osc", "osc_adaptive")
+GRID = tuple(DEFAULT_GRID["friction_scale"])
+CURVES = "random_friction_curves"
+
+
+@dataclass
+class Args:
+    timesteps: int = 30_000
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    jobs: int = 2
+    eval_every: int = 2_500
+    friction_range: list[float] = field(default_factory=lambda: [0.0, 2.0])
+    eval_seeds: list[int] = field(default_factory=lambda: list(TrainConfig.eval_seeds))  # validation episodes
+    grid: list[float] = field(default_factory=lambda: list(GRID))  # the test friction scales
+    max_steps: int = 0  # test episodes cut after this many control steps (0: whole; the smoke test's budget)
+    out: str = "runs/random_friction"
+    docs: str = ""  # folder for the results page and figures (default docs/results, and README's headline)
+    report_only: bool = False
+
+
+def sweep_rows(policy: str, model: str | None, grid: list[float], max_steps: int) -> list[dict]:
+    """The sweep's rows of ``policy`` (or the residual ``model``) at every friction scale of ``grid``
+    and every sweep seed: RMS over the episode and after the start (mm), and whether it diverged."""
+    build = None
+    if model is not None:
+        loaded = load_residual(model)
+        build = lambda env: residual_from(loaded, env)  # noqa: E731
+    rows = []
+    for scale in grid:
+        condition = {"friction_scale": scale} if scale else {}  # the sweep's nominal point is {}
+        for seed in DEFAULT_SEEDS:
+            kwargs = {"max_steps": max_steps} if max_steps else {}
+            episode = run_episode(TASK, policy, seed, env_kwargs=condition, build=build, **kwargs)
+            summary = summarize([episode])
+            rows.append({"status": "done", "task": TASK, "condition": json.dumps(condition), "policy": policy,
+                         "seed": seed, "unit": summary.unit, "rms_error": summary.rms_error,
+                         "rms_after_start": summary.rms_after_start, "diverged": summary.diverged})  # fmt: skip
+    return rows
+
+
+def train_all(args: Args) -> dict:
+    from puma_gym.baselines.training import train
+
+    configs = [
+        TrainConfig(env_id=TASK, base=BASE, friction_range=tuple(args.friction_range), timesteps=args.timesteps,
+                    seed=seed, eval_every=args.eval_every, eval_seeds=tuple(args.eval_seeds), out=args.out,
+                    progress=False)
+        for seed in args.seeds
+    ]  # fmt: skip
+    start = time.perf_counter()
+    if args.jobs == 1:
+        results = [train(config) for config in configs]
+    else:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            results = list(pool.map(train, configs))
+    hours = (time.perf_counter() - start) / 3600
+    references = {name: sweep_rows(name, None, args.grid, args.max_steps) for name in REFERENCES}
+    runs = [
+        {"seed": r["config"]["seed"], "chosen_at": r["best"]["steps"], "minutes": r["minutes"],
+         "curve": r["learning_curve"], "model": r["model"],
+         "test": sweep_rows(f"residual (seed {r['config']['seed']})", r["model"], args.grid, args.max_steps)}
+        for r in results
+    ]  # fmt: skip
+    saved = {"runs": runs, "references": references, "hours": hours, "timesteps": args.timesteps, "seeds": args.seeds,
+             "jobs": args.jobs, "eval_seeds": args.eval_seeds, "friction_range": args.friction_range,
+             "validation_friction": list(configs[0].validation_friction), "grid": args.grid,
+             "max_steps": args.max_steps}  # fmt: skip
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
+    return saved
+
+
+def by_scale(rows: list[dict], metric: str) -> dict[float, float]:
+    """{friction scale: the median of ``metric`` over the sweep seeds} (the sweep's statistic)."""
+    values: dict[float, list[float]] = {}
+    for row in rows:
+        values.setdefault(float(json.loads(row["condition"]).get("friction_scale", 0.0)), []).append(row[metric])
+    return {scale: float(np.median(v)) for scale, v in values.items()}
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    saved = json.loads((Path(args.out) / "results.json").read_text()) if args.report_only else train_all(args)
+    runs, references = saved["runs"], saved["references"]
+    low, high = saved["friction_range"]
+    metrics = {"rms_after_start": f"after the first {START_TRANSIENT:g} s", "rms_error": "over the whole episode"}
+    lines = [
+        f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "
+        f"{saved['jobs']} runs in parallel, {saved['hours']:.2f} h in all; trained on {TASK} with friction_scale "
+        f"drawn per episode uniformly from [{low:g}, {high:g}]; each seed's checkpoint chosen on the validation "
+        f"episodes (reset seeds {saved['eval_seeds']}, 0.01 rad start noise, each at friction "
+        f"{', '.join(f'{v:g}' for v in saved['validation_friction'])}) by the pooled RMS after the first "
+        f"{START_TRANSIENT:g} s. Reported on the test episodes: the default robustness sweep's friction grid on "
+        f"{TASK}'s default episodes (no start noise), the sweep's seeds {list(DEFAULT_SEEDS)}, median over them as "
+        "the sweep takes it. RMS tool position error in mm.",
+    ]
+    verdicts = []
+    osc_after = by_scale(references["osc"], "rms_after_start")
+    seed_after = [by_scale(run["test"], "rms_after_start") for run in runs]
+    for metric, words in metrics.items():
+        ref = {name: by_scale(references[name], metric) for name in REFERENCES}
+        seeds = [by_scale(run["test"], metric) for run in runs]
+        lines += [
+            "",
+            f"RMS {words}:",
+            "",
+            "| friction scale | osc | osc_adaptive | residual on osc, mean +- std | per seed |",
+            "|---|---|---|---|---|",
+        ]
+        for scale in saved["grid"]:
+            values = [s[float(scale)] for s in seeds]
+            lines.append(
+                f"| {scale:g} | {ref['osc'][float(scale)]:.3f} | {ref['osc_adaptive'][float(scale)]:.3f} | "
+                f"{np.mean(values):.3f} +- {np.std(values):.3f} | {', '.join(f'{v:.3f}' for v in values)} |"
+            )
+    rows = [row for name in REFERENCES for row in references[name]] + [row for run in runs for row in run["test"]]
+    for scale in saved["grid"]:
+        if scale > 0:
+            mean = np.mean([s[float(scale)] for s in seed_after])
+            verdicts.append((scale, mean < osc_after[float(scale)]))
+    below = [scale for scale, ok in verdicts if not ok]
+    lines += [
+        "",
+        f"Survival (the sweep's rule: the largest scale up to which the median RMS over the whole episode stays "
+        f"within {TOLERANCES[TASK]:g} mm, every smaller scale included):",
+        "",
+        survival_table(rows),
+        "",
+        f"Target: the residual's mean below osc's at every scale above 0 (after the start): "
+        f"{'met' if not below else 'missed at ' + ', '.join(f'{s:g}' for s in below)}; chosen at steps "
+        f"{', '.join(str(r['chosen_at']) for r in runs)} (step 0 is the untrained agent, = osc: no gain).",
+        "",
+        f"![validation curves]({CURVES}.png) (data: [{CURVES}.csv]({CURVES}.csv))",
+    ]
+    folder = Path(args.docs) if args.docs else RESULTS_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    write_curves(saved, folder, CURVES, f"residual on osc, friction {low:g}-{high:g}x: validation", target=None)
+    top = float(max(saved["grid"]))
+    headline = (
+        f"{TASK}, friction drawn per episode from [{low:g}, {high:g}]x: RMS after {START_TRANSIENT:g} s at 1x / "
+        f"{top:g}x: residual SAC on osc {np.mean([s[1.0] for s in seed_after]):.3f} / "
+        f"{np.mean([s[top] for s in seed_after]):.3f} mm ({len(runs)} seeds), osc {osc_after[1.0]:.3f} / "
+        f"{osc_after[top]:.3f} mm"
+    )
+    title = "A residual across the friction axis"
+    text = write_results("random_friction", title, "\n".join(lines), headline, args.docs)
+    print(text.read_text())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,9 +1,11 @@
 """What the benchmark scripts share: per-call timing, the machine line, and the results pages.
 
 Each script measures, then ``write_results`` writes its table to ``docs/results/<name>.md`` under
-the date and this machine, and its one-line headline into README.md between the markers
-``<!-- results:<name> -->`` and ``<!-- /results:<name> -->``: the figures are only ever written by
-the script that measured them (a test keeps README and pages in agreement).
+the date and this machine, and its one-line headline into README.md, and into every docs/ page
+that quotes it, between the markers ``<!-- results:<name> -->`` and ``<!-- /results:<name> -->``:
+the figures are only ever written by the script that measured them (a test keeps every block equal
+to its page). ``python benchmarks/_common.py`` fills the blocks of a page just added to a document
+from the results pages as they stand.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def read_curve(path: str | Path) -> list[dict[str, str]]:
 
 
 def write_results(name: str, title: str, body: str, headline: str, out: str | Path | None = None) -> Path:
-    """Write ``docs/results/<name>.md`` (or into ``out``) and, for docs/results, README's headline.
+    """Write ``docs/results/<name>.md`` (or into ``out``) and, for docs/results, the headline blocks.
 
     ``headline`` is one sentence with the figures a reader needs first, the anchor beside them.
     """
@@ -66,15 +68,58 @@ def write_results(name: str, title: str, body: str, headline: str, out: str | Pa
     return path
 
 
+def documents() -> list[Path]:
+    """The pages that may quote a results page's headline: README.md and docs/*.md."""
+    return [README, *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def block_line(name: str, headline: str, day: str, document: Path = README) -> str:
+    """What ``document`` shows between the ``results:<name>`` markers: the headline, its date, a link."""
+    link = Path(os.path.relpath(RESULTS_DIR / f"{name}.md", document.parent)).as_posix()
+    return f"{headline} ({day}, [details]({link}))"
+
+
 def readme_line(name: str, headline: str) -> str:
-    """What README.md shows between the ``results:<name>`` markers."""
-    return f"{headline} ({date.today().isoformat()}, [details](docs/results/{name}.md))"
+    """What README.md shows between the ``results:<name>`` markers, dated today."""
+    return block_line(name, headline, date.today().isoformat())
+
+
+def block_pattern(name: str) -> re.Pattern:
+    return re.compile(rf"(<!-- results:{name} -->)(.*?)(<!-- /results:{name} -->)", re.S)
 
 
 def update_readme(name: str, line: str) -> None:
-    """Replace README's text between the ``results:<name>`` markers with ``line``."""
-    text = README.read_text()
-    pattern = re.compile(rf"(<!-- results:{name} -->)(.*?)(<!-- /results:{name} -->)", re.S)
-    if not pattern.search(text):
-        raise ValueError(f"README.md has no <!-- results:{name} --> ... <!-- /results:{name} --> block")
-    README.write_text(pattern.sub(lambda m: f"{m.group(1)}{line}{m.group(3)}", text))
+    """Replace every document's (README's, docs/ pages') text between the ``results:<name>`` markers
+    with ``line``'s headline and date, its link relative to the document; at least one must have it."""
+    if not any(block_pattern(name).search(document.read_text()) for document in documents()):
+        raise ValueError(f"no document (README.md, docs/*.md) has a <!-- results:{name} --> ... block")
+    headline, day = re.fullmatch(r"(.*) \((\d{4}-\d{2}-\d{2}), \[details\]\(.*\)\)", line, re.S).groups()
+    update_blocks(name, headline, day)
+
+
+def update_blocks(name: str, headline: str, day: str) -> None:
+    """Every document's ``results:<name>`` block set to ``block_line`` of the headline and date."""
+    for document in documents():
+        text = document.read_text()
+        pattern = block_pattern(name)
+        if pattern.search(text):
+            line = block_line(name, headline, day, document)
+            document.write_text(pattern.sub(lambda m, line=line: f"{m.group(1)}{line}{m.group(3)}", text))
+
+
+def page_headline(name: str) -> tuple[str, str]:
+    """(headline, date) of ``docs/results/<name>.md`` as its script last wrote it."""
+    page = (RESULTS_DIR / f"{name}.md").read_text()
+    day = re.search(r"^Measured (\d{4}-\d{2}-\d{2}) on ", page, re.M).group(1)
+    return re.search(rf"^{HEADLINE}(.*)$", page, re.M).group(1), day
+
+
+def sync_blocks() -> None:
+    """Fill every document's blocks from the results pages (after a block is added to a document)."""
+    names = {n for document in documents() for n in re.findall(r"<!-- results:(\w+) -->", document.read_text())}
+    for name in sorted(names):
+        update_blocks(name, *page_headline(name))
+
+
+if __name__ == "__main__":
+    sync_blocks()

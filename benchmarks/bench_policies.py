@@ -1,9 +1,10 @@
 """Cost of a policy's predict per observation, one at a time and in a batch of 256, and of `puma-gym compare`.
 
-Targets: predict at most 30 us per call on one observation; the bare `puma-gym compare` under 60 s on
-this 2-core machine. A batch of n observations goes through one vectorised call (the analytic
-controllers evaluate numpy over the batch axis), so the per-observation figure for n = 256 is
-the batch's time / 256. The anchor is a stable-baselines3 SAC MlpPolicy (2 x 256, the SB3
+Targets: predict at most 30 us per call on one observation; the bare `puma-gym compare` under 45 s on
+this 2-core machine, timed ``--compare-runs`` times (a fresh process each, as a user runs it; the
+median and every run reported: the machine is shared). A batch of n observations goes through one
+vectorised call (the analytic controllers evaluate numpy over the batch axis), so the
+per-observation figure for n = 256 is the batch's time / 256. The anchor is a stable-baselines3 SAC MlpPolicy (2 x 256, the SB3
 default) predicting on the same observations in the same run: what a learned policy costs.
 
     python benchmarks/bench_policies.py [--number 2000] [--batch 256] [--skip-compare]
@@ -11,6 +12,8 @@ default) predicting on the same observations in the same run: what a learned pol
 
 from __future__ import annotations
 
+import re
+import statistics
 import subprocess
 import sys
 import time
@@ -28,7 +31,7 @@ from puma_gym.rollout import TASK_NAMES
 from puma_gym.tasks import TRACKING
 
 TARGET_US = 30.0
-COMPARE_TARGET_S = 60.0
+COMPARE_TARGET_S = 45.0
 
 
 @dataclass
@@ -38,6 +41,7 @@ class Args:
     batch: int = 256
     seed: int = 0
     skip_compare: bool = False
+    compare_runs: int = 3  # timings of the bare `puma-gym compare`
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
@@ -107,19 +111,27 @@ def main() -> None:
     ]
     compare_text = ""
     if not args.skip_compare:
-        start = time.perf_counter()
-        subprocess.run(
-            [sys.executable, "-m", "puma_gym.cli", "compare", "--out", "out/compare"], check=True, capture_output=True
-        )
-        elapsed = time.perf_counter() - start
+        timings = []
+        for _ in range(args.compare_runs):
+            start = time.perf_counter()
+            result = subprocess.run(
+                [sys.executable, "-m", "puma_gym.cli", "compare", "--out", "out/compare"],
+                check=True,
+                capture_output=True,
+                text=True,
+            )
+            timings.append(time.perf_counter() - start)
+        printed = re.search(r"in ([0-9.]+) s", result.stdout.strip().splitlines()[-1])
+        elapsed = statistics.median(timings)
         runs = len(runs_for(TASK_NAMES, ("nominal", "friction"), default_policies(), (0, 1, 2)))
-        verdict = "ok" if elapsed <= COMPARE_TARGET_S else "missed"
-        compare_text = f"; the bare `puma-gym compare` takes {elapsed:.1f} s"
+        verdict = "ok" if max(timings) <= COMPARE_TARGET_S else "missed"
+        compare_text = f"; the bare `puma-gym compare` takes {elapsed:.1f} s (median of {len(timings)})"
         lines += [
             "",
-            f"Bare `puma-gym compare` ({runs} episodes, tables and figures, {CompareConfig().jobs} processes): "
-            f"{elapsed:.1f} s "
-            f"(target {COMPARE_TARGET_S:.0f} s: {verdict}).",
+            f"Bare `puma-gym compare` ({runs} episodes, tables and figures, {CompareConfig().jobs} processes), "
+            f"{len(timings)} runs, each a new process: {', '.join(f'{t:.1f}' for t in timings)} s, median "
+            f"{elapsed:.1f} s (target {COMPARE_TARGET_S:.0f} s for every run: {verdict})"
+            + (f"; the last run printed its own wall time as {printed.group(1)} s." if printed else "."),
         ]
     osc, sac = figures.get("osc", (0, 0)), next((v for k, v in figures.items() if k.startswith("anchor")), None)
     headline = (

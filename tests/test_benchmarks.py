@@ -180,3 +180,20 @@ def test_bench_training(tmp_path):
     run("bench_training.py", "--timesteps", "40", "--eval-every", "40", "--n-envs", "2", "--out", str(tmp_path))
     text = page(tmp_path, "training")
     assert "| one env (today) |" in text and "| native vector env, 2 arms, 2 gradient steps per batch step |" in text
+
+
+def test_bench_planner(tmp_path):
+    run("bench_planner.py", "--goals", "2", "--repeat", "1", "--out", str(tmp_path))
+    text = page(tmp_path, "planner_speed")
+    assert "| friction | CasADi VM |" in text and "| compiled, first ever (empty cache: generate and compile) |" in text
+
+
+def test_random_friction_experiment(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",
+            "--max-steps", "150", "--grid", "0", "1"]  # fmt: skip
+    run("train_random_friction.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path),
+        folder="experiments")  # fmt: skip
+    text = page(tmp_path, "random_friction")
+    assert "| 1 | " in text and "| PumaCircle-v0 | 5 mm | residual (seed 0) |" in text and "Target: " in text
+    assert (tmp_path / "random_friction_curves.png").stat().st_size > 10_000

@@ -55,21 +55,24 @@ def test_local_links_exist(path):
             assert (path.parent / target).exists(), f"{path.name} links to a missing {target}"
 
 
-def test_readme_headlines_are_the_results_pages():
+def test_every_results_block_is_what_its_script_last_wrote():
+    """README's results lines and every docs/ page's quoted figures equal the results pages' headlines."""
     import sys
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from _common import HEADLINE
+    from _common import block_line, documents, page_headline
 
-    readme = (ROOT / "README.md").read_text()
-    names = re.findall(r"<!-- results:(\w+) -->", readme)
-    assert names, "README has no results lines"
-    for name in names:
-        page = (ROOT / "docs" / "results" / f"{name}.md").read_text()
-        date = re.search(r"^Measured (\d{4}-\d{2}-\d{2}) on ", page, re.M).group(1)
-        headline = re.search(rf"^{HEADLINE}(.*)$", page, re.M).group(1)
-        line = re.search(rf"<!-- results:{name} -->(.*?)<!-- /results:{name} -->", readme, re.S).group(1)
-        assert line == f"{headline} ({date}, [details](docs/results/{name}.md))", name
+    readme_names = re.findall(r"<!-- results:(\w+) -->", (ROOT / "README.md").read_text())
+    assert readme_names, "README has no results lines"
+    checked = 0
+    for document in documents():
+        text = document.read_text()
+        for name in re.findall(r"<!-- results:(\w+) -->", text):
+            line = re.search(rf"<!-- results:{name} -->(.*?)<!-- /results:{name} -->", text, re.S).group(1)
+            expected = block_line(name, *page_headline(name), document)
+            assert line == expected, f"{document.name}: {name} (run python benchmarks/_common.py)"
+            checked += 1
+    assert checked > len(readme_names)  # the docs pages quote figures too
 
 
 def test_environment_pages_are_generated_from_the_code():

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,6 +122,13 @@ def _progress(items, total: int | None = None):
 
 
 def report(config: CompareConfig) -> str:
-    """``puma-gym compare``: run ``config`` with a progress bar; the table and where the files are."""
+    """``puma-gym compare``: run ``config`` with a progress bar; the table, where the files are and
+    the run's wall time (rollouts, tables and figures; the imports before it excluded)."""
+    start = time.perf_counter()
     result = compare(config, progress=_progress)
-    return result.table() + f"\n\ntables and figures written to {result.out}/"
+    elapsed = time.perf_counter() - start
+    return (
+        result.table()
+        + f"\n\ntables and figures written to {result.out}/"
+        + f"\n{sum(map(len, result.episodes.values()))} episodes, their tables and figures in {elapsed:.1f} s"
+    )

@@ -1,6 +1,7 @@
 """The comparison run: metrics against a hand computation, and `puma-gym compare` end to end."""
 
 import csv
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -57,6 +58,8 @@ def test_compare_command_runs_end_to_end_on_a_tiny_budget(tmp_path, capsys):
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "PumaCircle-v0" in printed and "friction" in printed and "osc" in printed
+    # Its wall time at the end, with the episodes it ran: 2 tasks x 2 conditions x 2 policies x 1 seed.
+    assert re.search(r"\n8 episodes, their tables and figures in \d+\.\d s\n?$", printed)
     with (out / "comparison.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 2 * 2 * 2  # tasks x conditions x policies

@@ -14,6 +14,7 @@ import csv
 import os
 import platform
 import re
+import sys
 import timeit
 from collections.abc import Callable
 from datetime import date
@@ -62,9 +63,16 @@ def write_results(name: str, title: str, body: str, headline: str, out: str | Pa
     path = folder / f"{name}.md"
     stamp = f"Measured {date.today().isoformat()} on {machine()}."
     page = f"## {title}\n\n{stamp}\n\n{HEADLINE}{headline}\n\n{body.rstrip()}\n"
-    if not out:  # README first: a page is never left without its headline
-        update_readme(name, readme_line(name, headline))
-    path.write_text(page)
+    path.write_text(page)  # first: a long run's figures are never lost to a missing block
+    if not out:
+        if not any(block_pattern(name).search(document.read_text()) for document in documents()):
+            print(
+                f"warning: no document quotes results:{name} yet; add <!-- results:{name} --><!-- /results:{name} -->"
+                " where it belongs and run python benchmarks/_common.py",
+                file=sys.stderr,
+            )
+        else:
+            update_readme(name, readme_line(name, headline))
     return path
 
 

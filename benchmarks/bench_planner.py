@@ -4,9 +4,10 @@ The problem is the minimum-time task's (rest to rest at the full torque limits, 
 limits, 100 intervals), nominal and with the documented friction, on home -> ready and on random
 goals from home (the task's ``goal="random"`` draws). Measured in one run:
 
-- warm: a solve of a planner already built (median over the goals, best of ``--repeat`` on
-  home -> ready), its IPOPT iterations, and the duration's largest relative difference from the
-  same problem solved to tolerance 1e-8 (the target: within 0.1 %);
+- warm: a solve of a planner already built, the compiled and the VM path interleaved (best of
+  ``--repeat`` rounds per goal; the median over the random goals), its IPOPT iterations, and the
+  duration's largest relative difference from the same problem solved to tolerance 1e-8 (the
+  target: within 0.1 %);
 - cold: a new Python process's first plan, from building the planner to the solved plan (the
   imports excluded), best of ``--repeat`` processes: with the compiled library cached, in CasADi's
   virtual machine (``PUMA_GYM_COMPILE=0``, the fallback), and the first ever (an empty cache: the
@@ -26,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 
 import casadi
@@ -82,27 +84,48 @@ def random_goals(count: int) -> list[np.ndarray]:
 
 
 def planner(friction: float, compiled: bool, **extra: float) -> PointToPointPlanner:
+    """The planner on the compiled path (refused if it fell back: its times would be mislabelled) or in
+    CasADi's VM; the caller's own ``PUMA_GYM_COMPILE`` is left as it was."""
+    saved = os.environ.get("PUMA_GYM_COMPILE")
     os.environ["PUMA_GYM_COMPILE"] = "1" if compiled else "0"
     try:
-        return PointToPointPlanner(Puma(), options(friction, **extra))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            built = PointToPointPlanner(Puma(), options(friction, **extra))
     finally:
-        del os.environ["PUMA_GYM_COMPILE"]
+        if saved is None:
+            del os.environ["PUMA_GYM_COMPILE"]
+        else:
+            os.environ["PUMA_GYM_COMPILE"] = saved
+    fallbacks = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    if compiled and fallbacks:
+        raise SystemExit(f"the compiled planner is not available here ({fallbacks[0]}): nothing to compare")
+    return built
 
 
-def warm(subject: PointToPointPlanner, reference: PointToPointPlanner, goals: list, repeat: int) -> dict:
-    """Warm solves of home -> each goal: times (s), iterations, largest relative error vs ``reference``."""
-    times, iterations, errors = [], [], []
-    for goal in goals:
-        best = np.inf
-        for _ in range(repeat):
-            start = time.perf_counter()
-            plan = subject.solve(HOME, goal)
-            best = min(best, time.perf_counter() - start)
-        times.append(best)
-        iterations.append(plan.iterations)
-        errors.append(abs(plan.duration / reference.solve(HOME, goal).duration - 1))
-    return {"median": statistics.median(times), "max": max(times), "iterations": statistics.median(iterations),
-            "error": max(errors)}  # fmt: skip
+def warm(subjects: dict[str, PointToPointPlanner], reference: PointToPointPlanner, goals: list, repeat: int) -> dict:
+    """Warm solves of home -> each goal by each subject, interleaved (each round alternates which goes
+    first), the best of ``repeat`` rounds per goal: {subject: median and max time (s), median
+    iterations, largest relative error of the duration vs ``reference``}."""
+    names = list(subjects)
+    best = {name: [np.inf] * len(goals) for name in names}
+    plans: dict[str, list] = {name: [None] * len(goals) for name in names}
+    for round_ in range(repeat):
+        for k, goal in enumerate(goals):
+            for name in names[:: 1 if round_ % 2 == 0 else -1]:
+                start = time.perf_counter()
+                plans[name][k] = subjects[name].solve(HOME, goal)
+                best[name][k] = min(best[name][k], time.perf_counter() - start)
+    exact = [reference.solve(HOME, goal).duration for goal in goals]
+    return {
+        name: {
+            "median": statistics.median(best[name]),
+            "max": max(best[name]),
+            "iterations": statistics.median(plan.iterations for plan in plans[name]),
+            "error": max(abs(plan.duration / optimum - 1) for plan, optimum in zip(plans[name], exact)),
+        }
+        for name in names
+    }
 
 
 def cold(friction: float, repeat: int, environment: dict[str, str]) -> dict:
@@ -122,11 +145,13 @@ def main() -> None:
     rows, figures = [], {}
     for plant, friction in PLANTS.items():
         reference = planner(friction, True, tolerance=1e-8)
-        for path, compiled in (("compiled", True), ("CasADi VM", False)):
-            subject = planner(friction, compiled)
-            subject.solve(HOME, READY)
-            home = warm(subject, reference, [READY], args.repeat)
-            spread = warm(subject, reference, goals, 1)
+        subjects = {"compiled": planner(friction, True), "CasADi VM": planner(friction, False)}
+        for subject in subjects.values():
+            subject.solve(HOME, READY)  # warm
+        homes = warm(subjects, reference, [READY], args.repeat)
+        spreads = warm(subjects, reference, goals, args.repeat)
+        for path in subjects:
+            home, spread = homes[path], spreads[path]
             figures[(plant, path)] = {**home, "error": max(home["error"], spread["error"])}
             rows.append(
                 f"| {plant} | {path} | {1e3 * home['median']:.1f} | {home['iterations']:.0f} | "
@@ -164,14 +189,14 @@ def main() -> None:
         f"{' '.join(COMPILE_FLAGS)}), cached in {cache_dir()}; CasADi VM: the same NLP expanded and evaluated by "
         f"CasADi (what runs without a compiler). Random goals: {args.goals}, from home.",
         "",
-        "| plant | path | home -> ready, warm (ms) | iterations | random goals, warm median (ms) | iterations | "
-        "duration vs tolerance 1e-8, worst |",
+        f"| plant | path | home -> ready, warm, best of {args.repeat} (ms) | iterations | random goals, warm, the "
+        f"median of each goal's best of {args.repeat} (ms) | iterations | duration vs tolerance 1e-8, worst |",
         "|---|---|---|---|---|---|---|",
         *rows,
         "",
         "A new process's first plan (nominal), from building the planner to the solved plan (the imports excluded):",
         "",
-        "| first plan of a process | build or load (ms) | build + solve (ms) | processes |",
+        "| first plan of a process | build or load (ms) | build + solve (ms) | best of, processes |",
         "|---|---|---|---|",
         *cold_rows,
         "",

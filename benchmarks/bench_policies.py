@@ -4,8 +4,9 @@ Targets: predict at most 30 us per call on one observation; the bare `puma-gym c
 this 2-core machine, timed ``--compare-runs`` times (a fresh process each, as a user runs it; the
 median and every run reported: the machine is shared). A batch of n observations goes through one
 vectorised call (the analytic controllers evaluate numpy over the batch axis), so the
-per-observation figure for n = 256 is the batch's time / 256. The anchor is a stable-baselines3 SAC MlpPolicy (2 x 256, the SB3
-default) predicting on the same observations in the same run: what a learned policy costs.
+per-observation figure for n = 256 is the batch's time / 256. The anchor is a stable-baselines3
+SAC MlpPolicy (2 x 256, the SB3 default) predicting on the same observations in the same run:
+what a learned policy costs.
 
     python benchmarks/bench_policies.py [--number 2000] [--batch 256] [--skip-compare]
 """

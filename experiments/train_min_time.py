@@ -61,7 +61,7 @@ class Args:
     test_pairs: int = 0  # test pairs scored (0: all of the split, the protocol's complete figure)
     fade_radius: float = 0.0  # rad: the residual weighed by min(1, |q - goal| / R) (0: whole, as before)
     name: str = "min_time_learning"  # the results page (and its curves) the run writes
-    out: str = "runs/min_time_experiment"
+    out: str = ""  # the runs' folder (default runs/min_time_experiment; with another --name, runs/<name>)
     docs: str = ""  # folder for the results page and figure (default docs/results, and README's headline)
     report_only: bool = False
 
@@ -257,6 +257,7 @@ def write_curves(saved: dict, folder: Path, name: str = CURVE_FILE) -> None:
 
 def main() -> None:
     args = parse(Args, description=__doc__)
+    args.out = args.out or ("runs/min_time_experiment" if args.name == "min_time_learning" else f"runs/{args.name}")
     saved = json.loads((Path(args.out) / "results.json").read_text()) if args.report_only else train_all(args)
     if "constant_residual" not in saved:  # measured once, kept beside the runs
         saved["constant_residual"] = constant_residual_arrivals(saved["eval_pairs"])

@@ -111,7 +111,8 @@ class TrainConfig:
         """The friction scales every validation seed is run at: the range's ends and middle, or the run's one scale."""
         if self.friction_range is None:
             return (self.friction_scale,)
-        return tuple(float(v) for v in np.linspace(*self.friction_range, VALIDATION_FRICTION_POINTS))
+        points = np.linspace(*self.friction_range, VALIDATION_FRICTION_POINTS)
+        return tuple(sorted({float(v) for v in points}))  # a range of one scale: that scale once
 
     @property
     def min_time(self) -> bool:

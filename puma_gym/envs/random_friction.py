@@ -25,7 +25,7 @@ from puma_gym.tasks.objectives import MinTime
 _SEED_SALT = 0x46524943  # "FRIC"
 
 
-class RandomFriction(gym.Wrapper):
+class RandomFriction(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """``env`` (a ``PumaEnv`` built without friction) whose joint friction is drawn per episode.
 
     Args:
@@ -39,7 +39,8 @@ class RandomFriction(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, low: float = 0.0, high: float = 2.0) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, low=low, high=high)
+        gym.Wrapper.__init__(self, env)
         self.low = FRICTION_SCALE_RANGE.check(low, "low")
         self.high = FRICTION_SCALE_RANGE.check(high, "high")
         if self.low > self.high:
@@ -54,10 +55,10 @@ class RandomFriction(gym.Wrapper):
             raise ValueError(
                 "RandomFriction is for the tracking tasks: a minimum-time task's optimum depends on the friction"
             )
-        model = base.model
-        # The documented friction, per dof, from the model file's numerics (as load_model applies it).
-        self._viscous = np.array(model.numeric("friction_viscous").data, dtype=float)
-        self._coulomb = np.array(model.numeric("friction_coulomb").data, dtype=float)
+        # The documented friction per joint (the model file's numerics, zeros without them), as
+        # load_model applies it.
+        self._viscous = np.array(base.robot.params.friction_viscous, dtype=float)
+        self._coulomb = np.array(base.robot.params.friction_coulomb, dtype=float)
         self._rng = np.random.default_rng()
         self.friction_scale = 0.0
 
@@ -73,9 +74,17 @@ class RandomFriction(gym.Wrapper):
             self.friction_scale = float(self._rng.uniform(self.low, self.high))
         else:
             self.friction_scale = FRICTION_SCALE_RANGE.check(fixed, "options['friction_scale']")
-        model = self.env.unwrapped.model
         # The state at reset is at rest and measured without the friction: setting it now changes
         # the episode's physics from its first step on, as a plant built with it would.
+        self._apply()
+        return observation, {**info, "friction_scale": self.friction_scale}
+
+    def _apply(self) -> None:
+        model = self.env.unwrapped.model
         model.dof_damping[:] = self.friction_scale * self._viscous
         model.dof_frictionloss[:] = self.friction_scale * self._coulomb
-        return observation, {**info, "friction_scale": self.friction_scale}
+
+    def __setstate__(self, state: dict) -> None:
+        # The env inside is rebuilt from its arguments (no friction): the episode's plant is this one's.
+        self.__dict__.update(state)
+        self._apply()

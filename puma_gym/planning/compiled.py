@@ -5,8 +5,10 @@ virtual machine, and builds them anew in every process: for the minimum-time pla
 of symbolic work before the first solve. ``ipopt_solver`` instead generates the functions' C code
 (``generate_dependencies``), compiles it once into a shared library in the cache folder and loads
 it (a few ms) in every later process. The file is named by a key of everything the code depends
-on (the caller's key: the robot and the problem's structure; CasADi's version; this module's
-compile flags), so a changed model or problem builds its own and an old one is never loaded for it.
+on (the NLP's own expressions, by their serialisation: every formula and number in them; CasADi's
+version; the compile flags; the platform), so a changed model, formula or problem builds its own
+and an old one is never loaded for it. One process compiles a library at a time (a lock file
+beside it); the others wait for it and load it.
 
 Anything in the way (no C compiler, an unwritable cache folder, a failed compile, a file that does
 not load or does not fit) falls back to CasADi's own evaluation of the same NLP, with one message
@@ -19,13 +21,19 @@ home folder's .cache),
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
+import platform
+import shlex
 import shutil
 import subprocess
+import sys
 import tempfile
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +43,7 @@ import casadi
 COMPILE_FLAGS = ("-fPIC", "-shared", "-O1")
 COMPILE_TIMEOUT = 300.0  # s
 _SAID: set[str] = set()
+_FAILED: set[Path] = set()  # libraries this process could not have: not tried again
 
 
 class CompileError(RuntimeError):
@@ -50,47 +59,108 @@ def cache_dir() -> Path:
     return Path(base) / "puma_gym"
 
 
-def compiler() -> str | None:
-    """The C compiler to use: ``CC``, else ``cc`` or ``gcc`` on the PATH; None if there is none."""
-    configured = os.environ.get("CC")
+def compiler() -> list[str] | None:
+    """The C compiler's command: ``CC`` (which may carry arguments, e.g. "ccache gcc"), else ``cc``
+    or ``gcc`` on the PATH; None if there is none."""
+    configured = shlex.split(os.environ.get("CC", ""))
     if configured:
-        return shutil.which(configured)
-    return shutil.which("cc") or shutil.which("gcc")
+        found = shutil.which(configured[0])
+        return None if found is None else [found, *configured[1:]]
+    found = shutil.which("cc") or shutil.which("gcc")
+    return None if found is None else [found]
 
 
-def library_path(name: str, key: dict[str, Any]) -> Path:
-    """Where the library of ``name`` for ``key`` is cached."""
-    text = json.dumps({**key, "casadi": casadi.__version__, "flags": COMPILE_FLAGS}, sort_keys=True, default=repr)
+def fingerprint(nlp: dict[str, casadi.MX]) -> str:
+    """The sha256 of the NLP's expressions (CasADi's serialisation of x, p -> f, g): every formula and
+    number baked into them, so that a changed model or formula never loads an old library."""
+    inputs = [nlp["x"], *([nlp["p"]] if "p" in nlp else [])]
+    serialised = casadi.Function("nlp", inputs, [nlp["f"], nlp["g"]]).serialize()
+    return hashlib.sha256(serialised.encode()).hexdigest()
+
+
+def library_path(name: str, nlp: dict[str, casadi.MX], key: dict[str, Any]) -> Path:
+    """Where the library of ``name`` for this NLP is cached: named by the NLP's ``fingerprint``, the
+    caller's ``key``, CasADi's version, the compile flags and the platform."""
+    identity = {**key, "nlp": fingerprint(nlp), "casadi": casadi.__version__, "flags": COMPILE_FLAGS,
+                "platform": [sys.platform, platform.machine()]}  # fmt: skip
+    text = json.dumps(identity, sort_keys=True, default=repr)
     return cache_dir() / "casadi" / f"{name}-{hashlib.sha256(text.encode()).hexdigest()[:20]}.so"
 
 
 def ipopt_solver(name: str, nlp: dict[str, casadi.MX], options: dict[str, Any], key: dict[str, Any]) -> casadi.Function:
-    """``casadi.nlpsol(name, "ipopt", nlp, options)``, its functions compiled and cached under ``key``.
+    """``casadi.nlpsol(name, "ipopt", nlp, options)``, its functions compiled and cached.
 
-    ``key`` must hold everything the NLP's expressions depend on besides their inputs (numbers
-    baked into them, the structure); ``options`` are IPOPT's and CasADi's solver options (not the
-    functions'). Falls back to CasADi's expanded evaluation of ``nlp`` (the same problem) with one
-    ``RuntimeWarning`` per cause when the compiled library cannot be had.
+    ``key`` names the problem in the file's key (the NLP's own expressions are in it anyway, by
+    ``fingerprint``); ``options`` are IPOPT's and CasADi's solver options. Falls back to CasADi's
+    expanded evaluation of ``nlp`` (the same problem) with one ``RuntimeWarning`` per cause and
+    process when the compiled library cannot be had; a key that failed is not tried again in the
+    process.
     """
     if os.environ.get("PUMA_GYM_COMPILE", "1") != "0":
-        path = library_path(name, key)
         try:
-            return _load(name, path, nlp, options)
-        except CompileError as missing:
-            if path.exists():  # there but unusable (corrupt, truncated, another problem's): build it anew
-                _say(f"the cached planner library {path} does not load ({missing}); rebuilding it")
-                path.unlink(missing_ok=True)
-            try:
-                _compile(name, nlp, options, path)
-                return _load(name, path, nlp, options)
-            except CompileError as why:
-                _say(f"{why}; the planner evaluates its NLP in CasADi's virtual machine instead (slower)")
+            path = library_path(name, nlp, key)
+        except RuntimeError as error:  # Path.home() without a home folder
+            _say(f"no cache folder ({error}); set PUMA_GYM_CACHE_DIR{_FALLBACK}")
+            path = None
+        if path is not None and path not in _FAILED:
+            solver = _compiled(name, path, nlp, options)
+            if solver is not None:
+                return solver
+            _FAILED.add(path)
     return casadi.nlpsol(name, "ipopt", nlp, {**options, "expand": True})
 
 
+def _compiled(name: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, Any]) -> casadi.Function | None:
+    """The solver of the library at ``path``, compiled first if it is missing or does not load; None
+    (and a message) if it cannot be had."""
+    try:
+        if path.exists():
+            try:
+                return _load(name, path, nlp, options)
+            except CompileError as broken:  # corrupt, truncated, another problem's: built anew, replacing it
+                _say(f"the cached planner library {path} does not load ({broken}); rebuilding it")
+        before = _modified(path)
+        with _locked(path):
+            # Another process may have built it (replaced the file) while this one waited for the lock.
+            if path.exists() and _modified(path) != before:
+                return _load(name, path, nlp, options)
+            _compile(name, nlp, options, path)
+            return _load(name, path, nlp, options)
+    except CompileError as why:
+        _say(f"{why}{_FALLBACK}")
+    except OSError as error:  # the cache folder changed under us (a file removed, a disk full)
+        _say(f"the cache folder {path.parent} failed ({error}){_FALLBACK}")
+    return None
+
+
+_FALLBACK = "; the planner evaluates its NLP in CasADi's virtual machine instead (slower)"
+
+
+def _modified(path: Path) -> int:
+    """The library's modification time, ns (0: it is not there)."""
+    try:
+        return path.stat().st_mtime_ns
+    except OSError:  # missing, or its folder cannot exist (the lock then says why)
+        return 0
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """An exclusive lock on ``path``'s build (a lock file beside it): one process compiles a key at a
+    time, the others wait and load its library."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(path.with_suffix(".lock"), "w")  # noqa: SIM115 (held until the build is done)
+    except OSError as error:
+        raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        yield
+    finally:
+        handle.close()  # releases the lock
+
+
 def _load(name: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, Any]) -> casadi.Function:
-    if not path.exists():
-        raise CompileError("not built yet")
     try:
         solver = casadi.nlpsol(name, "ipopt", str(path), options)
     except RuntimeError as error:
@@ -104,40 +174,42 @@ def _load(name: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, A
 
 
 def _compile(name: str, nlp: dict[str, casadi.MX], options: dict[str, Any], path: Path) -> None:
-    """Generate and compile the library into ``path`` (written whole or not at all)."""
-    cc = compiler()
-    if cc is None:
+    """Generate and compile the library into ``path`` (written whole or not at all, replacing any)."""
+    command = compiler()
+    if command is None:
         raise CompileError("no C compiler found (install gcc, or set CC)")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
         work = Path(tempfile.mkdtemp(prefix="build-", dir=path.parent))
     except OSError as error:
         raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
     try:
         source = work / f"{name}.c"
-        # Not expanded: the MX graph keeps a mapped function a loop in C (expanded, its N copies take
-        # minutes to compile).
-        generator = casadi.nlpsol(name, "ipopt", nlp, options)
-        # What generate_dependencies writes (the oracle and the functions IPOPT calls), into our folder
-        # rather than the working directory.
-        code = casadi.CodeGenerator(source.name, {"with_header": False})
-        code.add(generator.oracle())
-        for dependency in generator.get_function():
-            code.add(generator.get_function(dependency))
-        code.generate(f"{work}{os.sep}")
+        try:
+            # Not expanded: the MX graph keeps a mapped function a loop in C (expanded, its N copies
+            # take minutes to compile).
+            generator = casadi.nlpsol(name, "ipopt", nlp, options)
+            # What generate_dependencies writes (the oracle and the functions IPOPT calls), into our
+            # folder rather than the working directory.
+            code = casadi.CodeGenerator(source.name, {"with_header": False})
+            code.add(generator.oracle())
+            for dependency in generator.get_function():
+                code.add(generator.get_function(dependency))
+            code.generate(f"{work}{os.sep}")
+        except RuntimeError as error:
+            raise CompileError(f"CasADi could not generate the C code ({str(error).strip()[-200:]})") from None
         built = work / path.name
         try:
             result = subprocess.run(
-                [cc, *COMPILE_FLAGS, str(source), "-o", str(built)],
+                [*command, *COMPILE_FLAGS, str(source), "-o", str(built)],
                 capture_output=True,
                 text=True,
                 timeout=COMPILE_TIMEOUT,
             )
         except (OSError, subprocess.TimeoutExpired) as error:
-            raise CompileError(f"the C compiler {cc} did not run ({error})") from None
+            raise CompileError(f"the C compiler {command[0]} did not run ({error})") from None
         if result.returncode != 0:
-            raise CompileError(f"the C compiler {cc} failed: {result.stderr.strip()[-300:]}")
-        os.replace(built, path)  # atomic: a process that loads it meanwhile sees the old file or none
+            raise CompileError(f"the C compiler {command[0]} failed: {result.stderr.strip()[-300:]}")
+        os.replace(built, path)  # atomic: a process that loads it meanwhile sees the old file or the new
     except OSError as error:
         raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
     finally:

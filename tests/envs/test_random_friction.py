@@ -84,3 +84,20 @@ def test_training_across_the_friction_axis_validates_at_its_ends_and_middle():
 def test_bad_training_ranges_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         TrainConfig(base="osc", **kwargs)
+
+
+def test_a_copied_or_pickled_env_keeps_its_episodes_friction():
+    import copy
+    import pickle
+
+    env = RandomFriction(gym.make("PumaCircle-v0"))
+    env.reset(seed=0, options={"friction_scale": 1.5})
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        np.testing.assert_array_equal(twin.unwrapped.model.dof_damping, env.unwrapped.model.dof_damping)
+        np.testing.assert_array_equal(twin.unwrapped.model.dof_frictionloss, env.unwrapped.model.dof_frictionloss)
+        assert twin.friction_scale == 1.5
+
+
+def test_a_range_of_one_scale_validates_once_per_seed():
+    config = TrainConfig(base="osc", friction_range=(1, 1), eval_seeds=(1000, 1001))
+    assert config.validation_friction == (1.0,) and len(config.evaluation_episodes()) == 2

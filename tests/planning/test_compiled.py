@@ -22,7 +22,8 @@ OPTIONS = PointToPointOptions(intervals=20, velocity_limits=False, torque_margin
 def cache(tmp_path, monkeypatch):
     monkeypatch.setenv("PUMA_GYM_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.delenv("PUMA_GYM_COMPILE", raising=False)
-    monkeypatch.setattr(compiled, "_SAID", set())
+    for memory in ("_SAID", "_FAILED"):
+        monkeypatch.setattr(compiled, memory, set())
     return tmp_path / "cache"
 
 
@@ -115,12 +116,34 @@ def test_a_corrupt_file_that_cannot_be_rebuilt_falls_back(cache, monkeypatch):
     assert result.duration == pytest.approx(reference.duration, rel=1e-7)
 
 
-def test_a_failing_compile_falls_back(cache, tmp_path, monkeypatch):
-    failing = tmp_path / "cc"
-    failing.write_text("#!/bin/sh\necho 'cc: internal error' >&2\nexit 1\n")
+def test_a_failing_compile_falls_back_and_is_not_retried(cache, tmp_path, monkeypatch):
+    failing, calls = tmp_path / "cc", tmp_path / "calls"
+    failing.write_text(f"#!/bin/sh\necho run >> {calls}\necho 'cc: internal error' >&2\nexit 1\n")
     failing.chmod(0o755)
     monkeypatch.setenv("CC", str(failing))
     result, said = plan()
-    assert result.success
+    again, _ = plan()
+    assert result.success and again.duration == result.duration
     assert len(said) == 1 and "failed: cc: internal error" in said[0]
-    assert list((cache / "casadi").iterdir()) == []  # no half-built file, no build folder left behind
+    assert calls.read_text() == "run\n"  # the second planner of the key went straight to the fallback
+    # No half-built library, no build folder left behind (the lock file stays, empty).
+    assert [p.name for p in (cache / "casadi").iterdir() if p.suffix != ".lock"] == []
+
+
+def test_a_compiler_command_with_arguments_is_run_as_one(cache, tmp_path, monkeypatch):
+    wrapper = tmp_path / "wrapping-cc"
+    wrapper.write_text('#!/bin/sh\nshift\nexec cc "$@"\n')  # drops its first argument, then compiles
+    wrapper.chmod(0o755)
+    monkeypatch.setenv("CC", f"{wrapper} --dropped")
+    result, said = plan()
+    assert result.success and said == [] and len(libraries(cache)) == 1
+
+
+def test_the_key_holds_the_formulas_themselves(cache):
+    import dataclasses
+
+    plan()
+    params = Puma().params
+    heavier = Puma.from_parameters(dataclasses.replace(params, mass=tuple(1.01 * m for m in params.mass)))
+    PointToPointPlanner(heavier, OPTIONS)  # another robot: other numbers in the expressions, another file
+    assert len(libraries(cache)) == 2

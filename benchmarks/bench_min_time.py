@@ -270,11 +270,11 @@ def main() -> None:
         "|---|---|---|---|",
         *vector_rows,
         "",
-        f"Planner (CasADi {casadi.__version__} with IPOPT, expanded SX graph, adaptive barrier, tolerance 1e-6; "
-        f"solve-time target {1e3 * SOLVE_TARGET:.0f} ms: {solve_verdict}). Accuracy: the largest relative "
-        "difference of the duration from the same problem solved to 1e-8 and on 400 intervals. The faster solve "
-        "keeps the 100 intervals, so its durations are the earlier solver's to the first column (the target: "
-        "within 0.1 %); the second is the 100 intervals' own transcription error, unchanged.",
+        f"Planner (CasADi {casadi.__version__} with IPOPT, the NLP compiled when a C compiler is there "
+        f"(`planning.compiled`), adaptive barrier, tolerance 1e-6; solve-time target {1e3 * SOLVE_TARGET:.0f} ms: "
+        f"{solve_verdict}; warm and cold, compiled and not: [planner_speed](planner_speed.md)). Accuracy: the "
+        "largest relative difference of the duration from the same problem solved to 1e-8 (the target: within "
+        "0.1 %) and on 400 intervals (the 100 intervals' own transcription error).",
         "",
         "| solve | time (ms) | IPOPT iterations | vs tolerance 1e-8 | vs 400 intervals |",
         "|---|---|---|---|---|",
@@ -303,9 +303,7 @@ def main() -> None:
             f"there, success {100 * learned['success']:.1f} % on the test bank"
         )
     headline += (
-        f"; a bank reset takes {1e3 * resets['bank']:.2f} ms ({resets['bank'] / resets['reach']:.1f}x PumaReach-v0's), "
-        f"the vector env on the bank {vector['vector'] / vector['single']:.1f}x one env at N = 256; a warm plan "
-        f"{1e3 * solve:.0f} ms (toppra along the straight line: {1e3 * planner['toppra']:.0f} ms)"
+        f"; a bank reset takes {1e3 * resets['bank']:.2f} ms ({resets['bank'] / resets['reach']:.1f}x PumaReach-v0's)"
     )
     print(write_results("min_time", "Minimum-time reaching", "\n".join(lines), headline, args.out).read_text())
 

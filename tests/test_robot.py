@@ -413,3 +413,15 @@ def test_puma_reads_its_parameters_from_the_given_file(tmp_path):
     path = tmp_path / "heavier.xml"
     path.write_text(heavier)
     assert Puma(path).params.mass == (17.4, 8.0, 0.09)
+
+
+def test_the_conditioning_docs_robot_states_for_the_reports_configurations(robot):
+    """docs/robot.md's figures for the report's configurations, computed from the analytic Jacobian."""
+    ill = robot.jacobian(np.array([-np.pi / 2, np.pi / 3, 0.1]))
+    near = robot.jacobian(np.array([-np.pi / 2, np.pi / 2, 0.0]))
+    # |det J| depends on q2 alone: its maximum over the elbow angle.
+    best = max(abs(np.linalg.det(robot.jacobian(np.array([0.0, a, 0.0])))) for a in np.linspace(0, np.pi, 3601))
+    assert round(np.linalg.cond(ill[:2]), 1) == 10.2
+    assert round(100 * abs(np.linalg.det(ill)) / best) == 54
+    assert round(np.linalg.cond(near[:2])) == 144
+    assert abs(np.linalg.det(near)) == pytest.approx(0.4318 * 0.0203, rel=1e-9)

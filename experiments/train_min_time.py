@@ -255,6 +255,18 @@ def write_curves(saved: dict, folder: Path, name: str = CURVE_FILE) -> None:
     figure.savefig(folder / f"{name}.png", dpi=110)
 
 
+def faded_arrivals(saved: dict) -> str:
+    """With a fade: the least validation success over every residual checkpoint (the fade's effect)."""
+    if not saved.get("fade_radius"):
+        return ""
+    runs = [r for r in saved["runs"] if r["kind"] == "residual SAC on time_optimal"]
+    least = min(float(row["success"]) for run in runs for row in read_curve(run["curve"]))
+    return (
+        f" (That is without the fade. With it, the least validation success over every checkpoint of every "
+        f"residual seed is {least:.0%}.)"
+    )
+
+
 def main() -> None:
     args = parse(Args, description=__doc__)
     args.out = args.out or ("runs/min_time_experiment" if args.name == "min_time_learning" else f"runs/{args.name}")
@@ -292,7 +304,7 @@ def main() -> None:
         f"What the residual's range leaves of settled arrival: time_optimal with a constant residual on every "
         f"joint, of the first {saved['eval_pairs']} validation pairs with friction reaching and staying in the goal "
         f"band: {constant}. The agent's actions span +-{100 * scale:g} % of the torque limits; at the goal its "
-        "output must stay within a few percent of zero, or the arm leaves the 5 mrad band.",
+        "output must stay within a few percent of zero, or the arm leaves the 5 mrad band." + faded_arrivals(saved),
         "",
         f"![validation curves]({curves}.png) (data: [{curves}.csv]({curves}.csv))",
     ]

@@ -183,11 +183,12 @@ def main() -> None:
     def verdict(ok: bool) -> str:
         return "met" if ok else "missed"
 
+    command = " ".join([*(compiler() or ["no compiler"]), *COMPILE_FLAGS])
     lines = [
         f"CasADi {casadi.__version__} with IPOPT (adaptive barrier, tolerance 1e-6), 100 intervals, the minimum-time "
-        f"task's problem (full torque limits, no velocity limits). Compiled: the NLP's functions as C ({compiler()} "
-        f"{' '.join(COMPILE_FLAGS)}), cached in {cache_dir()}; CasADi VM: the same NLP expanded and evaluated by "
-        f"CasADi (what runs without a compiler). Random goals: {args.goals}, from home.",
+        f"task's problem (full torque limits, no velocity limits). Compiled: the NLP's functions as C ({command}), "
+        f"cached in {cache_dir()}; CasADi VM: the same NLP expanded and evaluated by CasADi (what runs without a "
+        f"compiler). Random goals: {args.goals}, from home.",
         "",
         f"| plant | path | home -> ready, warm, best of {args.repeat} (ms) | iterations | random goals, warm, the "
         f"median of each goal's best of {args.repeat} (ms) | iterations | duration vs tolerance 1e-8, worst |",

@@ -195,6 +195,12 @@ def main() -> None:
         f"within {NOMINAL_MARGIN} mm of osc: {'yes' if nominal_ok else 'no'} (worst seed {max(nominal):.3f} mm, "
         f"osc {osc_nominal:.3f} mm). Seeds chosen at step 0 are the untrained agent (= osc: no gain).",
         "",
+        "Tried beside this run: the same residual trained with the friction drawn per episode over 0-2x "
+        "([random_friction.md](random_friction.md), 40,000 agent steps per seed): it learns no single "
+        "friction, so it is worse than this one at 1x and worse than osc without friction; a model that "
+        "tells the friction from the state it observes (osc_adaptive's online estimate) is what reaches the "
+        "target here.",
+        "",
         f"![validation curves]({CURVES}.png) (data: [{CURVES}.csv]({CURVES}.csv))",
     ]
     folder = Path(args.docs) if args.docs else RESULTS_DIR

@@ -142,13 +142,20 @@ def cold(friction: float, repeat: int, environment: dict[str, str]) -> dict:
 def main() -> None:
     args = parse(Args, description=__doc__)
     goals = random_goals(args.goals)
-    rows, figures = [], {}
+    rows, figures, shares = [], {}, {}
     for plant, friction in PLANTS.items():
         reference = planner(friction, True, tolerance=1e-8)
         subjects = {"compiled": planner(friction, True), "CasADi VM": planner(friction, False)}
         for subject in subjects.values():
             subject.solve(HOME, READY)  # warm
         homes = warm(subjects, reference, [READY], args.repeat)
+        for path, subject in subjects.items():  # where a solve's time goes: the NLP's functions, or IPOPT
+            start = time.perf_counter()
+            subject.solve(HOME, READY)
+            elapsed = time.perf_counter() - start
+            stats = subject.solver_stats()
+            functions = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
+            shares[(plant, path)] = functions / elapsed
         spreads = warm(subjects, reference, goals, args.repeat)
         for path in subjects:
             home, spread = homes[path], spreads[path]
@@ -156,7 +163,7 @@ def main() -> None:
             rows.append(
                 f"| {plant} | {path} | {1e3 * home['median']:.1f} | {home['iterations']:.0f} | "
                 f"{1e3 * spread['median']:.1f} (max {1e3 * spread['max']:.1f}) | {spread['iterations']:.0f} | "
-                f"{100 * max(home['error'], spread['error']):.4f} % |"
+                f"{100 * max(home['error'], spread['error']):.4f} % | {100 * shares[(plant, path)]:.0f} % |"
             )
     colds, cold_rows = {}, []
     with tempfile.TemporaryDirectory() as empty:
@@ -191,8 +198,9 @@ def main() -> None:
         f"compiler). Random goals: {args.goals}, from home.",
         "",
         f"| plant | path | home -> ready, warm, best of {args.repeat} (ms) | iterations | random goals, warm, the "
-        f"median of each goal's best of {args.repeat} (ms) | iterations | duration vs tolerance 1e-8, worst |",
-        "|---|---|---|---|---|---|---|",
+        f"median of each goal's best of {args.repeat} (ms) | iterations | duration vs tolerance 1e-8, worst | "
+        "home -> ready: share in the NLP's functions |",
+        "|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         "A new process's first plan (nominal), from building the planner to the solved plan (the imports excluded):",
@@ -200,6 +208,12 @@ def main() -> None:
         "| first plan of a process | build or load (ms) | build + solve (ms) | best of, processes |",
         "|---|---|---|---|",
         *cold_rows,
+        "",
+        "The last column is CasADi's own account of one warm solve (its `t_wall_nlp_*` statistics over the "
+        "solve's wall time): the rest is IPOPT's (barrier updates, the KKT system's factorisation and solves), "
+        "which compiling does not touch; it is why the compiled path is only somewhat faster. Also measured on "
+        "the way, by hand (docs/planning.md): IPOPT's other barrier strategies, a better first guess, a looser "
+        "tolerance, fatrop and fewer intervals; none reached the target at the accuracy asked for.",
         "",
         f"Anchor, the same run: toppra, home -> ready along the straight joint line (101 grid points), best of "
         f"{args.repeat}: {1e3 * toppra_time:.1f} ms.",

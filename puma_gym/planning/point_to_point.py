@@ -210,6 +210,11 @@ class PointToPointPlanner:
             return failure
         return self._result(outcome.values, outcome.message, outcome.iterations, outcome.solve_time)
 
+    def solver_stats(self) -> dict[str, object]:
+        """The last solve's statistics as CasADi reports them (``nlpsol``'s ``stats()``: IPOPT's
+        return status and iterations, and ``t_wall_nlp_*``, the wall time in each NLP function, s)."""
+        return dict(self._solver.stats())
+
     def _result(self, variables: np.ndarray, message: str, iterations: int, elapsed: float) -> PlanResult:
         n = self.options.intervals
         duration = float(variables[0])

@@ -57,6 +57,15 @@ def test_the_compiled_nlp_plans_what_casadi_evaluates(cache, monkeypatch):
         np.testing.assert_array_equal(result.q[[0, -1]], [HOME, READY])
 
 
+def test_the_planner_reports_its_last_solves_statistics(cache):
+    planner = PointToPointPlanner(Puma(), OPTIONS)
+    result = planner.solve(HOME, READY)
+    stats = planner.solver_stats()
+    assert stats["iter_count"] == result.iterations and stats["return_status"] == "Solve_Succeeded"
+    functions = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
+    assert 0 < functions < result.solve_time  # the NLP's functions are part of the solve's wall time
+
+
 def test_a_second_planner_loads_the_cached_library_without_compiling(cache, monkeypatch):
     first, _ = plan()
     (library,) = libraries(cache)

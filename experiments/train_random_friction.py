@@ -184,10 +184,11 @@ def main() -> None:
     folder.mkdir(parents=True, exist_ok=True)
     write_curves(saved, folder, CURVES, f"residual on osc, friction {low:g}-{high:g}x: validation", target=None)
     top = float(max(saved["grid"]))
+    at_one, at_top = ([s[v] for s in seed_after] for v in (1.0, top))
     headline = (
         f"{TASK}, friction drawn per episode from [{low:g}, {high:g}]x: RMS after {START_TRANSIENT:g} s at 1x / "
-        f"{top:g}x: residual SAC on osc {np.mean([s[1.0] for s in seed_after]):.3f} / "
-        f"{np.mean([s[top] for s in seed_after]):.3f} mm ({len(runs)} seeds), osc {osc_after[1.0]:.3f} / "
+        f"{top:g}x: residual SAC on osc {np.mean(at_one):.3f} +- {np.std(at_one):.3f} / "
+        f"{np.mean(at_top):.3f} +- {np.std(at_top):.3f} mm ({len(runs)} seeds), osc {osc_after[1.0]:.3f} / "
         f"{osc_after[top]:.3f} mm"
     )
     title = "A residual across the friction axis"

@@ -197,9 +197,9 @@ def main() -> None:
         "",
         "Tried beside this run: the same residual trained with the friction drawn per episode over 0-2x "
         "([random_friction.md](random_friction.md), 40,000 agent steps per seed): it learns no single "
-        "friction, so it is worse than this one at 1x and worse than osc without friction; a model that "
-        "tells the friction from the state it observes (osc_adaptive's online estimate) is what reaches the "
-        "target here.",
+        "friction, so it is worse than this one at 1x and worse than osc without friction. Neither keeps the "
+        "nominal case: a residual that sees one state cannot tell whether there is friction. What meets every "
+        "condition here is a model that estimates the friction from what it observes over time (osc_adaptive).",
         "",
         f"![validation curves]({CURVES}.png) (data: [{CURVES}.csv]({CURVES}.csv))",
     ]

@@ -15,8 +15,10 @@ import os
 import platform
 import re
 import sys
+import time
 import timeit
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from datetime import date
 from importlib import metadata
 from pathlib import Path
@@ -64,16 +66,27 @@ def write_results(name: str, title: str, body: str, headline: str, out: str | Pa
     stamp = f"Measured {date.today().isoformat()} on {machine()}."
     page = f"## {title}\n\n{stamp}\n\n{HEADLINE}{headline}\n\n{body.rstrip()}\n"
     path.write_text(page)  # first: a long run's figures are never lost to a missing block
-    if not out:
-        if not any(block_pattern(name).search(document.read_text()) for document in documents()):
-            print(
-                f"warning: no document quotes results:{name} yet; add <!-- results:{name} --><!-- /results:{name} -->"
-                " where it belongs and run python benchmarks/_common.py",
-                file=sys.stderr,
-            )
-        else:
-            update_readme(name, readme_line(name, headline))
+    if not out and not update_blocks(name, headline, date.today().isoformat()):
+        print(
+            f"warning: no document quotes results:{name} yet; add <!-- results:{name} --><!-- /results:{name} -->"
+            " where it belongs and run python benchmarks/_common.py",
+            file=sys.stderr,
+        )
     return path
+
+
+def run_trainings(configs: list, jobs: int) -> tuple[list[dict], float]:
+    """``puma_gym.baselines.training.train`` of every config, ``jobs`` at a time (one: in this process,
+    no worker to start and import torch again): the results in the configs' order, and the hours."""
+    from puma_gym.baselines.training import train  # the rl extra, only when training
+
+    start = time.perf_counter()
+    if jobs == 1:
+        results = [train(config) for config in configs]
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            results = list(pool.map(train, configs))
+    return results, (time.perf_counter() - start) / 3600
 
 
 def documents() -> list[Path]:
@@ -87,32 +100,22 @@ def block_line(name: str, headline: str, day: str, document: Path = README) -> s
     return f"{headline} ({day}, [details]({link}))"
 
 
-def readme_line(name: str, headline: str) -> str:
-    """What README.md shows between the ``results:<name>`` markers, dated today."""
-    return block_line(name, headline, date.today().isoformat())
-
-
 def block_pattern(name: str) -> re.Pattern:
     return re.compile(rf"(<!-- results:{name} -->)(.*?)(<!-- /results:{name} -->)", re.S)
 
 
-def update_readme(name: str, line: str) -> None:
-    """Replace every document's (README's, docs/ pages') text between the ``results:<name>`` markers
-    with ``line``'s headline and date, its link relative to the document; at least one must have it."""
-    if not any(block_pattern(name).search(document.read_text()) for document in documents()):
-        raise ValueError(f"no document (README.md, docs/*.md) has a <!-- results:{name} --> ... block")
-    headline, day = re.fullmatch(r"(.*) \((\d{4}-\d{2}-\d{2}), \[details\]\(.*\)\)", line, re.S).groups()
-    update_blocks(name, headline, day)
-
-
-def update_blocks(name: str, headline: str, day: str) -> None:
-    """Every document's ``results:<name>`` block set to ``block_line`` of the headline and date."""
+def update_blocks(name: str, headline: str, day: str) -> int:
+    """Every document's ``results:<name>`` block set to ``block_line`` of the headline and date; how
+    many documents had one."""
+    updated = 0
     for document in documents():
         text = document.read_text()
         pattern = block_pattern(name)
         if pattern.search(text):
             line = block_line(name, headline, day, document)
             document.write_text(pattern.sub(lambda m, line=line: f"{m.group(1)}{line}{m.group(3)}", text))
+            updated += 1
+    return updated
 
 
 def page_headline(name: str) -> tuple[str, str]:

@@ -23,8 +23,6 @@ import csv
 import json
 import math
 import sys
-import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,7 +31,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, read_curve, write_results
+from _common import RESULTS_DIR, read_curve, run_trainings, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.train_config import TrainConfig, wrap
@@ -106,12 +104,7 @@ def scored(policy: str, args: Args, folder: Path) -> dict:
 
 def train_all(args: Args) -> dict:
     """Train every (kind, seed); score each chosen model and the references on the test split; save."""
-    from puma_gym.baselines.training import train
-
-    start = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(train, configs(args)))
-    hours = (time.perf_counter() - start) / 3600
+    results, hours = run_trainings(configs(args), args.jobs)
     out = Path(args.out)
     runs = []
     for result in results:

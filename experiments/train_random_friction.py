@@ -23,15 +23,13 @@ from __future__ import annotations
 
 import json
 import sys
-import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, write_results
+from _common import RESULTS_DIR, run_trainings, write_results
 from train_residual_osc import write_curves
 
 import puma_gym  # noqa: F401  (registers the envs)
@@ -87,21 +85,13 @@ def sweep_rows(policy: str, model: str | None, grid: list[float], max_steps: int
 
 
 def train_all(args: Args) -> dict:
-    from puma_gym.baselines.training import train
-
     configs = [
         TrainConfig(env_id=TASK, base=BASE, friction_range=tuple(args.friction_range), timesteps=args.timesteps,
                     seed=seed, eval_every=args.eval_every, eval_seeds=tuple(args.eval_seeds), out=args.out,
                     progress=False)
         for seed in args.seeds
     ]  # fmt: skip
-    start = time.perf_counter()
-    if args.jobs == 1:
-        results = [train(config) for config in configs]
-    else:
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            results = list(pool.map(train, configs))
-    hours = (time.perf_counter() - start) / 3600
+    results, hours = run_trainings(configs, args.jobs)
     references = {name: sweep_rows(name, None, args.grid, args.max_steps) for name in REFERENCES}
     runs = [
         {"seed": r["config"]["seed"], "chosen_at": r["best"]["steps"], "minutes": r["minutes"],

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,7 +23,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, read_curve, write_results
+from _common import RESULTS_DIR, read_curve, run_trainings, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import residual_policy
@@ -69,8 +67,6 @@ def rms_on_default_env(condition: str, model: str | None) -> tuple[float, float]
 
 def train_all(args: Args) -> dict:
     """Train every (condition, kind, seed); evaluate the best models; save and return the rows."""
-    from puma_gym.baselines.training import train
-
     # Seeding: each run's SAC, env resets and action noise are seeded by its own seed.
     configs = [
         TrainConfig(
@@ -88,13 +84,7 @@ def train_all(args: Args) -> dict:
         for base in KINDS.values()
         for seed in args.seeds
     ]
-    start = time.perf_counter()
-    if args.jobs == 1:  # in this process: no worker to start and import torch again
-        results = [train(config) for config in configs]
-    else:
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            results = list(pool.map(train, configs))
-    hours = (time.perf_counter() - start) / 3600
+    results, hours = run_trainings(configs, args.jobs)
     rows = []
     for condition in CONDITIONS:
         rows.append((condition, "TaskPD (base)", [rms_on_default_env(condition, None)], None, None, None))

@@ -22,8 +22,6 @@ from __future__ import annotations
 import csv
 import json
 import sys
-import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,7 +29,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, read_curve, write_results
+from _common import RESULTS_DIR, read_curve, run_trainings, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import load_residual, residual_from
@@ -75,20 +73,12 @@ def test_errors(task: str, condition: str, policy: str, model: str | None, max_s
 
 
 def train_all(args: Args) -> dict:
-    from puma_gym.baselines.training import train
-
     configs = [
         TrainConfig(env_id=TRAIN_ENV, base=BASE, friction_scale=1.0, timesteps=args.timesteps, seed=seed,
                     eval_every=args.eval_every, eval_seeds=tuple(args.eval_seeds), out=args.out, progress=False)
         for seed in args.seeds
     ]  # fmt: skip
-    start = time.perf_counter()
-    if args.jobs == 1:
-        results = [train(config) for config in configs]
-    else:
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            results = list(pool.map(train, configs))
-    hours = (time.perf_counter() - start) / 3600
+    results, hours = run_trainings(configs, args.jobs)
     groups = [(task, condition) for task in TEST_ENVS for condition in CONDITIONS]
     references = {
         name: {f"{t}|{c}": test_errors(t, c, name, None, args.max_steps) for t, c in groups} for name in REFERENCES

@@ -58,6 +58,7 @@ class Args:
     eval_pairs: int = 25  # validation pairs the checkpoints are chosen on
     test_pairs: int = 0  # test pairs scored (0: all of the split, the protocol's complete figure)
     fade_radius: float = 0.0  # rad: the residual weighed by min(1, |q - goal| / R) (0: whole, as before)
+    observe_disturbance: bool = False  # the residual also observes the unexplained torque (baselines.disturbance)
     name: str = "min_time_learning"  # the results page (and its curves) the run writes
     out: str = ""  # the runs' folder (default runs/min_time_experiment; with another --name, runs/<name>)
     docs: str = ""  # folder for the results page and figure (default docs/results, and README's headline)
@@ -77,6 +78,7 @@ def configs(args: Args) -> list[TrainConfig]:
             seed=seed,
             eval_every=args.eval_every,
             fade_radius=(args.fade_radius or None) if base != "none" else None,
+            observe_disturbance=args.observe_disturbance,
             out=args.out,
             progress=False,
         )
@@ -134,6 +136,7 @@ def train_all(args: Args) -> dict:
         "eval_every": args.eval_every,
         "test_pairs": args.test_pairs or len(load_bank("test")),
         "fade_radius": args.fade_radius,
+        "observe_disturbance": args.observe_disturbance,
     }
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(saved, indent=1))
@@ -276,6 +279,11 @@ def main() -> None:
         if fade
         else ""
     )
+    if saved.get("observe_disturbance"):
+        faded += (
+            " The residual also observes the torque the nominal model did not explain over its last agent step "
+            "(`observe_disturbance`, puma_gym/baselines/disturbance.py)."
+        )
     scale = TrainConfig(env_id=ENV_ID, base="time_optimal").scale
     constant = "; ".join(
         f"{100 * scale * float(output):g} % of the torque limits: {reached}"
@@ -322,6 +330,7 @@ def main() -> None:
         + (f"; SAC from scratch reaches {scratch[1]:.0%} of the pairs" if scratch else "")
     )
     title = "Learning minimum-time reaching" + (f", the residual fading within {fade:g} rad" if fade else "")
+    title += ", observing the disturbance" if saved.get("observe_disturbance") else ""
     print(write_results(args.name, title, "\n".join(lines), headline, args.docs).read_text())
 
 

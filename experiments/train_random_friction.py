@@ -30,14 +30,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from _common import RESULTS_DIR, run_trainings, write_results
-from train_residual_osc import write_curves
+from train_residual_osc import NOMINAL_MARGIN, TARGET_MEAN, TARGET_SEED, TEST_ENVS, test_errors, write_curves
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import load_residual, residual_from
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.compare.summaries import summarize
 from puma_gym.config import parse
-from puma_gym.rollout import run_episode
+from puma_gym.rollout import CONDITIONS, run_episode
 from puma_gym.sweep.figures import TOLERANCES, survival_table
 from puma_gym.sweep.spec import DEFAULT_GRID, DEFAULT_SEEDS
 from puma_gym.tasks.transient import START_TRANSIENT
@@ -46,7 +46,6 @@ TASK = "PumaCircle-v0"
 BASE = "osc"
 REFERENCES = ("osc", "osc_adaptive")
 GRID = tuple(DEFAULT_GRID["friction_scale"])
-CURVES = "random_friction_curves"
 
 
 @dataclass
@@ -59,6 +58,8 @@ class Args:
     eval_seeds: list[int] = field(default_factory=lambda: list(TrainConfig.eval_seeds))  # validation episodes
     grid: list[float] = field(default_factory=lambda: list(GRID))  # the test friction scales
     max_steps: int = 0  # test episodes cut after this many control steps (0: whole; the smoke test's budget)
+    observe_disturbance: bool = False  # the agent also observes the unexplained torque (baselines.disturbance)
+    name: str = "random_friction"  # the results page's name (its figures: NAME_curves.png / .csv)
     out: str = "runs/random_friction"
     docs: str = ""  # folder for the results page and figures (default docs/results, and README's headline)
     report_only: bool = False
@@ -88,21 +89,28 @@ def train_all(args: Args) -> dict:
     configs = [
         TrainConfig(env_id=TASK, base=BASE, friction_range=tuple(args.friction_range), timesteps=args.timesteps,
                     seed=seed, eval_every=args.eval_every, eval_seeds=tuple(args.eval_seeds), out=args.out,
-                    progress=False)
+                    observe_disturbance=args.observe_disturbance, progress=False)
         for seed in args.seeds
     ]  # fmt: skip
     results, hours = run_trainings(configs, args.jobs)
     references = {name: sweep_rows(name, None, args.grid, args.max_steps) for name in REFERENCES}
+    groups = [(task, condition) for task in TEST_ENVS for condition in CONDITIONS]
+    default_references = {
+        name: {f"{t}|{c}": test_errors(t, c, name, None, args.max_steps) for t, c in groups} for name in REFERENCES
+    }
     runs = [
         {"seed": r["config"]["seed"], "chosen_at": r["best"]["steps"], "minutes": r["minutes"],
          "curve": r["learning_curve"], "model": r["model"],
-         "test": sweep_rows(f"residual (seed {r['config']['seed']})", r["model"], args.grid, args.max_steps)}
+         "test": sweep_rows(f"residual (seed {r['config']['seed']})", r["model"], args.grid, args.max_steps),
+         "default_episodes": {f"{t}|{c}": test_errors(t, c, "residual", r["model"], args.max_steps)
+                              for t, c in groups}}
         for r in results
     ]  # fmt: skip
     saved = {"runs": runs, "references": references, "hours": hours, "timesteps": args.timesteps, "seeds": args.seeds,
              "jobs": args.jobs, "eval_seeds": args.eval_seeds, "friction_range": args.friction_range,
              "validation_friction": list(configs[0].validation_friction), "grid": args.grid,
-             "max_steps": args.max_steps}  # fmt: skip
+             "max_steps": args.max_steps, "observe_disturbance": args.observe_disturbance,
+             "default_references": default_references}  # fmt: skip
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
     return saved
@@ -116,11 +124,57 @@ def by_scale(rows: list[dict], metric: str) -> dict[float, float]:
     return {scale: float(np.median(v)) for scale, v in values.items()}
 
 
+def default_episode_lines(saved: dict) -> list[str]:
+    """The tracking residual's table (the issue's item 3) for these models, if the run measured it:
+    the default episodes of PumaCircle-v0 and PumaCircleBlend-v0, nominal and with friction, RMS after
+    the start (whole episode in brackets), beside osc and osc_adaptive; and its targets' verdict."""
+    if "default_references" not in saved:
+        return []
+    references, runs = saved["default_references"], saved["runs"]
+    lines = [
+        "The test episodes of the tracking residual ([residual_osc.md](residual_osc.md)): each task's default "
+        f"episode, RMS in mm after the first {START_TRANSIENT:g} s (whole episode in brackets):",
+        "",
+        "| task | condition | osc | osc_adaptive | residual on osc, mean +- std | per seed |",
+        "|---|---|---|---|---|---|",
+    ]
+    for key in references["osc"]:
+        task, condition = key.split("|")
+        after = [run["default_episodes"][key]["after"] for run in runs]
+        whole = [run["default_episodes"][key]["whole"] for run in runs]
+        ref = [f"{references[name][key]['after']:.3f} ({references[name][key]['whole']:.3f})" for name in REFERENCES]
+        lines.append(
+            f"| {task} | {condition} | {ref[0]} | {ref[1]} | {np.mean(after):.3f} +- {np.std(after):.3f} "
+            f"({np.mean(whole):.3f} +- {np.std(whole):.3f}) | {', '.join(f'{v:.3f}' for v in after)} |"
+        )
+    friction = [run["default_episodes"][f"{TASK}|friction"]["after"] for run in runs]
+    nominal = [run["default_episodes"][f"{TASK}|nominal"]["after"] for run in runs]
+    osc_nominal = references["osc"][f"{TASK}|nominal"]["after"]
+    met = np.mean(friction) <= TARGET_MEAN and max(friction) <= TARGET_SEED
+    nominal_ok = max(nominal) <= osc_nominal + NOMINAL_MARGIN
+    return [
+        *lines,
+        "",
+        f"The tracking residual's target with friction (mean <= {TARGET_MEAN} mm, each seed <= {TARGET_SEED} mm): "
+        f"{'met' if met else 'missed'} (mean {np.mean(friction):.3f} mm, worst seed {max(friction):.3f} mm); "
+        f"nominally within {NOMINAL_MARGIN} mm of osc: {'yes' if nominal_ok else 'no'} (worst seed "
+        f"{max(nominal):.3f} mm, osc {osc_nominal:.3f} mm).",
+        "",
+    ]
+
+
 def main() -> None:
     args = parse(Args, description=__doc__)
     saved = json.loads((Path(args.out) / "results.json").read_text()) if args.report_only else train_all(args)
     runs, references = saved["runs"], saved["references"]
     low, high = saved["friction_range"]
+    curves = f"{args.name}_curves"
+    observed = (
+        " The agent also observes the torque the nominal model did not explain over its last agent step "
+        "(`observe_disturbance`, puma_gym/baselines/disturbance.py)."
+        if saved.get("observe_disturbance")
+        else ""
+    )
     metrics = {"rms_after_start": f"after the first {START_TRANSIENT:g} s", "rms_error": "over the whole episode"}
     lines = [
         f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "
@@ -130,7 +184,7 @@ def main() -> None:
         f"{', '.join(f'{v:g}' for v in saved['validation_friction'])}) by the pooled RMS after the first "
         f"{START_TRANSIENT:g} s. Reported on the test episodes: the default robustness sweep's friction grid on "
         f"{TASK}'s default episodes (no start noise), the sweep's seeds {list(DEFAULT_SEEDS)}, median over them as "
-        "the sweep takes it. RMS tool position error in mm.",
+        f"the sweep takes it. RMS tool position error in mm.{observed}",
     ]
     verdicts = []
     osc_after = by_scale(references["osc"], "rms_after_start")
@@ -168,11 +222,12 @@ def main() -> None:
         f"{'met' if not below else 'missed at ' + ', '.join(f'{s:g}' for s in below)}; chosen at steps "
         f"{', '.join(str(r['chosen_at']) for r in runs)} (step 0 is the untrained agent, = osc: no gain).",
         "",
-        f"![validation curves]({CURVES}.png) (data: [{CURVES}.csv]({CURVES}.csv))",
+        *default_episode_lines(saved),
+        f"![validation curves]({curves}.png) (data: [{curves}.csv]({curves}.csv))",
     ]
     folder = Path(args.docs) if args.docs else RESULTS_DIR
     folder.mkdir(parents=True, exist_ok=True)
-    write_curves(saved, folder, CURVES, f"residual on osc, friction {low:g}-{high:g}x: validation", target=None)
+    write_curves(saved, folder, curves, f"residual on osc, friction {low:g}-{high:g}x: validation", target=None)
     top = float(max(saved["grid"]))
     at_one, at_top = ([s[v] for s in seed_after] for v in (1.0, top))
     headline = (
@@ -181,8 +236,8 @@ def main() -> None:
         f"{np.mean(at_top):.3f} +- {np.std(at_top):.3f} mm ({len(runs)} seeds), osc {osc_after[1.0]:.3f} / "
         f"{osc_after[top]:.3f} mm"
     )
-    title = "A residual across the friction axis"
-    text = write_results("random_friction", title, "\n".join(lines), headline, args.docs)
+    title = "A residual across the friction axis" + (", observing the disturbance" if observed else "")
+    text = write_results(args.name, title, "\n".join(lines), headline, args.docs)
     print(text.read_text())
 
 

@@ -195,10 +195,14 @@ def test_bench_planner(tmp_path):
 
 def test_random_friction_experiment(tmp_path):
     pytest.importorskip("stable_baselines3")
+    # The residual observing the disturbance, on its own page: the sweep's grid and the default episodes.
     args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",
-            "--max-steps", "150", "--grid", "0", "1"]  # fmt: skip
+            "--max-steps", "150", "--grid", "0", "1", "--observe-disturbance", "--name", "disturbed"]  # fmt: skip
     run("train_random_friction.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path),
         folder="experiments")  # fmt: skip
-    text = page(tmp_path, "random_friction")
+    text = page(tmp_path, "disturbed")
     assert "| 1 | " in text and "| PumaCircle-v0 | 5 mm | residual (seed 0) |" in text and "Target: " in text
-    assert (tmp_path / "random_friction_curves.png").stat().st_size > 10_000
+    assert "| PumaCircleBlend-v0 | friction |" in text and "`observe_disturbance`" in text
+    assert (tmp_path / "disturbed_curves.png").stat().st_size > 10_000
+    sidecar = json.loads(next((tmp_path / "runs").glob("*_disturbance_seed0/best_model.json")).read_text())
+    assert sidecar["observe_disturbance"] is True

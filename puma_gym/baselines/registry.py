@@ -130,6 +130,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     """The ``ResidualPolicy`` of a loaded (agent, sidecar) for ``env``, its base built by name for ``env``;
     a ValueError when the agent was trained on another task than ``env``'s."""
     from puma_gym.baselines.residual_agent import ResidualPolicy
+    from puma_gym.baselines.residual_wrapper import disturbance_observer
 
     agent, sidecar = loaded
     puma_env = _puma_env(env)
@@ -145,6 +146,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         action_repeat=int(sidecar["action_repeat"]),
         torque_limits=puma_env.robot.torque_limits,
         fade_radius=sidecar.get("fade_radius"),
+        observer=disturbance_observer(env) if sidecar.get("observe_disturbance") else None,
     )
 
 

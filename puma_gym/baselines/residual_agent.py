@@ -24,6 +24,7 @@ import torch
 from stable_baselines3 import SAC
 
 from puma_gym.baselines.agent_files import sidecar_path
+from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DisturbanceObserver, DisturbanceState
 from puma_gym.baselines.protocol import PredictsTorque
 from puma_gym.baselines.residual_wrapper import base_action, combine, fade
 from puma_gym.validation import check_rows
@@ -122,11 +123,13 @@ class ResidualState(NamedTuple):
     """What a ``ResidualPolicy`` carries from one control step to the next, one row per env.
 
     steps: (n,) control steps since each env's episode started; residual: (n, 3) the agent's
-    latest residual, held between its decisions.
+    latest residual, held between its decisions; observed: the disturbance observer's memory
+    (``disturbance.DisturbanceState``), None without one.
     """
 
     steps: np.ndarray
     residual: np.ndarray
+    observed: DisturbanceState | None = None
 
 
 @dataclass
@@ -147,10 +150,19 @@ class ResidualPolicy(PredictsTorque):
     action_repeat: int
     torque_limits: np.ndarray
     fade_radius: float | None = None  # the residual weighed by residual_wrapper.fade, as in training
+    # With an observer (the wrapper's observe_disturbance) the agent also sees its feature, as in training.
+    observer: DisturbanceObserver | None = None
+
+    @property
+    def observation_size(self) -> int:
+        """The env's observation size: the agent's, less the observer's entries."""
+        extra = DISTURBANCE_SIZE if self.observer is not None else 0
+        return self.agent.observation_space.shape[0] - extra
 
     def initial_state(self, count: int) -> ResidualState:
         """The state of ``count`` envs at the start of their episodes."""
-        return ResidualState(np.zeros(count, dtype=np.int64), np.zeros((count, 3)))
+        observed = None if self.observer is None else self.observer.initial_state(count)
+        return ResidualState(np.zeros(count, dtype=np.int64), np.zeros((count, 3)), observed)
 
     def predict_torque(
         self,
@@ -161,23 +173,34 @@ class ResidualPolicy(PredictsTorque):
     ) -> tuple[np.ndarray, ResidualState, np.ndarray]:
         """``predict``'s action and state, and the torque asked for before the motors clip it:
         (base + scale * residual) times the torque limits, (3,) or (n, 3) N m."""
-        batch, single = check_rows(observation, "observation", self.agent.observation_space.shape[0])
+        batch, single = check_rows(observation, "observation", self.observation_size)
         count = len(batch)
         if state is None:
             state = self.initial_state(count)
         elif not isinstance(state, ResidualState) or state.steps.shape != (count,):
             raise ValueError(f"state must be the ResidualState that predict returned for these {count} observations")
-        steps, residual = state.steps.copy(), state.residual.copy()
+        steps, residual, observed = state.steps.copy(), state.residual.copy(), state.observed
         if episode_start is not None:
             starting = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (count,))
             steps[starting], residual[starting] = 0, 0.0
+            if self.observer is not None:
+                observed = self.observer.restart(observed, starting)
+        if self.observer is not None:  # the step that led here, as the wrapper adds it after env.step
+            observed = self.observer.observe(observed, batch)
         deciding = steps % self.action_repeat == 0
         if deciding.any():
-            decided = self.agent.predict(batch[deciding], deterministic=deterministic)[0]
+            seen = batch[deciding]
+            if self.observer is not None:
+                feature, observed = self.observer.take(observed, deciding)
+                seen = np.concatenate([seen, feature[deciding]], axis=1)
+            decided = self.agent.predict(seen, deterministic=deterministic)[0]
             residual[deciding] = np.asarray(decided, dtype=np.float64).reshape(-1, 3)
         # One observation takes the base's float path, a batch its vectorised one.
         base = base_action(self.base_policy, batch[0] if single else batch)
         held = residual[0] if single else residual
         weight = fade(batch[0] if single else batch, self.fade_radius)
         applied, requested, _ = combine(base, np.asarray(weight)[..., None] * held, self.scale)
-        return applied, ResidualState(steps + 1, residual), requested * self.torque_limits
+        if self.observer is not None:
+            torque = np.asarray(applied, dtype=np.float64).reshape(-1, 3) * self.observer.torque_limits
+            observed = self.observer.act(observed, batch, torque)
+        return applied, ResidualState(steps + 1, residual, observed), requested * self.torque_limits

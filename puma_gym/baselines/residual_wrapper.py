@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.spaces import Box
 
+from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DisturbanceObserver
 from puma_gym.validation import check_count, check_positive, check_vector, is_real
 
 # Per-step info entries the wrapper aggregates over a repeat: averaged, and as RMS.
@@ -81,6 +82,14 @@ def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.nd
     return applied.astype(np.float32), total, np.any(np.abs(total) > 1.0, axis=-1)
 
 
+def disturbance_observer(env: gym.Env) -> DisturbanceObserver:
+    """The disturbance observer of a puma_gym ``env``: its nominal robot (the bases' model) and its control step."""
+    puma_env = env.unwrapped
+    if not hasattr(puma_env, "nominal_robot"):
+        raise ValueError("observe_disturbance needs a puma_gym env (its nominal robot and control step)")
+    return DisturbanceObserver(puma_env.nominal_robot, puma_env.dt)
+
+
 class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """An agent's residual on top of a base policy, acting every ``action_repeat`` control steps.
 
@@ -93,6 +102,10 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     before a ``fade_radius`` weighs it: ``fade``),
     ``saturated`` (whether base + residual was clipped at any of the control steps) and
     ``control_steps`` (how many ran).
+
+    With ``observe_disturbance`` the agent's observation is the env's followed by the mean torque
+    the nominal model did not explain over the last agent step (``disturbance``: 3 more entries,
+    over the torque limits; zeros after a reset).
     """
 
     def __init__(
@@ -102,9 +115,15 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         scale: float = 0.2,
         action_repeat: int = 1,
         fade_radius: float | None = None,
+        observe_disturbance: bool = False,
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
-            self, base_policy=base_policy, scale=scale, action_repeat=action_repeat, fade_radius=fade_radius
+            self,
+            base_policy=base_policy,
+            scale=scale,
+            action_repeat=action_repeat,
+            fade_radius=fade_radius,
+            observe_disturbance=observe_disturbance,
         )
         gym.Wrapper.__init__(self, env)
         if base_policy is not None and not callable(getattr(base_policy, "predict", None)):
@@ -117,7 +136,19 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.action_repeat = check_count(action_repeat, "action_repeat")
         self.fade_radius = check_fade_radius(fade_radius, env.observation_space.shape[0])
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
+        self.observer = disturbance_observer(env) if observe_disturbance else None
+        if self.observer is not None:
+            size = env.observation_space.shape[0] + DISTURBANCE_SIZE
+            self.observation_space = Box(-np.inf, np.inf, (size,), env.observation_space.dtype)
         self._observation: np.ndarray | None = None
+        self._observed = None  # the observer's DisturbanceState
+
+    def _agent_observation(self, feature: np.ndarray | None = None) -> np.ndarray:
+        """What the agent sees: the env's observation, and with the observer its feature."""
+        if self.observer is None:
+            return self._observation
+        feature = np.zeros(DISTURBANCE_SIZE) if feature is None else feature
+        return np.concatenate([self._observation, feature]).astype(self.observation_space.dtype)
 
     def base_action(self, observation: np.ndarray) -> np.ndarray:
         """The base policy's action for ``observation`` (zeros without a base), float64."""
@@ -126,7 +157,9 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         observation, info = self.env.reset(**kwargs)
         self._observation = observation
-        return observation, info
+        if self.observer is not None:
+            self._observed = self.observer.initial_state(1)
+        return self._agent_observation(), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._observation is None:
@@ -142,7 +175,12 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             weight = fade(self._observation, self.fade_radius)
             applied, _, clipped = combine(base, weight * residual, self.scale)
             saturated |= bool(clipped)
+            if self.observer is not None:
+                torque = applied.astype(np.float64) * self.observer.torque_limits
+                self._observed = self.observer.act(self._observed, self._observation[None], torque)
             self._observation, reward, terminated, truncated, info = self.env.step(applied)
+            if self.observer is not None:
+                self._observed = self.observer.observe(self._observed, self._observation[None])
             total += float(reward)
             steps += 1
             for key in _AVERAGED:
@@ -162,7 +200,12 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             "saturated": saturated,
             "control_steps": steps,
         }
-        return self._observation, total / steps, terminated, truncated, info
+        feature = None
+        if self.observer is not None:
+            feature, self._observed = self.observer.take(self._observed)
+            feature = feature[0]
+            info["disturbance"] = feature
+        return self._agent_observation(feature), total / steps, terminated, truncated, info
 
 
 class MinTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -182,7 +225,7 @@ class MinTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.Wrapper.__init__(self, env)
         from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 
-        if env.observation_space.shape != (GOAL_OBSERVATION_SIZE,):
+        if env.unwrapped.observation_space.shape != (GOAL_OBSERVATION_SIZE,):
             raise ValueError("MinTimeShaping needs the minimum-time task's observation (16 entries)")
         self._q, self._goal = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["goal"]
         self.gamma, self.weight, self.dt = float(gamma), float(weight), float(dt)

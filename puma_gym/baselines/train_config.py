@@ -53,6 +53,11 @@ class TrainConfig:
     fade_radius: float | None = option(
         None, "minimum-time task: the residual weighed by min(1, |q - goal| / R), R in rad (none: whole)"
     )
+    observe_disturbance: bool = option(
+        False,
+        "the agent also observes the torque the nominal model did not explain over its last agent step "
+        "(baselines.disturbance; one env)",
+    )
     eval_every: int = option(5_000, "agent steps between evaluations")
     eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
     bank: bool = option(
@@ -83,6 +88,8 @@ class TrainConfig:
             setattr(self, name, check_count(getattr(self, name), name))
         if not self.eval_seeds:
             raise ValueError("eval_seeds must name at least one seed")
+        if self.observe_disturbance and self.n_envs != 1:
+            raise ValueError("observe_disturbance trains on one env (n_envs=1): ResidualVecEnv has no observer")
         if self.fade_radius is not None and not self.min_time:
             raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
         if self.scale is None:
@@ -135,6 +142,7 @@ class TrainConfig:
         arms = f"_{self.n_envs}arms" if self.n_envs > 1 else ""
         updates = f"_{self.gradient_steps}gs" if self.gradient_steps != 1 else ""
         fading = f"_fade{self.fade_radius:g}" if self.fade_radius is not None else ""
+        fading += "_disturbance" if self.observe_disturbance else ""
         return f"{self.env_id}_{self.condition}{episodes}_{kind}{fading}{arms}{updates}_seed{self.seed}"
 
     def env_arguments(self, split: str) -> dict[str, Any]:
@@ -148,7 +156,7 @@ class TrainConfig:
     def evaluation_env(self) -> gym.Env:
         """The env the checkpoints are chosen on: the task's own reward, the validation episodes."""
         env = self._randomised(gym.make(self.env_id, **self.env_arguments("validation")))
-        return wrap(env, self.base, self.scale, self.action_repeat, self.fade_radius)
+        return wrap(env, self.base, self.scale, self.action_repeat, self.fade_radius, self.observe_disturbance)
 
     def evaluation_episodes(self) -> list[dict[str, Any]]:
         """The ``reset`` keyword arguments of each validation episode: the bank's validation pairs
@@ -168,7 +176,9 @@ class TrainConfig:
         """The training env: the train episodes (``env_arguments("train")``) in a ``ResidualWrapper``
         around ``base``; on the minimum-time task the reward shaped for learning (``MinTimeShaping``)."""
         env = gym.make(self.env_id, **self.env_arguments("train"))
-        wrapped = wrap(self._randomised(env), self.base, self.scale, self.action_repeat, self.fade_radius)
+        wrapped = wrap(
+            self._randomised(env), self.base, self.scale, self.action_repeat, self.fade_radius, self.observe_disturbance
+        )
         if self.min_time:
             return MinTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
         return wrapped
@@ -189,8 +199,20 @@ class TrainConfig:
 
 
 def wrap(
-    env: gym.Env, base: str | None, scale: float, action_repeat: int, fade_radius: float | None = None
+    env: gym.Env,
+    base: str | None,
+    scale: float,
+    action_repeat: int,
+    fade_radius: float | None = None,
+    observe_disturbance: bool = False,
 ) -> ResidualWrapper:
     """``env`` with the named base policy (or none, SAC from scratch) in a ``ResidualWrapper``."""
     base_policy = None if base in (None, "none") else make_policy(base, env)
-    return ResidualWrapper(env, base_policy, scale=scale, action_repeat=action_repeat, fade_radius=fade_radius)
+    return ResidualWrapper(
+        env,
+        base_policy,
+        scale=scale,
+        action_repeat=action_repeat,
+        fade_radius=fade_radius,
+        observe_disturbance=observe_disturbance,
+    )

@@ -142,6 +142,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "base_policy": config.base,
         "scale": config.scale,
         "fade_radius": config.fade_radius,
+        "observe_disturbance": config.observe_disturbance,
         "action_repeat": config.action_repeat,
         "algorithm": "SAC",
         "hyperparameters": {**HYPERPARAMETERS, "gradient_steps": config.gradient_steps, "initial_std": INITIAL_STD},

@@ -202,6 +202,40 @@ def test_residual_policy_step_by_step_equals_the_wrapper(tmp_path):
     np.testing.assert_allclose(episode.q[9::10], np.array(wrapped_trace)[:, :3], rtol=0, atol=1e-12)
 
 
+class RecordingAgent:
+    """An agent that keeps every batch of observations it is asked to decide on."""
+
+    def __init__(self, agent):
+        self.agent, self.seen = agent, []
+        self.observation_space = agent.observation_space
+
+    def predict(self, observation, deterministic=True):
+        self.seen.append(np.array(observation, copy=True))
+        return self.agent.predict(observation, deterministic=deterministic)
+
+
+def test_a_disturbance_observing_policy_sees_what_the_agent_saw_in_training(tmp_path):
+    env = wrap(circle_env(friction_scale=1.0), "osc", 0.2, 10, observe_disturbance=True)
+    agent = perturbed_agent(env)
+    sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 10, "observe_disturbance": True}
+    path = save_agent(agent, tmp_path / "agent.zip", sidecar)
+    observation, _ = env.reset(seed=0)
+    trained_on, trace = [observation], []
+    for _ in range(30):
+        observation, *_ = env.step(agent.predict(observation, deterministic=True)[0])
+        trained_on.append(observation)
+        trace.append(observation[:3])
+    policy = residual_policy(path, circle_env())
+    assert policy.observer is not None and policy.observation_size == 37
+    policy.agent = RecordingAgent(policy.agent)
+    episode = run_episode("PumaCircle-v0", "residual", 0, max_steps=300, policy=policy, condition="friction")
+    seen = np.concatenate(policy.agent.seen)
+    assert seen.shape == (30, 40)
+    np.testing.assert_array_equal(seen, np.array(trained_on[:30]))  # the feature included, bit for bit
+    assert np.abs(seen[5:, 37:]).max() > 1e-3  # and it is there: the friction
+    np.testing.assert_allclose(episode.q[9::10], np.array(trace), rtol=0, atol=1e-12)
+
+
 class StubAgent:
     """An agent whose residual is the next row of ``residuals`` at each decision (a (n, 37) batch in)."""
 
@@ -386,3 +420,30 @@ def test_a_saved_fade_comes_back_with_the_model(tmp_path):
     sidecar = {"base_policy": "time_optimal", "scale": 0.2, "action_repeat": 10, "fade_radius": 0.1}
     path = save_agent(make_agent(env, seed=0), tmp_path / "agent.zip", sidecar)
     assert residual_policy(path, gym.make("PumaReachMinTime-v0")).fade_radius == 0.1
+
+
+def test_a_disturbance_observing_policy_on_a_batch_is_its_rows_and_a_new_episode_forgets(tmp_path):
+    env = wrap(circle_env(), "osc", 0.2, 3, observe_disturbance=True)
+    sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 3, "observe_disturbance": True}
+    path = save_agent(perturbed_agent(env), tmp_path / "agent.zip", sidecar)
+
+    def run(policy, frictions, steps, restart_at=None):
+        envs = [circle_env(friction_scale=f) for f in frictions]
+        observations = np.array([e.reset(seed=0)[0] for e in envs])
+        state, actions = None, []
+        for k in range(steps):
+            start = np.array([k == 0 or k == restart_at] * len(envs))
+            action, state = policy.predict(observations, state, start)
+            actions.append(action)
+            observations = np.array([e.step(a)[0] for e, a in zip(envs, action)])
+        return np.array(actions), state
+
+    policy = residual_policy(path, circle_env())
+    both, _ = run(policy, [0.0, 1.0], 12)
+    for row, friction in enumerate([0.0, 1.0]):
+        alone, _ = run(policy, [friction], 12)
+        np.testing.assert_allclose(both[:, row], alone[:, 0], rtol=0, atol=1e-6)
+    _, state = run(policy, [1.0], 6)  # decisions at steps 0 and 3: steps 3-4 and 4-5 summed since
+    assert state.observed.count.tolist() == [2] and state.steps.tolist() == [6]
+    _, state = run(policy, [1.0], 6, restart_at=5)  # a new episode at step 5: a decision, from nothing
+    assert state.observed.count.tolist() == [0] and state.steps.tolist() == [1]

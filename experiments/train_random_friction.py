@@ -229,12 +229,14 @@ def main() -> None:
     folder.mkdir(parents=True, exist_ok=True)
     write_curves(saved, folder, curves, f"residual on osc, friction {low:g}-{high:g}x: validation", target=None)
     top = float(max(saved["grid"]))
-    at_one, at_top = ([s[v] for s in seed_after] for v in (1.0, top))
+    shown = [v for v in (0.0, 1.0, top) if v in {float(g) for g in saved["grid"]}]  # nominal, documented, worst
+    seeds_at = [[s[v] for s in seed_after] for v in shown]
+    residual_words = " / ".join(f"{np.mean(v):.3f} +- {np.std(v):.3f}" for v in seeds_at)
+    kind = "residual SAC on osc" + (" observing the disturbance" if observed else "")
     headline = (
-        f"{TASK}, friction drawn per episode from [{low:g}, {high:g}]x: RMS after {START_TRANSIENT:g} s at 1x / "
-        f"{top:g}x: residual SAC on osc {np.mean(at_one):.3f} +- {np.std(at_one):.3f} / "
-        f"{np.mean(at_top):.3f} +- {np.std(at_top):.3f} mm ({len(runs)} seeds), osc {osc_after[1.0]:.3f} / "
-        f"{osc_after[top]:.3f} mm"
+        f"{TASK}, friction drawn per episode from [{low:g}, {high:g}]x: RMS after {START_TRANSIENT:g} s at "
+        f"{' / '.join(f'{v:g}x' for v in shown)}: {kind} {residual_words} mm ({len(runs)} seeds), osc "
+        f"{' / '.join(f'{osc_after[v]:.3f}' for v in shown)} mm"
     )
     title = "A residual across the friction axis" + (", observing the disturbance" if observed else "")
     text = write_results(args.name, title, "\n".join(lines), headline, args.docs)

@@ -186,10 +186,13 @@ def main() -> None:
         f"osc {osc_nominal:.3f} mm). Seeds chosen at step 0 are the untrained agent (= osc: no gain).",
         "",
         "Tried beside this run: the same residual trained with the friction drawn per episode over 0-2x "
-        "([random_friction.md](random_friction.md), 40,000 agent steps per seed): it learns no single "
-        "friction, so it is worse than this one at 1x and worse than osc without friction. Neither keeps the "
-        "nominal case: a residual that sees one state cannot tell whether there is friction. What meets every "
-        "condition here is a model that estimates the friction from what it observes over time (osc_adaptive).",
+        "([random_friction.md](random_friction.md)): it learns no single friction, so it is worse than this "
+        "one at 1x and worse than osc without friction; a residual that sees one state cannot tell whether "
+        "there is friction. Trained over 0-2x while also observing the torque the nominal model did not "
+        "explain ([residual_disturbance.md](residual_disturbance.md)), it can, and it is the better residual "
+        "on every one of these episodes; it still does not keep the nominal case within the margin. What "
+        "meets every condition here is a model that estimates the friction from what it observes over time "
+        "(osc_adaptive).",
         "",
         f"![validation curves]({CURVES}.png) (data: [{CURVES}.csv]({CURVES}.csv))",
     ]

@@ -8,7 +8,8 @@ at each of its decisions, the mean over its last agent step of the per-control-s
     d_k = tau_k - (M(q_k) qdd_k + C(q_k, v_k) v_k + G(q_k)),  qdd_k = (qd_{k+1} - qd_k) / dt,
     v_k = (qd_k + qd_{k+1}) / 2,
 
-in N m, divided by the torque limits: the torque the arm did not respond to as the nominal model
+in N m, in the agent's own action units (divided by its ``scale`` times the torque limits: minus
+the feature is the residual action that would cancel it): the torque the arm did not respond to as the nominal model
 says it should: the unmodelled friction b qd + c sign(qd) (and any other unmodelled load). It is the
 signal ``osc_adaptive`` fits its friction model to (``adaptive.model_torque``), given raw to the
 learner: no fit, no friction model, only the nominal robot the base already uses and the torque
@@ -31,9 +32,9 @@ from puma_gym.validation import check_positive
 
 # The entries the agent's observation gains: one per joint.
 DISTURBANCE_SIZE = 3
-# Over the torque limits: the feature is clipped here so that a diverging step's finite difference
-# cannot feed the network an unbounded input (friction is a few tenths at most).
-FEATURE_BOUND = 5.0
+# In the agent's action units: the feature is clipped here so that a diverging step's finite difference
+# cannot feed the network an unbounded input (the documented friction at 2x is about half a unit at scale 0.2).
+FEATURE_BOUND = 10.0
 
 # Both observation layouts start with q then qd: one observer serves the tracking and minimum-time tasks.
 assert all(OBSERVATION_SLICES[name] == GOAL_OBSERVATION_SLICES[name] for name in ("q", "qd"))
@@ -58,7 +59,8 @@ class DisturbanceState(NamedTuple):
 
 @dataclass
 class DisturbanceObserver:
-    """The disturbance feature of the module docstring for ``robot`` (the nominal model) at control step ``dt`` (s).
+    """The disturbance feature of the module docstring for ``robot`` (the nominal model) at control step
+    ``dt`` (s), in units of ``scale`` times the torque limits (the residual's bound; 1: the limits).
 
     A control step is ``act`` (the torque about to be applied at the current observation) then
     ``observe`` (the observation it led to); an agent's decision reads ``take`` first.
@@ -66,10 +68,13 @@ class DisturbanceObserver:
 
     robot: Puma
     dt: float
+    scale: float = 1.0
 
     def __post_init__(self) -> None:
         self.dt = check_positive(self.dt, "dt")
+        self.scale = check_positive(self.scale, "scale")
         self.torque_limits = np.asarray(self.robot.torque_limits, dtype=np.float64)
+        self._unit = self.scale * self.torque_limits
 
     def initial_state(self, count: int) -> DisturbanceState:
         """``count`` rows at the start of their episodes: nothing applied, nothing summed."""
@@ -100,11 +105,11 @@ class DisturbanceObserver:
         return state._replace(total=total, count=count)
 
     def take(self, state: DisturbanceState, rows: np.ndarray | None = None) -> tuple[np.ndarray, DisturbanceState]:
-        """The agent's feature (n, 3): the mean d_k since the last decision over the torque
-        limits, clipped to +-``FEATURE_BOUND`` (zeros for a row with no step yet); and the state with
+        """The agent's feature (n, 3): the mean d_k since the last decision over ``scale`` times the
+        torque limits, clipped to +-``FEATURE_BOUND`` (zeros for a row with no step yet); and the state with
         the sums of ``rows`` (n,) bools (every row if None), the rows deciding now, emptied."""
         count = np.maximum(state.count, 1)[:, None]
-        feature = np.clip(state.total / count / self.torque_limits, -FEATURE_BOUND, FEATURE_BOUND)
+        feature = np.clip(state.total / count / self._unit, -FEATURE_BOUND, FEATURE_BOUND)
         rows = np.ones(len(count), dtype=bool) if rows is None else np.asarray(rows, dtype=bool)
         total = np.where(rows[:, None], 0.0, state.total)
         emptied = state._replace(total=total, count=np.where(rows, 0, state.count))

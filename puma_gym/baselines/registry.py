@@ -146,7 +146,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         action_repeat=int(sidecar["action_repeat"]),
         torque_limits=puma_env.robot.torque_limits,
         fade_radius=sidecar.get("fade_radius"),
-        observer=disturbance_observer(env) if sidecar.get("observe_disturbance") else None,
+        observer=disturbance_observer(env, float(sidecar["scale"])) if sidecar.get("observe_disturbance") else None,
     )
 
 

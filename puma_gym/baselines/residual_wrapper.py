@@ -82,12 +82,13 @@ def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.nd
     return applied.astype(np.float32), total, np.any(np.abs(total) > 1.0, axis=-1)
 
 
-def disturbance_observer(env: gym.Env) -> DisturbanceObserver:
-    """The disturbance observer of a puma_gym ``env``: its nominal robot (the bases' model) and its control step."""
+def disturbance_observer(env: gym.Env, scale: float) -> DisturbanceObserver:
+    """The disturbance observer of a puma_gym ``env`` (its nominal robot, the bases' model, and its control
+    step) for a residual bounded by ``scale``: the feature in the agent's action units."""
     puma_env = env.unwrapped
     if not hasattr(puma_env, "nominal_robot"):
         raise ValueError("observe_disturbance needs a puma_gym env (its nominal robot and control step)")
-    return DisturbanceObserver(puma_env.nominal_robot, puma_env.dt)
+    return DisturbanceObserver(puma_env.nominal_robot, puma_env.dt, scale)
 
 
 class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -105,7 +106,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     With ``observe_disturbance`` the agent's observation is the env's followed by the mean torque
     the nominal model did not explain over the last agent step (``disturbance``: 3 more entries,
-    over the torque limits; zeros after a reset).
+    in the agent's action units, scale times the torque limits; zeros after a reset).
     """
 
     def __init__(
@@ -136,7 +137,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.action_repeat = check_count(action_repeat, "action_repeat")
         self.fade_radius = check_fade_radius(fade_radius, env.observation_space.shape[0])
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
-        self.observer = disturbance_observer(env) if observe_disturbance else None
+        self.observer = disturbance_observer(env, self.scale) if observe_disturbance else None
         if self.observer is not None:
             size = env.observation_space.shape[0] + DISTURBANCE_SIZE
             self.observation_space = Box(-np.inf, np.inf, (size,), env.observation_space.dtype)

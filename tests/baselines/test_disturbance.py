@@ -81,6 +81,7 @@ def test_the_wrapper_shows_the_agent_the_feature_and_the_env_its_own_observation
     for _ in range(20):
         observation, _, _, _, info = env.step(np.zeros(3))
     np.testing.assert_array_equal(observation[37:], info["disturbance"])
+    assert env.observer.scale == 0.2  # in the agent's units: the feature is five times its share of the limits
     assert np.all(np.abs(observation[37:]) > 1e-3)  # the friction seen while the arm moves on its circle
     plain = wrap(gym.make("PumaCircle-v0"), "osc", 0.2, 10)
     assert plain.observation_space.shape == (37,)
@@ -92,3 +93,18 @@ def test_the_disturbance_observation_trains_on_one_env_and_names_its_run():
     assert config.make_env().observation_space.shape == (40,)
     with pytest.raises(ValueError, match="observe_disturbance trains on one env"):
         TrainConfig(base="osc", observe_disturbance=True, n_envs=4)
+
+
+def test_the_feature_is_in_the_agents_action_units():
+    robot = Puma()
+    observation = np.zeros((1, 37))
+    following = observation.copy()
+    following[0, 3:6] = [0.01, -0.02, 0.03]  # some acceleration over the step
+    features = []
+    for scale in (1.0, 0.2):
+        observer = DisturbanceObserver(robot, 0.002, scale)
+        state = observer.act(observer.initial_state(1), observation, np.array([[10.0, -5.0, 1.0]]))
+        features.append(observer.take(observer.observe(state, following))[0])
+    np.testing.assert_allclose(features[1], 5.0 * features[0], rtol=1e-12)
+    with pytest.raises(ValueError, match="scale"):
+        DisturbanceObserver(robot, 0.002, 0.0)

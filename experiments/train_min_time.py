@@ -58,7 +58,7 @@ class Args:
     eval_pairs: int = 25  # validation pairs the checkpoints are chosen on
     test_pairs: int = 0  # test pairs scored (0: all of the split, the protocol's complete figure)
     fade_radius: float = 0.0  # rad: the residual weighed by min(1, |q - goal| / R) (0: whole, as before)
-    observe_disturbance: bool = False  # the residual also observes the unexplained torque (baselines.disturbance)
+    observe_disturbance: bool = False  # every agent also observes the unexplained torque (baselines.disturbance)
     name: str = "min_time_learning"  # the results page (and its curves) the run writes
     out: str = ""  # the runs' folder (default runs/min_time_experiment; with another --name, runs/<name>)
     docs: str = ""  # folder for the results page and figure (default docs/results, and README's headline)
@@ -281,7 +281,8 @@ def main() -> None:
     )
     if saved.get("observe_disturbance"):
         faded += (
-            " The residual also observes the torque the nominal model did not explain over its last agent step "
+            " Every agent (the residual and SAC from scratch: the same observation) also observes the torque the "
+            "nominal model did not explain over its last agent step "
             "(`observe_disturbance`, puma_gym/baselines/disturbance.py)."
         )
     scale = TrainConfig(env_id=ENV_ID, base="time_optimal").scale

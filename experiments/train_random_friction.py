@@ -60,7 +60,7 @@ class Args:
     max_steps: int = 0  # test episodes cut after this many control steps (0: whole; the smoke test's budget)
     observe_disturbance: bool = False  # the agent also observes the unexplained torque (baselines.disturbance)
     name: str = "random_friction"  # the results page's name (its figures: NAME_curves.png / .csv)
-    out: str = "runs/random_friction"
+    out: str = ""  # the runs' folder (default runs/<name>: another page never overwrites this one's runs)
     docs: str = ""  # folder for the results page and figures (default docs/results, and README's headline)
     report_only: bool = False
 
@@ -165,6 +165,7 @@ def default_episode_lines(saved: dict) -> list[str]:
 
 def main() -> None:
     args = parse(Args, description=__doc__)
+    args.out = args.out or f"runs/{args.name}"
     saved = json.loads((Path(args.out) / "results.json").read_text()) if args.report_only else train_all(args)
     runs, references = saved["runs"], saved["references"]
     low, high = saved["friction_range"]
@@ -227,12 +228,12 @@ def main() -> None:
     ]
     folder = Path(args.docs) if args.docs else RESULTS_DIR
     folder.mkdir(parents=True, exist_ok=True)
-    write_curves(saved, folder, curves, f"residual on osc, friction {low:g}-{high:g}x: validation", target=None)
+    kind = "residual SAC on osc" + (" observing the disturbance" if observed else "")
+    write_curves(saved, folder, curves, f"{kind}, friction {low:g}-{high:g}x: validation", target=None)
     top = float(max(saved["grid"]))
     shown = [v for v in (0.0, 1.0, top) if v in {float(g) for g in saved["grid"]}]  # nominal, documented, worst
     seeds_at = [[s[v] for s in seed_after] for v in shown]
     residual_words = " / ".join(f"{np.mean(v):.3f} +- {np.std(v):.3f}" for v in seeds_at)
-    kind = "residual SAC on osc" + (" observing the disturbance" if observed else "")
     headline = (
         f"{TASK}, friction drawn per episode from [{low:g}, {high:g}]x: RMS after {START_TRANSIENT:g} s at "
         f"{' / '.join(f'{v:g}x' for v in shown)}: {kind} {residual_words} mm ({len(runs)} seeds), osc "

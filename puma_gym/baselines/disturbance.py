@@ -8,12 +8,13 @@ at each of its decisions, the mean over its last agent step of the per-control-s
     d_k = tau_k - (M(q_k) qdd_k + C(q_k, v_k) v_k + G(q_k)),  qdd_k = (qd_{k+1} - qd_k) / dt,
     v_k = (qd_k + qd_{k+1}) / 2,
 
-in N m, in the agent's own action units (divided by its ``scale`` times the torque limits: minus
-the feature is the residual action that would cancel it): the torque the arm did not respond to as the nominal model
-says it should: the unmodelled friction b qd + c sign(qd) (and any other unmodelled load). It is the
-signal ``osc_adaptive`` fits its friction model to (``adaptive.model_torque``), given raw to the
-learner: no fit, no friction model, only the nominal robot the base already uses and the torque
-that was commanded. The first decision of an episode sees zeros (no step yet).
+computed in N m and given in the agent's own action units (divided by its ``scale`` times the
+torque limits: the feature is itself the residual action that would make up for it). It is the
+torque the arm did not respond to as the nominal model says it should: the unmodelled friction
+b qd + c sign(qd) (and any other unmodelled load). It is the signal ``osc_adaptive`` fits its
+friction model to (``adaptive.model_torque``), given raw to the learner: no fit, no friction model,
+only the nominal robot the base already uses and the torque that was commanded. The first decision
+of an episode sees zeros (no step yet).
 
 Everything runs on batches of rows (one row per env); ``DisturbanceState`` is each row's memory.
 """
@@ -69,6 +70,7 @@ class DisturbanceObserver:
     robot: Puma
     dt: float
     scale: float = 1.0
+    size: int = DISTURBANCE_SIZE  # the entries it adds to an observation
 
     def __post_init__(self) -> None:
         self.dt = check_positive(self.dt, "dt")

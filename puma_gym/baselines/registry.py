@@ -130,7 +130,6 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     """The ``ResidualPolicy`` of a loaded (agent, sidecar) for ``env``, its base built by name for ``env``;
     a ValueError when the agent was trained on another task than ``env``'s."""
     from puma_gym.baselines.residual_agent import ResidualPolicy
-    from puma_gym.baselines.residual_wrapper import disturbance_observer
 
     agent, sidecar = loaded
     puma_env = _puma_env(env)
@@ -139,6 +138,13 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         raise ValueError(f"the model was trained on {trained_on}, not the {puma_env.task.name} task")
     base_name = sidecar.get("base_policy")
     base = None if base_name in (None, "none") else make_policy(base_name, env)
+    observer = _observer(sidecar, env)
+    expected = puma_env.observation_space.shape[0] + (0 if observer is None else observer.size)
+    if agent.observation_space.shape != (expected,):
+        raise ValueError(
+            f"the model observes {agent.observation_space.shape} entries, ({expected},) here: this env's observation"
+            + (" and the disturbance" if observer is not None else "")
+        )
     return ResidualPolicy(
         agent=agent,
         base_policy=base,
@@ -146,8 +152,18 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         action_repeat=int(sidecar["action_repeat"]),
         torque_limits=puma_env.robot.torque_limits,
         fade_radius=sidecar.get("fade_radius"),
-        observer=disturbance_observer(env, float(sidecar["scale"])) if sidecar.get("observe_disturbance") else None,
+        observer=observer,
     )
+
+
+def _observer(sidecar: dict[str, Any], env: gym.Env) -> Any:
+    """The disturbance observer a saved agent was trained with (None if it observed none), its feature in
+    the unit the sidecar records (``disturbance_scale``; the residual's scale if it records none)."""
+    from puma_gym.baselines.residual_wrapper import disturbance_observer
+
+    if not sidecar.get("observe_disturbance"):
+        return None
+    return disturbance_observer(env, float(sidecar.get("disturbance_scale") or sidecar["scale"]))
 
 
 def _adaptive(env: gym.Env) -> AdaptiveFriction:

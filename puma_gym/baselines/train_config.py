@@ -193,6 +193,9 @@ class TrainConfig:
         from puma_gym.baselines.residual_vec_env import ResidualVecEnv
         from puma_gym.vector import as_sb3_vec_env, make_vector_env
 
+        if self.observe_disturbance:  # refused at construction; a config changed since is refused here
+            raise ValueError("observe_disturbance trains on one env (n_envs=1): ResidualVecEnv has no observer")
+
         venv = make_vector_env(self.env_id, self.n_envs, autoreset_mode="same_step", **self.env_arguments("train"))
         base = None if self.base in (None, "none") else make_policy(self.base, venv.unwrapped.env)
         return ResidualVecEnv(as_sb3_vec_env(venv), base, scale=self.scale, action_repeat=self.action_repeat)

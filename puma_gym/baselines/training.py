@@ -143,6 +143,8 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "scale": config.scale,
         "fade_radius": config.fade_radius,
         "observe_disturbance": config.observe_disturbance,
+        # The feature's unit, over the torque limits (disturbance.DisturbanceObserver.scale): the residual's bound.
+        "disturbance_scale": config.scale if config.observe_disturbance else None,
         "action_repeat": config.action_repeat,
         "algorithm": "SAC",
         "hyperparameters": {**HYPERPARAMETERS, "gradient_steps": config.gradient_steps, "initial_std": INITIAL_STD},

@@ -189,10 +189,10 @@ def main() -> None:
         "([random_friction.md](random_friction.md)): it learns no single friction, so it is worse than this "
         "one at 1x and worse than osc without friction; a residual that sees one state cannot tell whether "
         "there is friction. Trained over 0-2x while also observing the torque the nominal model did not "
-        "explain ([residual_disturbance.md](residual_disturbance.md)), it can, and it is the better residual "
-        "on every one of these episodes; it still does not keep the nominal case within the margin. What "
-        "meets every condition here is a model that estimates the friction from what it observes over time "
-        "(osc_adaptive).",
+        "explain ([residual_disturbance.md](residual_disturbance.md)), it tells them apart in part: its "
+        "page has the same four episodes; nominally it is closer to osc than this one, still not within the "
+        "margin. What meets every condition here is a model that estimates the friction from what it "
+        "observes over time (osc_adaptive).",
         "",
         f"![validation curves]({CURVES}.png) (data: [{CURVES}.csv]({CURVES}.csv))",
     ]

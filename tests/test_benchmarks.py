@@ -205,4 +205,4 @@ def test_random_friction_experiment(tmp_path):
     assert "| PumaCircleBlend-v0 | friction |" in text and "`observe_disturbance`" in text
     assert (tmp_path / "disturbed_curves.png").stat().st_size > 10_000
     sidecar = json.loads(next((tmp_path / "runs").glob("*_disturbance_seed0/best_model.json")).read_text())
-    assert sidecar["observe_disturbance"] is True and sidecar["disturbance_scale"] == 0.2
+    assert sidecar["observe_disturbance"] is True and sidecar["disturbance_scale"] == 1.0

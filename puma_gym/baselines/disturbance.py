@@ -8,8 +8,7 @@ at each of its decisions, the mean over its last agent step of the per-control-s
     d_k = tau_k - (M(q_k) qdd_k + C(q_k, v_k) v_k + G(q_k)),  qdd_k = (qd_{k+1} - qd_k) / dt,
     v_k = (qd_k + qd_{k+1}) / 2,
 
-computed in N m and given in the agent's own action units (divided by its ``scale`` times the
-torque limits: the feature is itself the residual action that would make up for it). It is the
+computed in N m and given over the torque limits (``DISTURBANCE_UNIT``), the unit of the actions. It is the
 torque the arm did not respond to as the nominal model says it should: the unmodelled friction
 b qd + c sign(qd) (and any other unmodelled load). It is the signal ``osc_adaptive`` fits its
 friction model to (``adaptive.model_torque``), given raw to the learner: no fit, no friction model,
@@ -33,9 +32,12 @@ from puma_gym.validation import check_positive
 
 # The entries the agent's observation gains: one per joint.
 DISTURBANCE_SIZE = 3
-# In the agent's action units: the feature is clipped here so that a diverging step's finite difference
-# cannot feed the network an unbounded input (the documented friction at 2x is about half a unit at scale 0.2).
-FEATURE_BOUND = 10.0
+# The feature's unit, times the torque limits. The limits themselves: the agent's residual action in units
+# of its own bound (scale 0.2, five times larger) learned slower on the same budget (docs/residual_rl.md).
+DISTURBANCE_UNIT = 1.0
+# In that unit: the feature is clipped here so that a diverging step's finite difference cannot feed the
+# network an unbounded input (the documented friction is a few hundredths of the limits, 0.1 at 2x).
+FEATURE_BOUND = 5.0
 
 # Both observation layouts start with q then qd: one observer serves the tracking and minimum-time tasks.
 assert all(OBSERVATION_SLICES[name] == GOAL_OBSERVATION_SLICES[name] for name in ("q", "qd"))

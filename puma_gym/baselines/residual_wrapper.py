@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.spaces import Box
 
-from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DisturbanceObserver
+from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DISTURBANCE_UNIT, DisturbanceObserver
 from puma_gym.validation import check_count, check_positive, check_vector, is_real
 
 # Per-step info entries the wrapper aggregates over a repeat: averaged, and as RMS.
@@ -84,7 +84,7 @@ def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.nd
 
 def disturbance_observer(env: gym.Env, scale: float) -> DisturbanceObserver:
     """The disturbance observer of a puma_gym ``env`` (its nominal robot, the bases' model, and its control
-    step) for a residual bounded by ``scale``: the feature in the agent's action units."""
+    step), its feature over ``scale`` times the torque limits."""
     puma_env = env.unwrapped
     if not hasattr(puma_env, "nominal_robot"):
         raise ValueError("observe_disturbance needs a puma_gym env (its nominal robot and control step)")
@@ -106,7 +106,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     With ``observe_disturbance`` the agent's observation is the env's followed by the mean torque
     the nominal model did not explain over the last agent step (``disturbance``: 3 more entries,
-    in the agent's action units, scale times the torque limits; zeros after a reset).
+    over the torque limits, ``disturbance.DISTURBANCE_UNIT``; zeros after a reset).
     """
 
     def __init__(
@@ -137,7 +137,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.action_repeat = check_count(action_repeat, "action_repeat")
         self.fade_radius = check_fade_radius(fade_radius, env.observation_space.shape[0])
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
-        self.observer = disturbance_observer(env, self.scale) if observe_disturbance else None
+        self.observer = disturbance_observer(env, DISTURBANCE_UNIT) if observe_disturbance else None
         if self.observer is not None:
             size = env.observation_space.shape[0] + DISTURBANCE_SIZE
             self.observation_space = Box(-np.inf, np.inf, (size,), env.observation_space.dtype)

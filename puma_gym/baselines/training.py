@@ -23,6 +23,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecMonitor
 
+from puma_gym.baselines.disturbance import DISTURBANCE_UNIT
 from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_RESET_NOISE, TrainConfig
 from puma_gym.tasks.transient import START_TRANSIENT, after_start
@@ -143,8 +144,8 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "scale": config.scale,
         "fade_radius": config.fade_radius,
         "observe_disturbance": config.observe_disturbance,
-        # The feature's unit, over the torque limits (disturbance.DisturbanceObserver.scale): the residual's bound.
-        "disturbance_scale": config.scale if config.observe_disturbance else None,
+        # The feature's unit, times the torque limits (disturbance.DisturbanceObserver.scale).
+        "disturbance_scale": DISTURBANCE_UNIT if config.observe_disturbance else None,
         "action_repeat": config.action_repeat,
         "algorithm": "SAC",
         "hyperparameters": {**HYPERPARAMETERS, "gradient_steps": config.gradient_steps, "initial_std": INITIAL_STD},

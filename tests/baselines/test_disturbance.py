@@ -81,7 +81,7 @@ def test_the_wrapper_shows_the_agent_the_feature_and_the_env_its_own_observation
     for _ in range(20):
         observation, _, _, _, info = env.step(np.zeros(3))
     np.testing.assert_array_equal(observation[37:], info["disturbance"])
-    assert env.observer.scale == 0.2  # in the agent's units: the feature is five times its share of the limits
+    assert env.observer.scale == 1.0  # over the torque limits, as the actions
     assert np.all(np.abs(observation[37:]) > 1e-3)  # the friction seen while the arm moves on its circle
     plain = wrap(gym.make("PumaCircle-v0"), "osc", 0.2, 10)
     assert plain.observation_space.shape == (37,)

@@ -158,13 +158,13 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
 
 def _observer(sidecar: dict[str, Any], env: gym.Env) -> Any:
     """The disturbance observer a saved agent was trained with (None if it observed none), its feature in
-    the unit the sidecar records (``disturbance_scale``, times the torque limits; if it records none, the
-    residual's scale: the unit of the runs made while the feature was in the agent's action units)."""
+    the unit the sidecar records (``disturbance_scale``, times the torque limits; ``DISTURBANCE_UNIT`` if none)."""
+    from puma_gym.baselines.disturbance import DISTURBANCE_UNIT
     from puma_gym.baselines.residual_wrapper import disturbance_observer
 
     if not sidecar.get("observe_disturbance"):
         return None
-    return disturbance_observer(env, float(sidecar.get("disturbance_scale") or sidecar["scale"]))
+    return disturbance_observer(env, float(sidecar.get("disturbance_scale") or DISTURBANCE_UNIT))
 
 
 def _adaptive(env: gym.Env) -> AdaptiveFriction:

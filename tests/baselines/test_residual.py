@@ -452,10 +452,10 @@ def test_a_disturbance_observing_policy_on_a_batch_is_its_rows_and_a_new_episode
 def test_a_saved_disturbance_unit_comes_back_and_a_mismatched_observation_is_refused(tmp_path):
     env = wrap(circle_env(), "osc", 0.2, 10, observe_disturbance=True)
     sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 10, "observe_disturbance": True}
-    recorded = save_agent(make_agent(env, seed=0), tmp_path / "recorded.zip", {**sidecar, "disturbance_scale": 1.0})
-    assert residual_policy(recorded, circle_env()).observer.scale == 1.0  # the unit it was trained in
+    recorded = save_agent(make_agent(env, seed=0), tmp_path / "recorded.zip", {**sidecar, "disturbance_scale": 0.2})
+    assert residual_policy(recorded, circle_env()).observer.scale == 0.2  # the unit it was trained in
     unrecorded = save_agent(make_agent(env, seed=0), tmp_path / "unrecorded.zip", sidecar)
-    assert residual_policy(unrecorded, circle_env()).observer.scale == 0.2  # the residual's bound
+    assert residual_policy(unrecorded, circle_env()).observer.scale == 1.0  # the torque limits
     blind = save_agent(make_agent(env, seed=0), tmp_path / "blind.zip", {**sidecar, "observe_disturbance": False})
     with pytest.raises(ValueError, match=r"the model observes \(40,\) entries, \(37,\) here"):
         residual_policy(blind, circle_env())

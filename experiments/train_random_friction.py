@@ -12,9 +12,11 @@ survival rule (``sweep.figures.survival_table``: the largest scale up to which t
 within the task's tolerance). Target (the learned-baselines issue): below ``osc`` at every scale
 above 0, and surviving at least as far.
 
-Writes ``docs/results/random_friction.md``, the validation curves of every seed as
-``docs/results/random_friction_curves.png`` and their data as ``docs/results/random_friction_curves.csv``.
-``--report-only`` rewrites them from the runs in ``--out``.
+Writes ``docs/results/<name>.md`` (``--name``, default random_friction), the validation curves of every
+seed as ``docs/results/<name>_curves.png`` and their data as ``<name>_curves.csv``. With
+``--observe-disturbance`` the agent also observes the torque the nominal model did not explain, and the
+page adds the tracking residual's test episodes and targets. ``--report-only`` rewrites them from the
+runs in ``--out`` (default runs/<name>).
 
     python experiments/train_random_friction.py [--timesteps 30000] [--seeds 0 1 2] [--jobs 2]
 """
@@ -30,7 +32,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from _common import RESULTS_DIR, run_trainings, write_results
-from train_residual_osc import NOMINAL_MARGIN, TARGET_MEAN, TARGET_SEED, TEST_ENVS, test_errors, write_curves
+from train_residual_osc import TEST_ENVS, target_verdict, test_errors, test_rows, write_curves
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.registry import load_residual, residual_from
@@ -138,27 +140,12 @@ def default_episode_lines(saved: dict) -> list[str]:
         "| task | condition | osc | osc_adaptive | residual on osc, mean +- std | per seed |",
         "|---|---|---|---|---|---|",
     ]
-    for key in references["osc"]:
-        task, condition = key.split("|")
-        after = [run["default_episodes"][key]["after"] for run in runs]
-        whole = [run["default_episodes"][key]["whole"] for run in runs]
-        ref = [f"{references[name][key]['after']:.3f} ({references[name][key]['whole']:.3f})" for name in REFERENCES]
-        lines.append(
-            f"| {task} | {condition} | {ref[0]} | {ref[1]} | {np.mean(after):.3f} +- {np.std(after):.3f} "
-            f"({np.mean(whole):.3f} +- {np.std(whole):.3f}) | {', '.join(f'{v:.3f}' for v in after)} |"
-        )
-    friction = [run["default_episodes"][f"{TASK}|friction"]["after"] for run in runs]
-    nominal = [run["default_episodes"][f"{TASK}|nominal"]["after"] for run in runs]
-    osc_nominal = references["osc"][f"{TASK}|nominal"]["after"]
-    met = np.mean(friction) <= TARGET_MEAN and max(friction) <= TARGET_SEED
-    nominal_ok = max(nominal) <= osc_nominal + NOMINAL_MARGIN
+    tests = [run["default_episodes"] for run in runs]
     return [
         *lines,
+        *test_rows(references, tests),
         "",
-        f"The tracking residual's target with friction (mean <= {TARGET_MEAN} mm, each seed <= {TARGET_SEED} mm): "
-        f"{'met' if met else 'missed'} (mean {np.mean(friction):.3f} mm, worst seed {max(friction):.3f} mm); "
-        f"nominally within {NOMINAL_MARGIN} mm of osc: {'yes' if nominal_ok else 'no'} (worst seed "
-        f"{max(nominal):.3f} mm, osc {osc_nominal:.3f} mm).",
+        f"The tracking residual's target with friction: {target_verdict(references, tests)}.",
         "",
     ]
 

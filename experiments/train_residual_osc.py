@@ -141,6 +141,34 @@ def write_curves(
     figure.savefig(folder / f"{name}.png", dpi=110)
 
 
+def test_rows(references: dict, tests: list[dict]) -> list[str]:
+    """The table rows of the test episodes (``test_errors`` by "task|condition"): osc's and osc_adaptive's
+    RMS after the start (whole episode in brackets), each seed's model's as mean +- std and per seed."""
+    rows = []
+    for key in references["osc"]:
+        task, condition = key.split("|")
+        after, whole = ([test[key][part] for test in tests] for part in ("after", "whole"))
+        osc, adaptive = (f"{references[n][key]['after']:.3f} ({references[n][key]['whole']:.3f})" for n in REFERENCES)
+        seeds = ", ".join(f"{v:.3f}" for v in after)
+        rows.append(f"| {task} | {condition} | {osc} | {adaptive} | {cell(after)} ({cell(whole)}) | {seeds} |")
+    return rows
+
+
+def target_verdict(references: dict, tests: list[dict]) -> str:
+    """The tracking residual's targets in words, for the seeds' ``test_errors``: with friction (mean and each
+    seed after the start) and nominally (within ``NOMINAL_MARGIN`` of osc)."""
+    friction = [test[f"{TRAIN_ENV}|friction"]["after"] for test in tests]
+    nominal = [test[f"{TRAIN_ENV}|nominal"]["after"] for test in tests]
+    osc_nominal = references["osc"][f"{TRAIN_ENV}|nominal"]["after"]
+    met = np.mean(friction) <= TARGET_MEAN and max(friction) <= TARGET_SEED
+    nominal_ok = max(nominal) <= osc_nominal + NOMINAL_MARGIN
+    return (
+        f"mean <= {TARGET_MEAN} mm and each seed <= {TARGET_SEED} mm: {'met' if met else 'missed'} (mean "
+        f"{np.mean(friction):.3f} mm, worst seed {max(friction):.3f} mm); nominally within {NOMINAL_MARGIN} mm of "
+        f"osc: {'yes' if nominal_ok else 'no'} (worst seed {max(nominal):.3f} mm, osc {osc_nominal:.3f} mm)"
+    )
+
+
 def cell(values: list[float]) -> str:
     return f"{np.mean(values):.3f} +- {np.std(values):.3f}"
 
@@ -161,29 +189,13 @@ def main() -> None:
         "| task | condition | osc | osc_adaptive | residual on osc, mean +- std | per seed | chosen at step |",
         "|---|---|---|---|---|---|---|",
     ]
-    for key in saved["references"]["osc"]:
-        task, condition = key.split("|")
-        ref = {name: saved["references"][name][key] for name in REFERENCES}
-        after = [r["test"][key]["after"] for r in runs]
-        whole = [r["test"][key]["whole"] for r in runs]
-        seeds = ", ".join(f"{r['test'][key]['after']:.3f}" for r in runs)
-        osc, adaptive = (f"{ref[name]['after']:.3f} ({ref[name]['whole']:.3f})" for name in REFERENCES)
-        lines.append(
-            f"| {task} | {condition} | {osc} | {adaptive} | {cell(after)} ({cell(whole)}) | {seeds} | "
-            f"{', '.join(str(r['chosen_at']) for r in runs)} |"
-        )
-    key = f"{TRAIN_ENV}|friction"
-    after = [r["test"][key]["after"] for r in runs]
-    nominal = [r["test"][f"{TRAIN_ENV}|nominal"]["after"] for r in runs]
-    osc_nominal = saved["references"]["osc"][f"{TRAIN_ENV}|nominal"]["after"]
-    met = np.mean(after) <= TARGET_MEAN and max(after) <= TARGET_SEED
-    nominal_ok = max(nominal) <= osc_nominal + NOMINAL_MARGIN
+    chosen = ", ".join(str(r["chosen_at"]) for r in runs)
+    lines += [f"{row} {chosen} |" for row in test_rows(saved["references"], [r["test"] for r in runs])]
+    verdict = target_verdict(saved["references"], [r["test"] for r in runs])
     lines += [
         "",
-        f"Target with friction after the start: mean <= {TARGET_MEAN} mm and each seed <= {TARGET_SEED} mm: "
-        f"{'met' if met else 'missed'} (mean {np.mean(after):.3f} mm, worst seed {max(after):.3f} mm); nominally "
-        f"within {NOMINAL_MARGIN} mm of osc: {'yes' if nominal_ok else 'no'} (worst seed {max(nominal):.3f} mm, "
-        f"osc {osc_nominal:.3f} mm). Seeds chosen at step 0 are the untrained agent (= osc: no gain).",
+        f"Target with friction after the start: {verdict}. Seeds chosen at step 0 are the untrained agent "
+        "(= osc: no gain).",
         "",
         "Tried beside this run: the same residual trained with the friction drawn per episode over 0-2x "
         "([random_friction.md](random_friction.md)): it learns no single friction, so it is worse than this "
@@ -200,6 +212,8 @@ def main() -> None:
     folder.mkdir(parents=True, exist_ok=True)
     write_curves(saved, folder)
     references = saved["references"]
+    key = f"{TRAIN_ENV}|friction"
+    after = [r["test"][key]["after"] for r in runs]
     headline = (
         f"{TRAIN_ENV} with friction, RMS after {START_TRANSIENT:g} s: osc {references['osc'][key]['after']:.3f} mm, "
         f"residual SAC on osc {cell(after)} mm ({len(runs)} seeds), osc_adaptive "

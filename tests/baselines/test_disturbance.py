@@ -108,3 +108,17 @@ def test_the_feature_is_in_the_agents_action_units():
     np.testing.assert_allclose(features[1], 5.0 * features[0], rtol=1e-12)
     with pytest.raises(ValueError, match="scale"):
         DisturbanceObserver(robot, 0.002, 0.0)
+
+
+def test_the_minimum_time_task_trains_with_it_through_its_shaping():
+    config = TrainConfig(
+        env_id="PumaReachMinTime-v0", base="time_optimal", friction_scale=1.0, observe_disturbance=True
+    )
+    env = config.make_env()  # MinTimeShaping around the wrapper: the task's 16 entries, then the feature
+    observation, _ = env.reset(seed=0)
+    assert observation.shape == (19,) and np.all(observation[16:] == 0.0)
+    for _ in range(3):
+        observation, reward, *_, info = env.step(np.zeros(3))
+    assert np.isfinite(reward) and "shaping" in info
+    np.testing.assert_array_equal(observation[16:], info["disturbance"])
+    assert np.abs(observation[16:]).max() > 0.0  # the arm moves against the friction

@@ -61,6 +61,9 @@ class Args:
     grid: list[float] = field(default_factory=lambda: list(GRID))  # the test friction scales
     max_steps: int = 0  # test episodes cut after this many control steps (0: whole; the smoke test's budget)
     observe_disturbance: bool = False  # the agent also observes the unexplained torque (baselines.disturbance)
+    # The training reward's error normaliser s_e (m, m, rad; empty: the task's 5 cm, 5 cm, 0.5 rad). Only
+    # the agent's reward changes: checkpoints are chosen, and the models scored, by the RMS error.
+    tracking_scale: list[float] = field(default_factory=list)
     name: str = "random_friction"  # the results page's name (its figures: NAME_curves.png / .csv)
     out: str = ""  # the runs' folder (default runs/<name>: another page never overwrites this one's runs)
     docs: str = ""  # folder for the results page and figures (default docs/results, and README's headline)
@@ -87,11 +90,20 @@ def sweep_rows(policy: str, model: str | None, grid: list[float], max_steps: int
     return rows
 
 
+def training_reward(args: Args) -> dict:
+    """The env kwargs of the agent's reward: ``tracking_scale`` if given (three numbers), else none."""
+    if not args.tracking_scale:
+        return {}
+    if len(args.tracking_scale) != 3:
+        raise ValueError(f"tracking_scale must be 3 numbers (m, m, rad), got {args.tracking_scale!r}")
+    return {"tracking_scale": tuple(float(v) for v in args.tracking_scale)}
+
+
 def train_all(args: Args) -> dict:
     configs = [
         TrainConfig(env_id=TASK, base=BASE, friction_range=tuple(args.friction_range), timesteps=args.timesteps,
                     seed=seed, eval_every=args.eval_every, eval_seeds=tuple(args.eval_seeds), out=args.out,
-                    observe_disturbance=args.observe_disturbance, progress=False)
+                    observe_disturbance=args.observe_disturbance, progress=False, env_kwargs=training_reward(args))
         for seed in args.seeds
     ]  # fmt: skip
     results, hours = run_trainings(configs, args.jobs)
@@ -112,6 +124,7 @@ def train_all(args: Args) -> dict:
              "jobs": args.jobs, "eval_seeds": args.eval_seeds, "friction_range": args.friction_range,
              "validation_friction": list(configs[0].validation_friction), "grid": args.grid,
              "max_steps": args.max_steps, "observe_disturbance": args.observe_disturbance,
+             "tracking_scale": args.tracking_scale,
              "default_references": default_references}  # fmt: skip
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
@@ -163,6 +176,14 @@ def main() -> None:
         if saved.get("observe_disturbance")
         else ""
     )
+    fine = saved.get("tracking_scale") or []
+    rewarded = (
+        f" The agent's reward normalises the tracking error by s_e = ({', '.join(f'{v:g}' for v in fine)}) m, m, rad "
+        "(`tracking_scale`; the task's is 0.05, 0.05, 0.5): the same reward, finer at the errors that are left; "
+        "the checkpoints are chosen and the models scored by the RMS error, not by the reward."
+        if fine
+        else ""
+    )
     metrics = {"rms_after_start": f"after the first {START_TRANSIENT:g} s", "rms_error": "over the whole episode"}
     lines = [
         f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "
@@ -172,7 +193,7 @@ def main() -> None:
         f"{', '.join(f'{v:g}' for v in saved['validation_friction'])}) by the pooled RMS after the first "
         f"{START_TRANSIENT:g} s. Reported on the test episodes: the default robustness sweep's friction grid on "
         f"{TASK}'s default episodes (no start noise), the sweep's seeds {list(DEFAULT_SEEDS)}, median over them as "
-        f"the sweep takes it. RMS tool position error in mm.{observed}",
+        f"the sweep takes it. RMS tool position error in mm.{observed}{rewarded}",
     ]
     verdicts = []
     osc_after = by_scale(references["osc"], "rms_after_start")

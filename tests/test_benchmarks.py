@@ -197,7 +197,8 @@ def test_random_friction_experiment(tmp_path):
     pytest.importorskip("stable_baselines3")
     # The residual observing the disturbance, on its own page: the sweep's grid and the default episodes.
     args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",
-            "--max-steps", "150", "--grid", "0", "1", "--observe-disturbance", "--name", "disturbed"]  # fmt: skip
+            "--max-steps", "150", "--grid", "0", "1", "--observe-disturbance", "--name", "disturbed",
+            "--tracking-scale", "0.002", "0.002", "0.02"]  # fmt: skip
     run("train_random_friction.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path),
         folder="experiments")  # fmt: skip
     text = page(tmp_path, "disturbed")
@@ -206,3 +207,5 @@ def test_random_friction_experiment(tmp_path):
     assert (tmp_path / "disturbed_curves.png").stat().st_size > 10_000
     sidecar = json.loads(next((tmp_path / "runs").glob("*_disturbance_seed0/best_model.json")).read_text())
     assert sidecar["observe_disturbance"] is True and sidecar["disturbance_scale"] == 1.0
+    # The finer training reward reaches the agent's env and the page says so.
+    assert sidecar["env_kwargs"]["tracking_scale"] == [0.002, 0.002, 0.02] and "s_e = (0.002, 0.002, 0.02)" in text

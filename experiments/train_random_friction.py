@@ -64,6 +64,7 @@ class Args:
     # The training reward's error normaliser s_e (m, m, rad; empty: the task's 5 cm, 5 cm, 0.5 rad). Only
     # the agent's reward changes: checkpoints are chosen, and the models scored, by the RMS error.
     tracking_scale: list[float] = field(default_factory=list)
+    error_gain: float = 0.0  # the agent also observes the error times this (baselines.error_view; 0: not)
     name: str = "random_friction"  # the results page's name (its figures: NAME_curves.png / .csv)
     out: str = ""  # the runs' folder (default runs/<name>: another page never overwrites this one's runs)
     docs: str = ""  # folder for the results page and figures (default docs/results, and README's headline)
@@ -103,7 +104,8 @@ def train_all(args: Args) -> dict:
     configs = [
         TrainConfig(env_id=TASK, base=BASE, friction_range=tuple(args.friction_range), timesteps=args.timesteps,
                     seed=seed, eval_every=args.eval_every, eval_seeds=tuple(args.eval_seeds), out=args.out,
-                    observe_disturbance=args.observe_disturbance, progress=False, env_kwargs=training_reward(args))
+                    observe_disturbance=args.observe_disturbance, progress=False, env_kwargs=training_reward(args),
+                    error_gain=args.error_gain or None)
         for seed in args.seeds
     ]  # fmt: skip
     results, hours = run_trainings(configs, args.jobs)
@@ -124,7 +126,7 @@ def train_all(args: Args) -> dict:
              "jobs": args.jobs, "eval_seeds": args.eval_seeds, "friction_range": args.friction_range,
              "validation_friction": list(configs[0].validation_friction), "grid": args.grid,
              "max_steps": args.max_steps, "observe_disturbance": args.observe_disturbance,
-             "tracking_scale": args.tracking_scale,
+             "tracking_scale": args.tracking_scale, "error_gain": args.error_gain or None,
              "default_references": default_references}  # fmt: skip
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
@@ -184,6 +186,11 @@ def main() -> None:
         if fine
         else ""
     )
+    if saved.get("error_gain"):
+        rewarded += (
+            f" It also observes the tracking error and its rate times {saved['error_gain']:g} (`error_gain`, "
+            "puma_gym/baselines/error_view.py), where the raw ones are 1e-4 of its other inputs."
+        )
     metrics = {"rms_after_start": f"after the first {START_TRANSIENT:g} s", "rms_error": "over the whole episode"}
     lines = [
         f"{saved['timesteps']:,} agent steps per run (agent at 50 Hz, action_repeat 10), seeds {saved['seeds']}, "

@@ -21,6 +21,7 @@ import gymnasium as gym
 from puma_gym.baselines import goal_policies
 from puma_gym.baselines.adaptive import AdaptiveFriction
 from puma_gym.baselines.agent_files import sidecar_path
+from puma_gym.baselines.error_view import ERROR_VIEW_SIZE, check_error_gain
 from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
@@ -139,11 +140,17 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     base_name = sidecar.get("base_policy")
     base = None if base_name in (None, "none") else make_policy(base_name, env)
     observer = _observer(sidecar, env)
-    expected = puma_env.observation_space.shape[0] + (0 if observer is None else observer.size)
+    error_gain = check_error_gain(sidecar.get("error_gain"), puma_env.observation_space.shape[0])
+    expected = (
+        puma_env.observation_space.shape[0]
+        + (0 if observer is None else observer.size)
+        + (0 if error_gain is None else ERROR_VIEW_SIZE)
+    )
     if agent.observation_space.shape != (expected,):
         raise ValueError(
             f"the model observes {agent.observation_space.shape} entries, ({expected},) here: this env's observation"
             + (" and the disturbance" if observer is not None else "")
+            + (" and the magnified error" if error_gain is not None else "")
         )
     return ResidualPolicy(
         agent=agent,
@@ -153,6 +160,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         torque_limits=puma_env.robot.torque_limits,
         fade_radius=sidecar.get("fade_radius"),
         observer=observer,
+        error_gain=error_gain,
     )
 
 

@@ -25,6 +25,7 @@ from stable_baselines3 import SAC
 
 from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DisturbanceObserver, DisturbanceState
+from puma_gym.baselines.error_view import ERROR_VIEW_SIZE, magnified_error
 from puma_gym.baselines.protocol import PredictsTorque
 from puma_gym.baselines.residual_wrapper import base_action, combine, fade
 from puma_gym.validation import check_rows
@@ -152,11 +153,15 @@ class ResidualPolicy(PredictsTorque):
     fade_radius: float | None = None  # the residual weighed by residual_wrapper.fade, as in training
     # With an observer (the wrapper's observe_disturbance) the agent also sees its feature, as in training.
     observer: DisturbanceObserver | None = None
+    # With an error gain (the wrapper's error_gain) the agent also sees the magnified error, as in training.
+    error_gain: float | None = None
 
     @property
     def observation_size(self) -> int:
-        """The env's observation size: the agent's, less the observer's entries."""
-        extra = DISTURBANCE_SIZE if self.observer is not None else 0
+        """The env's observation size: the agent's, less the observer's and the error view's entries."""
+        extra = (DISTURBANCE_SIZE if self.observer is not None else 0) + (
+            ERROR_VIEW_SIZE if self.error_gain is not None else 0
+        )
         return self.agent.observation_space.shape[0] - extra
 
     def initial_state(self, count: int) -> ResidualState:
@@ -193,6 +198,8 @@ class ResidualPolicy(PredictsTorque):
             if self.observer is not None:
                 feature, observed = self.observer.take(observed, deciding)
                 seen = np.concatenate([seen, feature[deciding]], axis=1)
+            if self.error_gain is not None:
+                seen = np.concatenate([seen, magnified_error(batch[deciding], self.error_gain)], axis=1)
             decided = self.agent.predict(seen, deterministic=deterministic)[0]
             residual[deciding] = np.asarray(decided, dtype=np.float64).reshape(-1, 3)
         # One observation takes the base's float path, a batch its vectorised one.

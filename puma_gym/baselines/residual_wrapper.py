@@ -17,6 +17,7 @@ import numpy as np
 from gymnasium.spaces import Box
 
 from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DISTURBANCE_UNIT, DisturbanceObserver
+from puma_gym.baselines.error_view import ERROR_VIEW_SIZE, check_error_gain, magnified_error
 from puma_gym.validation import check_count, check_positive, check_vector, is_real
 
 # Per-step info entries the wrapper aggregates over a repeat: averaged, and as RMS.
@@ -106,7 +107,9 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     With ``observe_disturbance`` the agent's observation is the env's followed by the mean torque
     the nominal model did not explain over the last agent step (``disturbance``: 3 more entries,
-    over the torque limits, ``disturbance.DISTURBANCE_UNIT``; zeros after a reset).
+    over the torque limits, ``disturbance.DISTURBANCE_UNIT``; zeros after a reset). With ``error_gain``
+    g (tracking tasks) it is then followed by the tracking error and its rate times g, clipped
+    (``error_view.magnified_error``: 6 more entries, from the same observation).
     """
 
     def __init__(
@@ -117,6 +120,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         action_repeat: int = 1,
         fade_radius: float | None = None,
         observe_disturbance: bool = False,
+        error_gain: float | None = None,
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
             self,
@@ -125,6 +129,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             action_repeat=action_repeat,
             fade_radius=fade_radius,
             observe_disturbance=observe_disturbance,
+            error_gain=error_gain,
         )
         gym.Wrapper.__init__(self, env)
         if base_policy is not None and not callable(getattr(base_policy, "predict", None)):
@@ -138,18 +143,27 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.fade_radius = check_fade_radius(fade_radius, env.observation_space.shape[0])
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
         self.observer = disturbance_observer(env, DISTURBANCE_UNIT) if observe_disturbance else None
-        if self.observer is not None:
-            size = env.observation_space.shape[0] + DISTURBANCE_SIZE
+        self.error_gain = check_error_gain(error_gain, env.observation_space.shape[0])
+        extra = (DISTURBANCE_SIZE if self.observer is not None else 0) + (
+            ERROR_VIEW_SIZE if self.error_gain is not None else 0
+        )
+        if extra:
+            size = env.observation_space.shape[0] + extra
             self.observation_space = Box(-np.inf, np.inf, (size,), env.observation_space.dtype)
         self._observation: np.ndarray | None = None
         self._observed = None  # the observer's DisturbanceState
 
     def _agent_observation(self, feature: np.ndarray | None = None) -> np.ndarray:
-        """What the agent sees: the env's observation, and with the observer its feature."""
-        if self.observer is None:
+        """What the agent sees: the env's observation, with the observer its feature, with an error
+        gain the magnified error."""
+        if self.observer is None and self.error_gain is None:
             return self._observation
-        feature = np.zeros(DISTURBANCE_SIZE) if feature is None else feature
-        return np.concatenate([self._observation, feature]).astype(self.observation_space.dtype)
+        parts = [self._observation]
+        if self.observer is not None:
+            parts.append(np.zeros(DISTURBANCE_SIZE) if feature is None else feature)
+        if self.error_gain is not None:
+            parts.append(magnified_error(self._observation, self.error_gain))
+        return np.concatenate(parts).astype(self.observation_space.dtype)
 
     def base_action(self, observation: np.ndarray) -> np.ndarray:
         """The base policy's action for ``observation`` (zeros without a base), float64."""

@@ -12,12 +12,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from puma_gym.baselines.error_view import check_error_gain
 from puma_gym.baselines.registry import make_policy
 from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
 from puma_gym.envs.random_friction import RandomFriction
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS
+from puma_gym.tasks.observation import OBSERVATION_SIZE
 from puma_gym.validation import check_count
 
 # Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
@@ -58,6 +60,11 @@ class TrainConfig:
         "the agent also observes the torque the nominal model did not explain over its last agent step "
         "(baselines.disturbance; one env)",
     )
+    error_gain: float | None = option(
+        None,
+        "tracking tasks: the agent also observes the tracking error and its rate times this (1000: mm; "
+        "baselines.error_view; one env)",
+    )
     eval_every: int = option(5_000, "agent steps between evaluations")
     eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
     bank: bool = option(
@@ -90,6 +97,12 @@ class TrainConfig:
             raise ValueError("eval_seeds must name at least one seed")
         if self.observe_disturbance and self.n_envs != 1:
             raise ValueError("observe_disturbance trains on one env (n_envs=1): ResidualVecEnv has no observer")
+        if self.error_gain is not None:
+            if self.min_time:
+                raise ValueError(f"error_gain is for the tracking tasks; {self.env_id} observes a goal, not an error")
+            if self.n_envs != 1:
+                raise ValueError("error_gain trains on one env (n_envs=1): ResidualVecEnv has no error view")
+            self.error_gain = check_error_gain(self.error_gain, OBSERVATION_SIZE)
         if self.fade_radius is not None and not self.min_time:
             raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
         if self.scale is None:
@@ -143,6 +156,7 @@ class TrainConfig:
         updates = f"_{self.gradient_steps}gs" if self.gradient_steps != 1 else ""
         fading = f"_fade{self.fade_radius:g}" if self.fade_radius is not None else ""
         fading += "_disturbance" if self.observe_disturbance else ""
+        fading += f"_error{self.error_gain:g}" if self.error_gain is not None else ""
         return f"{self.env_id}_{self.condition}{episodes}_{kind}{fading}{arms}{updates}_seed{self.seed}"
 
     def env_arguments(self, split: str) -> dict[str, Any]:
@@ -156,7 +170,9 @@ class TrainConfig:
     def evaluation_env(self) -> gym.Env:
         """The env the checkpoints are chosen on: the task's own reward, the validation episodes."""
         env = self._randomised(gym.make(self.env_id, **self.env_arguments("validation")))
-        return wrap(env, self.base, self.scale, self.action_repeat, self.fade_radius, self.observe_disturbance)
+        return wrap(
+            env, self.base, self.scale, self.action_repeat, self.fade_radius, self.observe_disturbance, self.error_gain
+        )
 
     def evaluation_episodes(self) -> list[dict[str, Any]]:
         """The ``reset`` keyword arguments of each validation episode: the bank's validation pairs
@@ -177,7 +193,13 @@ class TrainConfig:
         around ``base``; on the minimum-time task the reward shaped for learning (``MinTimeShaping``)."""
         env = gym.make(self.env_id, **self.env_arguments("train"))
         wrapped = wrap(
-            self._randomised(env), self.base, self.scale, self.action_repeat, self.fade_radius, self.observe_disturbance
+            self._randomised(env),
+            self.base,
+            self.scale,
+            self.action_repeat,
+            self.fade_radius,
+            self.observe_disturbance,
+            self.error_gain,
         )
         if self.min_time:
             return MinTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
@@ -195,6 +217,8 @@ class TrainConfig:
 
         if self.observe_disturbance:  # refused at construction; a config changed since is refused here
             raise ValueError("observe_disturbance trains on one env (n_envs=1): ResidualVecEnv has no observer")
+        if self.error_gain is not None:
+            raise ValueError("error_gain trains on one env (n_envs=1): ResidualVecEnv has no error view")
 
         venv = make_vector_env(self.env_id, self.n_envs, autoreset_mode="same_step", **self.env_arguments("train"))
         base = None if self.base in (None, "none") else make_policy(self.base, venv.unwrapped.env)
@@ -208,6 +232,7 @@ def wrap(
     action_repeat: int,
     fade_radius: float | None = None,
     observe_disturbance: bool = False,
+    error_gain: float | None = None,
 ) -> ResidualWrapper:
     """``env`` with the named base policy (or none, SAC from scratch) in a ``ResidualWrapper``."""
     base_policy = None if base in (None, "none") else make_policy(base, env)
@@ -218,4 +243,5 @@ def wrap(
         action_repeat=action_repeat,
         fade_radius=fade_radius,
         observe_disturbance=observe_disturbance,
+        error_gain=error_gain,
     )

@@ -146,6 +146,8 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "observe_disturbance": config.observe_disturbance,
         # The feature's unit, times the torque limits (disturbance.DisturbanceObserver.scale).
         "disturbance_scale": DISTURBANCE_UNIT if config.observe_disturbance else None,
+        # The magnified error's gain (error_view.magnified_error), None if the agent does not see it.
+        "error_gain": config.error_gain,
         "action_repeat": config.action_repeat,
         "algorithm": "SAC",
         "hyperparameters": {**HYPERPARAMETERS, "gradient_steps": config.gradient_steps, "initial_std": INITIAL_STD},

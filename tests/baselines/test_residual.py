@@ -459,3 +459,46 @@ def test_a_saved_disturbance_unit_comes_back_and_a_mismatched_observation_is_ref
     blind = save_agent(make_agent(env, seed=0), tmp_path / "blind.zip", {**sidecar, "observe_disturbance": False})
     with pytest.raises(ValueError, match=r"the model observes \(40,\) entries, \(37,\) here"):
         residual_policy(blind, circle_env())
+
+
+def test_an_error_viewing_policy_sees_what_the_agent_saw_in_training(tmp_path):
+    # Both views at once: the env's 37 entries, the disturbance's 3, then the magnified error's 6.
+    env = wrap(circle_env(friction_scale=1.0), "osc", 0.2, 10, observe_disturbance=True, error_gain=1000.0)
+    assert env.observation_space.shape == (46,)
+    agent = perturbed_agent(env)
+    sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 10, "observe_disturbance": True,
+               "error_gain": 1000.0}  # fmt: skip
+    path = save_agent(agent, tmp_path / "agent.zip", sidecar)
+    observation, _ = env.reset(seed=0)
+    trained_on, trace = [observation], []
+    for _ in range(30):
+        observation, *_ = env.step(agent.predict(observation, deterministic=True)[0])
+        trained_on.append(observation)
+        trace.append(observation[:3])
+    trained_on = np.array(trained_on)
+    # The view is the observation's own error and rate (entries 30-35) in mm, not a copy of the raw ones.
+    np.testing.assert_allclose(trained_on[:, 40:], np.clip(1000.0 * trained_on[:, 30:36], -50, 50), rtol=1e-6)
+    assert np.abs(trained_on[1:, 40:43]).max() > 0.1  # a tenth of a millimetre is now a tenth
+    policy = residual_policy(path, circle_env())
+    assert policy.error_gain == 1000.0 and policy.observation_size == 37
+    policy.agent = RecordingAgent(policy.agent)
+    episode = run_episode("PumaCircle-v0", "residual", 0, max_steps=300, policy=policy, condition="friction")
+    seen = np.concatenate(policy.agent.seen)
+    assert seen.shape == (30, 46)
+    np.testing.assert_array_equal(seen, trained_on[:30])  # bit for bit
+    np.testing.assert_allclose(episode.q[9::10], np.array(trace), rtol=0, atol=1e-12)
+    blind = save_agent(perturbed_agent(env), tmp_path / "blind.zip", {**sidecar, "error_gain": None})
+    with pytest.raises(ValueError, match=r"the model observes \(46,\) entries, \(40,\) here"):
+        residual_policy(blind, circle_env())
+
+
+def test_an_error_gain_is_refused_out_of_range_and_on_the_minimum_time_task():
+    with pytest.raises(ValueError, match=r"error_gain must be a number in \[1, 1e\+06\]"):
+        wrap(circle_env(), "osc", 0.2, 10, error_gain=0.5)
+    with pytest.raises(ValueError, match="error_gain needs a tracking task's observation"):
+        ResidualWrapper(gym.make("PumaReachMinTime-v0"), None, error_gain=1000.0)
+    with pytest.raises(ValueError, match="error_gain is for the tracking tasks"):
+        TrainConfig(env_id="PumaReachMinTime-v0", base="time_optimal", error_gain=1000.0)
+    with pytest.raises(ValueError, match="error_gain trains on one env"):
+        TrainConfig(error_gain=1000.0, n_envs=4)
+    assert TrainConfig(error_gain=1000.0).run_name.endswith("_error1000_seed0")

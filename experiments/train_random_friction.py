@@ -35,7 +35,8 @@ from _common import RESULTS_DIR, run_trainings, write_results
 from train_residual_osc import TEST_ENVS, target_verdict, test_errors, test_rows, write_curves
 
 import puma_gym  # noqa: F401  (registers the envs)
-from puma_gym.baselines.registry import load_residual, residual_from
+from puma_gym.baselines.agent_files import sidecar_path
+from puma_gym.baselines.registry import PRETRAINED, load_residual, residual_from
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.compare.summaries import summarize
 from puma_gym.config import parse
@@ -165,6 +166,21 @@ def default_episode_lines(saved: dict) -> list[str]:
     ]
 
 
+def bundled(runs: list[dict]) -> tuple[str, int] | None:
+    """(the bundled model's name, its seed) if one of ``runs``' models is bundled (its zip's sha256 that
+    of a ``PRETRAINED`` model's sidecar), else None."""
+    hashes = {
+        json.loads(sidecar_path(model.path).read_text())["sha256"]: name
+        for name, model in PRETRAINED.items()
+        if model.present()
+    }
+    for index, run in enumerate(runs):
+        sidecar = sidecar_path(run["model"])
+        if sidecar.is_file() and json.loads(sidecar.read_text()).get("sha256") in hashes:
+            return hashes[json.loads(sidecar.read_text())["sha256"]], index
+    return None
+
+
 def main() -> None:
     args = parse(Args, description=__doc__)
     args.out = args.out or f"runs/{args.name}"
@@ -204,6 +220,7 @@ def main() -> None:
     ]
     verdicts = []
     osc_after = by_scale(references["osc"], "rms_after_start")
+    adaptive_after = by_scale(references["osc_adaptive"], "rms_after_start")
     seed_after = [by_scale(run["test"], "rms_after_start") for run in runs]
     for metric, words in metrics.items():
         ref = {name: by_scale(references[name], metric) for name in REFERENCES}
@@ -243,7 +260,9 @@ def main() -> None:
     ]
     folder = Path(args.docs) if args.docs else RESULTS_DIR
     folder.mkdir(parents=True, exist_ok=True)
-    kind = "residual SAC on osc" + (" observing the disturbance" if observed else "")
+    views = [word for word, shown in (("the disturbance", observed), ("the error in mm", saved.get("error_gain")))
+             if shown]  # fmt: skip
+    kind = "residual SAC on osc" + (f" observing {' and '.join(views)}" if views else "")
     write_curves(saved, folder, curves, f"{kind}, friction {low:g}-{high:g}x: validation", target=None)
     top = float(max(saved["grid"]))
     shown = [v for v in (0.0, 1.0, top) if v in {float(g) for g in saved["grid"]}]  # nominal, documented, worst
@@ -252,9 +271,19 @@ def main() -> None:
     headline = (
         f"{TASK}, friction drawn per episode from [{low:g}, {high:g}]x: RMS after {START_TRANSIENT:g} s at "
         f"{' / '.join(f'{v:g}x' for v in shown)}: {kind} {residual_words} mm ({len(runs)} seeds), osc "
-        f"{' / '.join(f'{osc_after[v]:.3f}' for v in shown)} mm"
+        f"{' / '.join(f'{osc_after[v]:.3f}' for v in shown)} mm, osc_adaptive "
+        f"{' / '.join(f'{adaptive_after[v]:.3f}' for v in shown)} mm"
     )
-    title = "A residual across the friction axis" + (", observing the disturbance" if observed else "")
+    shipped = bundled(runs)
+    if shipped is not None:
+        name, index = shipped
+        own = " / ".join(f"{s[v]:.3f}" for s, v in ((seed_after[index], v) for v in shown))
+        headline += f"; bundled as {name}: seed {runs[index]['seed']}, {own} mm"
+        chosen = [json.loads(sidecar_path(run["model"]).read_text())["eval"]["score"] for run in runs]
+        best = "the best" if index == int(np.argmin(chosen)) else "not the best"
+        lines += ["", f"Bundled as `{name}`: seed {runs[index]['seed']}, {best} seed on the validation episodes "
+                  f"(their RMS after the start: {', '.join(f'{1e3 * v:.3f}' for v in chosen)} mm)."]  # fmt: skip
+    title = "A residual across the friction axis" + (f", observing {' and '.join(views)}" if views else "")
     text = write_results(args.name, title, "\n".join(lines), headline, args.docs)
     print(text.read_text())
 

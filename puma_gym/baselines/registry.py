@@ -51,10 +51,18 @@ class Pretrained:
 # residual_sac: experiments/train_residual.py's seed-0 run with friction. residual_sac_min_time:
 # `puma-gym train --env PumaReachMinTime-v0 --base time_optimal --friction-scale 1 --timesteps 100000`,
 # seed 0 (docs/residual_rl.md: its learning curve, where it fails, and the 30k-step study).
+# residual_sac_osc: experiments/train_random_friction.py --observe-disturbance --error-gain 1000
+# --tracking-scale 0.002 0.002 0.02 --timesteps 150000 --name residual_error_view, its seed 1 (the best
+# of the 3 seeds on the validation episodes; docs/results/residual_error_view.md has every seed).
 PRETRAINED = {
     "residual_sac": Pretrained(
         PRETRAINED_DIR / "residual_sac_circle_friction.zip",
         "SAC residual on TaskPD, trained on PumaCircle-v0 with joint friction, 30k agent steps, seed 0",
+    ),
+    "residual_sac_osc": Pretrained(
+        PRETRAINED_DIR / "residual_sac_osc_friction_axis.zip",
+        "SAC residual on osc observing the unexplained torque and the error in mm, trained on PumaCircle-v0 "
+        "with friction drawn per episode from [0, 2]x, 150k agent steps, seed 1",
     ),
     "residual_sac_min_time": Pretrained(
         PRETRAINED_DIR / "residual_sac_min_time_friction.zip",
@@ -223,6 +231,7 @@ POLICIES: dict[str, PolicySpec] = {
         "forgetting 0.998), never told the friction",
     ),
     "residual_sac": _pretrained("residual_sac"),
+    "residual_sac_osc": _pretrained("residual_sac_osc"),
     # The minimum-time task: a motion planned at the episode's start, tracked (goal_policies).
     "time_optimal": PolicySpec(
         _goal_policy(goal_policies.time_optimal_motion, None),

@@ -20,6 +20,7 @@ from puma_gym.baselines.residual_agent import ResidualPolicy, load_agent, make_a
 from puma_gym.baselines.train_config import TrainConfig, wrap
 from puma_gym.cli import main
 from puma_gym.rollout import run_episode
+from puma_gym.tasks.transient import after_start
 
 
 def circle_env(**kwargs):
@@ -284,6 +285,25 @@ def test_train_command_smoke_run(tmp_path, capsys):
     assert (run / "learning_curve.csv").read_text().startswith("steps,minutes,score,rms_error")
 
 
+@pytest.mark.parametrize(
+    ("condition", "published"),
+    # docs/results/residual_error_view.md, the tracking residual's table, seed 1 (the bundled run), mm.
+    [("nominal", 0.020), ("friction", 0.018)],
+)
+def test_bundled_residual_sac_osc_is_held_to_its_published_figures(condition, published):
+    assert PRETRAINED["residual_sac_osc"].present() and POLICIES["residual_sac_osc"].available()
+    friction = 1.0 if condition == "friction" else 0.0
+    policy = make_policy("residual_sac_osc", circle_env(friction_scale=friction))
+    assert policy.observer is not None and policy.error_gain == 1000.0  # as trained (its sidecar)
+    episode = run_episode("PumaCircle-v0", "residual_sac_osc", 0, condition=condition, policy=policy)
+    rms = 1e3 * np.sqrt(np.mean(episode.error[after_start(episode.time)] ** 2))
+    assert rms == pytest.approx(published, rel=0.10)
+    # The bars, from osc run here: with friction below a fifth of a millimetre, nominally within 0.05 mm.
+    osc = run_episode("PumaCircle-v0", "osc", 0, condition=condition)
+    osc_rms = 1e3 * np.sqrt(np.mean(osc.error[after_start(osc.time)] ** 2))
+    assert (rms < 0.3 and osc_rms > 1.0) if friction else rms <= osc_rms + 0.05
+
+
 def test_bundled_residual_sac_is_registered_for_the_circle():
     if not PRETRAINED["residual_sac"].present():
         pytest.skip("no bundled model in this checkout")
@@ -304,8 +324,13 @@ def test_bundled_sidecars_name_the_plant_they_were_trained_on_in_the_envs_words(
     if not model.present():
         pytest.skip("no bundled model in this checkout")
     _, sidecar = load_agent(model.path)  # the zip still matches the sidecar's sha256
-    assert sidecar["env_id"] == model.env_id and sidecar["env_kwargs"] == {"friction_scale": 1.0}
+    assert sidecar["env_id"] == model.env_id
     env = gym.make(sidecar["env_id"], **sidecar["env_kwargs"])  # the kwargs replay on today's env
+    if sidecar.get("friction_range"):  # drawn per episode from the range: the env's own scale stays 0
+        assert sidecar["friction_range"] == [0.0, 2.0] and sidecar["env_kwargs"]["friction_scale"] == 0.0
+        env = gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], "friction_scale": 1.0})
+    else:
+        assert sidecar["env_kwargs"] == {"friction_scale": 1.0}
     np.testing.assert_array_equal(env.unwrapped.model.dof_damping, [10, 5, 0.5])
 
 

@@ -45,7 +45,8 @@ def main() -> None:
     )
     # After the start transient (the same for every policy): what the friction costs each of them.
     names = {"task_pd": "task_pd", "osc": "osc", "osc_adaptive": "osc_adaptive",
-             "residual_sac": "residual_sac (the bundled seed 0 on task_pd)"}  # fmt: skip
+             "residual_sac": "residual_sac (the bundled seed 0 on task_pd)",
+             "residual_sac_osc": "residual_sac_osc (the bundled seed 1 on osc)"}  # fmt: skip
     circle = [(label, rows.get(("PumaCircle-v0", "friction", name))) for name, label in names.items()]
     parts = [f"{label} {s.rms_after_start:.3f} mm" for label, s in circle if s is not None]
     headline = (

@@ -62,8 +62,8 @@ class TrainConfig:
     )
     error_gain: float | None = option(
         None,
-        "tracking tasks: the agent also observes the tracking error and its rate times this (1000: mm; "
-        "baselines.error_view; one env)",
+        "the agent also observes the error and its rate times this (tracking: 1000 = mm; minimum time: q - goal "
+        "and qd; baselines.error_view; one env)",
     )
     eval_every: int = option(5_000, "agent steps between evaluations")
     eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
@@ -98,11 +98,9 @@ class TrainConfig:
         if self.observe_disturbance and self.n_envs != 1:
             raise ValueError("observe_disturbance trains on one env (n_envs=1): ResidualVecEnv has no observer")
         if self.error_gain is not None:
-            if self.min_time:
-                raise ValueError(f"error_gain is for the tracking tasks; {self.env_id} observes a goal, not an error")
             if self.n_envs != 1:
                 raise ValueError("error_gain trains on one env (n_envs=1): ResidualVecEnv has no error view")
-            self.error_gain = check_error_gain(self.error_gain, OBSERVATION_SIZE)
+            self.error_gain = check_error_gain(self.error_gain, OBSERVATION_SIZE)  # the range (either task)
         if self.fade_radius is not None and not self.min_time:
             raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
         if self.scale is None:

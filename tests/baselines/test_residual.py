@@ -517,13 +517,26 @@ def test_an_error_viewing_policy_sees_what_the_agent_saw_in_training(tmp_path):
         residual_policy(blind, circle_env())
 
 
-def test_an_error_gain_is_refused_out_of_range_and_on_the_minimum_time_task():
+def test_an_error_gain_is_refused_out_of_range_and_on_a_foreign_observation():
+    from puma_gym.baselines.error_view import check_error_gain
+
     with pytest.raises(ValueError, match=r"error_gain must be a number in \[1, 1e\+06\]"):
         wrap(circle_env(), "osc", 0.2, 10, error_gain=0.5)
-    with pytest.raises(ValueError, match="error_gain needs a tracking task's observation"):
-        ResidualWrapper(gym.make("PumaReachMinTime-v0"), None, error_gain=1000.0)
-    with pytest.raises(ValueError, match="error_gain is for the tracking tasks"):
-        TrainConfig(env_id="PumaReachMinTime-v0", base="time_optimal", error_gain=1000.0)
+    with pytest.raises(ValueError, match=r"error_gain needs a puma_gym task's observation \(37 or 16 entries\)"):
+        check_error_gain(1000.0, 10)
     with pytest.raises(ValueError, match="error_gain trains on one env"):
         TrainConfig(error_gain=1000.0, n_envs=4)
     assert TrainConfig(error_gain=1000.0).run_name.endswith("_error1000_seed0")
+
+
+def test_the_minimum_time_error_view_is_the_distance_to_the_goal_and_the_speed():
+    env = ResidualWrapper(gym.make("PumaReachMinTime-v0"), None, action_repeat=5, error_gain=100.0)
+    assert env.observation_space.shape == (22,)
+    observation, _ = env.reset(seed=0)
+    for _ in range(3):
+        observation, *_ = env.step(np.array([0.5, -0.5, 0.2]))
+    q, qd, goal = observation[0:3], observation[3:6], observation[6:9]
+    expected = np.clip(100.0 * np.concatenate([q - goal, qd]).astype(np.float64), -50, 50)
+    np.testing.assert_allclose(observation[16:], expected, rtol=1e-6)
+    assert np.abs(observation[19:]).max() > 1.0  # it moves: the speed is in the view
+    assert TrainConfig(env_id="PumaReachMinTime-v0", base="time_optimal", error_gain=100.0).error_gain == 100.0

@@ -215,17 +215,24 @@ class RecordingAgent:
         return self.agent.predict(observation, deterministic=deterministic)
 
 
+def training_trace(env, agent, decisions=30):
+    """What ``agent`` saw in the wrapped ``env`` from seed 0 over ``decisions`` decisions (and the one
+    after), and q after each: (decisions + 1, n) and (decisions, 3)."""
+    observation, _ = env.reset(seed=0)
+    seen, trace = [observation], []
+    for _ in range(decisions):
+        observation, *_ = env.step(agent.predict(observation, deterministic=True)[0])
+        seen.append(observation)
+        trace.append(observation[:3])
+    return np.array(seen), np.array(trace)
+
+
 def test_a_disturbance_observing_policy_sees_what_the_agent_saw_in_training(tmp_path):
     env = wrap(circle_env(friction_scale=1.0), "osc", 0.2, 10, observe_disturbance=True)
     agent = perturbed_agent(env)
     sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 10, "observe_disturbance": True}
     path = save_agent(agent, tmp_path / "agent.zip", sidecar)
-    observation, _ = env.reset(seed=0)
-    trained_on, trace = [observation], []
-    for _ in range(30):
-        observation, *_ = env.step(agent.predict(observation, deterministic=True)[0])
-        trained_on.append(observation)
-        trace.append(observation[:3])
+    trained_on, trace = training_trace(env, agent)
     policy = residual_policy(path, circle_env())
     assert policy.observer is not None and policy.observation_size == 37
     policy.agent = RecordingAgent(policy.agent)
@@ -494,13 +501,7 @@ def test_an_error_viewing_policy_sees_what_the_agent_saw_in_training(tmp_path):
     sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 10, "observe_disturbance": True,
                "error_gain": 1000.0}  # fmt: skip
     path = save_agent(agent, tmp_path / "agent.zip", sidecar)
-    observation, _ = env.reset(seed=0)
-    trained_on, trace = [observation], []
-    for _ in range(30):
-        observation, *_ = env.step(agent.predict(observation, deterministic=True)[0])
-        trained_on.append(observation)
-        trace.append(observation[:3])
-    trained_on = np.array(trained_on)
+    trained_on, trace = training_trace(env, agent)
     # The view is the observation's own error and rate (entries 30-35) in mm, not a copy of the raw ones.
     np.testing.assert_allclose(trained_on[:, 40:], np.clip(1000.0 * trained_on[:, 30:36], -50, 50), rtol=1e-6)
     assert np.abs(trained_on[1:, 40:43]).max() > 0.1  # a tenth of a millimetre is now a tenth

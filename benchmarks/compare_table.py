@@ -9,12 +9,15 @@ its limit, before the motors clip it; a task whose seeds give the same episode i
 
 from __future__ import annotations
 
+import json
 import tempfile
 import time
 from dataclasses import dataclass
 
 from _common import write_results
 
+from puma_gym.baselines.agent_files import sidecar_path
+from puma_gym.baselines.registry import PRETRAINED
 from puma_gym.compare import CompareConfig, compare, markdown_table
 from puma_gym.config import parse
 from puma_gym.tasks.transient import START_TRANSIENT
@@ -25,6 +28,12 @@ class Args:
     jobs: int = 2
     max_steps: int = 0  # 0: whole episodes (a smoke test cuts them)
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
+
+
+def bundled_label(name: str) -> str:
+    """A bundled model's name with its seed and base, read from its sidecar."""
+    sidecar = json.loads(sidecar_path(PRETRAINED[name].path).read_text())
+    return f"{name} (the bundled seed {sidecar['seed']} on {sidecar['base_policy']})"
 
 
 def main() -> None:
@@ -45,8 +54,7 @@ def main() -> None:
     )
     # After the start transient (the same for every policy): what the friction costs each of them.
     names = {"task_pd": "task_pd", "osc": "osc", "osc_adaptive": "osc_adaptive",
-             "residual_sac": "residual_sac (the bundled seed 0 on task_pd)",
-             "residual_sac_osc": "residual_sac_osc (the bundled seed 1 on osc)"}  # fmt: skip
+             **{name: bundled_label(name) for name in ("residual_sac", "residual_sac_osc")}}  # fmt: skip
     circle = [(label, rows.get(("PumaCircle-v0", "friction", name))) for name, label in names.items()]
     parts = [f"{label} {s.rms_after_start:.3f} mm" for label, s in circle if s is not None]
     headline = (

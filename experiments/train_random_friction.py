@@ -23,6 +23,7 @@ runs in ``--out`` (default runs/<name>).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import sys
 from dataclasses import dataclass, field
@@ -167,18 +168,27 @@ def default_episode_lines(saved: dict) -> list[str]:
 
 
 def bundled(runs: list[dict]) -> tuple[str, int] | None:
-    """(the bundled model's name, its seed) if one of ``runs``' models is bundled (its zip's sha256 that
-    of a ``PRETRAINED`` model's sidecar), else None."""
-    hashes = {
-        json.loads(sidecar_path(model.path).read_text())["sha256"]: name
-        for name, model in PRETRAINED.items()
-        if model.present()
-    }
+    """(the bundled model's name, the index in ``runs`` of its run) if one of ``runs``' model zips is
+    a ``PRETRAINED`` model (the same sha256 as that model's zip), else None."""
+    bundles = {_sha256(model.path): name for name, model in PRETRAINED.items() if model.present()}
     for index, run in enumerate(runs):
-        sidecar = sidecar_path(run["model"])
-        if sidecar.is_file() and json.loads(sidecar.read_text()).get("sha256") in hashes:
-            return hashes[json.loads(sidecar.read_text())["sha256"]], index
+        path = Path(run["model"])
+        if path.is_file() and _sha256(path) in bundles:
+            return bundles[_sha256(path)], index
     return None
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def validation_scores(runs: list[dict]) -> list[float]:
+    """Each run's best validation score (its sidecar's, mm), NaN where the sidecar is missing."""
+    scores = []
+    for run in runs:
+        sidecar = sidecar_path(run["model"])
+        scores.append(1e3 * json.loads(sidecar.read_text())["eval"]["score"] if sidecar.is_file() else float("nan"))
+    return scores
 
 
 def main() -> None:
@@ -279,10 +289,11 @@ def main() -> None:
         name, index = shipped
         own = " / ".join(f"{s[v]:.3f}" for s, v in ((seed_after[index], v) for v in shown))
         headline += f"; bundled as {name}: seed {runs[index]['seed']}, {own} mm"
-        chosen = [json.loads(sidecar_path(run["model"]).read_text())["eval"]["score"] for run in runs]
-        best = "the best" if index == int(np.argmin(chosen)) else "not the best"
+        chosen = validation_scores(runs)
+        known = [v for v in chosen if np.isfinite(v)]
+        best = "the best" if known and chosen[index] == min(known) else "not known to be the best"
         lines += ["", f"Bundled as `{name}`: seed {runs[index]['seed']}, {best} seed on the validation episodes "
-                  f"(their RMS after the start: {', '.join(f'{1e3 * v:.3f}' for v in chosen)} mm)."]  # fmt: skip
+                  f"(their RMS after the start: {', '.join(f'{v:.3f}' for v in chosen)} mm)."]  # fmt: skip
     title = "A residual across the friction axis" + (f", observing {' and '.join(views)}" if views else "")
     text = write_results(args.name, title, "\n".join(lines), headline, args.docs)
     print(text.read_text())

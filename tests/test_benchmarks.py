@@ -198,14 +198,16 @@ def test_random_friction_experiment(tmp_path):
     # The residual observing the disturbance, on its own page: the sweep's grid and the default episodes.
     args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",
             "--max-steps", "150", "--grid", "0", "1", "--observe-disturbance", "--name", "disturbed",
-            "--tracking-scale", "0.002", "0.002", "0.02"]  # fmt: skip
+            "--tracking-scale", "0.002", "0.002", "0.02", "--error-gain", "1000"]  # fmt: skip
     run("train_random_friction.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path),
         folder="experiments")  # fmt: skip
     text = page(tmp_path, "disturbed")
     assert "| 1 | " in text and "| PumaCircle-v0 | 5 mm | residual (seed 0) |" in text and "Target: " in text
     assert "| PumaCircleBlend-v0 | friction |" in text and "`observe_disturbance`" in text
     assert (tmp_path / "disturbed_curves.png").stat().st_size > 10_000
-    sidecar = json.loads(next((tmp_path / "runs").glob("*_disturbance_seed0/best_model.json")).read_text())
+    sidecar = json.loads(next((tmp_path / "runs").glob("*_disturbance_error1000_seed0/best_model.json")).read_text())
     assert sidecar["observe_disturbance"] is True and sidecar["disturbance_scale"] == 1.0
     # The finer training reward reaches the agent's env and the page says so.
     assert sidecar["env_kwargs"]["tracking_scale"] == [0.002, 0.002, 0.02] and "s_e = (0.002, 0.002, 0.02)" in text
+    assert sidecar["error_gain"] == 1000.0 and "times 1000 (`error_gain`" in text and "the error in mm" in text
+    assert "Bundled as" not in text  # a model trained here is no bundled one

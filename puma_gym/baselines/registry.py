@@ -21,7 +21,7 @@ import gymnasium as gym
 from puma_gym.baselines import goal_policies
 from puma_gym.baselines.adaptive import AdaptiveFriction
 from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.error_view import ERROR_VIEW_SIZE, check_error_gain
+from puma_gym.baselines.error_view import ERROR_VIEW_BOUND, ERROR_VIEW_SIZE, check_error_gain
 from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
@@ -149,6 +149,11 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     base = None if base_name in (None, "none") else make_policy(base_name, env)
     observer = _observer(sidecar, env)
     error_gain = check_error_gain(sidecar.get("error_gain"), puma_env.observation_space.shape[0])
+    bound = sidecar.get("error_bound")
+    if error_gain is not None and bound is not None and float(bound) != ERROR_VIEW_BOUND:
+        raise ValueError(
+            f"the model saw its error view clipped to +-{bound}, this version clips to +-{ERROR_VIEW_BOUND}"
+        )
     expected = (
         puma_env.observation_space.shape[0]
         + (0 if observer is None else observer.size)

@@ -108,8 +108,9 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     With ``observe_disturbance`` the agent's observation is the env's followed by the mean torque
     the nominal model did not explain over the last agent step (``disturbance``: 3 more entries,
     over the torque limits, ``disturbance.DISTURBANCE_UNIT``; zeros after a reset). With ``error_gain``
-    g (tracking tasks) it is then followed by the tracking error and its rate times g, clipped
-    (``error_view.magnified_error``: 6 more entries, from the same observation).
+    g it is then followed by the error and its rate times g, clipped (``error_view.magnified_error``:
+    the tracking error, or on the minimum-time task q - goal and qd; 6 more entries, from the same
+    observation).
     """
 
     def __init__(

@@ -24,6 +24,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecMonitor
 
 from puma_gym.baselines.disturbance import DISTURBANCE_UNIT
+from puma_gym.baselines.error_view import ERROR_VIEW_BOUND
 from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
 from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_RESET_NOISE, TrainConfig
 from puma_gym.tasks.transient import START_TRANSIENT, after_start
@@ -148,6 +149,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "disturbance_scale": DISTURBANCE_UNIT if config.observe_disturbance else None,
         # The magnified error's gain (error_view.magnified_error), None if the agent does not see it.
         "error_gain": config.error_gain,
+        "error_bound": ERROR_VIEW_BOUND if config.error_gain is not None else None,
         "action_repeat": config.action_repeat,
         "algorithm": "SAC",
         "hyperparameters": {**HYPERPARAMETERS, "gradient_steps": config.gradient_steps, "initial_std": INITIAL_STD},

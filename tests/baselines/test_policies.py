@@ -183,9 +183,10 @@ def test_every_policy_runs_under_sb3_evaluate_policy_on_a_vector_env(name):
     rewards, lengths = evaluate_policy(policy, venv, n_eval_episodes=4, return_episode_rewards=True)
     if circle:
         assert lengths == [500] * 4
-    # residual_sac_osc reacts to the error in mm: its closed loop grows a batch's round-off (1e-7 in the
-    # first actions, the vectorised base's) to visible differences within a few hundred steps, so its
-    # returns agree to a few tenths of a percent; a batch equals its rows step by step in test_residual.
+    # residual_sac_osc reacts to the error in mm: its closed loop grows the round-off between a batch of
+    # two and one row (1e-7 in the first actions) to visible differences within a few hundred steps, so
+    # its returns agree to a few tenths of a percent; a batch equals its rows step by step in
+    # test_residual (with both of its views).
     rtol = 5e-3 if name == "residual_sac_osc" else 1e-6
     np.testing.assert_allclose(sorted(rewards), manual_returns(name, [7, 8], 2, **kwargs), rtol=rtol)
     venv.close()

@@ -454,9 +454,11 @@ def test_a_saved_fade_comes_back_with_the_model(tmp_path):
     assert residual_policy(path, gym.make("PumaReachMinTime-v0")).fade_radius == 0.1
 
 
-def test_a_disturbance_observing_policy_on_a_batch_is_its_rows_and_a_new_episode_forgets(tmp_path):
-    env = wrap(circle_env(), "osc", 0.2, 3, observe_disturbance=True)
-    sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 3, "observe_disturbance": True}
+@pytest.mark.parametrize("error_gain", [None, 1000.0])
+def test_a_disturbance_observing_policy_on_a_batch_is_its_rows_and_a_new_episode_forgets(tmp_path, error_gain):
+    env = wrap(circle_env(), "osc", 0.2, 3, observe_disturbance=True, error_gain=error_gain)
+    sidecar = {"base_policy": "osc", "scale": 0.2, "action_repeat": 3, "observe_disturbance": True,
+               "error_gain": error_gain}  # fmt: skip
     path = save_agent(perturbed_agent(env), tmp_path / "agent.zip", sidecar)
 
     def run(policy, frictions, steps, restart_at=None):
@@ -516,6 +518,9 @@ def test_an_error_viewing_policy_sees_what_the_agent_saw_in_training(tmp_path):
     blind = save_agent(perturbed_agent(env), tmp_path / "blind.zip", {**sidecar, "error_gain": None})
     with pytest.raises(ValueError, match=r"the model observes \(46,\) entries, \(40,\) here"):
         residual_policy(blind, circle_env())
+    other = save_agent(perturbed_agent(env), tmp_path / "other.zip", {**sidecar, "error_bound": 20.0})
+    with pytest.raises(ValueError, match=r"clipped to \+-20.0, this version clips to \+-50.0"):
+        residual_policy(other, circle_env())
 
 
 def test_an_error_gain_is_refused_out_of_range_and_on_a_foreign_observation():

@@ -203,8 +203,9 @@ def main() -> None:
         "there is friction. Trained over 0-2x while also observing the torque the nominal model did not "
         "explain ([residual_disturbance.md](residual_disturbance.md)), it tells them apart in part: its "
         "page has the same four episodes; nominally it is closer to osc than this one, still not within the "
-        "margin. What meets every condition here is a model that estimates the friction from what it "
-        "observes over time (osc_adaptive).",
+        "margin. Observing the error in mm as well ([residual_error_view.md](residual_error_view.md)), it "
+        "meets every condition on these episodes, nominally and with friction (bundled as residual_sac_osc); "
+        "osc_adaptive, which estimates the friction from what it observes over time, meets them too.",
         "",
         f"![validation curves]({CURVES}.png) (data: [{CURVES}.csv]({CURVES}.csv))",
     ]

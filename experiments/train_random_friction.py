@@ -23,7 +23,6 @@ runs in ``--out`` (default runs/<name>).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import sys
 from dataclasses import dataclass, field
@@ -170,16 +169,15 @@ def default_episode_lines(saved: dict) -> list[str]:
 def bundled(runs: list[dict]) -> tuple[str, int] | None:
     """(the bundled model's name, the index in ``runs`` of its run) if one of ``runs``' model zips is
     a ``PRETRAINED`` model (the same sha256 as that model's zip), else None."""
-    bundles = {_sha256(model.path): name for name, model in PRETRAINED.items() if model.present()}
+    from puma_gym.baselines.residual_agent import sha256  # the rl extra, as training is
+
+    bundles = {sha256(model.path): name for name, model in PRETRAINED.items() if model.present()}
     for index, run in enumerate(runs):
         path = Path(run["model"])
-        if path.is_file() and _sha256(path) in bundles:
-            return bundles[_sha256(path)], index
+        name = bundles.get(sha256(path)) if path.is_file() else None
+        if name is not None:
+            return name, index
     return None
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def validation_scores(runs: list[dict]) -> list[float]:

@@ -31,15 +31,15 @@ _ERROR = slice(OBSERVATION_SLICES["error"].start, OBSERVATION_SLICES["error_rate
 _Q, _QD, _GOAL = (GOAL_OBSERVATION_SLICES[name] for name in ("q", "qd", "goal"))
 
 
-def check_error_gain(gain: object, observation_size: int) -> float | None:
-    """``gain`` as a float (None: no view), refused unless in ``ERROR_GAIN_RANGE`` and the
-    observation is a puma_gym task's (a tracking task's or the minimum-time task's)."""
+def check_error_gain(gain: object, observation_size: int | None = None) -> float | None:
+    """``gain`` as a float (None: no view), refused unless in ``ERROR_GAIN_RANGE`` and, given its
+    ``observation_size``, the observation is a puma_gym task's (a tracking or the minimum-time task's)."""
     if gain is None:
         return None
     low, high = ERROR_GAIN_RANGE
     if not (is_real(gain) and low <= float(gain) <= high):
         raise ValueError(f"error_gain must be a number in [{low:g}, {high:g}] (or None), got {gain!r}")
-    if observation_size not in (OBSERVATION_SIZE, GOAL_OBSERVATION_SIZE):
+    if observation_size is not None and observation_size not in (OBSERVATION_SIZE, GOAL_OBSERVATION_SIZE):
         raise ValueError(
             f"error_gain needs a puma_gym task's observation ({OBSERVATION_SIZE} or {GOAL_OBSERVATION_SIZE} "
             f"entries), got {observation_size}"

@@ -21,7 +21,7 @@ import gymnasium as gym
 from puma_gym.baselines import goal_policies
 from puma_gym.baselines.adaptive import AdaptiveFriction
 from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.error_view import ERROR_VIEW_BOUND, ERROR_VIEW_SIZE, check_error_gain
+from puma_gym.baselines.error_view import ERROR_VIEW_BOUND, check_error_gain
 from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
@@ -139,6 +139,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     """The ``ResidualPolicy`` of a loaded (agent, sidecar) for ``env``, its base built by name for ``env``;
     a ValueError when the agent was trained on another task than ``env``'s."""
     from puma_gym.baselines.residual_agent import ResidualPolicy
+    from puma_gym.baselines.residual_wrapper import view_size
 
     agent, sidecar = loaded
     puma_env = _puma_env(env)
@@ -154,11 +155,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         raise ValueError(
             f"the model saw its error view clipped to +-{bound}, this version clips to +-{ERROR_VIEW_BOUND}"
         )
-    expected = (
-        puma_env.observation_space.shape[0]
-        + (0 if observer is None else observer.size)
-        + (0 if error_gain is None else ERROR_VIEW_SIZE)
-    )
+    expected = puma_env.observation_space.shape[0] + view_size(observer is not None, error_gain)
     if agent.observation_space.shape != (expected,):
         raise ValueError(
             f"the model observes {agent.observation_space.shape} entries, ({expected},) here: this env's observation"

@@ -24,10 +24,9 @@ import torch
 from stable_baselines3 import SAC
 
 from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DisturbanceObserver, DisturbanceState
-from puma_gym.baselines.error_view import ERROR_VIEW_SIZE, magnified_error
+from puma_gym.baselines.disturbance import DisturbanceObserver, DisturbanceState
 from puma_gym.baselines.protocol import PredictsTorque
-from puma_gym.baselines.residual_wrapper import base_action, combine, fade
+from puma_gym.baselines.residual_wrapper import agent_view, base_action, combine, fade, view_size
 from puma_gym.validation import check_rows
 
 # One set of hyperparameters for the residual agent and for SAC from scratch (issue 7).
@@ -159,10 +158,7 @@ class ResidualPolicy(PredictsTorque):
     @property
     def observation_size(self) -> int:
         """The env's observation size: the agent's, less the observer's and the error view's entries."""
-        extra = (DISTURBANCE_SIZE if self.observer is not None else 0) + (
-            ERROR_VIEW_SIZE if self.error_gain is not None else 0
-        )
-        return self.agent.observation_space.shape[0] - extra
+        return self.agent.observation_space.shape[0] - view_size(self.observer is not None, self.error_gain)
 
     def initial_state(self, count: int) -> ResidualState:
         """The state of ``count`` envs at the start of their episodes."""
@@ -194,12 +190,11 @@ class ResidualPolicy(PredictsTorque):
             observed = self.observer.observe(observed, batch)
         deciding = steps % self.action_repeat == 0
         if deciding.any():
-            seen = batch[deciding]
+            feature = None
             if self.observer is not None:
                 feature, observed = self.observer.take(observed, deciding)
-                seen = np.concatenate([seen, feature[deciding]], axis=1)
-            if self.error_gain is not None:
-                seen = np.concatenate([seen, magnified_error(batch[deciding], self.error_gain)], axis=1)
+                feature = feature[deciding]
+            seen = agent_view(batch[deciding], feature, self.error_gain)
             decided = self.agent.predict(seen, deterministic=deterministic)[0]
             residual[deciding] = np.asarray(decided, dtype=np.float64).reshape(-1, 3)
         # One observation takes the base's float path, a batch its vectorised one.

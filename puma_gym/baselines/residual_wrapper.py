@@ -83,6 +83,22 @@ def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.nd
     return applied.astype(np.float32), total, np.any(np.abs(total) > 1.0, axis=-1)
 
 
+def view_size(observe_disturbance: bool, error_gain: float | None) -> int:
+    """How many entries the agent sees beyond the env's: the disturbance's and the error view's."""
+    return (DISTURBANCE_SIZE if observe_disturbance else 0) + (ERROR_VIEW_SIZE if error_gain is not None else 0)
+
+
+def agent_view(observation: np.ndarray, feature: np.ndarray | None, error_gain: float | None) -> np.ndarray:
+    """What the agent sees, (..., n + view_size): the env's ``observation`` (..., n), then the
+    disturbance ``feature`` (..., 3) unless None, then with ``error_gain`` the magnified error."""
+    parts = [observation]
+    if feature is not None:
+        parts.append(feature)
+    if error_gain is not None:
+        parts.append(magnified_error(observation, error_gain))
+    return np.concatenate(parts, axis=-1)
+
+
 def disturbance_observer(env: gym.Env, scale: float) -> DisturbanceObserver:
     """The disturbance observer of a puma_gym ``env`` (its nominal robot, the bases' model, and its control
     step), its feature over ``scale`` times the torque limits."""
@@ -145,9 +161,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
         self.observer = disturbance_observer(env, DISTURBANCE_UNIT) if observe_disturbance else None
         self.error_gain = check_error_gain(error_gain, env.observation_space.shape[0])
-        extra = (DISTURBANCE_SIZE if self.observer is not None else 0) + (
-            ERROR_VIEW_SIZE if self.error_gain is not None else 0
-        )
+        extra = view_size(self.observer is not None, self.error_gain)
         if extra:
             size = env.observation_space.shape[0] + extra
             self.observation_space = Box(-np.inf, np.inf, (size,), env.observation_space.dtype)
@@ -159,12 +173,9 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gain the magnified error."""
         if self.observer is None and self.error_gain is None:
             return self._observation
-        parts = [self._observation]
-        if self.observer is not None:
-            parts.append(np.zeros(DISTURBANCE_SIZE) if feature is None else feature)
-        if self.error_gain is not None:
-            parts.append(magnified_error(self._observation, self.error_gain))
-        return np.concatenate(parts).astype(self.observation_space.dtype)
+        if self.observer is not None and feature is None:
+            feature = np.zeros(DISTURBANCE_SIZE)  # after a reset: nothing observed yet
+        return agent_view(self._observation, feature, self.error_gain).astype(self.observation_space.dtype)
 
     def base_action(self, observation: np.ndarray) -> np.ndarray:
         """The base policy's action for ``observation`` (zeros without a base), float64."""

@@ -19,7 +19,6 @@ from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
 from puma_gym.envs.random_friction import RandomFriction
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS
-from puma_gym.tasks.observation import OBSERVATION_SIZE
 from puma_gym.validation import check_count
 
 # Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
@@ -100,7 +99,7 @@ class TrainConfig:
         if self.error_gain is not None:
             if self.n_envs != 1:
                 raise ValueError("error_gain trains on one env (n_envs=1): ResidualVecEnv has no error view")
-            self.error_gain = check_error_gain(self.error_gain, OBSERVATION_SIZE)  # the range (either task)
+            self.error_gain = check_error_gain(self.error_gain)  # its env's observation is checked by the wrapper
         if self.fade_radius is not None and not self.min_time:
             raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
         if self.scale is None:

@@ -18,7 +18,6 @@ import sys
 import time
 import timeit
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from datetime import date
 from importlib import metadata
 from pathlib import Path
@@ -79,12 +78,13 @@ def run_trainings(configs: list, jobs: int) -> tuple[list[dict], float]:
     """``puma_gym.baselines.training.train`` of every config, ``jobs`` at a time (one: in this process,
     no worker to start and import torch again): the results in the configs' order, and the hours."""
     from puma_gym.baselines.training import train  # the rl extra, only when training
+    from puma_gym.workers import fresh_pool
 
     start = time.perf_counter()
     if jobs == 1:
         results = [train(config) for config in configs]
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with fresh_pool(jobs) as pool:
             results = list(pool.map(train, configs))
     return results, (time.perf_counter() - start) / 3600
 

@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "puma_gym"
 
 # Data flows one way, low to high: a module may import its own layer and the ones below.
 LAYERS = [
-    ["validation", "config"],
+    ["validation", "config", "workers"],
     ["models"],
     ["parameters", "formulas", "robot", "symbolic", "robot_report"],
     ["trajectories"],

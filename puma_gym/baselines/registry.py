@@ -271,6 +271,17 @@ POLICIES: dict[str, PolicySpec] = {
 }
 
 
+# What importing the package registered: ``policy_changes`` tells a worker process what differs.
+_BUNDLED: dict[str, PolicySpec] = dict(POLICIES)
+
+
+def policy_changes() -> tuple[dict[str, PolicySpec], tuple[str, ...]]:
+    """What ``register_policy`` and ``unregister_policy`` changed in ``POLICIES`` since the package
+    was imported: (the policies added or replaced, by name; the bundled names removed)."""
+    changed = {name: spec for name, spec in POLICIES.items() if _BUNDLED.get(name) is not spec}
+    return changed, tuple(name for name in _BUNDLED if name not in POLICIES)
+
+
 # The objectives a policy can be for: the observation it reads (the references, or the goal).
 POLICY_OBJECTIVES = (TRACKING, MIN_TIME)
 # A name is a flag value and part of the comparison's file names: no spaces, no "/".

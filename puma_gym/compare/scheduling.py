@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 
 from puma_gym.baselines import POLICIES
+from puma_gym.baselines.policy_workers import policy_pool
 from puma_gym.registration import REGISTRATIONS
 from puma_gym.rollout import Episode, make_env, resolve_task, run_batch, run_episode
 
@@ -75,7 +76,7 @@ def run_all(
         for k, (function, args, kwargs) in enumerate(progress(units, len(units))):
             finished[k] = _as_list(function(*args, **kwargs))
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with policy_pool(jobs) as pool:
             futures = {pool.submit(function, *args, **kwargs): k for k, (function, args, kwargs) in enumerate(units)}
             for future in progress(as_completed(futures), len(units)):
                 finished[futures[future]] = _as_list(future.result())

@@ -4,18 +4,18 @@ run: every episode of the protocol's split, then the scorecard's files) and ``re
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from puma_gym.baselines import POLICIES
+from puma_gym.baselines.policy_workers import policy_pool
 from puma_gym.config import option
-from puma_gym.evaluate.policies import REGISTERED, SB3_ZIP, PolicySource, load_builder, parse_policy
+from puma_gym.evaluate.policies import REGISTERED, PolicySource, load_builder, parse_policy
 from puma_gym.evaluate.protocols import PROTOCOLS, EpisodeSpec, Protocol, check_protocol
 from puma_gym.evaluate.schema import validate
 from puma_gym.evaluate.scorecard import episode_row, markdown, scorecard
@@ -142,12 +142,7 @@ def run_specs(
         for k, unit in enumerate(progress(units, len(units))):
             finished[k] = run_spec(*unit)
     else:
-        # A model zip's torch must not be forked once its thread pools have started (the workers
-        # would deadlock): its workers start fresh. The others fork, and so see policies a script
-        # registered before evaluating, as the comparison's do.
-        start = "spawn" if any(source.kind == SB3_ZIP for source in sources) else None
-        context = multiprocessing.get_context(start)
-        with ProcessPoolExecutor(max_workers=min(jobs, len(units)), mp_context=context) as pool:
+        with policy_pool(min(jobs, len(units))) as pool:
             futures = {pool.submit(run_spec, *unit): k for k, unit in enumerate(units)}
             for future in progress(as_completed(futures), len(units)):
                 finished[futures[future]] = future.result()

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from typing import Any
 
+from puma_gym.baselines.policy_workers import policy_pool
 from puma_gym.sweep.cells import evaluate
 from puma_gym.sweep.spec import Cell
 
@@ -31,7 +32,7 @@ def run_local(cells: list[Cell], workers: int, record: Record, quiet: bool = Fal
             for cell in cells:
                 bar.add(record, evaluate(cell))
             return
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with policy_pool(workers) as pool:
             for future in as_completed([pool.submit(evaluate, cell) for cell in cells]):
                 bar.add(record, future.result())
 

@@ -21,7 +21,6 @@ import functools
 import hashlib
 import json
 from collections.abc import Mapping
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from puma_gym.robot import Puma
+from puma_gym.workers import fresh_pool
 
 BANK_FILE = Path(__file__).resolve().parent / "banks" / "min_time_v1.json"
 BANK_VERSION = 1
@@ -196,7 +196,7 @@ def generate(path: Path = BANK_FILE, sizes: Mapping[str, int] = SPLIT_SIZES, job
     robot = Puma()
     seen: set[tuple] = set()
     splits = {}
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    with fresh_pool(jobs) as pool:
         for split in SPLITS:
             rng = np.random.default_rng(SPLIT_SEEDS[split])
             rows = []

@@ -57,30 +57,50 @@ def test_a_registered_policy_is_listed_and_built_by_make_policy(gravity_hold):
         make_policy("gravity_hold", gym.make("PumaReachMinTime-v0"))
 
 
-def test_a_registered_policy_runs_in_compare(gravity_hold, tmp_path):
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_registered_policy_runs_in_compare(gravity_hold, tmp_path, jobs):
+    # jobs=2: the workers are spawned, and the registration (a lambda of this module) is sent to them.
     from puma_gym.compare import CompareConfig, compare
 
-    config = CompareConfig(tasks=["PumaReach-v0"], policies=["gravity_hold"], conditions=["nominal"], seeds=[0],
-                           max_steps=50, out=str(tmp_path), plots=False, jobs=1)  # fmt: skip
-    (summary,) = compare(config).summaries
+    config = CompareConfig(tasks=["PumaReach-v0"], policies=["gravity_hold", "joint_pd"], conditions=["nominal"],
+                           seeds=[0], max_steps=50, out=str(tmp_path), plots=False, jobs=jobs)  # fmt: skip
+    summary, _ = compare(config).summaries
     errors = hand_rollout("PumaReach-v0", steps=50)
     assert summary.policy == "gravity_hold" and summary.episodes == 1
     assert summary.rms_error == pytest.approx(1e3 * np.sqrt(np.mean(errors**2)), rel=1e-12)
     assert "| PumaReach-v0 | nominal | gravity_hold |" in (tmp_path / "comparison.md").read_text()
 
 
-def test_a_registered_policy_runs_in_a_one_cell_sweep(gravity_hold, tmp_path):
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_registered_policy_runs_in_a_sweep(gravity_hold, tmp_path, workers):
     from puma_gym.sweep import SweepConfig, run
 
-    spec = {"tasks": ["PumaReach-v0"], "policies": ["gravity_hold"], "seeds": [0], "conditions": [{"payload": 1.0}]}
+    policies = ["gravity_hold", "joint_pd"]
+    spec = {"tasks": ["PumaReach-v0"], "policies": policies, "seeds": [0], "conditions": [{"payload": 1.0}]}
     path = tmp_path / "one.json"
     path.write_text(json.dumps(spec))
-    result = run(SweepConfig(config=str(path), store=str(tmp_path / "s.sqlite"), workers=1, plots=False, quiet=True))
-    assert result.cells == result.done == 1
+    config = SweepConfig(config=str(path), store=str(tmp_path / "s.sqlite"), workers=workers, plots=False, quiet=True)
+    result = run(config)
+    assert result.cells == result.done == 2
     with sqlite3.connect(tmp_path / "s.sqlite") as connection:
-        policy, rms = connection.execute("SELECT policy, rms_error FROM cells").fetchone()
+        (rms,) = connection.execute("SELECT rms_error FROM cells WHERE policy = 'gravity_hold'").fetchone()
     errors = hand_rollout("PumaReach-v0", payload=1.0)
-    assert policy == "gravity_hold" and rms == pytest.approx(1e3 * np.sqrt(np.mean(errors**2)), rel=1e-12)
+    assert rms == pytest.approx(1e3 * np.sqrt(np.mean(errors**2)), rel=1e-12)
+
+
+def test_a_replaced_bundled_policy_is_the_replacement_in_the_workers(tmp_path):
+    from puma_gym.compare import CompareConfig, compare
+
+    bundled = POLICIES["joint_pd"]
+    register_policy("joint_pd", lambda env: GravityHold(nominal_robot(env)), overwrite=True)
+    try:
+        config = CompareConfig(tasks=["PumaReach-v0"], policies=["joint_pd", "osc"], conditions=["nominal"],
+                               seeds=[0], max_steps=50, out=str(tmp_path), plots=False, jobs=2)  # fmt: skip
+        summary, _ = compare(config).summaries
+    finally:
+        POLICIES["joint_pd"] = bundled
+    errors = hand_rollout("PumaReach-v0", steps=50)
+    assert summary.rms_error == pytest.approx(1e3 * np.sqrt(np.mean(errors**2)), rel=1e-12)
 
 
 def test_a_taken_name_is_refused_unless_overwritten(gravity_hold):

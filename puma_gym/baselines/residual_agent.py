@@ -85,14 +85,27 @@ def versions() -> dict[str, str]:
 def save_agent(model: SAC, path: str | Path, info: dict[str, Any]) -> Path:
     """Save ``model`` as an SB3 zip and ``info`` (env id and kwargs, base, scale, ...) beside it.
 
-    The sidecar also records the versions of the libraries and the zip's sha256.
+    The sidecar also records the versions of the libraries and the zip's sha256. It is strict JSON:
+    a number that is not finite (a tracking run's NaN gap, say) is written as null.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
     sidecar = {**info, "versions": versions(), "sha256": sha256(path)}
-    sidecar_path(path).write_text(json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
+    text = json.dumps(_finite_or_null(sidecar), indent=2, sort_keys=True, allow_nan=False)
+    sidecar_path(path).write_text(text + "\n")
     return path
+
+
+def _finite_or_null(value: Any) -> Any:
+    """``value`` with every float that is not finite, at any depth, replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: _finite_or_null(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_null(item) for item in value]
+    return value
 
 
 def load_agent(path: str | Path) -> tuple[SAC, dict[str, Any]]:

@@ -15,6 +15,7 @@ pytest.importorskip("stable_baselines3")  # the rl extra; the rest of the suite 
 
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.registry import PRETRAINED, residual_policy
 from puma_gym.baselines.residual_agent import ResidualPolicy, load_agent, make_agent, save_agent
 from puma_gym.baselines.train_config import TrainConfig, wrap
@@ -186,6 +187,23 @@ def test_save_load_round_trip_and_tamper_check(tmp_path):
     path.with_suffix(".json").unlink()
     with pytest.raises(ValueError, match="needs both"):
         load_agent(path)
+
+
+def _refuse_constant(name):
+    raise ValueError(f"not strict JSON: {name}")
+
+
+def test_a_sidecar_is_strict_json_with_null_for_a_number_that_is_not_finite(tmp_path):
+    env = wrap(circle_env(), "task_pd", 0.2, 10)
+    info = {"base_policy": "task_pd", "eval": {"gap": float("nan"), "score": 0.5, "curve": [1.0, float("inf")]}}
+    path = save_agent(make_agent(env, seed=0), tmp_path / "agent.zip", info)
+    sidecar = json.loads(path.with_suffix(".json").read_text(), parse_constant=_refuse_constant)
+    assert sidecar["eval"] == {"gap": None, "score": 0.5, "curve": [1.0, None]}
+
+
+@pytest.mark.parametrize("name", sorted(PRETRAINED))
+def test_bundled_sidecars_are_strict_json(name):
+    json.loads(sidecar_path(PRETRAINED[name].path).read_text(), parse_constant=_refuse_constant)
 
 
 def test_residual_policy_step_by_step_equals_the_wrapper(tmp_path):

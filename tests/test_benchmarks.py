@@ -94,6 +94,15 @@ def test_bench_min_time(tmp_path):
     assert "| native `PumaVectorEnv` | 256 |" in text and "from the bank" in text
 
 
+def test_bench_min_time_headroom(tmp_path):
+    # --jobs 2: the script's corrections, registered in its __main__, are sent to spawned workers.
+    run("bench_min_time_headroom.py", "--pairs", "1", "--test-pairs", "1", "--jobs", "2", "--out", str(tmp_path))
+    text = page(tmp_path, "min_time_headroom")
+    for row in ("| + friction feedforward | 0.2 |", "| + terminal stiffness | 1 |", "| + terminal PTOS | 0.2 |"):
+        assert row in text
+    assert "| time_optimal_oracle |" in text and "Issue 19's target with friction" in text
+
+
 def test_bench_vector(tmp_path):
     pytest.importorskip("stable_baselines3")
     run(
@@ -143,10 +152,10 @@ def test_robustness_sweep_experiment(tmp_path):
 
 def test_min_time_learning_experiment(tmp_path):
     pytest.importorskip("stable_baselines3")
-    # One residual run of 20 agent steps, fading within 0.1 rad of the goal, chosen on one validation
-    # pair, scored on one test pair, on its own page.
-    args = ["--timesteps", "20", "--eval-every", "10", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0",
-            "--kinds", "time_optimal", "--jobs", "1", "--fade-radius", "0.1", "--name", "min_time_fade"]  # fmt: skip
+    # Two residual runs of 20 agent steps, fading within 0.1 rad of the goal, chosen on one validation
+    # pair, scored on one test pair, on its own page; --jobs 2: trained and scored in spawned workers.
+    args = ["--timesteps", "20", "--eval-every", "10", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0", "1",
+            "--kinds", "time_optimal", "--jobs", "2", "--fade-radius", "0.1", "--name", "min_time_fade"]  # fmt: skip
     run("train_min_time.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
     text = page(tmp_path, "min_time_fade")
     assert (

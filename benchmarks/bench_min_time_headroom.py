@@ -1,0 +1,244 @@
+"""What a correction added to time_optimal's torque can gain with friction: hand-built residuals.
+
+The learned minimum-time residual (``experiments/train_min_time.py``) has not beaten its base. This
+page measures what corrections a control engineer would build buy, added to ``time_optimal``'s
+torque at every control step, each bounded to +-``bound`` of the torque limits (0.2: the residual
+agent's range; 1: anything the motors give) before the sum is clipped to the limits:
+
+- ``friction feedforward``: the documented friction at the measured speed, b qd + c tanh(qd / 0.01)
+  (model knowledge, as the oracle has; the others know only the nominal model);
+- ``terminal stiffness``: within ``radius`` of the goal (every joint), the computed-torque feedback
+  stiffened from 30 rad/s to omega rad/s (critical): M(q) (-(omega^2 - 900) e - (2 omega - 60) qd);
+- ``terminal PTOS``: within ``radius``, the proximate time-optimal servo (Workman 1987): computed
+  torque towards the speed v*(e) = -sign(e) min(sqrt(2 alpha a e), Kp / Kv e), a = the limit over
+  M_ii, with the rate gain Kv (Kp = Kv^2 / 4).
+
+Each design's parameters are chosen on the first ``--pairs`` validation pairs of the goal bank with
+friction (the mean gap, a failure at its time limit: the training study's criterion); the chosen
+ones are scored on the test bank, nominal and with friction, by ``puma-gym evaluate``'s
+``min_time`` protocol beside ``time_optimal`` and ``time_optimal_oracle``. The target of issue 19
+(half of time_optimal's gap with friction) is on the page. Writes
+``docs/results/min_time_headroom.md``.
+
+    python benchmarks/bench_min_time_headroom.py [--pairs 25] [--test-pairs 0] [--jobs 2]
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from _common import ROOT, write_results
+
+import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym import formulas
+from puma_gym.baselines import make_policy, register_policy
+from puma_gym.baselines.goal_policies import FEEDBACK_KP, FEEDBACK_KV
+from puma_gym.config import parse
+from puma_gym.evaluate import EvaluateConfig, evaluate
+from puma_gym.evaluate.scorecard import read_number
+from puma_gym.tasks.min_time import TIME_LIMIT_FACTOR
+from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
+from puma_gym.validation import check_rows
+
+ENV_ID = "PumaReachMinTime-v0"
+FRICTION = 1.0  # the documented joint friction, unmodelled by time_optimal's plan
+BOUNDS = (0.2, 1.0)  # of the torque limits: the residual agent's range, and the motors' whole range
+SIGN_SMOOTHING = 0.01  # rad/s: tanh(qd / this) for Coulomb's sign
+# The parameters each design is chosen from, on the validation pairs.
+GRIDS: dict[str, dict[str, tuple]] = {
+    "friction feedforward": {},
+    "terminal stiffness": {"omega": (60.0, 90.0, 120.0, 180.0, 240.0), "radius": (0.05, 0.2, 0.5)},
+    "terminal PTOS": {"alpha": (0.5, 0.8, 0.95), "rate": (120.0, 200.0, 300.0, 400.0), "radius": (0.05, 0.2, 0.5)},
+}
+SCORECARDS = ROOT / "runs" / "min_time_headroom"  # each policy's scorecard (not committed; or in --out)
+_Q, _QD, _GOAL = (GOAL_OBSERVATION_SLICES[k] for k in ("q", "qd", "goal"))
+
+
+@dataclass
+class Args:
+    pairs: int = 25  # validation pairs the parameters are chosen on
+    test_pairs: int = 0  # test pairs scored (0: all of the split)
+    jobs: int = 2
+    out: str = ""  # folder for the results page (default docs/results, and its headline blocks)
+
+
+def friction_feedforward(params: Any, q: np.ndarray, qd: np.ndarray, error: np.ndarray) -> np.ndarray:
+    return np.array(params.friction_viscous) * qd + np.array(params.friction_coulomb) * np.tanh(qd / SIGN_SMOOTHING)
+
+
+def terminal_stiffness(params, q, qd, error, *, omega: float, radius: float) -> np.ndarray:
+    if np.max(np.abs(error)) >= radius:
+        return np.zeros(3)
+    command = -(omega**2 - FEEDBACK_KP) * error - (2 * omega - FEEDBACK_KV) * qd
+    return np.array(formulas.mass_matrix(params, q.tolist(), formulas.MATH)) @ command
+
+
+def terminal_ptos(params, q, qd, error, *, alpha: float, rate: float, radius: float, base: np.ndarray) -> np.ndarray:
+    if np.max(np.abs(error)) >= radius:
+        return np.zeros(3)
+    inertia = np.diag(np.array(formulas.mass_matrix(params, q.tolist(), formulas.MATH)))
+    reachable = np.sqrt(2 * alpha * np.array(params.torque_limits) / inertia * np.abs(error))
+    linear = (rate / 4) * np.abs(error)  # Kp / Kv with Kp = Kv^2 / 4
+    speed = -np.sign(error) * np.minimum(reachable, linear)
+    torque = formulas.inverse_dynamics(params, q.tolist(), qd.tolist(), (rate * (speed - qd)).tolist(), formulas.MATH)
+    return np.array(torque) - base  # the servo's torque in place of the base's
+
+
+class Corrected:
+    """``time_optimal`` plus a hand-built correction bounded to +-``bound`` of the torque limits
+    (SB3's ``predict``, one observation (16,) or a batch (n, 16))."""
+
+    def __init__(self, env: gym.Env, design: str, bound: float, parameters: dict[str, float]) -> None:
+        self.base = make_policy("time_optimal", env)
+        self.params, self.bound, self.parameters = self.base.robot.params, bound, parameters
+        self.correction = {"friction feedforward": friction_feedforward, "terminal stiffness": terminal_stiffness,
+                           "terminal PTOS": terminal_ptos}[design]  # fmt: skip
+        self.needs_base = design == "terminal PTOS"
+        self.limits = np.array(self.params.torque_limits)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        batch, single = check_rows(observation, "observation", 16)
+        _, _, torque = self.base.predict_torque(batch, state, episode_start)
+        actions = []
+        for row, base in zip(batch.astype(float), np.atleast_2d(torque)):
+            q, qd = row[_Q], row[_QD]
+            extra_kwargs = {"base": base} if self.needs_base else {}
+            extra = self.correction(self.params, q, qd, q - row[_GOAL], **self.parameters, **extra_kwargs)
+            extra = np.clip(extra, -self.bound * self.limits, self.bound * self.limits)
+            actions.append(np.clip((base + extra) / self.limits, -1.0, 1.0))
+        actions = np.array(actions, dtype=np.float32)
+        return (actions[0] if single else actions), state
+
+
+def build(env: gym.Env, *, design: str, bound: float, parameters: dict[str, float]) -> Corrected:
+    return Corrected(env, design, bound, parameters)
+
+
+def validation_gap(policy: Any, pairs: int) -> tuple[float, int]:
+    """(mean gap with friction over the first ``pairs`` validation pairs, a failure at its time limit; arrivals)."""
+    env = gym.make(ENV_ID, friction_scale=FRICTION, bank="validation")
+    gaps, arrived = [], 0
+    for pair in range(pairs):
+        observation, _ = env.reset(seed=0, options={"pair": pair})
+        start = True
+        while True:
+            action, _ = policy.predict(observation, episode_start=np.array([start]))
+            start = False
+            observation, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        success = bool(info["is_success"])
+        arrived += success
+        gaps.append(info["optimality_gap"] if success else env.unwrapped.episode_steps * env.unwrapped.dt /
+                    info["optimal_time"] - 1)  # fmt: skip
+    env.close()
+    return float(np.mean(gaps)), arrived
+
+
+def choose(design: str, bound: float, pairs: int) -> tuple[dict[str, float], float, int]:
+    """The grid point of ``design`` with the least validation gap: (its parameters, gap, arrivals)."""
+    grid = GRIDS[design]
+    best = None
+    for values in itertools.product(*grid.values()):
+        parameters = dict(zip(grid, values))
+        env = gym.make(ENV_ID, friction_scale=FRICTION, bank="validation")
+        gap, arrived = validation_gap(Corrected(env, design, bound, parameters), pairs)
+        if best is None or gap < best[1]:
+            best = (parameters, gap, arrived)
+    return best
+
+
+def scored_on_test(name: str, args: Args) -> dict[str, dict]:
+    folder = (Path(args.out) / "scorecards" if args.out else SCORECARDS) / name
+    config = EvaluateConfig(protocol="min_time", split="test", policy=name, episodes=args.test_pairs or None,
+                            references=False, out=str(folder), jobs=args.jobs)  # fmt: skip
+    return {a["condition"]: a for a in evaluate(config).card["aggregates"]}
+
+
+def percent(value: float | None) -> str:
+    return f"{100 * value:+.1f} %" if value is not None and math.isfinite(value) else "-"
+
+
+def cells(aggregate: dict) -> str:
+    gap = aggregate["gap"]
+    return f"{percent(gap['arrived_mean'])} | {percent(read_number(gap['median']))} | {aggregate['success_rate']:.1%}"
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    base_gap, base_arrived = validation_gap(make_policy("time_optimal", gym.make(ENV_ID)), args.pairs)
+    rows = []  # (name, design, bound, parameters, validation gap, arrivals)
+    for design, bound in itertools.product(GRIDS, BOUNDS):
+        parameters, gap, arrived = choose(design, bound, args.pairs)
+        name = f"headroom_{design.replace(' ', '_')}_{bound:g}"
+        register_policy(name, functools.partial(build, design=design, bound=bound, parameters=parameters),
+                        objective="min_time", description=f"time_optimal + {design}, bound {bound:g}")  # fmt: skip
+        rows.append((name, design, bound, parameters, gap, arrived))
+    scores = {
+        name: scored_on_test(name, args) for name in ("time_optimal", "time_optimal_oracle", *(r[0] for r in rows))
+    }
+    base_test = scores["time_optimal"]["friction"]["gap"]["arrived_mean"]
+    target = base_test / 2
+    lines = [
+        f"{ENV_ID}; each correction added to `time_optimal`'s torque at every control step (the residual "
+        "agent decides every 10), bounded to +-bound of the torque limits, the sum clipped to the limits. "
+        f"Parameters chosen on the first {args.pairs} validation pairs with friction (mean gap, a failure at its "
+        f"time limit of {TIME_LIMIT_FACTOR:g} x the optimum); scored on the test bank"
+        + (f" (its first {args.test_pairs} pairs)" if args.test_pairs else "")
+        + " by `puma-gym evaluate --protocol min_time`. Issue 19's target with friction: a mean gap of at most "
+        f"half of time_optimal's, {100 * target:+.1f} %.",
+        "",
+        "| policy | bound | chosen parameters | validation gap, arrivals | test, friction: mean gap (arrived) "
+        "| median | success | test, nominal: mean gap | median | success |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        f"| time_optimal | - | - | {100 * base_gap:+.1f} %, {base_arrived}/{args.pairs} | "
+        f"{cells(scores['time_optimal']['friction'])} | {cells(scores['time_optimal']['nominal'])} |",
+    ]
+    for name, design, bound, parameters, gap, arrived in rows:
+        chosen = ", ".join(f"{k} {v:g}" for k, v in parameters.items()) or "-"
+        lines.append(f"| + {design} | {bound:g} | {chosen} | {100 * gap:+.1f} %, {arrived}/{args.pairs} | "
+                     f"{cells(scores[name]['friction'])} | {cells(scores[name]['nominal'])} |")  # fmt: skip
+    oracle = scores["time_optimal_oracle"]
+    lines.append(f"| time_optimal_oracle | - | - | - | {cells(oracle['friction'])} | {cells(oracle['nominal'])} |")
+    # The best design is the one best on the validation pairs, as its parameters were chosen.
+    best = min(rows, key=lambda r: r[4])
+    best_gap = _mean(scores[best[0]]["friction"])
+    bounded = min((r for r in rows if r[2] == BOUNDS[0]), key=lambda r: r[4])
+    lines += [
+        "",
+        f"The best correction on the validation pairs, {best[1]} at bound {best[2]:g}, reaches "
+        f"{100 * best_gap:+.1f} % with friction "
+        f"({'within' if best_gap <= target else 'short of'} the target {100 * target:+.1f} %); within the residual "
+        f"agent's range ({BOUNDS[0]:g}) the best is {bounded[1]}, "
+        f"{100 * _mean(scores[bounded[0]]['friction']):+.1f} %. The oracle, which plans the motion with the "
+        f"friction, {100 * _mean(oracle['friction']):+.1f} %. "
+        + (
+            "A correction on top of the nominal plan reaches the target: a learned residual has that much to find."
+            if best_gap <= target
+            else "What remains is the plan's timing, which a correction on top of the nominal plan does not change."
+        ),
+    ]
+    headline = (
+        f"test bank with friction: time_optimal {100 * base_test:+.1f} %; hand-built corrections on its torque "
+        f"reach {100 * best_gap:+.1f} % at best ({best[1]}, bound {best[2]:g}), "
+        f"{100 * _mean(scores[bounded[0]]['friction']):+.1f} % within the residual's range {BOUNDS[0]:g} "
+        f"(target {100 * target:+.1f} %); the oracle {100 * _mean(oracle['friction']):+.1f} %"
+    )
+    print(write_results("min_time_headroom", "What a correction on time_optimal can gain with friction",
+                        "\n".join(lines), headline, out=args.out or None))  # fmt: skip
+
+
+def _mean(aggregate: dict) -> float:
+    value = aggregate["gap"]["arrived_mean"]
+    return math.inf if value is None else value
+
+
+if __name__ == "__main__":
+    main()

@@ -11,6 +11,7 @@ from the results pages as they stand.
 from __future__ import annotations
 
 import csv
+import math
 import os
 import platform
 import re
@@ -26,6 +27,11 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS_DIR = ROOT / "docs" / "results"
 README = ROOT / "README.md"
 HEADLINE = "Headline: "
+
+
+def percent(value: float | None) -> str:
+    """A fraction as a signed percentage with one decimal ("+12.3 %"); "-" for None or a value that is not finite."""
+    return f"{100 * value:+.1f} %" if value is not None and math.isfinite(value) else "-"
 
 
 def per_call_us(function: Callable[[], object], number: int, repeat: int) -> float:
@@ -77,14 +83,14 @@ def write_results(name: str, title: str, body: str, headline: str, out: str | Pa
 def run_trainings(configs: list, jobs: int) -> tuple[list[dict], float]:
     """``puma_gym.baselines.training.train`` of every config, ``jobs`` at a time (one: in this process,
     no worker to start and import torch again): the results in the configs' order, and the hours."""
+    from puma_gym.baselines.policy_workers import policy_pool  # a base policy the script registered works too
     from puma_gym.baselines.training import train  # the rl extra, only when training
-    from puma_gym.workers import fresh_pool
 
     start = time.perf_counter()
     if jobs == 1:
         results = [train(config) for config in configs]
     else:
-        with fresh_pool(jobs) as pool:
+        with policy_pool(jobs) as pool:
             results = list(pool.map(train, configs))
     return results, (time.perf_counter() - start) / 3600
 

@@ -34,7 +34,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import ROOT, write_results
+from _common import ROOT, percent, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import formulas
@@ -49,6 +49,7 @@ from puma_gym.validation import check_rows
 
 ENV_ID = "PumaReachMinTime-v0"
 FRICTION = 1.0  # the documented joint friction, unmodelled by time_optimal's plan
+TARGET_SUCCESS = 0.95  # item 5: the fraction of test pairs that must arrive
 BOUNDS = (0.2, 1.0)  # of the torque limits: the residual agent's range, and the motors' whole range
 SIGN_SMOOTHING = 0.01  # rad/s: tanh(qd / this) for Coulomb's sign
 # The parameters each design is chosen from, on the validation pairs.
@@ -121,37 +122,28 @@ def build(env: gym.Env, *, design: str, bound: float, parameters: dict[str, floa
     return Corrected(env, design, bound, parameters)
 
 
-def validation_gap(policy: Any, pairs: int) -> tuple[float, int]:
-    """(mean gap with friction over the first ``pairs`` validation pairs, a failure at its time limit; arrivals)."""
+def validation_score(policy: Any, pairs: int) -> tuple[float, float]:
+    """(mean gap with friction over the first ``pairs`` validation pairs, a failure at its time limit;
+    the fraction that arrived): the training study's criterion (``baselines.training.evaluate``)."""
+    from puma_gym.baselines.training import evaluate as score  # the rl extra
+
     env = gym.make(ENV_ID, friction_scale=FRICTION, bank="validation")
-    gaps, arrived = [], 0
-    for pair in range(pairs):
-        observation, _ = env.reset(seed=0, options={"pair": pair})
-        start = True
-        while True:
-            action, _ = policy.predict(observation, episode_start=np.array([start]))
-            start = False
-            observation, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                break
-        success = bool(info["is_success"])
-        arrived += success
-        gaps.append(info["optimality_gap"] if success else env.unwrapped.episode_steps * env.unwrapped.dt /
-                    info["optimal_time"] - 1)  # fmt: skip
+    result = score(policy, env, [{"seed": 0, "options": {"pair": k}} for k in range(pairs)])
     env.close()
-    return float(np.mean(gaps)), arrived
+    return result["score"], result["success"]
 
 
-def choose(design: str, bound: float, pairs: int) -> tuple[dict[str, float], float, int]:
-    """The grid point of ``design`` with the least validation gap: (its parameters, gap, arrivals)."""
+def choose(design: str, bound: float, pairs: int) -> tuple[dict[str, float], float, float]:
+    """The grid point of ``design`` with the least validation score: (its parameters, score, arrivals)."""
     grid = GRIDS[design]
     best = None
     for values in itertools.product(*grid.values()):
         parameters = dict(zip(grid, values))
-        env = gym.make(ENV_ID, friction_scale=FRICTION, bank="validation")
-        gap, arrived = validation_gap(Corrected(env, design, bound, parameters), pairs)
-        if best is None or gap < best[1]:
-            best = (parameters, gap, arrived)
+        env = gym.make(ENV_ID, friction_scale=FRICTION, bank="validation")  # the policy's robot is read from it
+        score, arrived = validation_score(Corrected(env, design, bound, parameters), pairs)
+        env.close()
+        if best is None or score < best[1]:
+            best = (parameters, score, arrived)
     return best
 
 
@@ -162,10 +154,6 @@ def scored_on_test(name: str, args: Args) -> dict[str, dict]:
     return {a["condition"]: a for a in evaluate(config).card["aggregates"]}
 
 
-def percent(value: float | None) -> str:
-    return f"{100 * value:+.1f} %" if value is not None and math.isfinite(value) else "-"
-
-
 def cells(aggregate: dict) -> str:
     gap = aggregate["gap"]
     return f"{percent(gap['arrived_mean'])} | {percent(read_number(gap['median']))} | {aggregate['success_rate']:.1%}"
@@ -173,7 +161,9 @@ def cells(aggregate: dict) -> str:
 
 def main() -> None:
     args = parse(Args, description=__doc__)
-    base_gap, base_arrived = validation_gap(make_policy("time_optimal", gym.make(ENV_ID)), args.pairs)
+    base_env = gym.make(ENV_ID)
+    base_gap, base_arrived = validation_score(make_policy("time_optimal", base_env), args.pairs)
+    base_env.close()
     rows = []  # (name, design, bound, parameters, validation gap, arrivals)
     for design, bound in itertools.product(GRIDS, BOUNDS):
         parameters, gap, arrived = choose(design, bound, args.pairs)
@@ -198,38 +188,36 @@ def main() -> None:
         "| policy | bound | chosen parameters | validation gap, arrivals | test, friction: mean gap (arrived) "
         "| median | success | test, nominal: mean gap | median | success |",
         "|---|---|---|---|---|---|---|---|---|---|",
-        f"| time_optimal | - | - | {100 * base_gap:+.1f} %, {base_arrived}/{args.pairs} | "
+        f"| time_optimal | - | - | {100 * base_gap:+.1f} %, {base_arrived:.0%} | "
         f"{cells(scores['time_optimal']['friction'])} | {cells(scores['time_optimal']['nominal'])} |",
     ]
     for name, design, bound, parameters, gap, arrived in rows:
         chosen = ", ".join(f"{k} {v:g}" for k, v in parameters.items()) or "-"
-        lines.append(f"| + {design} | {bound:g} | {chosen} | {100 * gap:+.1f} %, {arrived}/{args.pairs} | "
+        lines.append(f"| + {design} | {bound:g} | {chosen} | {100 * gap:+.1f} %, {arrived:.0%} | "
                      f"{cells(scores[name]['friction'])} | {cells(scores[name]['nominal'])} |")  # fmt: skip
     oracle = scores["time_optimal_oracle"]
     lines.append(f"| time_optimal_oracle | - | - | - | {cells(oracle['friction'])} | {cells(oracle['nominal'])} |")
     # The best design is the one best on the validation pairs, as its parameters were chosen.
     best = min(rows, key=lambda r: r[4])
-    best_gap = _mean(scores[best[0]]["friction"])
     bounded = min((r for r in rows if r[2] == BOUNDS[0]), key=lambda r: r[4])
+
+    def verdict(name: str) -> str:
+        friction = scores[name]["friction"]
+        met = _mean(friction) <= target and friction["success_rate"] >= TARGET_SUCCESS
+        return f"{percent(_mean(friction))}, {friction['success_rate']:.0%} arrive: {'meets' if met else 'misses'} it"
+
     lines += [
         "",
-        f"The best correction on the validation pairs, {best[1]} at bound {best[2]:g}, reaches "
-        f"{100 * best_gap:+.1f} % with friction "
-        f"({'within' if best_gap <= target else 'short of'} the target {100 * target:+.1f} %); within the residual "
-        f"agent's range ({BOUNDS[0]:g}) the best is {bounded[1]}, "
-        f"{100 * _mean(scores[bounded[0]]['friction']):+.1f} %. The oracle, which plans the motion with the "
-        f"friction, {100 * _mean(oracle['friction']):+.1f} %. "
-        + (
-            "A correction on top of the nominal plan reaches the target: a learned residual has that much to find."
-            if best_gap <= target
-            else "What remains is the plan's timing, which a correction on top of the nominal plan does not change."
-        ),
+        f"Against the target ({percent(target)}, with at least {TARGET_SUCCESS:.0%} of the test pairs arriving), "
+        f"the corrections best on the validation pairs: within the residual agent's range ({BOUNDS[0]:g}), "
+        f"{bounded[1]}, {verdict(bounded[0])}; with any bound, {best[1]} at {best[2]:g}, {verdict(best[0])}. "
+        f"The oracle, planned with the friction: {percent(_mean(oracle['friction']))}.",
     ]
     headline = (
-        f"test bank with friction: time_optimal {100 * base_test:+.1f} %; hand-built corrections on its torque "
-        f"reach {100 * best_gap:+.1f} % at best ({best[1]}, bound {best[2]:g}), "
-        f"{100 * _mean(scores[bounded[0]]['friction']):+.1f} % within the residual's range {BOUNDS[0]:g} "
-        f"(target {100 * target:+.1f} %); the oracle {100 * _mean(oracle['friction']):+.1f} %"
+        f"test bank with friction: time_optimal {percent(base_test)}; the best hand-built correction on its torque "
+        f"within the residual's range {BOUNDS[0]:g} {percent(_mean(scores[bounded[0]]['friction']))} "
+        f"({bounded[1]}), with the motors' whole range {percent(_mean(scores[best[0]]['friction']))} "
+        f"({best[1]}); item 5's target {percent(target)}; the oracle {percent(_mean(oracle['friction']))}"
     )
     print(write_results("min_time_headroom", "What a correction on time_optimal can gain with friction",
                         "\n".join(lines), headline, out=args.out or None))  # fmt: skip

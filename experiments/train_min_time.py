@@ -31,7 +31,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, read_curve, run_trainings, write_results
+from _common import RESULTS_DIR, percent, read_curve, run_trainings, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.train_config import TrainConfig, wrap
@@ -160,10 +160,6 @@ def constant_residual_arrivals(pairs: int, outputs=(0.0, 0.05, 0.1, 0.25, 0.5)) 
             reached += bool(info["is_success"])
         arrivals[f"{output:g}"] = reached
     return arrivals
-
-
-def percent(value: float | None) -> str:
-    return f"{100 * value:+.1f} %" if value is not None and math.isfinite(value) else "-"
 
 
 def figures(aggregate: dict) -> tuple[float, float, float]:

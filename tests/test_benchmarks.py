@@ -220,3 +220,64 @@ def test_random_friction_experiment(tmp_path):
     assert sidecar["env_kwargs"]["tracking_scale"] == [0.002, 0.002, 0.02] and "s_e = (0.002, 0.002, 0.02)" in text
     assert sidecar["error_gain"] == 1000.0 and "times 1000 (`error_gain`" in text and "the error in mm" in text
     assert "Bundled as" not in text  # a model trained here is no bundled one
+
+
+@pytest.fixture(scope="module")
+def headroom():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import bench_min_time_headroom
+
+        yield bench_min_time_headroom
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+
+
+@pytest.mark.parametrize(
+    ("design", "parameters"),
+    [
+        ("friction feedforward", {}),
+        ("terminal stiffness", {"omega": 120.0, "radius": 0.5}),
+        ("terminal PTOS", {"alpha": 0.8, "rate": 200.0, "radius": 0.5}),
+    ],
+)
+def test_a_headroom_correction_bounded_to_zero_acts_as_time_optimal_and_otherwise_not(headroom, design, parameters):
+    import gymnasium as gym
+    import numpy as np
+
+    from puma_gym.baselines import make_policy
+
+    env = gym.make("PumaReachMinTime-v0", friction_scale=1.0, bank="validation")
+    base, silent = make_policy("time_optimal", env), headroom.Corrected(env, design, 0.0, parameters)
+    acting = headroom.Corrected(env, design, 1.0, parameters)
+    observation, _ = env.reset(seed=0, options={"pair": 0})
+    differed = False
+    while True:
+        action, _ = base.predict(observation)
+        np.testing.assert_array_equal(silent.predict(observation)[0], action)
+        differed |= bool(np.any(acting.predict(observation)[0] != action))
+        observation, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert differed
+
+
+def test_the_terminal_stiffness_is_the_mass_matrix_times_the_stiffer_law(headroom):
+    import mujoco
+    import numpy as np
+
+    from puma_gym import Puma
+    from puma_gym.models import load_model
+
+    model = load_model(scene=False)
+    data = mujoco.MjData(model)
+    q, qd, error = np.array([0.1, 0.9, -1.0]), np.array([0.3, -0.2, 0.5]), np.array([0.01, -0.02, 0.03])
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    mass = np.zeros((3, 3))
+    mujoco.mj_fullM(model, data, mass)
+    expected = mass @ (-(90.0**2 - 900.0) * error - (180.0 - 60.0) * qd)
+    found = headroom.terminal_stiffness(Puma().params, q, qd, error, omega=90.0, radius=0.05)
+    np.testing.assert_allclose(found, expected, rtol=1e-9)
+    outside = headroom.terminal_stiffness(Puma().params, q, qd, error, omega=90.0, radius=0.02)
+    np.testing.assert_array_equal(outside, np.zeros(3))  # |error| reaches 0.03 >= the radius

@@ -20,7 +20,8 @@ def blocks(path, language):
 def test_python_examples_run(path, monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)  # examples that write files write them here
     for block in blocks(path, "python"):
-        exec(compile(block, str(path), "exec"), {"__name__": "__doc_example__"})
+        # As a script runs: its `if __name__ == "__main__":` work included.
+        exec(compile(block, str(path), "exec"), {"__name__": "__main__"})
 
 
 @pytest.mark.parametrize("path", PAGES, ids=lambda p: p.name)

@@ -1,6 +1,10 @@
 """puma_gym.workers: pools of spawned workers, told the policies this process registered."""
 
+import concurrent.futures
+import os
+import sys
 import threading
+import types
 
 import pytest
 
@@ -14,8 +18,29 @@ from puma_gym.workers import fresh_pool
 def test_the_workers_are_spawned_not_forked():
     # A forked worker would inherit MuJoCo's and torch's thread pools without their threads.
     for pool in (fresh_pool(1), policy_pool(1)):
-        with pool:
-            assert pool._mp_context.get_start_method() == "spawn"
+        with pool as executor:
+            assert executor._mp_context.get_start_method() == "spawn"
+
+
+def test_a_worker_that_dies_is_a_value_error_that_says_what_to_do():
+    died = r"a worker process died.*if __name__ == \"__main__\".*jobs=1"
+    with pytest.raises(ValueError, match=died), fresh_pool(1) as pool:
+        pool.submit(os._exit, 3).result()
+
+
+def test_a_policy_that_a_worker_cannot_rebuild_is_reported(capfd):
+    # Pickled by reference to a module the workers cannot import: the parent pickles it, a worker cannot.
+    module = types.ModuleType("only_in_this_process")
+    exec("def build(env):\n    return None\n", module.__dict__)
+    sys.modules["only_in_this_process"] = module
+    register_policy("unreachable", module.build)
+    try:
+        with pytest.raises(ValueError, match="a worker process died"), policy_pool(1) as pool:
+            pool.submit(os.getpid).result()
+    finally:
+        unregister_policy("unreachable")
+        del sys.modules["only_in_this_process"]
+    assert "a policy registered by the parent cannot be rebuilt in this worker" in capfd.readouterr().err
 
 
 def test_policy_changes_are_what_was_added_replaced_and_removed():
@@ -36,16 +61,17 @@ def test_a_registration_that_cannot_be_pickled_is_reported_with_the_way_out():
     lock = threading.Lock()
     register_policy("locked", lambda env: lock)
     try:
-        with pytest.raises(ValueError, match=r"the policies \['locked'\] registered here cannot be sent.*jobs=1"):
-            policy_pool(2)
+        refused = r"the policies \['locked'\] registered here cannot be sent.*jobs=1"
+        with pytest.raises(ValueError, match=refused), policy_pool(2):
+            pass
     finally:
         unregister_policy("locked")
 
 
 @pytest.mark.parametrize("jobs", [0, -1, 1.5])
 def test_a_bad_number_of_jobs_is_refused(jobs):
-    with pytest.raises(ValueError, match=f"jobs must be an integer >= 1, got {jobs}"):
-        fresh_pool(jobs)
+    with pytest.raises(ValueError, match=f"jobs must be an integer >= 1, got {jobs}"), fresh_pool(jobs):
+        pass
 
 
 def test_a_vector_env_left_as_garbage_here_does_not_hang_the_workers():
@@ -66,14 +92,13 @@ def test_a_vector_env_left_as_garbage_here_does_not_hang_the_workers():
         cycle = {"env": venv}
         cycle["itself"] = cycle
         del venv, cycle
-        pool = policy_pool(2)
-        try:
-            collected = [pool.submit(gc.collect).result(timeout=120) for _ in range(4)]
-        except TimeoutError:
-            for process in list(pool._processes.values()):  # hung: a shutdown would wait for ever
-                process.kill()
-            raise
-        pool.shutdown()
+        with policy_pool(2) as pool:
+            try:
+                collected = [pool.submit(gc.collect).result(timeout=120) for _ in range(4)]
+            except concurrent.futures.TimeoutError:
+                for process in list(pool._processes.values()):  # hung: the shutdown would wait for ever
+                    process.kill()
+                raise
         assert all(isinstance(count, int) for count in collected)
     finally:
         if was_enabled:

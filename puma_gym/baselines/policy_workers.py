@@ -1,15 +1,19 @@
 """Worker processes that know the policies registered here: for the comparison, the evaluation and
-the local sweeps.
+the sweeps (local or on Ray).
 
 A spawned worker (``puma_gym.workers``) imports the package and so knows only the bundled
-policies. Each worker of ``policy_pool`` is handed, before any work, the policies this process
-registered, replaced or removed since it imported the package (``register_policy``), pickled by
-value with cloudpickle, so that a lambda or a class defined in a script travels too.
+policies. Each worker of ``policy_pool``, and each Ray task of a sweep, is handed the policies this
+process registered, replaced or removed since it imported the package (``register_policy``),
+pickled by value with cloudpickle, so that a lambda or a class defined in a script travels too.
 """
 
 from __future__ import annotations
 
+import contextlib
+import sys
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 import cloudpickle
 
@@ -17,26 +21,49 @@ from puma_gym.baselines.registry import POLICIES, policy_changes
 from puma_gym.workers import fresh_pool
 
 
-def policy_pool(jobs: int) -> ProcessPoolExecutor:
-    """A pool of ``jobs`` spawned workers whose ``POLICIES`` equal this process's.
+def policy_payload() -> tuple[bytes, tuple[str, ...]]:
+    """What a worker needs to make its ``POLICIES`` this process's: (the policies added or replaced,
+    pickled; the bundled names removed).
 
     Raises:
-        ValueError: for a bad ``jobs``, or a policy registered here that cannot be pickled
-            (cloudpickle's reason in the message).
+        ValueError: if a policy registered here cannot be pickled (cloudpickle's reason in the message).
     """
     changed, removed = policy_changes()
     try:
-        payload = cloudpickle.dumps(changed)
+        return cloudpickle.dumps(changed), removed
     except Exception as error:  # cloudpickle raises whatever the object's reducer raises
         raise ValueError(
             f"the policies {sorted(changed)} registered here cannot be sent to worker processes ({error}): "
             "run with jobs=1, or register a factory that pickles"
         ) from None
-    return fresh_pool(jobs, _install_policies, (payload, removed))
 
 
-def _install_policies(payload: bytes, removed: tuple[str, ...]) -> None:
-    """In a worker: make its ``POLICIES`` the parent's."""
-    POLICIES.update(cloudpickle.loads(payload))
+def install_policies(payload: bytes, removed: tuple[str, ...]) -> None:
+    """In a worker: make its ``POLICIES`` the parent's (``policy_payload``'s)."""
+    try:
+        changed = cloudpickle.loads(payload)
+    except Exception as error:  # e.g. a factory's module that this worker cannot import
+        print(
+            f"puma_gym: a policy registered by the parent cannot be rebuilt in this worker: {error!r}", file=sys.stderr
+        )
+        raise
+    POLICIES.update(changed)
     for name in removed:
         POLICIES.pop(name, None)
+
+
+def run_with_policies(payload: bytes, removed: tuple[str, ...], function: Callable[..., Any], *args: Any) -> Any:
+    """``function(*args)`` after ``install_policies``: a Ray task's form of ``policy_pool``'s initializer."""
+    install_policies(payload, removed)
+    return function(*args)
+
+
+@contextlib.contextmanager
+def policy_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
+    """``puma_gym.workers.fresh_pool`` of ``jobs`` workers whose ``POLICIES`` equal this process's.
+
+    Raises:
+        ValueError: as ``policy_payload`` and ``fresh_pool`` do.
+    """
+    with fresh_pool(jobs, install_policies, policy_payload()) as pool:
+        yield pool

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from concurrent.futures import as_completed
 from typing import Any
 
-from puma_gym.baselines.policy_workers import policy_pool
+from puma_gym.baselines.policy_workers import policy_payload, policy_pool, run_with_policies
 from puma_gym.sweep.cells import evaluate
 from puma_gym.sweep.spec import Cell
 
@@ -47,6 +47,7 @@ def run_ray(cells: list[Cell], workers: int, record: Record, address: str | None
         import ray
     except ImportError as error:
         raise ValueError(f"--engine ray needs the ray extra (pip install -e '.[ray]'): {error}") from None
+    payload, removed = policy_payload()  # before Ray starts: an unpicklable policy is refused first
     started_here = not ray.is_initialized()
     if started_here:
         try:
@@ -56,10 +57,12 @@ def run_ray(cells: list[Cell], workers: int, record: Record, address: str | None
                 ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
         except (ConnectionError, RuntimeError, ValueError) as error:
             raise ValueError(f"cannot start Ray at {address or 'a local instance'}: {error}") from None
-    remote = ray.remote(max_retries=3)(evaluate)  # a lost worker's cell is retried, then recorded as failed
+    # A lost worker's cell is retried, then recorded as failed; each task installs this process's policies.
+    remote = ray.remote(max_retries=3)(run_with_policies)
     try:
         with _Progress(len(cells), quiet) as bar:
-            pending = {remote.remote(cell): cell for cell in cells}
+            shared = ray.put(payload)
+            pending = {remote.remote(shared, removed, evaluate, cell): cell for cell in cells}
             while pending:
                 finished, _ = ray.wait(list(pending), num_returns=1)
                 for reference in finished:

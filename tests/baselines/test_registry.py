@@ -2,6 +2,7 @@
 
 import json
 import sqlite3
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -71,16 +72,28 @@ def test_a_registered_policy_runs_in_compare(gravity_hold, tmp_path, jobs):
     assert "| PumaReach-v0 | nominal | gravity_hold |" in (tmp_path / "comparison.md").read_text()
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_a_registered_policy_runs_in_a_sweep(gravity_hold, tmp_path, workers):
+@pytest.mark.parametrize(("engine", "workers"), [("local", 1), ("local", 2), ("ray", 2)])
+def test_a_registered_policy_runs_in_a_sweep(gravity_hold, tmp_path, engine, workers):
+    # More than one worker: spawned processes or Ray tasks, each sent the registration.
+    if engine == "ray":
+        pytest.importorskip("ray", reason="the ray extra is not installed (pip install -e '.[ray]')")
+        # Ray's workers do not have pytest's sys.path: this module's GravityHold travels by value.
+        import cloudpickle
+
+        cloudpickle.register_pickle_by_value(sys.modules[__name__])
     from puma_gym.sweep import SweepConfig, run
 
     policies = ["gravity_hold", "joint_pd"]
     spec = {"tasks": ["PumaReach-v0"], "policies": policies, "seeds": [0], "conditions": [{"payload": 1.0}]}
     path = tmp_path / "one.json"
     path.write_text(json.dumps(spec))
-    config = SweepConfig(config=str(path), store=str(tmp_path / "s.sqlite"), workers=workers, plots=False, quiet=True)
-    result = run(config)
+    config = SweepConfig(config=str(path), store=str(tmp_path / "s.sqlite"), workers=workers, engine=engine,
+                         plots=False, quiet=True)  # fmt: skip
+    try:
+        result = run(config)
+    finally:
+        if engine == "ray":
+            cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     assert result.cells == result.done == 2
     with sqlite3.connect(tmp_path / "s.sqlite") as connection:
         (rms,) = connection.execute("SELECT rms_error FROM cells WHERE policy = 'gravity_hold'").fetchone()

@@ -44,7 +44,7 @@ from puma_gym.config import parse
 from puma_gym.evaluate import EvaluateConfig, evaluate
 from puma_gym.evaluate.scorecard import read_number
 from puma_gym.tasks.min_time import TIME_LIMIT_FACTOR
-from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
+from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 from puma_gym.validation import check_rows
 
 ENV_ID = "PumaReachMinTime-v0"
@@ -70,11 +70,13 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and its headline blocks)
 
 
-def friction_feedforward(params: Any, q: np.ndarray, qd: np.ndarray, error: np.ndarray) -> np.ndarray:
+# Each correction: (nominal parameters, q, qd, q - goal; base = the base's torque, N m, and the design's
+# own parameters) -> the torque to add, (3,) N m.
+def friction_feedforward(params: Any, q: np.ndarray, qd: np.ndarray, error: np.ndarray, *, base=None) -> np.ndarray:
     return np.array(params.friction_viscous) * qd + np.array(params.friction_coulomb) * np.tanh(qd / SIGN_SMOOTHING)
 
 
-def terminal_stiffness(params, q, qd, error, *, omega: float, radius: float) -> np.ndarray:
+def terminal_stiffness(params, q, qd, error, *, base=None, omega: float, radius: float) -> np.ndarray:
     if np.max(np.abs(error)) >= radius:
         return np.zeros(3)
     command = -(omega**2 - FEEDBACK_KP) * error - (2 * omega - FEEDBACK_KV) * qd
@@ -92,6 +94,10 @@ def terminal_ptos(params, q, qd, error, *, alpha: float, rate: float, radius: fl
     return np.array(torque) - base  # the servo's torque in place of the base's
 
 
+CORRECTIONS = {"friction feedforward": friction_feedforward, "terminal stiffness": terminal_stiffness,
+               "terminal PTOS": terminal_ptos}  # fmt: skip
+
+
 class Corrected:
     """``time_optimal`` plus a hand-built correction bounded to +-``bound`` of the torque limits
     (SB3's ``predict``, one observation (16,) or a batch (n, 16))."""
@@ -99,27 +105,20 @@ class Corrected:
     def __init__(self, env: gym.Env, design: str, bound: float, parameters: dict[str, float]) -> None:
         self.base = make_policy("time_optimal", env)
         self.params, self.bound, self.parameters = self.base.robot.params, bound, parameters
-        self.correction = {"friction feedforward": friction_feedforward, "terminal stiffness": terminal_stiffness,
-                           "terminal PTOS": terminal_ptos}[design]  # fmt: skip
-        self.needs_base = design == "terminal PTOS"
+        self.correction = CORRECTIONS[design]
         self.limits = np.array(self.params.torque_limits)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        batch, single = check_rows(observation, "observation", 16)
+        batch, single = check_rows(observation, "observation", GOAL_OBSERVATION_SIZE)
         _, _, torque = self.base.predict_torque(batch, state, episode_start)
         actions = []
         for row, base in zip(batch.astype(float), np.atleast_2d(torque)):
             q, qd = row[_Q], row[_QD]
-            extra_kwargs = {"base": base} if self.needs_base else {}
-            extra = self.correction(self.params, q, qd, q - row[_GOAL], **self.parameters, **extra_kwargs)
+            extra = self.correction(self.params, q, qd, q - row[_GOAL], base=base, **self.parameters)
             extra = np.clip(extra, -self.bound * self.limits, self.bound * self.limits)
             actions.append(np.clip((base + extra) / self.limits, -1.0, 1.0))
         actions = np.array(actions, dtype=np.float32)
         return (actions[0] if single else actions), state
-
-
-def build(env: gym.Env, *, design: str, bound: float, parameters: dict[str, float]) -> Corrected:
-    return Corrected(env, design, bound, parameters)
 
 
 def validation_score(policy: Any, pairs: int) -> tuple[float, float]:
@@ -168,7 +167,7 @@ def main() -> None:
     for design, bound in itertools.product(GRIDS, BOUNDS):
         parameters, gap, arrived = choose(design, bound, args.pairs)
         name = f"headroom_{design.replace(' ', '_')}_{bound:g}"
-        register_policy(name, functools.partial(build, design=design, bound=bound, parameters=parameters),
+        register_policy(name, functools.partial(Corrected, design=design, bound=bound, parameters=parameters),
                         objective="min_time", description=f"time_optimal + {design}, bound {bound:g}")  # fmt: skip
         rows.append((name, design, bound, parameters, gap, arrived))
     scores = {

@@ -4,7 +4,8 @@ the sweeps (local or on Ray).
 A spawned worker (``puma_gym.workers``) imports the package and so knows only the bundled
 policies. Each worker of ``policy_pool``, and each Ray task of a sweep, is handed the policies this
 process registered, replaced or removed since it imported the package (``register_policy``),
-pickled by value with cloudpickle, so that a lambda or a class defined in a script travels too.
+pickled with cloudpickle: a lambda or a class defined in a script by value, so that it travels
+too; one imported from a module by reference (the workers import that module).
 """
 
 from __future__ import annotations

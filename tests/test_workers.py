@@ -6,11 +6,12 @@ import sys
 import threading
 import types
 
+import cloudpickle
 import pytest
 
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym.baselines import POLICIES, register_policy, unregister_policy
-from puma_gym.baselines.policy_workers import policy_pool
+from puma_gym.baselines.policy_workers import policy_payload, policy_pool
 from puma_gym.baselines.registry import policy_changes
 from puma_gym.workers import fresh_pool
 
@@ -57,13 +58,16 @@ def test_policy_changes_are_what_was_added_replaced_and_removed():
     assert policy_changes() == ({}, ())
 
 
-def test_a_registration_that_cannot_be_pickled_is_reported_with_the_way_out():
+def test_a_registration_that_cannot_be_pickled_is_refused_when_required_and_left_out_otherwise():
     lock = threading.Lock()
     register_policy("locked", lambda env: lock)
     try:
-        refused = r"the policies \['locked'\] registered here cannot be sent.*jobs=1"
-        with pytest.raises(ValueError, match=refused), policy_pool(2):
+        refused = r"the policy 'locked' registered here cannot be sent.*jobs=1"
+        with pytest.raises(ValueError, match=refused), policy_pool(2, required=["locked", "osc"]):
             pass
+        with pytest.warns(UserWarning, match="'locked' registered here cannot be sent.*the workers run without it"):
+            payload, removed = policy_payload(required=["osc"])
+        assert cloudpickle.loads(payload) == {} and removed == ()
     finally:
         unregister_policy("locked")
 

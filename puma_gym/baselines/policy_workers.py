@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from collections.abc import Callable, Iterator
+import warnings
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -22,27 +23,41 @@ from puma_gym.baselines.registry import POLICIES, policy_changes
 from puma_gym.workers import fresh_pool
 
 
-def policy_payload() -> tuple[bytes, tuple[str, ...]]:
+def policy_payload(required: Iterable[str] = ()) -> tuple[bytes, tuple[str, ...]]:
     """What a worker needs to make its ``POLICIES`` this process's: (the policies added or replaced,
     pickled; the bundled names removed).
 
+    A registered policy that cannot be pickled is left out with a warning, unless its name is in
+    ``required`` (the policies the work runs by name): one script-local registration that the
+    workers cannot receive does not stop a comparison of other policies.
+
     Raises:
-        ValueError: if a policy registered here cannot be pickled (cloudpickle's reason in the message).
+        ValueError: if a policy in ``required`` registered here cannot be pickled (cloudpickle's reason
+            in the message).
     """
     changed, removed = policy_changes()
-    try:
-        return cloudpickle.dumps(changed), removed
-    except Exception as error:  # cloudpickle raises whatever the object's reducer raises
-        raise ValueError(
-            f"the policies {sorted(changed)} registered here cannot be sent to worker processes ({error}): "
-            "run with jobs=1, or register a factory that pickles"
-        ) from None
+    required, sent = set(required), {}
+    for name, spec in changed.items():
+        try:
+            sent[name] = cloudpickle.dumps(spec)
+        except Exception as error:  # cloudpickle raises whatever the object's reducer raises
+            if name in required:
+                raise ValueError(
+                    f"the policy {name!r} registered here cannot be sent to worker processes ({error}): "
+                    "run with jobs=1, or register a factory that pickles"
+                ) from None
+            warnings.warn(
+                f"the policy {name!r} registered here cannot be sent to worker processes ({error}); "
+                "the workers run without it",
+                stacklevel=3,
+            )
+    return cloudpickle.dumps(sent), removed
 
 
 def install_policies(payload: bytes, removed: tuple[str, ...]) -> None:
     """In a worker: make its ``POLICIES`` the parent's (``policy_payload``'s)."""
     try:
-        changed = cloudpickle.loads(payload)
+        changed = {name: cloudpickle.loads(spec) for name, spec in cloudpickle.loads(payload).items()}
     except Exception as error:  # e.g. a factory's module that this worker cannot import
         print(
             f"puma_gym: a policy registered by the parent cannot be rebuilt in this worker: {error!r}", file=sys.stderr
@@ -60,11 +75,12 @@ def run_with_policies(payload: bytes, removed: tuple[str, ...], function: Callab
 
 
 @contextlib.contextmanager
-def policy_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
-    """``puma_gym.workers.fresh_pool`` of ``jobs`` workers whose ``POLICIES`` equal this process's.
+def policy_pool(jobs: int, required: Iterable[str] = ()) -> Iterator[ProcessPoolExecutor]:
+    """``puma_gym.workers.fresh_pool`` of ``jobs`` workers whose ``POLICIES`` equal this process's
+    (but for a registration that does not pickle and is not ``required``: ``policy_payload``).
 
     Raises:
         ValueError: as ``policy_payload`` and ``fresh_pool`` do.
     """
-    with fresh_pool(jobs, install_policies, policy_payload()) as pool:
+    with fresh_pool(jobs, install_policies, policy_payload(required)) as pool:
         yield pool

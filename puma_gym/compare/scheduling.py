@@ -76,7 +76,7 @@ def run_all(
         for k, (function, args, kwargs) in enumerate(progress(units, len(units))):
             finished[k] = _as_list(function(*args, **kwargs))
     else:
-        with policy_pool(jobs) as pool:
+        with policy_pool(jobs, {policy for _, _, policy, _ in runs}) as pool:
             futures = {pool.submit(function, *args, **kwargs): k for k, (function, args, kwargs) in enumerate(units)}
             for future in progress(as_completed(futures), len(units)):
                 finished[futures[future]] = _as_list(future.result())

@@ -142,7 +142,7 @@ def run_specs(
         for k, unit in enumerate(progress(units, len(units))):
             finished[k] = run_spec(*unit)
     else:
-        with policy_pool(min(jobs, len(units))) as pool:
+        with policy_pool(min(jobs, len(units)), [s.spec for s in sources if s.kind == REGISTERED]) as pool:
             futures = {pool.submit(run_spec, *unit): k for k, unit in enumerate(units)}
             for future in progress(as_completed(futures), len(units)):
                 finished[futures[future]] = future.result()

@@ -32,7 +32,7 @@ def run_local(cells: list[Cell], workers: int, record: Record, quiet: bool = Fal
             for cell in cells:
                 bar.add(record, evaluate(cell))
             return
-        with policy_pool(workers) as pool:
+        with policy_pool(workers, {cell.policy for cell in cells}) as pool:
             for future in as_completed([pool.submit(evaluate, cell) for cell in cells]):
                 bar.add(record, future.result())
 
@@ -47,7 +47,9 @@ def run_ray(cells: list[Cell], workers: int, record: Record, address: str | None
         import ray
     except ImportError as error:
         raise ValueError(f"--engine ray needs the ray extra (pip install -e '.[ray]'): {error}") from None
-    payload, removed = policy_payload()  # before Ray starts: an unpicklable policy is refused first
+    payload, removed = policy_payload(
+        {cell.policy for cell in cells}
+    )  # before Ray starts: an unpicklable policy is refused first
     started_here = not ray.is_initialized()
     if started_here:
         try:

@@ -101,6 +101,24 @@ def test_a_registered_policy_runs_in_a_sweep(gravity_hold, tmp_path, engine, wor
     assert rms == pytest.approx(1e3 * np.sqrt(np.mean(errors**2)), rel=1e-12)
 
 
+def test_an_unpicklable_registration_not_compared_does_not_stop_the_workers(gravity_hold, tmp_path):
+    import threading
+
+    from puma_gym.compare import CompareConfig, compare
+
+    lock = threading.Lock()
+    register_policy("locked", lambda env: lock)
+    try:
+        config = CompareConfig(tasks=["PumaReach-v0"], policies=["gravity_hold", "joint_pd"], conditions=["nominal"],
+                               seeds=[0], max_steps=50, out=str(tmp_path), plots=False, jobs=2)  # fmt: skip
+        with pytest.warns(UserWarning, match="'locked' registered here cannot be sent"):
+            summary, _ = compare(config).summaries
+    finally:
+        unregister_policy("locked")
+    errors = hand_rollout("PumaReach-v0", steps=50)
+    assert summary.rms_error == pytest.approx(1e3 * np.sqrt(np.mean(errors**2)), rel=1e-12)
+
+
 def test_a_replaced_bundled_policy_is_the_replacement_in_the_workers(tmp_path):
     from puma_gym.compare import CompareConfig, compare
 

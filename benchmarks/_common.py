@@ -18,7 +18,7 @@ import re
 import sys
 import time
 import timeit
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from datetime import date
 from importlib import metadata
 from pathlib import Path
@@ -80,6 +80,60 @@ def write_results(name: str, title: str, body: str, headline: str, out: str | Pa
     return path
 
 
+def bank_score(
+    policy: object, pairs: int | Sequence[int], split: str = "validation", **env_kwargs: object
+) -> dict[str, float]:
+    """``baselines.training.evaluate`` of ``policy`` on the goal bank's ``split`` of PumaReachMinTime-v0
+    made with ``env_kwargs``: its first ``pairs`` pairs, or the pairs listed. ``score`` (the mean gap, a
+    failure at its time limit: the training study's criterion), ``gap`` (over the arrived pairs),
+    ``success``."""
+    import gymnasium as gym
+
+    from puma_gym.baselines.training import evaluate  # the rl extra
+
+    chosen = range(pairs) if isinstance(pairs, int) else pairs
+    env = gym.make("PumaReachMinTime-v0", bank=split, **env_kwargs)
+    try:
+        return evaluate(policy, env, [{"seed": 0, "options": {"pair": k}} for k in chosen])
+    finally:
+        env.close()
+
+
+def test_bank_scores(name: str, folder: str | Path, pairs: int, jobs: int) -> dict[str, dict]:
+    """``puma-gym evaluate --protocol min_time`` of the registered policy ``name`` on the test bank
+    (its first ``pairs`` pairs; 0: the protocol's), its scorecard in ``folder``: the aggregates by
+    condition ("nominal", "friction")."""
+    from puma_gym.evaluate import EvaluateConfig, evaluate
+
+    config = EvaluateConfig(protocol="min_time", split="test", policy=name, episodes=pairs or None,
+                            references=False, out=str(folder), jobs=jobs)  # fmt: skip
+    return {a["condition"]: a for a in evaluate(config).card["aggregates"]}
+
+
+def arrived_mean(aggregate: dict) -> float:
+    """A scorecard aggregate's mean gap over the arrived pairs (inf when none arrived)."""
+    value = aggregate["gap"]["arrived_mean"]
+    return math.inf if value is None else value
+
+
+# Issue 19's item 5: the fraction of the test pairs that must arrive, beside a mean gap of at most half
+# of time_optimal's with friction.
+TARGET_SUCCESS = 0.95
+
+
+def meets_min_time_target(aggregate: dict, target: float) -> bool:
+    """Whether a scorecard aggregate meets item 5: a mean gap <= ``target``, ``TARGET_SUCCESS`` arriving."""
+    return arrived_mean(aggregate) <= target and aggregate["success_rate"] >= TARGET_SUCCESS
+
+
+def gap_cells(aggregate: dict) -> str:
+    """A scorecard aggregate as table cells: mean gap of the arrived | median (a failure is inf) | success."""
+    from puma_gym.evaluate.scorecard import read_number
+
+    gap = aggregate["gap"]
+    return f"{percent(gap['arrived_mean'])} | {percent(read_number(gap['median']))} | {aggregate['success_rate']:.1%}"
+
+
 def run_trainings(configs: list, jobs: int) -> tuple[list[dict], float]:
     """``puma_gym.baselines.training.train`` of every config, ``jobs`` at a time (one: in this process,
     no worker to start and import torch again): the results in the configs' order, and the hours."""
@@ -90,7 +144,7 @@ def run_trainings(configs: list, jobs: int) -> tuple[list[dict], float]:
     if jobs == 1:
         results = [train(config) for config in configs]
     else:
-        with policy_pool(jobs) as pool:
+        with policy_pool(jobs, {config.base for config in configs}) as pool:
             results = list(pool.map(train, configs))
     return results, (time.perf_counter() - start) / 3600
 

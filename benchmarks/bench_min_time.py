@@ -296,6 +296,9 @@ def main() -> None:
             f", the oracle planned on the plant {percent(oracle['nominal']['mean'])} and "
             f"{percent(oracle['friction']['mean'])}"
         )
+    adaptive = gaps.get(("time_optimal_adaptive", "friction"))
+    if adaptive is not None:
+        headline += f", time_optimal_adaptive (the friction measured, then replanned) {percent(adaptive['mean'])}"
     learned = gaps.get(("residual_sac_min_time", "friction"))
     if learned is not None:  # the bundled residual, when this checkout has it
         headline += (

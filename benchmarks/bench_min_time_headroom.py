@@ -27,29 +27,35 @@ from __future__ import annotations
 
 import functools
 import itertools
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import ROOT, percent, write_results
+from _common import (
+    ROOT,
+    TARGET_SUCCESS,
+    arrived_mean,
+    bank_score,
+    gap_cells,
+    meets_min_time_target,
+    percent,
+    test_bank_scores,
+    write_results,
+)
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import formulas
 from puma_gym.baselines import make_policy, register_policy
 from puma_gym.baselines.goal_policies import FEEDBACK_KP, FEEDBACK_KV
 from puma_gym.config import parse
-from puma_gym.evaluate import EvaluateConfig, evaluate
-from puma_gym.evaluate.scorecard import read_number
 from puma_gym.tasks.min_time import TIME_LIMIT_FACTOR
 from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 from puma_gym.validation import check_rows
 
 ENV_ID = "PumaReachMinTime-v0"
 FRICTION = 1.0  # the documented joint friction, unmodelled by time_optimal's plan
-TARGET_SUCCESS = 0.95  # item 5: the fraction of test pairs that must arrive
 BOUNDS = (0.2, 1.0)  # of the torque limits: the residual agent's range, and the motors' whole range
 SIGN_SMOOTHING = 0.01  # rad/s: tanh(qd / this) for Coulomb's sign
 # The parameters each design is chosen from, on the validation pairs.
@@ -124,11 +130,7 @@ class Corrected:
 def validation_score(policy: Any, pairs: int) -> tuple[float, float]:
     """(mean gap with friction over the first ``pairs`` validation pairs, a failure at its time limit;
     the fraction that arrived): the training study's criterion (``baselines.training.evaluate``)."""
-    from puma_gym.baselines.training import evaluate as score  # the rl extra
-
-    env = gym.make(ENV_ID, friction_scale=FRICTION, bank="validation")
-    result = score(policy, env, [{"seed": 0, "options": {"pair": k}} for k in range(pairs)])
-    env.close()
+    result = bank_score(policy, pairs, friction_scale=FRICTION)
     return result["score"], result["success"]
 
 
@@ -147,15 +149,8 @@ def choose(design: str, bound: float, pairs: int) -> tuple[dict[str, float], flo
 
 
 def scored_on_test(name: str, args: Args) -> dict[str, dict]:
-    folder = (Path(args.out) / "scorecards" if args.out else SCORECARDS) / name
-    config = EvaluateConfig(protocol="min_time", split="test", policy=name, episodes=args.test_pairs or None,
-                            references=False, out=str(folder), jobs=args.jobs)  # fmt: skip
-    return {a["condition"]: a for a in evaluate(config).card["aggregates"]}
-
-
-def cells(aggregate: dict) -> str:
-    gap = aggregate["gap"]
-    return f"{percent(gap['arrived_mean'])} | {percent(read_number(gap['median']))} | {aggregate['success_rate']:.1%}"
+    return test_bank_scores(name, (Path(args.out) / "scorecards" if args.out else SCORECARDS) / name,
+                            args.test_pairs, args.jobs)  # fmt: skip
 
 
 def main() -> None:
@@ -188,43 +183,41 @@ def main() -> None:
         "| median | success | test, nominal: mean gap | median | success |",
         "|---|---|---|---|---|---|---|---|---|---|",
         f"| time_optimal | - | - | {100 * base_gap:+.1f} %, {base_arrived:.0%} | "
-        f"{cells(scores['time_optimal']['friction'])} | {cells(scores['time_optimal']['nominal'])} |",
+        f"{gap_cells(scores['time_optimal']['friction'])} | {gap_cells(scores['time_optimal']['nominal'])} |",
     ]
     for name, design, bound, parameters, gap, arrived in rows:
         chosen = ", ".join(f"{k} {v:g}" for k, v in parameters.items()) or "-"
         lines.append(f"| + {design} | {bound:g} | {chosen} | {100 * gap:+.1f} %, {arrived:.0%} | "
-                     f"{cells(scores[name]['friction'])} | {cells(scores[name]['nominal'])} |")  # fmt: skip
+                     f"{gap_cells(scores[name]['friction'])} | {gap_cells(scores[name]['nominal'])} |")  # fmt: skip
     oracle = scores["time_optimal_oracle"]
-    lines.append(f"| time_optimal_oracle | - | - | - | {cells(oracle['friction'])} | {cells(oracle['nominal'])} |")
+    lines.append(
+        f"| time_optimal_oracle | - | - | - | {gap_cells(oracle['friction'])} | {gap_cells(oracle['nominal'])} |"
+    )
     # The best design is the one best on the validation pairs, as its parameters were chosen.
     best = min(rows, key=lambda r: r[4])
     bounded = min((r for r in rows if r[2] == BOUNDS[0]), key=lambda r: r[4])
 
     def verdict(name: str) -> str:
         friction = scores[name]["friction"]
-        met = _mean(friction) <= target and friction["success_rate"] >= TARGET_SUCCESS
-        return f"{percent(_mean(friction))}, {friction['success_rate']:.0%} arrive: {'meets' if met else 'misses'} it"
+        met = meets_min_time_target(friction, target)
+        arrived = f"{friction['success_rate']:.0%} arrive"
+        return f"{percent(arrived_mean(friction))}, {arrived}: {'meets' if met else 'misses'} it"
 
     lines += [
         "",
         f"Against the target ({percent(target)}, with at least {TARGET_SUCCESS:.0%} of the test pairs arriving), "
         f"the corrections best on the validation pairs: within the residual agent's range ({BOUNDS[0]:g}), "
         f"{bounded[1]}, {verdict(bounded[0])}; with any bound, {best[1]} at {best[2]:g}, {verdict(best[0])}. "
-        f"The oracle, planned with the friction: {percent(_mean(oracle['friction']))}.",
+        f"The oracle, planned with the friction: {percent(arrived_mean(oracle['friction']))}.",
     ]
     headline = (
         f"test bank with friction: time_optimal {percent(base_test)}; the best hand-built correction on its torque "
-        f"within the residual's range {BOUNDS[0]:g} {percent(_mean(scores[bounded[0]]['friction']))} "
-        f"({bounded[1]}), with the motors' whole range {percent(_mean(scores[best[0]]['friction']))} "
-        f"({best[1]}); item 5's target {percent(target)}; the oracle {percent(_mean(oracle['friction']))}"
+        f"within the residual's range {BOUNDS[0]:g} {percent(arrived_mean(scores[bounded[0]]['friction']))} "
+        f"({bounded[1]}), with the motors' whole range {percent(arrived_mean(scores[best[0]]['friction']))} "
+        f"({best[1]}); item 5's target {percent(target)}; the oracle {percent(arrived_mean(oracle['friction']))}"
     )
     print(write_results("min_time_headroom", "What a correction on time_optimal can gain with friction",
                         "\n".join(lines), headline, out=args.out or None))  # fmt: skip
-
-
-def _mean(aggregate: dict) -> float:
-    value = aggregate["gap"]["arrived_mean"]
-    return math.inf if value is None else value
 
 
 if __name__ == "__main__":

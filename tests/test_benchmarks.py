@@ -103,6 +103,14 @@ def test_bench_min_time_headroom(tmp_path):
     assert "| time_optimal_oracle |" in text and "Issue 19's target with friction" in text
 
 
+def test_bench_min_time_adaptive(tmp_path):
+    run("bench_min_time_adaptive.py", "--pairs", "1", "--test-pairs", "1", "--axis-pairs", "1", "--axis", "2",
+        "--jobs", "2", "--out", str(tmp_path))  # fmt: skip
+    text = page(tmp_path, "min_time_adaptive")
+    assert "| 20 | 40 |" in text and "| time_optimal_adaptive |" in text and "| 2 | +" in text
+    assert "Issue 19's item 5 target" in text and "| friction and a 2 kg payload |" in text
+
+
 def test_bench_vector(tmp_path):
     pytest.importorskip("stable_baselines3")
     run(

@@ -70,6 +70,13 @@ def test_a_registration_that_cannot_be_pickled_is_refused_when_required_and_left
         assert cloudpickle.loads(payload) == {} and removed == ()
     finally:
         unregister_policy("locked")
+    bundled = POLICIES["joint_pd"]
+    register_policy("joint_pd", lambda env: lock, overwrite=True)  # the workers would run the bundled one
+    try:
+        with pytest.raises(ValueError, match=r"the policy 'joint_pd' registered here cannot be sent"):
+            policy_payload(required=["osc"])
+    finally:
+        POLICIES["joint_pd"] = bundled
 
 
 @pytest.mark.parametrize("jobs", [0, -1, 1.5])

@@ -103,7 +103,7 @@ def time_optimal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: fl
     """
     from puma_gym.planning.references import min_time_motion
 
-    return _held_motion(robot, start, goal, min_time_motion(robot, start, goal, TRACKING_HEADROOM), dt, 0.0)
+    return held_motion(robot, start, goal, min_time_motion(robot, start, goal, TRACKING_HEADROOM), dt, 0.0)
 
 
 def plant_time_optimal_motion(
@@ -129,7 +129,7 @@ def plant_time_optimal_motion(
     plan = plant_min_time_motion(
         robot, start, goal, torque_limit_scale=TRACKING_HEADROOM * torque_limit_scale, friction_scale=friction_scale
     )
-    return _held_motion(robot, start, goal, plan, dt, friction_scale)
+    return held_motion(robot, start, goal, plan, dt, friction_scale)
 
 
 def plant_motion_builder(friction_scale: float, torque_limit_scale: float) -> MotionBuilder:
@@ -143,7 +143,7 @@ def plant_motion_builder(friction_scale: float, torque_limit_scale: float) -> Mo
     return time_optimal_plant_motion
 
 
-def _held_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, plan: Any, dt: float, friction: float) -> Motion:
+def held_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, plan: Any, dt: float, friction: float) -> Motion:
     """A solved plan on the control grid, with the zero-order-hold mean of its torque (inverse
     dynamics, plus its joint friction times ``friction``) as the feedforward."""
     if not plan.success:
@@ -233,20 +233,33 @@ class GoalPolicy(PredictsTorque):
         return (actions[0], state, torques[0]) if single else (actions, state, torques)
 
     def _torque(self, row: int, values: np.ndarray, started: bool) -> list[float]:
-        q, qd, goal = values[_Q], values[_QD], values[_GOAL]
         k = round(values[_TIME] / self.dt)
+        if self._needs_plan(row, values, started):
+            self._plan_row(row, values, k)
+        return self._track(row, values, k)
+
+    def _needs_plan(self, row: int, values: np.ndarray, started: bool) -> bool:
+        """Whether ``row`` starts an episode (or a new goal) and so plans afresh at this observation."""
         held = self._motions[row]
-        if started or k == 0 or held is None or not np.array_equal(held[2], goal):
-            try:
-                motion = self.plan(self.robot, q.copy(), goal.copy(), self.dt)
-            except ValueError as error:
-                self.plan_failure = str(error)
-                motion = computetf_cubic(self.robot, q.copy(), goal.copy(), self.dt)
-            held = (motion, k, goal.copy())
-            self._motions[row] = held
-        motion, first, _ = held
+        return (
+            started or round(values[_TIME] / self.dt) == 0 or held is None or not np.array_equal(held[2], values[_GOAL])
+        )
+
+    def _plan_row(self, row: int, values: np.ndarray, k: int) -> None:
+        """Plans ``row``'s motion from its observed q to its goal, starting at control step k."""
+        q, goal = values[_Q], values[_GOAL]
+        try:
+            motion = self.plan(self.robot, q.copy(), goal.copy(), self.dt)
+        except ValueError as error:
+            self.plan_failure = str(error)
+            motion = computetf_cubic(self.robot, q.copy(), goal.copy(), self.dt)
+        self._motions[row] = (motion, k, goal.copy())
+
+    def _track(self, row: int, values: np.ndarray, k: int) -> list[float]:
+        """The torque at control step k that tracks ``row``'s motion, N m, clipped to the limits."""
+        motion, first, _ = self._motions[row]
         position, velocity, acceleration = motion.at_step(k - first)
-        q, qd = q.tolist(), qd.tolist()
+        q, qd = values[_Q].tolist(), values[_QD].tolist()
         if self.controller is not None:
             return self.controller.torque_values(q, qd, position, velocity, acceleration)
         command = [-FEEDBACK_KP * (q[i] - position[i]) - FEEDBACK_KV * (qd[i] - velocity[i]) for i in range(3)]

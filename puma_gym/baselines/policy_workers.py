@@ -19,7 +19,7 @@ from typing import Any
 
 import cloudpickle
 
-from puma_gym.baselines.registry import POLICIES, policy_changes
+from puma_gym.baselines.registry import BUNDLED_NAMES, POLICIES, policy_changes
 from puma_gym.workers import fresh_pool
 
 
@@ -27,13 +27,15 @@ def policy_payload(required: Iterable[str] = ()) -> tuple[bytes, tuple[str, ...]
     """What a worker needs to make its ``POLICIES`` this process's: (the policies added or replaced,
     pickled; the bundled names removed).
 
-    A registered policy that cannot be pickled is left out with a warning, unless its name is in
+    A policy added here that cannot be pickled is left out with a warning, unless its name is in
     ``required`` (the policies the work runs by name): one script-local registration that the
-    workers cannot receive does not stop a comparison of other policies.
+    workers cannot receive does not stop a comparison of other policies. A bundled name replaced
+    by one that cannot be pickled is always refused: the workers would run the bundled policy under
+    its name (a residual's base, say, built by name in the worker).
 
     Raises:
-        ValueError: if a policy in ``required`` registered here cannot be pickled (cloudpickle's reason
-            in the message).
+        ValueError: if a policy in ``required``, or a replaced bundled one, cannot be pickled
+            (cloudpickle's reason in the message).
     """
     changed, removed = policy_changes()
     required, sent = set(required), {}
@@ -41,7 +43,7 @@ def policy_payload(required: Iterable[str] = ()) -> tuple[bytes, tuple[str, ...]
         try:
             sent[name] = cloudpickle.dumps(spec)
         except Exception as error:  # cloudpickle raises whatever the object's reducer raises
-            if name in required:
+            if name in required or name in BUNDLED_NAMES:
                 raise ValueError(
                     f"the policy {name!r} registered here cannot be sent to worker processes ({error}): "
                     "run with jobs=1, or register a factory that pickles"
@@ -49,7 +51,7 @@ def policy_payload(required: Iterable[str] = ()) -> tuple[bytes, tuple[str, ...]
             warnings.warn(
                 f"the policy {name!r} registered here cannot be sent to worker processes ({error}); "
                 "the workers run without it",
-                stacklevel=3,
+                stacklevel=2,
             )
     return cloudpickle.dumps(sent), removed
 

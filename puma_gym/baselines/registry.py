@@ -20,6 +20,7 @@ import gymnasium as gym
 
 from puma_gym.baselines import goal_policies
 from puma_gym.baselines.adaptive import AdaptiveFriction
+from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS, AdaptivePlanPolicy
 from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.error_view import ERROR_VIEW_BOUND, check_error_gain
 from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
@@ -209,6 +210,12 @@ def _oracle_policy(env: gym.Env) -> GoalPolicy:
     return GoalPolicy(puma_env.robot, puma_env.dt, plan)
 
 
+def _adaptive_plan(env: gym.Env) -> AdaptivePlanPolicy:
+    """``time_optimal_adaptive``: ``time_optimal`` on the nominal model, its friction measured and replanned."""
+    puma_env = _puma_env(env)
+    return AdaptivePlanPolicy(puma_env.nominal_robot, puma_env.dt, float(puma_env.model.opt.timestep))
+
+
 def _pretrained(name: str) -> PolicySpec:
     model = PRETRAINED[name]
     return PolicySpec(
@@ -247,6 +254,12 @@ POLICIES: dict[str, PolicySpec] = {
         "(not its action delay), the upper bound of what model knowledge gives",
         objective=MIN_TIME,
     ),
+    "time_optimal_adaptive": PolicySpec(
+        _adaptive_plan,
+        f"time_optimal + the scale of the model file's friction fitted over its first {ESTIMATE_STEPS} control "
+        "steps (least squares), the rest replanned with it if the fit explains the torque; never told the friction",
+        objective=MIN_TIME,
+    ),
     "computed_torque_fastest_cubic": PolicySpec(
         _goal_policy(goal_policies.fastest_cubic, ComputedTorque),
         "computed torque on the fastest cubic within 98 % of the torque limits",
@@ -273,6 +286,7 @@ POLICIES: dict[str, PolicySpec] = {
 
 # What importing the package registered: ``policy_changes`` tells a worker process what differs.
 _BUNDLED: dict[str, PolicySpec] = dict(POLICIES)
+BUNDLED_NAMES = frozenset(_BUNDLED)
 
 
 def policy_changes() -> tuple[dict[str, PolicySpec], tuple[str, ...]]:

@@ -163,11 +163,15 @@ class PointToPointPlanner:
         acceleration = np.diff(point.qd, axis=0) / (duration / n)
         return np.concatenate([[duration], point.q.ravel(), point.qd.ravel(), acceleration.ravel()])
 
-    def solve(self, q0: np.ndarray, qf: np.ndarray, *, qd0: np.ndarray | None = None) -> PlanResult:
+    def solve(
+        self, q0: np.ndarray, qf: np.ndarray, *, qd0: np.ndarray | None = None, friction_scale: float | None = None
+    ) -> PlanResult:
         """The minimum-time motion from q0 to rest at qf (rad); see ``PlanResult``.
 
         ``qd0``: the joint velocity at q0, rad/s (None: at rest, the rest-to-rest motion). A moving
-        start is what an arm that drifted before its first torque (an action delay) begins from.
+        start is what an arm that drifted before its first torque (an action delay), or one that
+        replans in mid-motion, begins from. ``friction_scale``: this solve's, in
+        ``FRICTION_SCALE_RANGE`` (None: the options'); the same compiled NLP, its friction a parameter.
 
         Raises:
             ValueError: for q0 or qf of the wrong shape, not finite, or outside the joint limits,
@@ -175,6 +179,9 @@ class PointToPointPlanner:
         """
         q0, qf = self.robot.check_configuration(q0, "q0"), self.robot.check_configuration(qf, "qf")
         velocity = np.zeros(3) if qd0 is None else check_vector(qd0, "qd0", 3)
+        parameters = self._parameters.copy()
+        if friction_scale is not None:
+            parameters[3] = FRICTION_SCALE_RANGE.check(friction_scale, "friction_scale")
         moving = bool(np.any(velocity != 0.0))
         if np.array_equal(q0, qf) and not moving:
             return _hold_result(self.robot, q0)
@@ -203,25 +210,27 @@ class PointToPointPlanner:
             ubx=upper,
             lbg=self._constraint_lower,
             ubg=self._constraint_upper,
-            p=self._parameters,
+            p=parameters,
         )
         failure = outcome.failure()
         if failure is not None:
             return failure
-        return self._result(outcome.values, outcome.message, outcome.iterations, outcome.solve_time)
+        return self._result(outcome.values, parameters, outcome.message, outcome.iterations, outcome.solve_time)
 
     def solver_stats(self) -> dict[str, object]:
         """The last solve's statistics as CasADi reports them (``nlpsol``'s ``stats()``: IPOPT's
         return status and iterations, and ``t_wall_nlp_*``, the wall time in each NLP function, s)."""
         return dict(self._solver.stats())
 
-    def _result(self, variables: np.ndarray, message: str, iterations: int, elapsed: float) -> PlanResult:
+    def _result(
+        self, variables: np.ndarray, parameters: np.ndarray, message: str, iterations: int, elapsed: float
+    ) -> PlanResult:
         n = self.options.intervals
         duration = float(variables[0])
         q = variables[1 : 1 + 3 * (n + 1)].reshape(n + 1, 3)
         qd = variables[1 + 3 * (n + 1) : 1 + 6 * (n + 1)].reshape(n + 1, 3)
         qdd = variables[1 + 6 * (n + 1) :].reshape(n, 3)
-        tau_start, tau_end = (np.array(t).T for t in self._torques(variables, self._parameters))
+        tau_start, tau_end = (np.array(t).T for t in self._torques(variables, parameters))
         times = np.linspace(0.0, duration, n + 1)
         trajectory = constant_acceleration_trajectory(times, q, qd, np.vstack([qdd, qdd[-1:]]))
         return PlanResult(
@@ -282,6 +291,19 @@ def _planner(params: PumaParameters, options: PointToPointOptions) -> PointToPoi
     return PointToPointPlanner(Puma.from_parameters(params), options)
 
 
+def point_to_point_planner(robot: Puma, **options: object) -> PointToPointPlanner:
+    """The planner of (``robot``, ``PointToPointOptions(**options)``), built once per process and
+    reused (what ``min_time_point_to_point`` solves with): for solves with a moving start or their
+    own friction (``PointToPointPlanner.solve``'s ``qd0`` and ``friction_scale``).
+
+    Raises:
+        ValueError: for a robot that is not a ``Puma``, or bad options.
+    """
+    if not isinstance(robot, Puma):
+        raise ValueError(f"robot must be a Puma, got {type(robot).__name__}")
+    return _planner(robot.params, PointToPointOptions(**options))
+
+
 def min_time_point_to_point(robot: Puma, q0: np.ndarray, qf: np.ndarray, **options: object) -> PlanResult:
     """The minimum-time rest-to-rest motion of ``robot`` from q0 to qf (rad).
 
@@ -298,6 +320,4 @@ def min_time_point_to_point(robot: Puma, q0: np.ndarray, qf: np.ndarray, **optio
     Raises:
         ValueError: for bad q0/qf (shape, NaN, outside the joint limits) or bad options.
     """
-    if not isinstance(robot, Puma):
-        raise ValueError(f"robot must be a Puma, got {type(robot).__name__}")
-    return _planner(robot.params, PointToPointOptions(**options)).solve(q0, qf)
+    return point_to_point_planner(robot, **options).solve(q0, qf)

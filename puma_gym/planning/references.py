@@ -13,7 +13,12 @@ import numpy as np
 
 from puma_gym.models import FRICTION_SCALE_RANGE
 from puma_gym.parameters import PumaParameters
-from puma_gym.planning.point_to_point import FRICTION_SMOOTHING, min_time_point_to_point
+from puma_gym.planning.point_to_point import (
+    FRICTION_SMOOTHING,
+    PointToPointPlanner,
+    min_time_point_to_point,
+    point_to_point_planner,
+)
 from puma_gym.planning.results import PlanResult, constant_acceleration_trajectory
 from puma_gym.robot import Puma
 from puma_gym.trajectories import Trajectory
@@ -46,14 +51,18 @@ def time_optimal_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> 
     return plan.trajectory()
 
 
+def min_time_planner(robot: Puma, torque_margin: float = 1.0) -> PointToPointPlanner:
+    """The planner of ``min_time_motion`` (the torque limits times ``torque_margin``, no velocity
+    limits, 100 intervals), built once per process: for a replan from a moving state, or with a
+    friction of its own (``PointToPointPlanner.solve``'s ``qd0`` and ``friction_scale``)."""
+    return point_to_point_planner(robot, torque_margin=torque_margin, velocity_limits=False)
+
+
 @functools.lru_cache(maxsize=256)
 def _min_time_motion(
     params: PumaParameters, start: tuple[float, ...], goal: tuple[float, ...], torque_margin: float
 ) -> PlanResult:
-    robot = Puma.from_parameters(params)
-    return min_time_point_to_point(
-        robot, np.array(start), np.array(goal), torque_margin=torque_margin, velocity_limits=False
-    )
+    return min_time_planner(Puma.from_parameters(params), torque_margin).solve(np.array(start), np.array(goal))
 
 
 def min_time_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, torque_margin: float = 1.0) -> PlanResult:

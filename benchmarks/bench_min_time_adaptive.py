@@ -1,0 +1,222 @@
+"""time_optimal_adaptive on the goal bank: the friction measured in mid-motion, the rest replanned.
+
+``time_optimal_adaptive`` (``puma_gym.baselines.adaptive_planning``) tracks ``time_optimal``'s
+nominal plan for its first ``ESTIMATE_STEPS`` control steps, fits the scale of the model file's
+friction to the torque the nominal model does not explain, and replans the rest of the motion with
+it when the fit explains that torque. This script:
+
+1. scores the number of measured steps on the first ``--pairs`` validation pairs with friction
+   (the training study's criterion: the mean gap, a failure at its time limit), chooses the best
+   (scores equal at the page's 0.1 point go to the longer window, which averages more samples) and
+   says whether the choice is the registered ``ESTIMATE_STEPS``;
+2. scores ``time_optimal``, ``time_optimal_adaptive`` and ``time_optimal_oracle`` on the test bank,
+   nominal and with friction, by ``puma-gym evaluate --protocol min_time``, beside issue 19's item 5
+   target (half of time_optimal's gap with friction);
+3. runs the three on the first ``--axis-pairs`` test pairs at other friction scales, with the
+   estimates the adaptive policy made against the plant's scale, and under two mismatches it is
+   not built for (a payload, weaker motors), which it reads as friction.
+
+Writes ``docs/results/min_time_adaptive.md``.
+
+    python benchmarks/bench_min_time_adaptive.py [--pairs 25] [--test-pairs 0] [--axis-pairs 50] [--jobs 2]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from _common import (
+    ROOT,
+    TARGET_SUCCESS,
+    arrived_mean,
+    bank_score,
+    gap_cells,
+    meets_min_time_target,
+    percent,
+    test_bank_scores,
+    write_results,
+)
+
+import puma_gym  # noqa: F401  (registers the envs)
+from puma_gym.baselines import make_policy
+from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS, AdaptivePlanPolicy
+from puma_gym.config import parse
+
+ENV_ID = "PumaReachMinTime-v0"
+FRICTION = 1.0  # the protocol's friction condition: the model file's friction
+STEP_GRID = (3, 5, 10, 20)  # control steps measured before the replan, chosen from on validation
+AXIS = (0.5, 1.0, 2.0, 4.0)  # friction scales of the axis table
+# Mismatches it is not built for, each with the friction: what the fit's check keeps it from.
+OTHER_MISMATCHES = {
+    "a 2 kg payload": {"payload": 2.0},
+    "motors at 80 % of their limits": {"torque_limit_scale": 0.8},
+    "a 1-step action delay": {"action_delay": 1},
+    "observation noise 5e-4": {"observation_noise": 5e-4},
+}
+POLICIES = ("time_optimal", "time_optimal_adaptive", "time_optimal_oracle")
+SCORECARDS = ROOT / "runs" / "min_time_adaptive"
+
+
+@dataclass
+class Args:
+    pairs: int = 25  # validation pairs the number of measured steps is chosen on
+    test_pairs: int = 0  # test pairs scored (0: the protocol's 250)
+    axis_pairs: int = 50  # test pairs of the friction-axis and mismatch tables
+    axis: list[float] = field(default_factory=lambda: list(AXIS))
+    jobs: int = 2
+    out: str = ""  # a folder for the page and the scorecards instead of docs/results (the tests)
+
+
+def plant_run(name: str, pairs: int, split: str, steps: int | None = None, **env_kwargs: float) -> dict:
+    """``name`` (or, with ``steps``, the adaptive policy measuring that many) on the first ``pairs``
+    pairs of ``split`` of the plant ``env_kwargs``, one episode at a time: {"gap": the mean over the
+    arrived pairs, "score": bank_score's, "success": the arrived fraction, "fits": the adaptive
+    policy's usable fitted scales, "replans": how many pairs it replanned}."""
+    env = gym.make(ENV_ID, bank=split, **env_kwargs)
+    if steps is None:
+        policy = make_policy(name, env)
+    else:  # as the registry builds it, but for the window
+        unwrapped = env.unwrapped
+        policy = AdaptivePlanPolicy(unwrapped.nominal_robot, unwrapped.dt, unwrapped.model.opt.timestep, steps)
+    env.close()
+    results, fits = [], []
+    for k in range(pairs):
+        results.append(bank_score(policy, [k], split, **env_kwargs))
+        if isinstance(policy, AdaptivePlanPolicy) and policy.replanned[0]:
+            fits.append(policy.fits[0].scale)
+    arrived = [r["gap"] for r in results if r["success"] == 1.0]
+    return {
+        "gap": float(np.mean(arrived)) if arrived else float("inf"),
+        "score": float(np.mean([r["score"] for r in results])),
+        "success": len(arrived) / pairs,
+        "fits": fits,
+        "replans": len(fits),
+    }
+
+
+def run_cells(row: dict) -> str:
+    return f"{percent(row['gap'])}, {row['success']:.0%}"
+
+
+def fit_cell(row: dict, pairs: int) -> str:
+    values = np.array(row["fits"])
+    fitted = f"{values.mean():.3f} +- {values.std():.3f}" if len(values) else "-"
+    return f"{row['replans']} of {pairs} | {fitted}"
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    probe = gym.make(ENV_ID)
+    milliseconds = 1e3 * probe.unwrapped.dt
+    probe.close()
+    validation = {steps: plant_run("", args.pairs, "validation", steps, friction_scale=FRICTION) for steps in STEP_GRID}
+    chosen = min(STEP_GRID, key=lambda steps: (round(validation[steps]["score"], 3), -steps))
+    scores = {
+        name: test_bank_scores(name, (Path(args.out) / "scorecards" if args.out else SCORECARDS) / name,
+                               args.test_pairs, args.jobs)
+        for name in POLICIES
+    }  # fmt: skip
+    axis = {
+        (n, scale): plant_run(n, args.axis_pairs, "test", friction_scale=scale) for scale in args.axis for n in POLICIES
+    }
+    others = {
+        (n, label): plant_run(n, args.axis_pairs, "test", friction_scale=FRICTION, **kwargs)
+        for label, kwargs in OTHER_MISMATCHES.items()
+        for n in POLICIES
+    }
+
+    base = arrived_mean(scores["time_optimal"]["friction"])
+    adaptive = scores["time_optimal_adaptive"]["friction"]
+    met = meets_min_time_target(adaptive, base / 2)
+    registered = (
+        "the registered `ESTIMATE_STEPS`"
+        if chosen == ESTIMATE_STEPS
+        else f"not the registered `ESTIMATE_STEPS` = {ESTIMATE_STEPS}, which the test rows below are"
+    )
+    lines = [
+        f"{ENV_ID}. `time_optimal_adaptive` tracks time_optimal's nominal plan for its first steps, fits the scale "
+        "of the model file's friction to the torque the nominal model does not explain (least squares), and, if "
+        "the fit explains that torque, replans the rest of the motion from the arm's moving state with that "
+        "friction. It is never told the friction. The replan is solved inside one control step's `predict` "
+        "(about 0.1 s of CPU, which the simulation waits for).",
+        "",
+        f"Measured steps, scored on the first {args.pairs} validation pairs with friction (the mean gap, a failure "
+        f"at its time limit; equal scores at 0.1 point go to the longer window): {chosen} ({registered}).",
+        "",
+        "| measured steps | ms | validation: mean gap (failures at their time limit) | arrivals | replanned "
+        "| fitted scale |",
+        "|---|---|---|---|---|---|",
+    ]
+    for steps in STEP_GRID:
+        row = validation[steps]
+        lines.append(
+            f"| {steps} | {steps * milliseconds:g} | {percent(row['score'])} | {row['success']:.0%} | "
+            f"{fit_cell(row, args.pairs)} |"
+        )
+    lines += [
+        "",
+        "Test bank"
+        + (f" (its first {args.test_pairs} pairs)" if args.test_pairs else "")
+        + ", by `puma-gym evaluate --protocol min_time` (settled arrival, against the optimum of the plant the "
+        "episode runs): mean gap of the arrived pairs, median (a failure is inf), success.",
+        "",
+        "| policy | friction: mean gap | median | success | nominal: mean gap | median | success |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {name} | {gap_cells(scores[name]['friction'])} | {gap_cells(scores[name]['nominal'])} |"
+        for name in POLICIES
+    ]
+    lines += [
+        "",
+        f"Issue 19's item 5 target with friction, half of time_optimal's gap ({percent(base / 2)}) with at least "
+        f"{TARGET_SUCCESS:.0%} arriving: time_optimal_adaptive {percent(arrived_mean(adaptive))}, "
+        f"{adaptive['success_rate']:.0%} arrive, {'meets' if met else 'misses'} it. It is a model-based "
+        "controller, not the learned residual the item asks for (docs/results/min_time_learning.md).",
+        "",
+        f"Across the friction axis, the first {args.axis_pairs} test pairs (mean gap of the arrived, success; the "
+        "pairs the adaptive policy replanned, and its fitted scale over them, mean +- std):",
+        "",
+        "| friction scale | time_optimal | time_optimal_adaptive | replanned | fitted scale | time_optimal_oracle |",
+        "|---|---|---|---|---|---|",
+    ]
+    for scale in args.axis:
+        rows = [axis[(name, scale)] for name in POLICIES]
+        lines.append(
+            f"| {scale:g} | {run_cells(rows[0])} | {run_cells(rows[1])} | {fit_cell(rows[1], args.axis_pairs)} | "
+            f"{run_cells(rows[2])} |"
+        )
+    lines += [
+        "",
+        "Mismatches it is not built for, each with the friction, on the same pairs. The torque they leave "
+        "unexplained is not shaped like friction, so the fit explains too little of it (or reads it as more "
+        "friction than the range allows) and the policy keeps time_optimal's plan, except where it still fits "
+        "the friction well. The oracle is told the plant (not its delay or noise).",
+        "",
+        "| friction and | time_optimal | time_optimal_adaptive | replanned | fitted scale | time_optimal_oracle |",
+        "|---|---|---|---|---|---|",
+    ]
+    for label in OTHER_MISMATCHES:
+        rows = [others[(name, label)] for name in POLICIES]
+        lines.append(
+            f"| {label} | {run_cells(rows[0])} | {run_cells(rows[1])} | {fit_cell(rows[1], args.axis_pairs)} | "
+            f"{run_cells(rows[2])} |"
+        )
+    oracle = scores["time_optimal_oracle"]
+    headline = (
+        f"test bank with friction: time_optimal {percent(base)}, time_optimal_adaptive (friction fitted over "
+        f"{ESTIMATE_STEPS * milliseconds:g} ms, the rest replanned) {percent(arrived_mean(adaptive))}, the oracle "
+        f"{percent(arrived_mean(oracle['friction']))}; nominal "
+        f"{percent(arrived_mean(scores['time_optimal']['nominal']))}, "
+        f"{percent(arrived_mean(scores['time_optimal_adaptive']['nominal']))}, "
+        f"{percent(arrived_mean(oracle['nominal']))}"
+    )
+    print(write_results("min_time_adaptive", "time_optimal_adaptive: the friction measured, the motion replanned",
+                        "\n".join(lines), headline, out=args.out or None))  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

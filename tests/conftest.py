@@ -55,3 +55,20 @@ def random_states(robot):
     qd = rng.uniform(-2.0, 2.0, size=(N_STATES, 3)) * robot.velocity_limits
     qdd = rng.uniform(-2.0, 2.0, size=(N_STATES, 3)) * robot.acceleration_limits
     return list(zip(q, qd, qdd))
+
+
+def plant_optimum(env, start, goal) -> float:
+    """The optimal duration (s) of the move from ``start`` to ``goal`` on the plant ``env`` runs (its
+    payload, friction and motors), solved here by ``plant_min_time_motion``, not read from the env."""
+    from puma_gym.planning.references import plant_min_time_motion
+
+    settings = env.unwrapped.settings
+    optimum = plant_min_time_motion(
+        env.unwrapped.robot,
+        start,
+        goal,
+        friction_scale=settings.friction_scale,
+        torque_limit_scale=settings.torque_limit_scale,
+    )
+    assert optimum.success, optimum.message
+    return optimum.duration

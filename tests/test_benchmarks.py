@@ -108,7 +108,7 @@ def test_bench_min_time_adaptive(tmp_path):
         "--jobs", "2", "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "min_time_adaptive")
     assert "| 20 | 40 |" in text and "| time_optimal_adaptive |" in text and "| 2 | +" in text
-    assert "Issue 19's item 5 target" in text and "| friction and a 2 kg payload |" in text
+    assert "Issue 19's item 5 target" in text and "| a 2 kg payload |" in text and "| a 1-step action delay |" in text
 
 
 def test_bench_vector(tmp_path):

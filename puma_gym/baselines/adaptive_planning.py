@@ -44,12 +44,13 @@ from puma_gym.robot import Puma
 from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
 from puma_gym.validation import check_count, check_positive
 
-# Control steps the friction is measured over before the replan (20 ms at 500 Hz);
+# Control steps the friction is measured over before the replan (10 ms at 500 Hz);
 # benchmarks/bench_min_time_adaptive.py measures the choice on the goal bank's validation pairs.
-ESTIMATE_STEPS = 10
-# The share of the unexplained torque's square the friction fit must explain for a replan: the
-# friction plants' fits explain 0.9998 or more, a payload's, weaker motors' or a 2-step delay's
-# at most 0.96 (they are not friction), the nominal plant's under 0.8 (there is nothing to explain).
+ESTIMATE_STEPS = 5
+# The share of the unexplained torque's square the friction fit must explain for a replan. Over the
+# 5-step window on three bank pairs: the friction plants' fits explain 0.9996 or more; a 2 kg payload's
+# or 80 % motors' at most 0.97, a 2-step delay's or 5e-4 observation noise's under 0.8 (they are not
+# friction); the nominal plant's about 0.6 (there is nothing to explain).
 FIT_QUALITY = 0.98
 # rad/s: a joint's sample counts only if it moved at least this fast at both ends of its step, in one
 # direction: a joint at rest is held by the Coulomb friction's constraint at any force within its bound.
@@ -152,7 +153,7 @@ class AdaptivePlanPolicy(GoalPolicy):
             self.replanned = [False] * len(self._motions)
         k = round(values[_TIME] / self.dt)
         measured = self._measured[row]
-        if self._needs_plan(row, values, started) or measured is None:
+        if self._needs_plan(row, values, started, k) or measured is None:
             self._plan_row(row, values, k)
             measured = self._measured[row] = _Measurements([values[_Q].astype(float)], [values[_QD].astype(float)])
             self.replanned[row] = False

@@ -234,16 +234,14 @@ class GoalPolicy(PredictsTorque):
 
     def _torque(self, row: int, values: np.ndarray, started: bool) -> list[float]:
         k = round(values[_TIME] / self.dt)
-        if self._needs_plan(row, values, started):
+        if self._needs_plan(row, values, started, k):
             self._plan_row(row, values, k)
         return self._track(row, values, k)
 
-    def _needs_plan(self, row: int, values: np.ndarray, started: bool) -> bool:
-        """Whether ``row`` starts an episode (or a new goal) and so plans afresh at this observation."""
+    def _needs_plan(self, row: int, values: np.ndarray, started: bool, k: int) -> bool:
+        """Whether ``row`` starts an episode (or a new goal) at control step k and so plans afresh."""
         held = self._motions[row]
-        return (
-            started or round(values[_TIME] / self.dt) == 0 or held is None or not np.array_equal(held[2], values[_GOAL])
-        )
+        return started or k == 0 or held is None or not np.array_equal(held[2], values[_GOAL])
 
     def _plan_row(self, row: int, values: np.ndarray, k: int) -> None:
         """Plans ``row``'s motion from its observed q to its goal, starting at control step k."""

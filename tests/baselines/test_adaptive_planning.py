@@ -3,13 +3,13 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import plant_optimum
 
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.adaptive import COULOMB_WIDTH, model_torque
 from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS, AdaptivePlanPolicy, friction_fit
 from puma_gym.planning import PlanResult, PlanStatus, PointToPointOptions, PointToPointPlanner
-from puma_gym.planning.references import plant_min_time_motion
 from puma_gym.robot import Puma
 
 ENV_ID = "PumaReachMinTime-v0"
@@ -94,15 +94,7 @@ def run(name, episodes=1, **env_kwargs):
             observation, _, terminated, truncated, info = env.step(action)
             if terminated or truncated:
                 break
-    settings = env.unwrapped.settings
-    optimum = plant_min_time_motion(
-        env.unwrapped.robot,
-        HOME,
-        READY,
-        friction_scale=settings.friction_scale,
-        torque_limit_scale=settings.torque_limit_scale,
-    )
-    gap = info["time_to_goal"] / optimum.duration - 1.0 if info["is_success"] else np.inf
+    gap = info["time_to_goal"] / plant_optimum(env, HOME, READY) - 1.0 if info["is_success"] else np.inf
     return gap, [np.array(a) for a in actions], policy
 
 

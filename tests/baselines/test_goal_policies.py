@@ -3,6 +3,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import plant_optimum
 
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym import Puma
@@ -186,22 +187,12 @@ def test_a_tracked_cubic_demands_joint_pds_unclipped_torque_on_the_cubic():
 def oracle_and_time_optimal_gaps(**env_kwargs):
     """Each policy's settled arrival (inf if it never settled) on the default move against the plant's
     optimum, computed by ``plant_min_time_motion`` for the env's plant (the env's info holds the nominal one)."""
-    from puma_gym.planning.references import plant_min_time_motion
-
     gaps, arrivals = {}, {}
     for name in ("time_optimal_oracle", "time_optimal"):
         env = gym.make(ENV_ID, **env_kwargs)
         info = episode_on(env, name)
-        settings = env.unwrapped.settings
-        optimum = plant_min_time_motion(
-            env.unwrapped.robot,
-            HOME,
-            READY,
-            friction_scale=settings.friction_scale,
-            torque_limit_scale=settings.torque_limit_scale,
-        )
-        assert optimum.success and info["is_success"] == np.isfinite(info["time_to_goal"])
-        arrivals[name], gaps[name] = info["time_to_goal"], info["time_to_goal"] / optimum.duration - 1
+        assert info["is_success"] == np.isfinite(info["time_to_goal"])
+        arrivals[name], gaps[name] = info["time_to_goal"], info["time_to_goal"] / plant_optimum(env, HOME, READY) - 1
     return gaps, arrivals
 
 

@@ -24,7 +24,6 @@ Writes ``docs/results/min_time_adaptive.md``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -36,7 +35,7 @@ from _common import (
     gap_cells,
     meets_min_time_target,
     percent,
-    test_bank_scores,
+    score_on_test_bank,
     write_results,
 )
 
@@ -114,11 +113,7 @@ def main() -> None:
     probe.close()
     validation = {steps: plant_run("", args.pairs, "validation", steps, friction_scale=FRICTION) for steps in STEP_GRID}
     chosen = min(STEP_GRID, key=lambda steps: (round(validation[steps]["score"], 3), -steps))
-    scores = {
-        name: test_bank_scores(name, (Path(args.out) / "scorecards" if args.out else SCORECARDS) / name,
-                               args.test_pairs, args.jobs)
-        for name in POLICIES
-    }  # fmt: skip
+    scores = {name: score_on_test_bank(name, args.out, SCORECARDS, args.test_pairs, args.jobs) for name in POLICIES}
     axis = {
         (n, scale): plant_run(n, args.axis_pairs, "test", friction_scale=scale) for scale in args.axis for n in POLICIES
     }

@@ -28,7 +28,6 @@ from __future__ import annotations
 import functools
 import itertools
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -41,7 +40,7 @@ from _common import (
     gap_cells,
     meets_min_time_target,
     percent,
-    test_bank_scores,
+    score_on_test_bank,
     write_results,
 )
 
@@ -148,11 +147,6 @@ def choose(design: str, bound: float, pairs: int) -> tuple[dict[str, float], flo
     return best
 
 
-def scored_on_test(name: str, args: Args) -> dict[str, dict]:
-    return test_bank_scores(name, (Path(args.out) / "scorecards" if args.out else SCORECARDS) / name,
-                            args.test_pairs, args.jobs)  # fmt: skip
-
-
 def main() -> None:
     args = parse(Args, description=__doc__)
     base_env = gym.make(ENV_ID)
@@ -166,7 +160,8 @@ def main() -> None:
                         objective="min_time", description=f"time_optimal + {design}, bound {bound:g}")  # fmt: skip
         rows.append((name, design, bound, parameters, gap, arrived))
     scores = {
-        name: scored_on_test(name, args) for name in ("time_optimal", "time_optimal_oracle", *(r[0] for r in rows))
+        name: score_on_test_bank(name, args.out, SCORECARDS, args.test_pairs, args.jobs)
+        for name in ("time_optimal", "time_optimal_oracle", *(r[0] for r in rows))
     }
     base_test = scores["time_optimal"]["friction"]["gap"]["arrived_mean"]
     target = base_test / 2

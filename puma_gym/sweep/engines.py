@@ -47,9 +47,8 @@ def run_ray(cells: list[Cell], workers: int, record: Record, address: str | None
         import ray
     except ImportError as error:
         raise ValueError(f"--engine ray needs the ray extra (pip install -e '.[ray]'): {error}") from None
-    payload, removed = policy_payload(
-        {cell.policy for cell in cells}
-    )  # before Ray starts: an unpicklable policy is refused first
+    # Before Ray starts: a policy the cells need that cannot be pickled is refused first.
+    payload, removed = policy_payload({cell.policy for cell in cells})
     started_here = not ray.is_initialized()
     if started_here:
         try:

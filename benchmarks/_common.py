@@ -99,15 +99,18 @@ def bank_score(
         env.close()
 
 
-def score_on_test_bank(name: str, out: str, scorecards: Path, pairs: int, jobs: int) -> dict[str, dict]:
-    """``puma-gym evaluate --protocol min_time`` of the registered policy ``name`` on the test bank
-    (its first ``pairs`` pairs; 0: the protocol's), its scorecard in ``<out>/scorecards/<name>`` (the
-    tests' folder) or, without ``out``, ``<scorecards>/<name>``: the aggregates by condition
+def score_on_test_bank(
+    name: str, out: str, scorecards: Path, pairs: int, jobs: int, algo: str | None = None, label: str | None = None
+) -> dict[str, dict]:
+    """``puma-gym evaluate --protocol min_time`` of the registered policy ``name`` (or, with ``algo``, of
+    the model zip ``name``) on the test bank (its first ``pairs`` pairs; 0: the protocol's), its
+    scorecard in ``<out>/scorecards/<label>`` (the tests' folder) or, without ``out``,
+    ``<scorecards>/<label>`` (``label`` defaults to ``name``): the aggregates by condition
     ("nominal", "friction")."""
     from puma_gym.evaluate import EvaluateConfig, evaluate
 
-    folder = (Path(out) / "scorecards" if out else scorecards) / name
-    config = EvaluateConfig(protocol="min_time", split="test", policy=name, episodes=pairs or None,
+    folder = (Path(out) / "scorecards" if out else scorecards) / (label or name)
+    config = EvaluateConfig(protocol="min_time", split="test", policy=name, algo=algo, episodes=pairs or None,
                             references=False, out=str(folder), jobs=jobs)  # fmt: skip
     return {a["condition"]: a for a in evaluate(config).card["aggregates"]}
 

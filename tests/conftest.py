@@ -9,6 +9,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 # anything imports torch; the scripts the tests start inherit it.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
@@ -72,3 +73,30 @@ def plant_optimum(env, start, goal) -> float:
     )
     assert optimum.success, optimum.message
     return optimum.duration
+
+
+def measured_motion(steps: int = 5, **env_kwargs) -> tuple:
+    """time_optimal's first ``steps`` control steps (time_optimal_adaptive's window) from PumaReachMinTime-v0's
+    default start, on MuJoCo's plant, read from MuJoCo itself:
+    (robot, q, qd, applied torque, dt, physics step)."""
+    from puma_gym.baselines import make_policy
+
+    env = gym.make("PumaReachMinTime-v0", **env_kwargs)
+    policy = make_policy("time_optimal", env)
+    observation, _ = env.reset(seed=0)
+    data = env.unwrapped.data
+    q, qd, torque = [data.qpos.copy()], [data.qvel.copy()], []
+    for _ in range(steps):
+        observation, *_, info = env.step(policy.predict(observation)[0])
+        q.append(data.qpos.copy())
+        qd.append(data.qvel.copy())
+        torque.append(info["torque"])
+    unwrapped = env.unwrapped
+    return (
+        unwrapped.nominal_robot,
+        np.array(q),
+        np.array(qd),
+        np.array(torque),
+        unwrapped.dt,
+        unwrapped.model.opt.timestep,
+    )

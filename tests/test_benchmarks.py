@@ -180,6 +180,26 @@ def test_min_time_learning_experiment(tmp_path):
     assert "| friction | residual SAC on time_optimal |" in page(tmp_path, "min_time_fade")
 
 
+def test_plan_residual_experiment(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    # Two seeds of 2 episodes on both of the bank's plants, chosen on one validation pair of each, scored
+    # on one test pair; --jobs 2: trained and scored in spawned workers. Then the page again from the runs.
+    args = ["--timesteps", "2", "--eval-every", "1", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0", "1",
+            "--friction-scales", "0", "1", "--jobs", "2", "--name", "plan_mixed"]  # fmt: skip
+    folders = ["--out", str(tmp_path / "runs"), "--docs", str(tmp_path)]
+    run("train_plan_residual.py", *args, *folders, folder="experiments")
+    text = page(tmp_path, "plan_mixed")
+    for row in ("| friction | time_optimal_adaptive (analytic) |", "| nominal | plan residual SAC on time_optimal |"):
+        assert row in text
+    assert "friction drawn from 0x, 1x" in text and "Item 5's target with friction" in text
+    assert (tmp_path / "plan_mixed_curves.csv").read_text().startswith("seed,steps,minutes,score,gap,success")
+    sidecar = json.loads((tmp_path / "runs" / "plan_residual_seed1" / "best_model.json").read_text())
+    assert sidecar["friction_scales"] == [0.0, 1.0] and sidecar["acts_on"] == "plan"
+    (tmp_path / "plan_mixed.md").unlink()
+    run("train_plan_residual.py", "--report-only", "--name", "plan_mixed", *folders, folder="experiments")
+    assert "| friction | plan residual SAC on time_optimal |" in page(tmp_path, "plan_mixed")
+
+
 def test_residual_on_osc_experiment(tmp_path):
     pytest.importorskip("stable_baselines3")
     args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",

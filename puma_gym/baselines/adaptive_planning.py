@@ -88,6 +88,30 @@ def friction_fit(
         physics_step: the simulator's step, s (the viscous term's half-step offset; 0 for a
             continuous-time plant).
     """
+    window = friction_window(robot, q, qd, torque, dt, physics_step)
+    r, f = window.unexplained[window.moving], window.unit[window.moving]
+    power, energy = float(np.sum(f**2)), float(np.sum(r**2))
+    if power == 0.0 or energy == 0.0:
+        return FrictionFit(0.0, 0.0, int(window.moving.sum()))
+    scale = float(np.sum(r * f)) / power
+    return FrictionFit(scale, 1.0 - float(np.sum((r - scale * f) ** 2)) / energy, int(window.moving.sum()))
+
+
+class FrictionWindow(NamedTuple):
+    """What a window of measured control steps says about the friction, (m, 3) each, per step and joint:
+    ``unexplained`` the torque the nominal model does not explain (N m), ``unit`` the model file's
+    friction at the step's speeds (N m, the scale 1) and ``moving`` the samples that count (the joint
+    moving one way at both ends of its step, faster than ``MIN_SPEED``)."""
+
+    unexplained: np.ndarray
+    unit: np.ndarray
+    moving: np.ndarray
+
+
+def friction_window(
+    robot: Puma, q: np.ndarray, qd: np.ndarray, torque: np.ndarray, dt: float, physics_step: float
+) -> FrictionWindow:
+    """The ``FrictionWindow`` of m measured control steps (the arguments are ``friction_fit``'s)."""
     q_mid, qd_mid = (q[1:] + q[:-1]) / 2, (qd[1:] + qd[:-1]) / 2
     qdd = np.diff(qd, axis=0) / dt
     unexplained = torque - model_torque(robot, q_mid, qd_mid, qdd)
@@ -97,16 +121,11 @@ def friction_fit(
         qd_mid / COULOMB_WIDTH
     )
     moving = (np.abs(qd[1:]) > MIN_SPEED) & (np.abs(qd[:-1]) > MIN_SPEED) & (np.sign(qd[1:]) == np.sign(qd[:-1]))
-    r, f = unexplained[moving], unit[moving]
-    power, energy = float(np.sum(f**2)), float(np.sum(r**2))
-    if power == 0.0 or energy == 0.0:
-        return FrictionFit(0.0, 0.0, int(moving.sum()))
-    scale = float(np.sum(r * f)) / power
-    return FrictionFit(scale, 1.0 - float(np.sum((r - scale * f) ** 2)) / energy, int(moving.sum()))
+    return FrictionWindow(unexplained, unit, moving)
 
 
 @dataclass
-class _Measurements:
+class Measurements:
     """One row's episode so far: the states observed since its plan and the torques applied between."""
 
     q: list[np.ndarray]
@@ -114,6 +133,7 @@ class _Measurements:
     torque: list[list[float]] = field(default_factory=list)
     closed: bool = False  # the window is over: nothing more is collected
     fit: FrictionFit | None = None
+    scale: float | None = None  # the friction scale chosen for the replan (0: none), when the window closed
 
 
 class AdaptivePlanPolicy(GoalPolicy):
@@ -137,7 +157,7 @@ class AdaptivePlanPolicy(GoalPolicy):
         self.physics_step = check_positive(physics_step, "physics_step")
         self.estimate_steps = check_count(estimate_steps, "estimate_steps", 1)
         self._planner = min_time_planner(robot, TRACKING_HEADROOM)  # time_optimal's, shared
-        self._measured: list[_Measurements | None] = []
+        self._measured: list[Measurements | None] = []
         self.replanned: list[bool] = []
 
     def __repr__(self) -> str:
@@ -155,7 +175,7 @@ class AdaptivePlanPolicy(GoalPolicy):
         measured = self._measured[row]
         if self._needs_plan(row, values, started, k) or measured is None:
             self._plan_row(row, values, k)
-            measured = self._measured[row] = _Measurements([values[_Q].astype(float)], [values[_QD].astype(float)])
+            measured = self._measured[row] = Measurements([values[_Q].astype(float)], [values[_QD].astype(float)])
             self.replanned[row] = False
         elif not measured.closed:
             measured.q.append(values[_Q].astype(float))
@@ -168,29 +188,33 @@ class AdaptivePlanPolicy(GoalPolicy):
             measured.torque.append(tau)
         return tau
 
-    def _replan(self, row: int, values: np.ndarray, k: int, measured: _Measurements) -> None:
-        """Fits the friction to ``measured`` and, if the fit is usable, replans ``row`` from its state
-        at step k. A motion already over keeps its plan unfitted; a replan the planner fails keeps
-        the first plan (the failure in ``plan_failure``)."""
+    def _replan(self, row: int, values: np.ndarray, k: int, measured: Measurements) -> None:
+        """Replans ``row`` from its state at step k with the friction ``_friction_scale`` gives for
+        ``measured``, if it gives one. A motion already over keeps its plan (no fit is made); a
+        replan the planner fails keeps the first plan (the failure in ``plan_failure``)."""
         motion, first, _ = self._motions[row]
         if motion.feedforward is None or k - first >= len(motion.feedforward):
             return
-        measured.fit = fit = friction_fit(
-            self.robot,
-            np.array(measured.q),
-            np.array(measured.qd),
-            np.array(measured.torque),
-            self.dt,
-            self.physics_step,
-        )
-        if not fit.usable:
+        scale = self._friction_scale(row, measured)
+        if scale is None:
             return
         q, qd, goal = values[_Q].astype(float), values[_QD].astype(float), values[_GOAL].astype(float)
         try:
-            plan = self._planner.solve(q, goal, qd0=qd, friction_scale=fit.scale)
-            replanned = held_motion(self.robot, q, goal, plan, self.dt, fit.scale)
+            plan = self._planner.solve(q, goal, qd0=qd, friction_scale=scale)
+            replanned = held_motion(self.robot, q, goal, plan, self.dt, scale)
         except ValueError as error:  # outside the joint limits, or no motion found: keep the first plan
             self.plan_failure = str(error)
             return
         self._motions[row] = (replanned, k, goal.copy())
         self.replanned[row] = True
+
+    def _friction_scale(self, row: int, measured: Measurements) -> float | None:
+        """The friction scale to replan ``row`` with after its window ``measured`` (None: keep the first
+        plan): the least-squares fit's, if it is usable."""
+        measured.fit = fit = friction_fit(*self._window(measured))
+        return fit.scale if fit.usable else None
+
+    def _window(self, measured: Measurements) -> tuple[Puma, np.ndarray, np.ndarray, np.ndarray, float, float]:
+        """``friction_fit``'s (and ``friction_window``'s) arguments for a window."""
+        q, qd, torque = np.array(measured.q), np.array(measured.qd), np.array(measured.torque)
+        return self.robot, q, qd, torque, self.dt, self.physics_step

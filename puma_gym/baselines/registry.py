@@ -33,6 +33,9 @@ from puma_gym.robot import Puma
 from puma_gym.tasks import MIN_TIME, TRACKING
 
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
+# A sidecar's ``acts_on`` for an agent whose action is the friction of its base's replan
+# (``baselines.plan_residual``), not a torque added to its base's.
+PLAN = "plan"
 
 
 @dataclass(frozen=True)
@@ -147,6 +150,10 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     trained_on = sidecar.get("env_id")
     if trained_on in REGISTRATIONS and REGISTRATIONS[trained_on].task != puma_env.task.name:
         raise ValueError(f"the model was trained on {trained_on}, not the {puma_env.task.name} task")
+    if sidecar.get("acts_on") == PLAN:
+        from puma_gym.baselines.plan_residual import plan_residual_from
+
+        return plan_residual_from(agent, sidecar, puma_env)
     base_name = sidecar.get("base_policy")
     base = None if base_name in (None, "none") else make_policy(base_name, env)
     observer = _observer(sidecar, env)

@@ -3,7 +3,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import plant_optimum
+from conftest import measured_motion, plant_optimum
 
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym.baselines import make_policy
@@ -14,30 +14,6 @@ from puma_gym.robot import Puma
 
 ENV_ID = "PumaReachMinTime-v0"
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
-
-
-def measured_motion(steps=ESTIMATE_STEPS, **env_kwargs):
-    """time_optimal's first ``steps`` control steps on MuJoCo's plant, read from MuJoCo itself:
-    (robot, q, qd, applied torque, dt, physics step)."""
-    env = gym.make(ENV_ID, **env_kwargs)
-    policy = make_policy("time_optimal", env)
-    observation, _ = env.reset(seed=0)
-    data = env.unwrapped.data
-    q, qd, torque = [data.qpos.copy()], [data.qvel.copy()], []
-    for _ in range(steps):
-        observation, *_, info = env.step(policy.predict(observation)[0])
-        q.append(data.qpos.copy())
-        qd.append(data.qvel.copy())
-        torque.append(info["torque"])
-    unwrapped = env.unwrapped
-    return (
-        unwrapped.nominal_robot,
-        np.array(q),
-        np.array(qd),
-        np.array(torque),
-        unwrapped.dt,
-        unwrapped.model.opt.timestep,
-    )
 
 
 @pytest.mark.parametrize("scale", [0.5, 1.0, 2.0, 4.0])

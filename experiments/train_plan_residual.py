@@ -13,7 +13,8 @@ protocol on the ``test`` pairs, nominal and with friction, beside ``time_optimal
 same way in the same run. Every learned figure is a mean +- std over the seeds with each seed's value.
 
 Writes ``docs/results/min_time_plan_residual.md``, the learning curves as
-``docs/results/min_time_plan_residual_curves.png`` and their data as ``..._curves.csv``.
+``docs/results/min_time_plan_residual_curves.png`` and their data as
+``docs/results/min_time_plan_residual_curves.csv`` (with ``--name``, pages of that name).
 ``--report-only`` rewrites them from the runs in ``--out``.
 
     python experiments/train_plan_residual.py [--timesteps 1000] [--seeds 0 1 2] [--jobs 2]
@@ -42,8 +43,9 @@ from _common import (
     write_results,
 )
 
-from puma_gym.baselines import plan_training
+from puma_gym.baselines.plan_residual import PLAN_SCALE_MAX
 from puma_gym.baselines.plan_training import PlanTrainConfig, train_plan_residual
+from puma_gym.evaluate.scorecard import read_number
 from puma_gym.rollout import CONDITIONS
 from puma_gym.tasks.goal_bank import load_bank
 from puma_gym.workers import fresh_pool
@@ -140,7 +142,7 @@ def table(saved: dict) -> list[str]:
         for name, aggregates in saved["references"].items():
             lines.append(f"| {condition} | {name} (analytic) | {gap_cells(aggregates[condition])} | - | - | - |")
         tests = [run["test"][condition] for run in runs]
-        medians = [float(gap_cells(t).split(" | ")[1].rstrip(" %")) / 100 for t in tests]
+        medians = [read_number(t["gap"]["median"]) for t in tests]
         lines.append(
             f"| {condition} | {LEARNED} | {spread([arrived_mean(t) for t in tests])} | {spread(medians)} | "
             f"{100 * np.mean([t['success_rate'] for t in tests]):.1f} % | "
@@ -174,14 +176,36 @@ def write_curves(saved: dict, folder: Path, name: str) -> None:
     by_steps.plot(steps, score.mean(axis=0), color="k", linewidth=2, label=f"mean of {len(curves)} seeds")
     by_steps.fill_between(steps, score.mean(axis=0) - score.std(axis=0), score.mean(axis=0) + score.std(axis=0),
                           color="k", alpha=0.15)  # fmt: skip
-    scales.axhline(1.0, color="k", linestyle="--", linewidth=0.8, label="the plant's friction (never told)")
+    plants = "with friction" if saved.get("friction_scales", [1.0]) == [1.0] else "the mean over the plants"
+    scales.axhline(1.0, color="k", linestyle="--", linewidth=0.8, label="the documented friction (never told)")
     for ax, label in ((by_steps, "agent steps (episodes)"), (by_minutes, "wall time of the run [min]")):
-        ax.set(xlabel=label, ylabel="validation score: mean gap [%]", title="validation pairs, with friction")
-    scales.set(xlabel="agent steps (episodes)", ylabel="mean friction scale chosen", title="what the agent reads")
+        ax.set(xlabel=label, ylabel="validation score: mean gap [%]", title=f"validation pairs, {plants}")
+    scales.set(xlabel="agent steps (episodes)", ylabel="mean friction scale chosen", title="what the agent chooses")
     for ax in (by_steps, by_minutes, scales):
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=7)
     figure.savefig(folder / f"{name}.png", dpi=110)
+
+
+def run_sidecar(saved: dict) -> dict:
+    """The first run's sidecar: the SAC settings every run of a study shares."""
+    return json.loads(Path(saved["runs"][0]["model"]).with_suffix(".json").read_text())
+
+
+def agent_settings(saved: dict) -> str:
+    """The runs' SAC settings beside the residual agent's hyperparameters, as their sidecars recorded them."""
+    sidecar = run_sidecar(saved)
+    entropy = sidecar.get("target_entropy")
+    target = (
+        f"an entropy target of {entropy:g} (`puma_gym.baselines.plan_training` says why)"
+        if entropy is not None
+        else "SB3's default entropy target, -1"
+    )
+    return (
+        f"the residual agent's hyperparameters with {sidecar['gradient_steps']} gradient steps per agent step at a "
+        f"learning rate of {sidecar['learning_rate']:g}, an initial noise of {sidecar['initial_std']:g} "
+        f"and {target}"
+    )
 
 
 def trained_on(plants: list[float]) -> str:
@@ -206,14 +230,15 @@ def main() -> None:
     target = arrived_mean(base) / 2
     learned = [run["test"]["friction"] for run in saved["runs"]]
     met = sum(meets_min_time_target(t, target) for t in learned)
-    mean_gap = float(np.mean([arrived_mean(t) for t in learned]))
+    friction_gaps = spread([arrived_mean(t) for t in learned])
     oracle = arrived_mean(saved["references"]["time_optimal_oracle"]["friction"])
     adaptive = arrived_mean(saved["references"]["time_optimal_adaptive"]["friction"])
     lines = [
         f"{saved['timesteps']:,} agent steps (episodes) per seed, seeds {saved['seeds']}, {saved['jobs']} at a time. "
-        "The agent observes the first 5 control steps of time_optimal's motion (the unexplained torque and the "
-        "model file's friction at the measured speeds: the moments the least-squares fit reads, per joint) and "
-        "chooses the friction scale of the replan, 4 |action| (0 keeps the first plan). Trained on the goal "
+        f"The agent observes the first {run_sidecar(saved)['estimate_steps']} control steps of time_optimal's motion "
+        "(the unexplained torque and the model file's friction at the measured speeds: the moments a least-squares "
+        f"fit reads, per joint) and chooses the friction scale of the replan, {PLAN_SCALE_MAX:g} |action| (0 keeps "
+        "the first plan). Trained on the goal "
         f"bank's train pairs {trained_on(plants)}; reward: minus the time to the goal (the time "
         "limit if the arm never arrives) over the first plan's duration. The checkpoint of each seed chosen "
         f"every {saved['eval_every']} agent steps on validation pairs 0-{saved['eval_pairs'] - 1}"
@@ -221,10 +246,7 @@ def main() -> None:
         "a failure at its time limit; the untrained agent, exactly time_optimal, is a checkpoint too); reported "
         f"on the test split ({saved['test_pairs']} pairs) by `puma-gym evaluate --protocol min_time`: settled "
         "arrival, the gap against the optimum of the plant each episode runs. The references were scored in "
-        f"the same run. SAC: the residual agent's hyperparameters with {plan_training.GRADIENT_STEPS} gradient "
-        f"steps per agent step at a learning rate of {plan_training.LEARNING_RATE:g}, an initial noise of "
-        f"{plan_training.INITIAL_STD:g} and an entropy target of {plan_training.TARGET_ENTROPY:g} "
-        "(`puma_gym.baselines.plan_training` says why: with SB3's default, -1, the chosen scale drifted low).",
+        f"the same run. SAC: {agent_settings(saved)}.",
         "",
         *table(saved),
         "",
@@ -233,17 +255,17 @@ def main() -> None:
         "",
         f"![validation curves]({curves}.png) (data: [{curves}.csv]({curves}.csv))",
     ]
-    nominal = float(np.mean([arrived_mean(run["test"]["nominal"]) for run in saved["runs"]]))
+    nominal = spread([arrived_mean(run["test"]["nominal"]) for run in saved["runs"]])
     base_nominal = arrived_mean(saved["references"]["time_optimal"]["nominal"])
     headline = (
-        f"test bank, the plan residual SAC on time_optimal ({len(learned)} seeds of "
-        f"{saved['timesteps']:,} episodes{', on the nominal and the friction plants' if len(plants) > 1 else ''}, "
-        f"chosen on validation pairs): with friction {percent(mean_gap)} mean gap, {met} of {len(learned)} seeds "
-        f"meeting item 5's {percent(target)} (time_optimal {percent(arrived_mean(base))}, time_optimal_adaptive "
-        f"{percent(adaptive)}, the oracle {percent(oracle)}); nominal {percent(nominal)} (time_optimal "
-        f"{percent(base_nominal)})"
+        f"test bank, plan residual SAC on time_optimal ({len(learned)} seeds x {saved['timesteps']:,} episodes"
+        f"{', nominal and friction plants' if len(plants) > 1 else ''}, chosen on validation pairs): friction "
+        f"{friction_gaps} (item 5's target {percent(target)}: {met}/{len(learned)} seeds; time_optimal "
+        f"{percent(arrived_mean(base))}, time_optimal_adaptive {percent(adaptive)}, oracle {percent(oracle)}); "
+        f"nominal {nominal} (time_optimal {percent(base_nominal)})"
     )
     title = "A residual on time_optimal's plan, learned" + (f", {trained_on(plants)}" if len(plants) > 1 else "")
+    title += "" if "target_entropy" in run_sidecar(saved) else ", SB3's default entropy target"
     page = write_results(args.name, title, "\n".join(lines), headline, args.docs)
     print(page.read_text())
 

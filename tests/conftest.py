@@ -75,12 +75,14 @@ def plant_optimum(env, start, goal) -> float:
     return optimum.duration
 
 
-def measured_motion(steps: int = 5, **env_kwargs) -> tuple:
+def measured_motion(steps: int | None = None, **env_kwargs) -> tuple:
     """time_optimal's first ``steps`` control steps (time_optimal_adaptive's window) from PumaReachMinTime-v0's
     default start, on MuJoCo's plant, read from MuJoCo itself:
     (robot, q, qd, applied torque, dt, physics step)."""
     from puma_gym.baselines import make_policy
+    from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS
 
+    steps = ESTIMATE_STEPS if steps is None else steps
     env = gym.make("PumaReachMinTime-v0", **env_kwargs)
     policy = make_policy("time_optimal", env)
     observation, _ = env.reset(seed=0)

@@ -183,9 +183,10 @@ def test_min_time_learning_experiment(tmp_path):
 def test_plan_residual_experiment(tmp_path):
     pytest.importorskip("stable_baselines3")
     # Two seeds of 2 episodes on both of the bank's plants, chosen on one validation pair of each, scored
-    # on one test pair; --jobs 2: trained and scored in spawned workers. Then the page again from the runs.
+    # on one test pair, in this process (--jobs 1: seconds, not minutes of spawning). Then the page again from
+    # the runs.
     args = ["--timesteps", "2", "--eval-every", "1", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0", "1",
-            "--friction-scales", "0", "1", "--jobs", "2", "--name", "plan_mixed"]  # fmt: skip
+            "--friction-scales", "0", "1", "--jobs", "1", "--name", "plan_mixed"]  # fmt: skip
     folders = ["--out", str(tmp_path / "runs"), "--docs", str(tmp_path)]
     run("train_plan_residual.py", *args, *folders, folder="experiments")
     text = page(tmp_path, "plan_mixed")

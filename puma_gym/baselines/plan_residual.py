@@ -40,6 +40,7 @@ from puma_gym.baselines.adaptive_planning import (
 from puma_gym.robot import Puma
 from puma_gym.tasks import MIN_TIME
 from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
+from puma_gym.validation import check_count
 
 # The largest friction scale the agent can choose: the robustness sweep's friction axis ends at 4.
 PLAN_SCALE_MAX = 4.0
@@ -61,8 +62,9 @@ def window_features(
     (6,) float32, per joint the window's mean of r f, then of f f, over ``FEATURE_UNIT``, where r is the
     torque the nominal model does not explain and f the model file's friction at the measured speed,
     both in units of the joint's Coulomb coefficient and zero on the samples the fit does not count.
-    These are the moments the least-squares fit reads (its scale is sum r f / sum f f over the
-    joints); the agent learns what to make of them."""
+    These are the moments a least-squares fit reads: per joint, the first over the second is that
+    joint's friction scale (``friction_fit`` pools the joints in N m instead); the agent learns what
+    to make of them."""
     window = friction_window(robot, q, qd, torque, dt, physics_step)
     unit = np.array(robot.params.friction_coulomb)
     counted = window.moving.astype(float)
@@ -114,6 +116,21 @@ class PlanResidualPolicy(AdaptivePlanPolicy):
         """The agent's observation of a closed window."""
         return window_features(*self._window(measured))
 
+    def next_features(self, row: int, observation: np.ndarray) -> np.ndarray:
+        """The observation the agent is shown if ``row``'s window closes at its next ``predict`` on
+        ``observation`` (the window so far and that observation's state), without changing anything."""
+        measured = self._measured[row]
+        pending = Measurements(
+            [*measured.q, observation[_Q].astype(float)],
+            [*measured.qd, observation[_QD].astype(float)],
+            list(measured.torque),
+        )
+        return self.features(pending)
+
+    def plan_duration(self, row: int) -> float:
+        """The duration of ``row``'s current plan, s."""
+        return self._motions[row][0].duration
+
     def _friction_scale(self, row: int, measured: Measurements) -> float | None:
         action, _ = self.agent.predict(self.features(measured)[None], deterministic=True)
         scale = measured.scale = plan_friction_scale(action)
@@ -129,11 +146,13 @@ def plan_residual_from(agent: Any, sidecar: dict[str, Any], env: gym.Env) -> Pla
     """
     if env.task.objective.name != MIN_TIME:
         raise ValueError(f"a plan residual acts on the minimum-time task, not the {env.task.name} task")
-    steps = int(sidecar.get("estimate_steps", ESTIMATE_STEPS))
+    steps = check_count(sidecar.get("estimate_steps", ESTIMATE_STEPS), "the sidecar's estimate_steps")
     if float(sidecar.get("plan_scale_max", PLAN_SCALE_MAX)) != PLAN_SCALE_MAX:
         raise ValueError(
             f"the model chose friction scales up to {sidecar['plan_scale_max']}, this version up to {PLAN_SCALE_MAX}"
         )
+    if agent.action_space.shape != (1,):
+        raise ValueError(f"the model acts with {agent.action_space.shape} entries, a plan residual with (1,)")
     if agent.observation_space.shape != (FEATURE_SIZE,):
         shape = agent.observation_space.shape
         raise ValueError(f"the model observes {shape} entries, the window's moments are ({FEATURE_SIZE},)")
@@ -172,8 +191,15 @@ class PlanResidualEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._plant_draws = np.random.default_rng()
         puma = env.unwrapped
         for other in plants:
-            if other.unwrapped.spec.id != puma.spec.id or other.unwrapped.dt != puma.dt:
-                raise ValueError("plants must be the same task as env, at the same control period")
+            inner = other.unwrapped
+            if (
+                inner.spec.id != puma.spec.id
+                or inner.dt != puma.dt
+                or inner.spec.kwargs.get("bank") != puma.spec.kwargs.get("bank")
+            ):
+                raise ValueError(
+                    "plants must be the same task as env, at the same control period, on the same bank split"
+                )
         self._agent = _GivenAction()
         self.policy = PlanResidualPolicy(
             puma.nominal_robot, puma.dt, float(puma.model.opt.timestep), self._agent, estimate_steps
@@ -182,10 +208,14 @@ class PlanResidualEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
-        if seed is not None:  # the plant draws: from the seed, apart from the inner env's own draws
+        if seed is not None:  # the plant draws: from the seed, apart from the inner envs' own draws
             self._plant_draws = np.random.default_rng([seed, _PLANT_SALT])
-        if len(self._plants) > 1:  # this episode's plant
-            self.env = self._plants[int(self._plant_draws.integers(len(self._plants)))]
+        chosen = self._plants[int(self._plant_draws.integers(len(self._plants)))] if len(self._plants) > 1 else self.env
+        if seed is not None:  # every plant's own draws from the seed too, not only this episode's
+            for index, plant in enumerate(self._plants):
+                if plant is not chosen:
+                    plant.reset(seed=int(np.random.SeedSequence([seed, _PLANT_SALT, index]).generate_state(1)[0]))
+        self.env = chosen
         observation, info = self.env.reset(seed=seed, options=options)
         self._return, self._steps, self._last = 0.0, 0, None
         self._observation = observation
@@ -194,16 +224,14 @@ class PlanResidualEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
             self._advance()
             if self._last is not None:
                 break
-        measured = self.policy._measured[0]
-        q = np.array([*measured.q, self._observation[_Q].astype(float)])
-        qd = np.array([*measured.qd, self._observation[_QD].astype(float)])
-        self._features = window_features(
-            self.policy.robot, q, qd, np.array(measured.torque), self.policy.dt, self.policy.physics_step
-        )
+        self._features = self.policy.next_features(0, self._observation)
         return self._features.copy(), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        self._agent.action = np.asarray(action, dtype=np.float32).reshape(1)
+        action = np.asarray(action, dtype=np.float32)
+        if action.size != 1:
+            raise ValueError(f"action must hold one number in [-1, 1], got shape {action.shape}")
+        self._agent.action = action.reshape(1)
         while self._last is None:
             self._advance()
         terminated, truncated, info = self._last
@@ -219,11 +247,15 @@ class PlanResidualEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
         # bootstrap from (a truncated inner episode is already scored at its time limit).
         return self._features.copy(), self._return / self._duration, True, False, info
 
+    def close(self) -> None:
+        for plant in self._plants:
+            plant.close()
+
     def _advance(self) -> None:
         """One control step of the policy on the inner env; the episode's end kept in ``_last``."""
         action, _ = self.policy.predict(self._observation)
         if self._duration is None:
-            self._duration = max(self.policy._motions[0][0].duration, self.policy.dt)
+            self._duration = max(self.policy.plan_duration(0), self.policy.dt)
         self._observation, reward, terminated, truncated, info = self.env.step(action)
         self._return += float(reward)
         self._steps += 1

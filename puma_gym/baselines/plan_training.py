@@ -34,18 +34,18 @@ BASE = "time_optimal"
 # The agent's settings beside residual_agent.HYPERPARAMETERS. An agent step is a whole episode (about
 # 0.3 s of planning and simulation), so 8 gradient steps per agent step at 1e-3 cost little beside it
 # and learn from each costly sample; the wider initial noise (0.2 of the action range, a friction
-# scale of +-0.8) explores the scales in tens of episodes. Measured on 10 validation pairs, seed 0:
-# +3.9 % after 200 episodes with these, +19.3 % with 4 gradient steps at 3e-4.
+# scale of +-0.8) explores the scales in tens of episodes. A scratch comparison on 10 validation
+# pairs, seed 0: +3.9 % after 200 episodes with these, +19.3 % with 4 gradient steps at 3e-4.
 GRADIENT_STEPS = 8
 LEARNING_RATE = 1e-3
 INITIAL_STD = 0.2
 # SAC's entropy target. SB3's default, -1 per action dimension, holds the policy at a pre-squash std
-# of about 0.09: a friction scale of +-0.36 around its mean. The reward is a sharp peak at the plant's
-# friction with a steep fall past it (an over-estimate overshoots the goal), and a policy that noisy
-# does best by aiming low: with the default, seed 0's chosen scale on the 25 validation pairs rose to
-# 0.96 in 200 episodes (validation score +4.6 %), then sank to 0.68 by 1,000 (+16.8 %), and every
-# seed of both studies drifted alike. -3.2 is a std of about 0.01 (a scale of +-0.04): seed 0's
-# score then fell at every checkpoint, to +1.9 % at 600 episodes (scale 1.02).
+# of about 0.09: a friction scale of +-0.36 around its mean, wide beside the reward's peak at the
+# plant's friction (an over-estimate overshoots the goal). With it the chosen scale drifted low after
+# a few hundred episodes (docs/results/min_time_plan_residual_sb3_entropy.md: seed 0's rose to 0.96
+# at 200 episodes, validation +4.6 %, and was 0.68 at 1,000, +16.8 %). -3.2 is a std of about 0.01 (a
+# scale of +-0.04), chosen on seed 0's validation curve before any test pair scored it
+# (docs/results/min_time_plan_residual.md has every seed's curve).
 TARGET_ENTROPY = -3.2
 CURVE_COLUMNS = ["steps", "minutes", "score", "gap", "success", "mean_scale"]
 
@@ -71,6 +71,8 @@ class PlanTrainConfig:
             raise ValueError("friction_scales must name at least one plant's friction scale")
         for scale in self.friction_scales:
             check_number(scale, "friction_scales")
+        if len(set(self.friction_scales)) != len(self.friction_scales):
+            raise ValueError(f"friction_scales must name each plant once, got {list(self.friction_scales)}")
 
 
 def train_plan_residual(config: PlanTrainConfig) -> dict[str, Any]:

@@ -25,7 +25,8 @@ from puma_gym.tasks.goal_bank import load_bank
 pytest.importorskip("stable_baselines3")
 from puma_gym.baselines.plan_training import PlanTrainConfig, train_plan_residual
 from puma_gym.baselines.registry import residual_policy
-from puma_gym.baselines.residual_agent import make_agent
+from puma_gym.baselines.residual_agent import load_agent, make_agent
+from puma_gym.baselines.training import evaluate
 
 ENV_ID = "PumaReachMinTime-v0"
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
@@ -65,8 +66,8 @@ def test_its_features_are_the_moments_whose_ratio_is_the_plants_friction(scale):
     # MuJoCo's damping and frictionloss (the fit's -0.5 to -1 %).
     features = window_features(*measured_motion(friction_scale=scale))
     assert features.shape == (FEATURE_SIZE,) and features.dtype == np.float32
-    assert features[:3].sum() / features[3:].sum() == pytest.approx(scale, rel=0.015)
     assert np.all(features[3:] > 0)  # every joint moves in the window from home to ready
+    np.testing.assert_allclose(features[:3] / features[3:], scale, rtol=0.03)  # each joint's own fit
 
 
 def test_an_action_is_a_friction_scale_by_its_magnitude():
@@ -120,19 +121,37 @@ def test_an_episode_that_never_arrives_is_rewarded_at_its_time_limit():
     _, reward, terminated, _, info = env.step(np.array([1.0]))  # 4x the friction: it overshoots
     assert terminated and info["inner_truncated"] and not info["is_success"]
     limit = inner.unwrapped.episode_steps * inner.unwrapped.dt
-    assert reward == pytest.approx(-limit / env._duration, rel=1e-9)
+    first = time_optimal_motion(env.policy.robot, HOME, READY, inner.unwrapped.dt)  # the default move
+    assert reward == pytest.approx(-limit / first.duration, rel=1e-9)
 
 
-def test_with_several_plants_each_reset_draws_one_from_its_seed():
-    plants = [gym.make(ENV_ID, friction_scale=s, bank="train") for s in (0.0, 1.0)]
-    draws = []
-    for _ in range(2):
+def test_an_episode_over_within_the_window_ends_at_the_first_step_whatever_the_action():
+    env = PlanResidualEnv(gym.make(ENV_ID, friction_scale=1.0, max_episode_steps=3))
+    observation, _ = env.reset(seed=0)
+    assert np.all(np.isfinite(observation))
+    _, _, terminated, _, info = env.step(np.array([0.25]))
+    assert terminated and info["inner_truncated"] and info["control_steps"] == 3 and info["friction_scale"] is None
+    with pytest.raises(ValueError, match="action must hold one number"):
+        env.step(np.zeros(3))
+
+
+def test_with_several_plants_a_seeded_env_repeats_its_plants_and_their_episodes():
+    def episodes():
+        plants = [gym.make(ENV_ID, friction_scale=s, bank="train") for s in (0.0, 1.0)]
         env = PlanResidualEnv(plants[0], plants=plants[1:])
-        env.reset(seed=7)
-        draws.append([env.unwrapped.settings.friction_scale for _ in range(12) if env.reset() is not None])
-    assert draws[0] == draws[1] and set(draws[0]) == {0.0, 1.0}
+        drawn = []
+        for k in range(12):
+            _, info = env.reset(seed=7) if k == 0 else env.reset()
+            drawn.append((env.unwrapped.settings.friction_scale, info["optimal_time"]))
+        env.close()
+        return drawn
+
+    first = episodes()
+    assert first == episodes() and {plant for plant, _ in first} == {0.0, 1.0}
     with pytest.raises(ValueError, match="same task"):
-        PlanResidualEnv(plants[0], plants=[gym.make("PumaReach-v0")])
+        PlanResidualEnv(gym.make(ENV_ID, bank="train"), plants=[gym.make("PumaReach-v0")])
+    with pytest.raises(ValueError, match="same bank split"):
+        PlanResidualEnv(gym.make(ENV_ID, bank="train"), plants=[gym.make(ENV_ID, bank="validation")])
 
 
 def test_a_trained_run_saves_the_checkpoint_chosen_on_validation_and_loads_as_the_policy(tmp_path):
@@ -144,6 +163,10 @@ def test_a_trained_run_saves_the_checkpoint_chosen_on_validation_and_loads_as_th
     scores = [float(line.split(",")[2]) for line in curve[1:]]
     assert result["best"] == {"steps": [0, 1, 2][int(np.argmin(scores))], "score": min(scores)}
     assert sidecar["chosen_at"] == result["best"]["steps"] and sidecar["acts_on"] == "plan"
+    # the zip is the chosen checkpoint: scored afresh on the validation pair, its row's score
+    validation = PlanResidualEnv(gym.make(ENV_ID, friction_scale=1.0, bank="validation"))
+    rescored = evaluate(load_agent(result["model"])[0], validation, [{"seed": 0, "options": {"pair": 0}}])
+    assert rescored["score"] == pytest.approx(sidecar["validation_score"], rel=1e-9)
     env = gym.make(ENV_ID, friction_scale=1.0)
     policy = residual_policy(result["model"], env)
     assert isinstance(policy, PlanResidualPolicy)
@@ -157,6 +180,8 @@ def test_a_trained_run_saves_the_checkpoint_chosen_on_validation_and_loads_as_th
         plan_residual_from(policy.agent, sidecar, gym.make("PumaCircle-v0").unwrapped)
     with pytest.raises(ValueError, match="friction scales up to 2"):
         plan_residual_from(policy.agent, {**sidecar, "plan_scale_max": 2}, env.unwrapped)
+    with pytest.raises(ValueError, match="estimate_steps"):
+        plan_residual_from(policy.agent, {**sidecar, "estimate_steps": 5.7}, env.unwrapped)
 
 
 def test_bad_training_arguments_name_themselves():
@@ -166,3 +191,5 @@ def test_bad_training_arguments_name_themselves():
         PlanTrainConfig(friction_scales=())
     with pytest.raises(ValueError, match="friction_scales"):
         PlanTrainConfig(friction_scales=(-1.0,))
+    with pytest.raises(ValueError, match="each plant once"):
+        PlanTrainConfig(friction_scales=(1.0, 1.0))

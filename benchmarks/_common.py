@@ -34,6 +34,16 @@ def percent(value: float | None) -> str:
     return f"{100 * value:+.1f} %" if value is not None and math.isfinite(value) else "-"
 
 
+def spread(values: Sequence[float], scale: float = 100.0, unit: str = " %") -> str:
+    """Seeds' figures as "mean +- std" (fractions as percentages by default); "-" if any is not finite."""
+    import numpy as np
+
+    values = np.array(values, dtype=float)
+    if not np.all(np.isfinite(values)):
+        return "-"
+    return f"{scale * values.mean():+.1f} +- {scale * values.std():.1f}{unit}"
+
+
 def per_call_us(function: Callable[[], object], number: int, repeat: int) -> float:
     """Microseconds per call: the minimum over ``repeat`` timings of ``number`` calls (the least disturbed)."""
     return min(timeit.repeat(function, number=number, repeat=repeat)) / number * 1e6

@@ -31,7 +31,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _common import RESULTS_DIR, percent, read_curve, run_trainings, write_results
+from _common import RESULTS_DIR, percent, read_curve, run_trainings, spread, write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.train_config import TrainConfig, wrap
@@ -173,13 +173,6 @@ def seed_cell(run: dict, condition: str) -> str:
     success, arrived, _ = figures(run["test"][condition])
     untrained = " (step 0 chosen: no gain)" if run["chosen_at"] == 0 else ""
     return f"seed {run['seed']}: {percent(arrived)}, {success:.0%}{untrained}"
-
-
-def spread(values: list[float], scale: float = 100.0, unit: str = " %") -> str:
-    values = np.array(values, dtype=float)
-    if not np.all(np.isfinite(values)):
-        return "-"
-    return f"{scale * values.mean():+.1f} +- {scale * values.std():.1f}{unit}"
 
 
 def table(saved: dict) -> tuple[list[str], dict]:

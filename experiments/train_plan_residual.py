@@ -40,6 +40,7 @@ from _common import (
     percent,
     read_curve,
     score_on_test_bank,
+    spread,
     write_results,
 )
 
@@ -115,14 +116,6 @@ def train_all(args: Args) -> dict:
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "results.json").write_text(json.dumps(saved, indent=1))
     return saved
-
-
-def spread(values: list[float]) -> str:
-    """Mean +- std of fractions, as percentages."""
-    values = np.array(values, dtype=float)
-    if not np.all(np.isfinite(values)):
-        return "-"
-    return f"{100 * values.mean():+.1f} +- {100 * values.std():.1f} %"
 
 
 def seed_cell(run: dict, condition: str) -> str:

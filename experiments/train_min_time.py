@@ -73,7 +73,7 @@ def configs(args: Args) -> list[TrainConfig]:
             base=base,
             friction_scale=TRAIN_FRICTION,
             bank=True,
-            eval_pairs=args.eval_pairs,
+            eval_episodes=args.eval_pairs,
             timesteps=args.timesteps,
             seed=seed,
             eval_every=args.eval_every,

@@ -22,6 +22,15 @@ class Registration:
     kwargs: dict = field(default_factory=dict)
     summary: str = ""
     native_vector: bool = True
+    # An id whose episodes come from a bank with train / validation / test splits: the env kwarg
+    # that picks the split, and the reset option that picks an episode of it (None: no bank).
+    split_argument: str | None = None
+    episode_option: str | None = None
+
+    @property
+    def has_bank(self) -> bool:
+        """Whether the id's episodes can be drawn from a split of a bank (``split_argument``)."""
+        return self.split_argument is not None
 
 
 REGISTRATIONS = {
@@ -46,6 +55,8 @@ REGISTRATIONS = {
         {},
         "the seed's question, how fast the arm can get there under its torque limits: home to `ready` "
         "and stop, scored against the CasADi minimum time",
+        split_argument="bank",
+        episode_option="pair",
     ),
 }
 ENV_IDS = tuple(REGISTRATIONS)

@@ -18,7 +18,7 @@ from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
 from puma_gym.envs.random_friction import RandomFriction
-from puma_gym.registration import ENV_IDS, MIN_TIME_IDS
+from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
 from puma_gym.validation import check_count
 
 # Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
@@ -31,6 +31,20 @@ AGENT_GAMMA = 0.98
 FRICTION_SCALE = RANGES["friction_scale"]
 # With a friction range: the scales each validation seed runs at (its ends and middle, equally spaced).
 VALIDATION_FRICTION_POINTS = 3
+# The splits a training run may read: it learns on train and chooses its checkpoint on validation.
+# The test split is for the figures a study reports, so a run that would read it is refused.
+TRAINING_SPLITS = ("train", "validation")
+
+
+def refuse_test_split(env_id: str, env_kwargs: dict[str, Any], what: str) -> None:
+    """ValueError if ``env_kwargs`` would make ``env_id`` draw its episodes from its bank's test split."""
+    argument = REGISTRATIONS[env_id].split_argument if env_id in REGISTRATIONS else None
+    if argument is not None and env_kwargs.get(argument) not in (None, *TRAINING_SPLITS):
+        raise ValueError(
+            f"{what}: {argument}={env_kwargs[argument]!r} is not allowed; a training run learns on "
+            f"{TRAINING_SPLITS[0]!r} and chooses its checkpoint on {TRAINING_SPLITS[1]!r}, and the "
+            "test split is kept for the reported figures"
+        )
 
 
 @dataclass
@@ -68,9 +82,12 @@ class TrainConfig:
     eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
     bank: bool = option(
         False,
-        "minimum-time task: train on the goal bank's train split and choose the checkpoint on its validation split",
+        "train on the id's bank's train split (PumaReachMinTime-v0's goal pairs, PumaTrack-v0's references) "
+        "and choose the checkpoint on its validation split",
     )
-    eval_pairs: int = option(25, "with --bank: the validation pairs 0 .. N-1 the checkpoint is chosen on")
+    eval_episodes: int = option(
+        25, "with --bank: the validation episodes 0 .. N-1 (goal pairs or references) the checkpoint is chosen on"
+    )
     n_envs: int = option(1, "arms trained on at once: above 1, in one native PumaVectorEnv (tracking tasks)")
     gradient_steps: int = option(1, "gradient steps per step of the n_envs arms (n_envs: one per agent step)")
     out: str = option("runs/residual", "folder for the model, sidecar and learning curve")
@@ -83,14 +100,17 @@ class TrainConfig:
         self.friction_scale = FRICTION_SCALE.check(self.friction_scale, "friction_scale")
         if self.friction_range is not None:
             self._check_friction_range()
-        if self.bank and not self.min_time:
-            raise ValueError(f"bank is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
-        if self.bank and "bank" in self.env_kwargs:
-            raise ValueError("give bank=True or env_kwargs['bank'], not both")
+        registration = REGISTRATIONS[self.env_id]
+        if self.bank and not registration.has_bank:
+            banked = [env_id for env_id, r in REGISTRATIONS.items() if r.has_bank]
+            raise ValueError(f"bank is for the ids with a bank ({', '.join(banked)}), not {self.env_id}")
+        if self.bank and registration.split_argument in self.env_kwargs:
+            raise ValueError(f"give bank=True or env_kwargs[{registration.split_argument!r}], not both")
+        refuse_test_split(self.env_id, self.env_kwargs, "env_kwargs")
         if self.n_envs != 1 and self.min_time:
             # Its episodes end between agent steps and its reward is shaped per env: not batched yet.
             raise ValueError(f"n_envs > 1 is for the tracking tasks; {self.env_id} trains on one env (n_envs=1)")
-        for name in ("timesteps", "eval_every", "action_repeat", "eval_pairs", "n_envs", "gradient_steps"):
+        for name in ("timesteps", "eval_every", "action_repeat", "eval_episodes", "n_envs", "gradient_steps"):
             setattr(self, name, check_count(getattr(self, name), name))
         if not self.eval_seeds:
             raise ValueError("eval_seeds must name at least one seed")
@@ -158,11 +178,22 @@ class TrainConfig:
 
     def env_arguments(self, split: str) -> dict[str, Any]:
         """The env kwargs of the ``split`` ("train" or "validation") episodes: with ``bank``, that
-        split of the goal bank (a bank pair starts at rest at its own start: no start noise); else
-        the start noise, the same for both (the evaluation episodes differ by their seeds)."""
+        split of the id's bank (a bank episode starts at rest on its own start: no start noise); else
+        the start noise, the same for both (the evaluation episodes differ by their seeds).
+
+        Raises:
+            ValueError: for any split but "train" and "validation" (``refuse_test_split``).
+        """
+        if split not in TRAINING_SPLITS:
+            raise ValueError(f"split must be one of {TRAINING_SPLITS} for a training run, got {split!r}")
         if self.bank:
-            return {"friction_scale": self.friction_scale, "bank": split, **self.env_kwargs}
-        return {"friction_scale": self.friction_scale, "reset_noise_scale": TRAIN_RESET_NOISE, **self.env_kwargs}
+            argument = REGISTRATIONS[self.env_id].split_argument
+            arguments = {"friction_scale": self.friction_scale, argument: split, **self.env_kwargs}
+        else:
+            noise = {"reset_noise_scale": TRAIN_RESET_NOISE}
+            arguments = {"friction_scale": self.friction_scale, **noise, **self.env_kwargs}
+        refuse_test_split(self.env_id, arguments, f"the {split} env")
+        return arguments
 
     def evaluation_env(self) -> gym.Env:
         """The env the checkpoints are chosen on: the task's own reward, the validation episodes."""
@@ -172,17 +203,20 @@ class TrainConfig:
         )
 
     def evaluation_episodes(self) -> list[dict[str, Any]]:
-        """The ``reset`` keyword arguments of each validation episode: the bank's validation pairs
-        0 .. eval_pairs - 1, or the evaluation seeds (with ``friction_range``, each seed at every
-        scale of ``validation_friction``)."""
+        """The ``reset`` keyword arguments of each validation episode: the bank's validation episodes
+        0 .. eval_episodes - 1 (goal pairs or references), or the evaluation seeds; with
+        ``friction_range``, each of them at every scale of ``validation_friction``."""
         if self.bank:
-            return [{"seed": 0, "options": {"pair": k}} for k in range(self.eval_pairs)]
+            option = REGISTRATIONS[self.env_id].episode_option
+            episodes = [{"seed": 0, "options": {option: k}} for k in range(self.eval_episodes)]
+        else:
+            episodes = [{"seed": seed} for seed in self.eval_seeds]
         if self.friction_range is None:
-            return [{"seed": seed} for seed in self.eval_seeds]
+            return episodes
         return [
-            {"seed": seed, "options": {"friction_scale": scale}}
+            {**episode, "options": {**episode.get("options", {}), "friction_scale": scale}}
             for scale in self.validation_friction
-            for seed in self.eval_seeds
+            for episode in episodes
         ]
 
     def make_env(self) -> gym.Env:

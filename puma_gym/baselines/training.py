@@ -26,7 +26,14 @@ from stable_baselines3.common.vec_env import VecMonitor
 from puma_gym.baselines.disturbance import DISTURBANCE_UNIT
 from puma_gym.baselines.error_view import ERROR_VIEW_BOUND
 from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
-from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TRAIN_RESET_NOISE, TrainConfig
+from puma_gym.baselines.train_config import (
+    AGENT_GAMMA,
+    SHAPING_WEIGHT,
+    TRAIN_RESET_NOISE,
+    TRAINING_SPLITS,
+    TrainConfig,
+    refuse_test_split,
+)
 from puma_gym.tasks.transient import START_TRANSIENT, after_start
 
 CURVE_COLUMNS = ["steps", "minutes", "score", "rms_error", "rms_after_start", "max_error", "reward", "gap", "success"]
@@ -128,6 +135,9 @@ class TrackingEvalCallback(BaseCallback):
 def train(config: TrainConfig) -> dict[str, Any]:
     """Run ``config``; return the paths written, the learning curve (file and rows), the best evaluation."""
     torch.set_num_threads(1)  # one core per run: two seeds train side by side on this machine
+    # Checked again here, on the envs as built: a config changed after construction cannot reach the test split.
+    for split in TRAINING_SPLITS:
+        refuse_test_split(config.env_id, config.env_arguments(split), f"the {split} env")
     out = Path(config.out) / config.run_name
     if config.n_envs == 1:
         env = Monitor(config.make_env())
@@ -159,8 +169,10 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "eval_seeds": list(config.eval_seeds),
         "n_envs": config.n_envs,
     }
-    if config.bank:  # trained on the train split, chosen on the validation split's first pairs
-        info.update(goal_bank={"trained_on": "train", "chosen_on": "validation", "validation_pairs": config.eval_pairs})
+    if config.bank:  # trained on the train split, chosen on the validation split's first episodes
+        info.update(
+            bank={"trained_on": "train", "chosen_on": "validation", "validation_episodes": config.eval_episodes}
+        )
         del info["eval_seeds"], info["train_reset_noise"]
     if config.min_time:
         info["reward_shaping"] = {"weight": SHAPING_WEIGHT, "gamma": AGENT_GAMMA, "potential": "-|q - goal|"}

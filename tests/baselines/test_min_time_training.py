@@ -103,7 +103,7 @@ def test_bundled_min_time_residual_is_held_to_its_published_figure_under_settled
 
 
 def test_a_bank_run_trains_on_the_train_split_and_is_chosen_on_the_validation_pairs():
-    config = TrainConfig(env_id=ENV_ID, base="time_optimal", bank=True, eval_pairs=3, friction_scale=1.0)
+    config = TrainConfig(env_id=ENV_ID, base="time_optimal", bank=True, eval_episodes=3, friction_scale=1.0)
     assert config.run_name == f"{ENV_ID}_friction_bank_residual_time_optimal_seed0"
     assert config.evaluation_episodes() == [{"seed": 0, "options": {"pair": k}} for k in range(3)]
     train_env, eval_env = config.make_env(), config.evaluation_env()
@@ -118,9 +118,9 @@ def test_a_bank_run_trains_on_the_train_split_and_is_chosen_on_the_validation_pa
         observation, _ = train_env.reset(seed=seed)
         assert tuple(observation[:3].astype(float)) not in validation_starts
     for bad, message in (
-        ({"env_id": "PumaCircle-v0", "bank": True}, "bank is for the minimum-time task"),
+        ({"env_id": "PumaCircle-v0", "bank": True}, "bank is for the ids with a bank"),
         ({"env_id": ENV_ID, "bank": True, "env_kwargs": {"bank": "test"}}, "not both"),
-        ({"env_id": ENV_ID, "bank": True, "eval_pairs": 0}, "eval_pairs"),
+        ({"env_id": ENV_ID, "bank": True, "eval_episodes": 0}, "eval_episodes"),
     ):
         with pytest.raises(ValueError, match=message):
             TrainConfig(**bad)

@@ -24,7 +24,7 @@ LAYERS = [
     ["registration", "tasks"],
     ["envs", "vector"],
     ["baselines"],
-    ["rollout", "video", "compare", "sweep", "evaluate"],
+    ["rollout", "video", "evaluation", "compare", "sweep", "evaluate"],
     ["cli"],
 ]
 LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}

@@ -97,6 +97,16 @@ def evaluate(model: Any, env: gym.Env, episodes: list[dict[str, Any]]) -> dict[s
     return result
 
 
+def write_curve(path: Path, history: list[dict[str, float]]) -> Path:
+    """The learning curve ``history`` (one row per evaluation, ``CURVE_COLUMNS``) as CSV at ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=CURVE_COLUMNS)
+        writer.writeheader()
+        writer.writerows(history)
+    return path
+
+
 class TrackingEvalCallback(BaseCallback):
     """SB3's EvalCallback, on fixed seeds and scored by ``evaluate``'s score (lower is better).
 
@@ -110,11 +120,14 @@ class TrackingEvalCallback(BaseCallback):
         self.history: list[dict[str, float]] = []
         self.best = math.inf
         self.started = time.perf_counter()
+        # The curve is written as it grows: a run stopped early keeps every evaluation it made.
+        self.curve = best_path.parent / "learning_curve.csv"
 
     def _evaluate(self) -> None:
         result = evaluate(self.model, self.eval_env, self.config.evaluation_episodes())
         result.update(steps=self.num_timesteps, minutes=(time.perf_counter() - self.started) / 60)
         self.history.append(result)
+        write_curve(self.curve, self.history)
         if result["score"] < self.best:
             self.best = result["score"]
             save_agent(self.model, self.best_path, {**self.info, "best_at_step": self.num_timesteps, "eval": result})
@@ -182,11 +195,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
     minutes = (time.perf_counter() - start) / 60
     if callback.history[-1]["steps"] != model.num_timesteps:
         callback._evaluate()
-    curve = out / "learning_curve.csv"
-    with curve.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=CURVE_COLUMNS)
-        writer.writeheader()
-        writer.writerows(callback.history)
+    curve = write_curve(out / "learning_curve.csv", callback.history)
     best = min(callback.history, key=lambda row: row["score"])
     return {
         "config": asdict(config),

@@ -110,9 +110,12 @@ class PumaVectorEnv(VectorEnv):
         self._qpos, self._qvel, self._ctrl, self._time = (batch.bind(f) for f in ("qpos", "qvel", "ctrl", "time"))
 
     # ---------------------------------------------------------------- reset
-    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | list | None = None):
         """Reset every arm; ``seed`` s seeds arm i with s + i (or a list gives each arm its seed);
-        ``options`` go to every arm's task reset (as ``PumaEnv.reset``'s; autoresets take none)."""
+        ``options`` go to every arm's task reset (as ``PumaEnv.reset``'s), or a list gives each arm
+        its own (a bank's episode index, say); autoresets take none."""
+        if isinstance(options, (list, tuple)) and len(options) != self.num_envs:
+            raise ValueError(f"options must be one dict or {self.num_envs} of them, got {len(options)}")
         if seed is not None:
             seeds = (
                 list(seed) if isinstance(seed, (list, tuple, np.ndarray)) else [seed + i for i in range(self.num_envs)]
@@ -128,10 +131,11 @@ class PumaVectorEnv(VectorEnv):
         observations = self._observe(state, keep=~every)
         return observations.copy(), _masked(self._reset_info(state, every), every)
 
-    def _reset_envs(self, mask: np.ndarray, options: dict[str, Any] | None = None) -> None:
+    def _reset_envs(self, mask: np.ndarray, options: dict[str, Any] | list | None = None) -> None:
         """Draw the arms' episodes and put them at rest at their starts (as PumaEnv.reset does)."""
         ids = np.flatnonzero(mask).astype(np.int32)
-        episodes = [self.task.draw(self._rngs[i], options) for i in ids]
+        each = options if isinstance(options, (list, tuple)) else [options] * self.num_envs
+        episodes = [self.task.draw(self._rngs[i], each[i]) for i in ids]
         self._batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         for i, episode in zip(ids, episodes):
             self._start_episode(int(i), episode)

@@ -58,6 +58,22 @@ REGISTRATIONS = {
         split_argument="bank",
         episode_option="pair",
     ),
+    "PumaTrack-v0": Registration(
+        "track",
+        {},
+        "held-out tool references: circles, figure-eights and smooth random curves of the task-space "
+        "reference bank, 4 s each from rest, the error in task space",
+        split_argument="split",
+        episode_option="index",
+    ),
+    "PumaTrackJoint-v0": Registration(
+        "track",
+        {"space": "joint"},
+        "held-out joint references: smooth random joint curves of the joint-space reference bank, 4 s "
+        "each from rest, the error in joint space",
+        split_argument="split",
+        episode_option="index",
+    ),
 }
 ENV_IDS = tuple(REGISTRATIONS)
 # The ids that follow a reference (the tracking reward and observation), and the minimum-time ones.

@@ -32,7 +32,11 @@ TASK_VARIANTS = {"PumaCircle-v0/time_optimal": ("PumaCircle-v0", {"profile": "ti
 TASK_NAMES = (*ENV_IDS, *TASK_VARIANTS)
 # Per id: the info entry that measures its tracking error, and the unit the table uses for it
 # (the minimum-time task's is the distance to the goal in joint space).
-ERROR_METRIC = {"PumaReach-v0": ("joint_error", "mrad"), **{i: ("joint_error", "mrad") for i in MIN_TIME_IDS}}
+ERROR_METRIC = {
+    "PumaReach-v0": ("joint_error", "mrad"),
+    "PumaTrackJoint-v0": ("joint_error", "mrad"),
+    **{i: ("joint_error", "mrad") for i in MIN_TIME_IDS},
+}
 DEFAULT_ERROR_METRIC = ("position_error", "mm")
 ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
 

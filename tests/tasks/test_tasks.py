@@ -149,7 +149,8 @@ def test_a_task_builder_of_ones_own_runs_in_puma_env():
 
 
 def test_bad_tasks_are_refused():
-    with pytest.raises(ValueError, match=r"task must be one of \['circle', 'min_time', 'reach'\], a task builder"):
+    names = r"\['circle', 'min_time', 'reach', 'track'\]"
+    with pytest.raises(ValueError, match=rf"task must be one of {names}, a task builder"):
         PumaEnv("juggle")
     with pytest.raises(ValueError, match="a task builder must return a Task"):
         PumaEnv(lambda context: "not a task")

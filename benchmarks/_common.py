@@ -44,9 +44,15 @@ def spread(values: Sequence[float], scale: float = 100.0, unit: str = " %") -> s
     return f"{scale * values.mean():+.1f} +- {scale * values.std():.1f}{unit}"
 
 
+def timings_us(function: Callable[[], object], number: int, repeat: int) -> list[float]:
+    """Microseconds per call in each of ``repeat`` timings of ``number`` calls (a page reports their
+    minimum, the least disturbed by the machine's other load)."""
+    return [total / number * 1e6 for total in timeit.repeat(function, number=number, repeat=repeat)]
+
+
 def per_call_us(function: Callable[[], object], number: int, repeat: int) -> float:
     """Microseconds per call: the minimum over ``repeat`` timings of ``number`` calls (the least disturbed)."""
-    return min(timeit.repeat(function, number=number, repeat=repeat)) / number * 1e6
+    return min(timings_us(function, number, repeat))
 
 
 def machine() -> str:

@@ -5,17 +5,19 @@ Targets (issue 2): pose, jacobian and gravity at most 10 us per call, mass_matri
 followed by reading the result (``site_xpos``, ``mj_jacSite``, ``qfrc_bias``, ``mj_fullM``), and the
 cheapest MuJoCo pipeline that still yields it (e.g. ``mj_kinematics`` only for the pose).
 
-    python benchmarks/bench_robot.py [--number 20000] [--repeat 7]
+    python -m benchmarks.bench_robot [--number 20000] [--repeat 7]
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
-from _common import per_call_us, write_results
 
+from benchmarks import pages
+from benchmarks._common import timings_us
 from puma_gym import Puma
 from puma_gym.config import parse
 from puma_gym.models import load_model
@@ -31,9 +33,8 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
-
+def measure(args: Args) -> dict[str, Any]:
+    """Per-call timings (us, one per repeat) of each quantity: Puma, MuJoCo mj_forward + read, its minimal pipeline."""
     # Seeding: one random state, fixed by --seed.
     rng = np.random.default_rng(args.seed)
     robot = Puma()
@@ -112,8 +113,19 @@ def main() -> None:
         ("bias", lambda: robot.bias(q, qd), mj_bias_forward(qd), mj_bias_minimal(qd), "..+comVel+mj_rne"),
     ]
 
+    measured = []
+    for name, ours, forward, minimal, pipeline in rows:
+        puma, mj_forward, mj_minimal = (timings_us(f, args.number, args.repeat) for f in (ours, forward, minimal))
+        measured.append({"quantity": name, "pipeline": pipeline, "puma_us": puma, "forward_us": mj_forward,
+                         "minimal_us": mj_minimal})  # fmt: skip
+    return {"args": asdict(args), "mujoco": mujoco.__version__, "rows": measured}
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: each quantity's least disturbed timing beside its target and MuJoCo's."""
+    args = records["args"]
     lines = [
-        f"Per call, minimum of {args.repeat} timings of {args.number} calls; MuJoCo {mujoco.__version__}'s "
+        f"Per call, minimum of {args['repeat']} timings of {args['number']} calls; MuJoCo {records['mujoco']}'s "
         "Python bindings in the same run: `mj_forward` plus reading the result, and the cheapest pipeline "
         "that still yields it.",
         "",
@@ -121,8 +133,9 @@ def main() -> None:
         "|---|---|---|---|---|",
     ]
     measured = {}
-    for name, ours, forward, minimal, pipeline in rows:
-        t_ours, t_forward, t_minimal = (per_call_us(f, args.number, args.repeat) for f in (ours, forward, minimal))
+    for row in records["rows"]:
+        name, pipeline = row["quantity"], row["pipeline"]
+        t_ours, t_forward, t_minimal = (min(row[k]) for k in ("puma_us", "forward_us", "minimal_us"))
         measured[name] = (t_ours, t_forward)
         verdict = "ok" if t_ours <= TARGETS_US[name] else "missed"
         lines.append(
@@ -133,7 +146,13 @@ def main() -> None:
         f"gravity {measured['gravity'][0]:.1f} us, mass matrix {measured['mass_matrix'][0]:.1f} us per call "
         f"(MuJoCo mj_forward + read: {measured['gravity'][1]:.1f}, {measured['mass_matrix'][1]:.1f} us)"
     )
-    print(write_results("robot", "Analytic model", "\n".join(lines), headline, args.out).read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    page = pages.write_page("robot", "Analytic model", measure(args), "benchmarks.bench_robot:render", args.out or None)
+    print(page.read_text())
 
 
 if __name__ == "__main__":

@@ -4,18 +4,20 @@ Targets (issue 3): building any reference under 1 ms, evaluating a Trajectory at
 10 us (they are evaluated every 2 ms control step). The anchor is SciPy's CubicHermiteSpline for
 the same via-point spline, built and evaluated (position, velocity, acceleration) in the same run.
 
-    python benchmarks/bench_trajectories.py [--number 2000] [--repeat 7]
+    python -m benchmarks.bench_trajectories [--number 2000] [--repeat 7]
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 import scipy
-from _common import per_call_us, write_results
 from scipy.interpolate import CubicHermiteSpline
 
+from benchmarks import pages
+from benchmarks._common import timings_us
 from puma_gym import Puma
 from puma_gym import trajectories as tr
 from puma_gym.config import parse
@@ -34,9 +36,8 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
-
+def measure(args: Args) -> dict[str, Any]:
+    """Per-call timings (us, one per repeat) of every build, evaluation at one time and whole sampling."""
     # Seeding: the evaluation times are drawn once, from --seed.
     rng = np.random.default_rng(args.seed)
     robot = Puma()
@@ -78,50 +79,69 @@ def main() -> None:
     scipy_spline = scipy_build()
     first, second = scipy_spline.derivative(), scipy_spline.derivative(2)
 
-    lines = [f"Per call, minimum of {args.repeat} timings; SciPy {scipy.__version__}'s splines in the same run.", ""]
-    emit = lines.append
-    evaluated = {}
-    emit("| build | time (us) | target (us) |")
-    emit("|---|---|---|")
-    for name, build in builds.items():
-        cost = per_call_us(build, max(20, args.number // 10), args.repeat)
-        emit(f"| {name} | {cost:.1f} | {BUILD_TARGET_US:.0f} ({'ok' if cost <= BUILD_TARGET_US else 'missed'}) |")
-    cost = per_call_us(scipy_build, max(20, args.number // 10), args.repeat)
-    emit(f"| anchor: SciPy CubicHermiteSpline (seed Table 2) | {cost:.1f} | - |")
-
-    emit("")
-    emit("| evaluate q, qd, qdd at one time | time (us) | target (us) |")
-    emit("|---|---|---|")
+    calls = max(20, args.number // 10)
+    # Lists, not dicts: the records file sorts a dict's keys, and the page keeps this order.
+    built = [{"name": name, "us": timings_us(build, calls, args.repeat)} for name, build in builds.items()]
+    scipy_built = timings_us(scipy_build, calls, args.repeat)
+    evaluated = []
     for name, (trajectory, duration) in evaluations.items():
         samples = iter(rng.uniform(0.0, duration, 10**6).tolist())
-        cost = per_call_us(lambda t=trajectory, s=samples: t.at(next(s)), args.number * 10, args.repeat)
-        evaluated[name] = cost
-        emit(f"| {name} | {cost:.2f} | {EVALUATE_TARGET_US:.0f} ({'ok' if cost <= EVALUATE_TARGET_US else 'missed'}) |")
+        timings = timings_us(lambda t=trajectory, s=samples: t.at(next(s)), args.number * 10, args.repeat)
+        evaluated.append({"name": name, "us": timings})
     samples = iter(rng.uniform(0.0, 5.0, 10**6).tolist())
 
     def scipy_evaluate():
         t = next(samples)
         return scipy_spline(t), first(t), second(t)
 
-    cost = per_call_us(scipy_evaluate, args.number * 10, args.repeat)
-    evaluated["scipy"] = cost
-    emit(f"| anchor: SciPy CubicHermiteSpline q, qd, qdd at one time | {cost:.2f} | - |")
+    scipy_evaluated = timings_us(scipy_evaluate, args.number * 10, args.repeat)
+    sampled = [
+        {"name": name, "us": timings_us(lambda trajectory=trajectory: trajectory.sample(), 20, args.repeat),
+         "samples": len(trajectory.t)}
+        for name, trajectory in (("circle (blend), 20 s", blended), ("joint-space circle (IK), 20 s", joint))
+    ]  # fmt: skip
+    return {"args": asdict(args), "scipy": scipy.__version__, "builds": built, "scipy_build": scipy_built,
+            "evaluations": evaluated, "scipy_evaluate": scipy_evaluated, "sampled": sampled}  # fmt: skip
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: the least disturbed timing of each, beside its target and SciPy's."""
+    args = records["args"]
+    lines = [f"Per call, minimum of {args['repeat']} timings; SciPy {records['scipy']}'s splines in the same run.", ""]
+    emit = lines.append
+    emit("| build | time (us) | target (us) |")
+    emit("|---|---|---|")
+    for row in records["builds"]:
+        name, cost = row["name"], min(row["us"])
+        emit(f"| {name} | {cost:.1f} | {BUILD_TARGET_US:.0f} ({'ok' if cost <= BUILD_TARGET_US else 'missed'}) |")
+    emit(f"| anchor: SciPy CubicHermiteSpline (seed Table 2) | {min(records['scipy_build']):.1f} | - |")
+
+    emit("")
+    emit("| evaluate q, qd, qdd at one time | time (us) | target (us) |")
+    emit("|---|---|---|")
+    evaluated = {row["name"]: min(row["us"]) for row in records["evaluations"]}
+    for name, cost in evaluated.items():
+        emit(f"| {name} | {cost:.2f} | {EVALUATE_TARGET_US:.0f} ({'ok' if cost <= EVALUATE_TARGET_US else 'missed'}) |")
+    scipy_us = min(records["scipy_evaluate"])
+    emit(f"| anchor: SciPy CubicHermiteSpline q, qd, qdd at one time | {scipy_us:.2f} | - |")
 
     emit("")
     emit("| sample the whole reference every 2 ms | time (us) | samples |")
     emit("|---|---|---|")
-    for name, trajectory in (("circle (blend), 20 s", blended), ("joint-space circle (IK), 20 s", joint)):
-        cost = per_call_us(lambda trajectory=trajectory: trajectory.sample(), 20, args.repeat)
-        emit(f"| {name} | {cost:.0f} | {len(trajectory.t)} |")
-    ik, spline_us, scipy_us = (
-        evaluated[k] for k in ("joint-space circle (IK) at one time", "cubic_via at one time", "scipy")
-    )
+    for row in records["sampled"]:
+        emit(f"| {row['name']} | {min(row['us']):.0f} | {row['samples']} |")
+    ik, spline_us = (evaluated[k] for k in ("joint-space circle (IK) at one time", "cubic_via at one time"))
     headline = (
         f"evaluating the joint-space circle (through IK) at one time takes {ik:.1f} us, the via-point spline "
         f"{spline_us:.1f} us (SciPy CubicHermiteSpline: {scipy_us:.1f} us)"
     )
-    page = write_results("trajectories", "References", "\n".join(lines), headline, args.out)
-    print(page.read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    renderer = "benchmarks.bench_trajectories:render"
+    print(pages.write_page("trajectories", "References", measure(args), renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

@@ -8,6 +8,9 @@ the versions and the date they were measured on; the page ``<folder>/<name>.md``
 computes. README.md and docs/*.md quote a page's headline between ``<!-- results:<name> -->``
 markers. ``page_problems`` recomputes a page and every block quoting it from the records; the
 suite runs it on every page, so a hand edit of a page or of a block fails.
+
+``python -m benchmarks.pages [name ...]`` renders pages again from the records they have (the
+machine and date kept): after a renderer's wording changed, without measuring again.
 """
 
 from __future__ import annotations
@@ -41,15 +44,20 @@ def machine_record() -> dict[str, Any]:
     if cpuinfo.is_file():
         names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines() if "model name" in line]
         cpu = names[0] if names else cpu
-    installed = {d.metadata["Name"].lower() for d in metadata.distributions()}
+    installed = {_normalized(d.metadata["Name"]) for d in metadata.distributions()}
     return {
         "date": date.today().isoformat(),
         "cpu": cpu,
         "cores": os.cpu_count(),
         "os": f"{platform.system()} {platform.machine()}",
         "python": platform.python_version(),
-        "versions": {name: metadata.version(name) for name in VERSIONED if name in installed},
+        "versions": {name: metadata.version(name) for name in VERSIONED if _normalized(name) in installed},
     }
+
+
+def _normalized(name: str) -> str:
+    """A distribution's name as PEP 503 compares them ("stable_baselines3" is "stable-baselines3")."""
+    return re.sub(r"[-_.]+", "-", name).lower()
 
 
 def machine_line(machine: dict[str, Any]) -> str:
@@ -75,6 +83,28 @@ def render_page(document: dict[str, Any]) -> tuple[str, str]:
     stamp = machine_line(document["measured"])
     page = f"## {document['title']}\n\n{stamp}\n\n{HEADLINE}{headline}\n\n{body.rstrip()}\n"
     return page, headline
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` as records hold it: numpy scalars and arrays as Python numbers and lists, tuples as lists,
+    an infinity as the string "inf" or "-inf" (a scorecard's convention: a failure's gap is inf); a NaN
+    is left for ``write_page`` to refuse."""
+    if hasattr(value, "tolist") and not isinstance(value, str):  # numpy scalars and arrays
+        value = value.tolist()
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [jsonable(v) for v in value]
+    return value
+
+
+def figure(value: float | str | None) -> float | None:
+    """A number of the records as a float: ``jsonable``'s "inf" and "-inf" read back (None stays None)."""
+    if value is None:
+        return None
+    return {"inf": math.inf, "-inf": -math.inf}.get(value, value) if isinstance(value, str) else float(value)
 
 
 def _strict(value: Any) -> Any:
@@ -119,6 +149,14 @@ def write_page(
     if target.resolve() == results.resolve():
         update_blocks(name, headline, document["measured"]["date"], root)
     return path
+
+
+def rerender(page: Path, root: Path = ROOT) -> Path:
+    """``page`` rendered again from its records, with the machine and date they were measured on (and
+    its blocks, for a page of ``root``'s docs/results): what a renderer's new wording makes of old data."""
+    document = read_document(page)
+    return write_page(document["name"], document["title"], document["records"], document["renderer"],
+                      folder=page.parent, measured=document["measured"], root=root)  # fmt: skip
 
 
 def read_document(page: Path) -> dict[str, Any]:
@@ -169,3 +207,18 @@ def page_problems(page: Path, quoting: Iterable[Path] = ()) -> list[str]:
             if match.group(2) != line:
                 problems.append(f"{quoted.name}: its results:{page.stem} block differs from {page.name}'s headline")
     return problems
+
+
+def main(names: list[str]) -> None:
+    """Render again the named pages of docs/results (default: every one that has records)."""
+    chosen = [RESULTS_DIR / f"{name}.md" for name in names] or [
+        page for page in sorted(RESULTS_DIR.glob("*.md")) if page.with_suffix(".json").is_file()
+    ]
+    for page in chosen:
+        print(rerender(page))
+
+
+if __name__ == "__main__":
+    import sys
+
+    main(sys.argv[1:])

@@ -10,21 +10,30 @@ from pathlib import Path
 
 import pytest
 
+from benchmarks import pages
+
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
 
 
 def run(script, *args, folder="benchmarks"):
-    result = subprocess.run(
-        [sys.executable, str(ROOT / folder / script), *args], capture_output=True, text=True, timeout=300
-    )
+    # A benchmark runs as a module of the benchmarks package, from the repository's root; an experiment as a file.
+    command = [f"{folder}.{script.removesuffix('.py')}"] if folder == "benchmarks" else [str(ROOT / folder / script)]
+    if folder == "benchmarks" and "from _common import" in (ROOT / folder / script).read_text():
+        command = [str(ROOT / folder / script)]  # not yet a module of the package
+    if command[0].startswith("benchmarks."):
+        command = ["-m", *command]
+    result = subprocess.run([sys.executable, *command, *args], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert result.returncode == 0, result.stderr[-2000:]
     return result.stdout
 
 
 def page(tmp_path, name):
-    text = (tmp_path / f"{name}.md").read_text()
+    path = tmp_path / f"{name}.md"
+    text = path.read_text()
     assert text.startswith("## ") and "\nMeasured " in text and "\nHeadline: " in text
+    if path.with_suffix(".json").is_file():  # a page written from its records is their render
+        assert pages.page_problems(path) == []
     return text
 
 

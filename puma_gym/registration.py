@@ -82,14 +82,21 @@ TRACKING_IDS = tuple(env_id for env_id in ENV_IDS if env_id not in MIN_TIME_IDS)
 
 
 def register_all() -> None:
-    """Register every id with Gymnasium (once): ``PumaEnv`` for ``make``, ``PumaVectorEnv`` for
-    ``make_vec``. The env owns its episode length: no TimeLimit."""
+    """Register every id with Gymnasium (once): ``PumaEnv`` (``ENTRY_POINT``) inside this package's
+    env checker for ``make``, ``PumaVectorEnv`` for ``make_vec``. The env owns its episode length:
+    no TimeLimit."""
+    # Gymnasium 1.4's PassiveEnvChecker leaves the env broken after a refused first reset (its
+    # first step then raises a TypeError): the entry point wraps PumaEnv in puma_gym.envs.checker's
+    # EnvChecker, the same checks without that flaw, and disable_env_checker keeps make from adding
+    # Gymnasium's as well. gymnasium.make(id) still checks every env.
+    checked_entry_point = "puma_gym.envs.checker:make_env"
     for env_id, registration in REGISTRATIONS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(
                 env_id,
-                entry_point=ENTRY_POINT,
+                entry_point=checked_entry_point,
                 vector_entry_point=VECTOR_ENTRY_POINT if registration.native_vector else None,
                 kwargs={"task": registration.task, **registration.kwargs},
                 max_episode_steps=None,
+                disable_env_checker=True,
             )

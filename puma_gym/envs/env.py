@@ -363,9 +363,15 @@ class PumaEnv(MujocoEnv, EzPickle):
     # ---------------------------------------------------------------- reset
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Gymnasium's reset; ``options`` go to the task's reset rule (e.g. the minimum-time task's
-        ``{"start": q, "goal": q}`` or ``{"pair": k}`` of its goal bank)."""
+        ``{"start": q, "goal": q}`` or ``{"pair": k}`` of its goal bank). A refused reset (a
+        ValueError for bad options) leaves no episode: the next ``step`` asks for a reset."""
         self._reset_options = options
-        return super().reset(seed=seed, options=options)
+        try:
+            return super().reset(seed=seed, options=options)
+        except Exception:
+            # MujocoEnv has already reset the simulation: the old episode cannot go on from there.
+            self._episode = None
+            raise
 
     def reset_model(self) -> np.ndarray:
         """Draw the episode (start, references) from the seeded generator; put the arm at rest at its start."""

@@ -194,12 +194,18 @@ class Task:
         """The next episode: ``reset(rng)``, or ``reset(rng, options)`` when ``reset()`` was given options.
 
         Raises:
-            ValueError: for options given to a task whose reset takes none.
+            ValueError: for options that are not a dict, or given to a task whose reset takes none.
         """
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"reset options must be a dict (or None), got {type(options).__name__} {options!r}")
         if not options:
             return self.reset(rng)
         if len(inspect.signature(self.reset).parameters) < 2:
-            raise ValueError(f"the {self.name!r} task takes no reset options, got {sorted(options)}")
+            given = ", ".join(sorted(map(repr, options)))
+            raise ValueError(
+                f"the {self.name!r} task takes no reset options (its episodes are drawn from the seed alone: "
+                f"options must be None or {{}}), got {given}"
+            )
         return self.reset(rng, options)
 
 

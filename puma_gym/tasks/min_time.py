@@ -40,9 +40,10 @@ LONGEST_EPISODE = 10.0  # s: no episode is longer (the farthest goal's optimum i
 # A random goal is redrawn until the motors can hold it against gravity with this headroom.
 HOLDING_HEADROOM = 0.9
 GOAL_DRAWS = 100
+# A drawn episode (a random goal, a noisy start, a bank pair) whose plan fails is drawn again, at
+# most this many times in all: an episode is never scored against an optimum it does not have.
+PLAN_DRAWS = 10
 TIME_LIMIT_FACTOR_RANGE = Interval(1, 10, open_low=True)
-# How the episode's info reports the plan: the solver's status, or why the goal was replaced.
-FALLBACK = "FALLBACK_HOLD"
 TRACKING_SCALE = (0.1, 0.1, 0.1)  # rad: the goal error of info and the (unused) tracking reward
 VELOCITY_SCALE = (1.0, 1.0, 1.0)  # rad/s
 
@@ -60,10 +61,13 @@ def min_time_task(
 
     ``reset(options={"start": q0, "goal": qf})`` runs that move (solved at reset and cached);
     with a ``bank``, ``reset(options={"pair": k})`` runs the split's pair k (else a pair is drawn).
+    A drawn episode whose plan fails is drawn again (``PLAN_DRAWS`` in all); a move of one's own
+    (reset options, or a fixed goal from a fixed start) whose plan fails is refused.
 
     Raises:
         ValueError: for an argument outside its range, a goal outside the joint limits, an unknown
-            keyframe name or bank split, a bank with a goal or start noise.
+            keyframe name or bank split, a bank with a goal or start noise, a goal equal to a start
+            without noise; at reset, for bad options or a move the planner finds no motion for.
     """
     robot, dt = context.robot, context.dt
     factor = TIME_LIMIT_FACTOR_RANGE.check(time_limit_factor, "time_limit_factor")
@@ -73,16 +77,17 @@ def min_time_task(
     pairs = _bank(bank, goal, noise)
     random_goal = isinstance(goal, str) and goal == "random"
     goal_fixed = None if random_goal or pairs is not None else fixed_goal(context, goal)
+    if goal_fixed is not None and noise == 0.0 and np.array_equal(goal_fixed, home):
+        raise ValueError(
+            f"goal {goal!r} is the start, home {home.tolist()} rad: with reset_noise_scale 0 every episode "
+            "is a move of length 0, whose minimum time is 0 s; give another goal or a reset_noise_scale > 0"
+        )
+    seed_independent = noise == 0.0 and not random_goal and pairs is None
     draw_goal = _goal_drawer(context)
     longest = episode_steps(LONGEST_EPISODE, dt, "the minimum-time episode")
     plant = plant_key(context.friction_scale, context.payload, context.torque_limit_scale, context.action_delay)
 
-    def episode(start: np.ndarray, episode_goal: np.ndarray, stored: dict[str, float] | None) -> EpisodeReferences:
-        optimum = _optima(context, start, episode_goal, stored, plant)
-        if optimum is None:  # no motion to this goal under these limits: hold the start instead
-            episode_goal, info = start.copy(), _fallback_info(context, start, episode_goal)
-        else:
-            info = optimum
+    def episode(start: np.ndarray, episode_goal: np.ndarray, info: dict) -> EpisodeReferences:
         # Room for the settle window after an arrival at the time limit.
         limit = max(factor * info["optimal_time"], SHORTEST_TIME_LIMIT) + window
         steps = min(math.ceil(limit / dt - 1e-9), longest)
@@ -92,15 +97,32 @@ def min_time_task(
         outline = to_task_space(path, robot).sample(PATH_SAMPLE_PERIOD)[1].q[:, :2]
         return EpisodeReferences(start, joint, to_task_space(joint, robot), episode_goal, outline, steps, info)
 
-    def reset(rng: np.random.Generator, options: dict | None = None) -> EpisodeReferences:
-        if options:
-            return episode(*_from_options(context, options, pairs))
+    def draw(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, dict | None]:
+        """(start, goal, stored optima) of one draw from the env's generator."""
         if pairs is not None:
             pair = pairs[int(rng.integers(len(pairs)))]
-            return episode(pair.start.copy(), pair.goal.copy(), {**pair.optimal_time, "pair": pair.index})
+            return pair.start.copy(), pair.goal.copy(), {**pair.optimal_time, "pair": pair.index}
         # The goal is drawn before the start noise (the order fixes what a seed gives).
         episode_goal = draw_goal(rng) if random_goal else goal_fixed.copy()
-        return episode(noisy_start(rng, home, noise), episode_goal, None)
+        return noisy_start(rng, home, noise), episode_goal, None
+
+    def reset(rng: np.random.Generator, options: dict | None = None) -> EpisodeReferences:
+        if options:
+            start, episode_goal, stored = _from_options(context, options, pairs)
+            info, failure = _optima(context, start, episode_goal, stored, plant)
+            if info is None:
+                raise ValueError(f"reset options: {_no_motion(context, start, episode_goal, failure)}")
+            return episode(start, episode_goal, info)
+        # A seed-independent episode would be drawn the same again: its failure is final.
+        draws = 1 if seed_independent else PLAN_DRAWS
+        for _ in range(draws):
+            start, episode_goal, stored = draw(rng)
+            info, failure = _optima(context, start, episode_goal, stored, plant)
+            if info is not None:
+                return episode(start, episode_goal, info)
+        what = f"goal={goal!r}" if pairs is None else f"bank={bank!r}"
+        tried = "" if draws == 1 else f" {draws} draws from the env's generator found no plan; the last:"
+        raise ValueError(f"{what}:{tried} {_no_motion(context, start, episode_goal, failure)}")
 
     return Task(
         name="min_time",
@@ -110,7 +132,7 @@ def min_time_task(
         steps=longest,
         tracking_scale=TRACKING_SCALE,
         velocity_scale=VELOCITY_SCALE,
-        seed_independent=noise == 0.0 and not random_goal and pairs is None,
+        seed_independent=seed_independent,
         objective=MIN_TIME,
     )
 
@@ -137,53 +159,89 @@ def _goal_drawer(context: TaskContext):
             candidate = rng.uniform(goal_low, goal_high)
             if np.all(np.abs(nominal.gravity(candidate)) <= holdable):
                 return candidate
-        return candidate  # none holdable in GOAL_DRAWS draws: the planner reports it and the reset falls back
+        return candidate  # none holdable in GOAL_DRAWS draws: its planner fails and the reset draws again
 
     return draw_goal
 
 
 def _from_options(context: TaskContext, options: dict, pairs) -> tuple[np.ndarray, np.ndarray, dict | None]:
     """(start, goal, stored optima) of ``reset(options=...)``: a bank pair, or a start and a goal."""
-    unknown = sorted(set(options) - {"pair", "start", "goal"})
+    accepted = "'pair' (with a bank) or 'start' and 'goal' (3 joint angles each, rad, within the joint limits)"
+    unknown = sorted(map(repr, set(options) - {"pair", "start", "goal"}))
     if unknown:
-        raise ValueError(f"reset options must be 'pair' (with a bank) or 'start' and 'goal', got {unknown}")
+        raise ValueError(f"reset options must be {accepted}, got unknown {', '.join(unknown)}")
     if "pair" in options:
         if pairs is None:
             raise ValueError("reset option 'pair' needs a bank: make the env with bank='train', 'validation' or 'test'")
+        if len(options) > 1:
+            raise ValueError(
+                f"reset option 'pair' runs the pair's own start and goal: give it alone, got {sorted(options)}"
+            )
         index = options["pair"]
-        if not (isinstance(index, (int, np.integer)) and 0 <= index < len(pairs)):
+        # bool is an int to Python, but True is no pair index.
+        if isinstance(index, bool) or not (isinstance(index, (int, np.integer)) and 0 <= index < len(pairs)):
             raise ValueError(f"reset option 'pair' must be an integer in [0, {len(pairs) - 1}], got {index!r}")
         pair = pairs[int(index)]
         return pair.start.copy(), pair.goal.copy(), {**pair.optimal_time, "pair": pair.index}
     if set(options) != {"start", "goal"}:
         raise ValueError(f"reset options 'start' and 'goal' go together, got {sorted(options)}")
-    start = context.robot.check_configuration(options["start"], "start")
-    return start, context.robot.check_configuration(options["goal"], "goal"), None
+    start = context.robot.check_configuration(options["start"], "reset option 'start'")
+    goal = context.robot.check_configuration(options["goal"], "reset option 'goal'")
+    if np.array_equal(start, goal):
+        raise ValueError(
+            f"reset options 'start' and 'goal' are the same configuration {start.tolist()} rad: a move of "
+            "length 0 has a minimum time of 0 s, nothing to score a policy against"
+        )
+    return start, goal, None
 
 
-def _optima(context: TaskContext, start, goal, stored: dict | None, plant: str | None) -> dict | None:
-    """The episode's info: the plant's optimum and the nominal one (s), from the bank when it holds
-    them, else solved (and cached); None when the plant's planner finds no motion."""
+def _optima(context: TaskContext, start, goal, stored: dict | None, plant: str | None) -> tuple[dict | None, str]:
+    """(the episode's info, ""): the plant's optimum and the nominal one (s), from the bank when it
+    holds them, else solved (and cached); or (None, why) when either is not a time > 0 s: a planner
+    found no motion (its status and message), or the move has none to find."""
     info: dict = {} if stored is None or "pair" not in stored else {"pair": stored["pair"]}
     if stored is not None and plant is not None:
         info.update(optimal_time=stored[plant], plan_status="BANK", plan_message="the bank's stored optimum")
     else:
         plan = _plant_plan(context, start, goal)
-        if not plan.success:
-            return None
+        if not _has_time(plan.success, plan.duration):
+            return None, f"the plant's planner reports {_status(plan)}"
         info.update(optimal_time=plan.duration, plan_status=plan.status.name, plan_message=plan.message)
     if stored is not None and context.torque_limit_scale == 1.0:
         info["nominal_optimal_time"] = stored["nominal"]
     else:
         nominal = _nominal_plan(context, start, goal)
-        info["nominal_optimal_time"] = nominal.duration if nominal.success else math.nan
-    return info
+        if not _has_time(nominal.success, nominal.duration):
+            return None, f"the nominal model's planner reports {_status(nominal)}"
+        info["nominal_optimal_time"] = nominal.duration
+    for key in ("optimal_time", "nominal_optimal_time"):
+        if not _has_time(True, info[key]):
+            return None, f"the bank's stored {key} is {info[key]!r} s"
+    return info, ""
 
 
-def _fallback_info(context: TaskContext, start: np.ndarray, goal: np.ndarray) -> dict:
-    plan = _plant_plan(context, start, goal)
-    message = f"{plan.status.name}: {plan.message}; the episode holds the start instead"
-    return {"optimal_time": 0.0, "nominal_optimal_time": 0.0, "plan_status": FALLBACK, "plan_message": message}
+def _has_time(success: bool, duration: float) -> bool:
+    """Whether a plan gives an optimum to score against: solved, finite and longer than 0 s."""
+    return bool(success) and math.isfinite(duration) and duration > 0.0
+
+
+def _status(plan) -> str:
+    if plan.success:  # solved, yet no time to score against (a move of length 0)
+        return f"{plan.status.name} with a minimum time of {plan.duration!r} s ({plan.message})"
+    return f"{plan.status.name} ({plan.message})"
+
+
+def _no_motion(context: TaskContext, start: np.ndarray, goal: np.ndarray, failure: str) -> str:
+    """Why a move has no optimum: the start, the goal, the plant and the planner's status."""
+    plant = (
+        f"torque_limit_scale={context.torque_limit_scale:g}, friction_scale={context.friction_scale:g}, "
+        f"payload={context.payload:g} kg, action_delay={context.action_delay}"
+    )
+    return (
+        f"no minimum-time motion from the start {np.round(start, 6).tolist()} rad to the goal "
+        f"{np.round(goal, 6).tolist()} rad for this plant ({plant}): {failure}. Give a goal the motors can "
+        "reach and hold against gravity (stronger motors: a larger torque_limit_scale)"
+    )
 
 
 def _plant_plan(context: TaskContext, start: np.ndarray, goal: np.ndarray):
@@ -239,9 +297,11 @@ DOC = TaskDoc(
         f"goal is drawn each reset, uniform within the joint limits shrunk by {RANDOM_GOAL_MARGIN:g} rad, "
         f"redrawn (up to {GOAL_DRAWS} times) until the motors can hold it against gravity with "
         f"{100 * (1 - HOLDING_HEADROOM):.0f} % to spare. Each new start or goal solves a plan (its "
-        'time, cold and cached, is in docs/benchmarks.md). If the planner fails, `info["plan_status"]` is '
-        f'`"{FALLBACK}"` with the reason in `info["plan_message"]`, and the episode asks the arm '
-        "to hold its start (optimal_time 0)."
+        "time, cold and cached, is in docs/benchmarks.md). An episode is never scored against an optimum "
+        "it does not have: a drawn episode (a random goal, a noisy start, a bank pair) whose plan fails, or "
+        f"whose minimum time is 0, is drawn again (up to {PLAN_DRAWS} draws); a move that cannot be drawn "
+        "again (reset options, or a fixed goal from a fixed start) is refused with a ValueError naming the "
+        "start, the goal and the planner's status, and the env stays usable for the next reset."
     ),
     success=(
         f'`info["is_success"]` is True once every joint has stayed within {POSITION_TOLERANCE:g} rad of the goal '

@@ -193,8 +193,8 @@ class MinTime(Objective):
     (``SettleAtGoal``, whose ``memory_is_arrival_time``): that is the time to the goal, and the steps
     spent proving the stay are refunded at termination (``reward_settle``), so a successful
     episode's return is minus the time to the goal (to round-off: a sum of -dt terms) and a truncated
-    one's minus the time limit. The episode's ``info`` must hold ``optimal_time`` (s: the optimum
-    of the plant the episode runs) and ``plan_status``, and may hold ``nominal_optimal_time`` (the
+    one's minus the time limit. The episode's ``info`` must hold ``optimal_time`` (s, finite and > 0:
+    the optimum of the plant the episode runs) and ``plan_status``, and may hold ``nominal_optimal_time`` (the
     nominal model's); ``optimality_gap`` = time_to_goal / max(optimal_time, dt) - 1 (an episode
     cannot end before its first step), ``nominal_optimality_gap`` the same against the nominal one.
     """
@@ -209,11 +209,17 @@ class MinTime(Objective):
     def episode_values(self, episode: EpisodeReferences, robot: Puma) -> dict[str, Any]:
         goal = episode.goal.tolist()
         kin = formulas.kinematics(robot.params, goal, formulas.MATH)
+        optimum = float(episode.info["optimal_time"])
+        nominal = float(episode.info.get("nominal_optimal_time", optimum))
+        # A gap against an optimum of 0 (or NaN) would score a policy that does nothing: refused here.
+        for name, value in (("optimal_time", optimum), ("nominal_optimal_time", nominal)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'a minimum-time episode\'s info["{name}"] must be a finite time > 0 s, got {value!r}')
         return {
             "goal": goal,
             "goal_pose": [kin.tool[0], kin.tool[1], kin.alpha],
-            "optimal_time": float(episode.info["optimal_time"]),
-            "nominal_optimal_time": float(episode.info.get("nominal_optimal_time", episode.info["optimal_time"])),
+            "optimal_time": optimum,
+            "nominal_optimal_time": nominal,
             "plan_status": str(episode.info["plan_status"]),
         }
 

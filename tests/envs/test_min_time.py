@@ -17,7 +17,6 @@ import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym import Puma
 from puma_gym.envs.docs import environment_page
 from puma_gym.planning import min_time_point_to_point
-from puma_gym.tasks import min_time
 
 ENV_ID = "PumaReachMinTime-v0"
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
@@ -231,18 +230,14 @@ def test_divergence_costs_the_rest_of_the_clock(tmp_path, monkeypatch):
     assert info["time_to_goal"] == math.inf
 
 
-def test_a_goal_the_motors_cannot_reach_falls_back_to_holding_the_start():
-    # At 20 % of the torque limits (31.3 N m) the shoulder cannot hold the arm at ready (53.6 N m):
-    # no plan, reported, and the episode asks the arm to stay put.
+def test_a_goal_the_motors_cannot_reach_is_refused_not_scored_against_an_optimum_of_0():
+    # At 20 % of the torque limits (31.3 N m) the shoulder cannot even hold the arm at home (41.0 N m):
+    # no plan, and no episode: holding still would score a perfect gap against an optimum of 0.
+    # (tests/tasks/test_min_time_plans.py has the redraws of random episodes.)
     env = gym.make(ENV_ID, torque_limit_scale=0.2)
-    observation, info = env.reset(seed=0)
-    assert info["plan_status"] == min_time.FALLBACK
-    assert "INFEASIBLE" in info["plan_message"] and "holds the start" in info["plan_message"]
-    assert info["optimal_time"] == 0.0
-    np.testing.assert_array_equal(env.unwrapped.goal, env.unwrapped.episode.start)
-    assert env.unwrapped.episode_steps == math.ceil((min_time.SHORTEST_TIME_LIMIT + WINDOW) / DT - 1e-9)
-    _, reward, *_ = env.step(np.zeros(3, dtype=np.float32))
-    assert np.all(np.isfinite(observation)) and reward == -DT
+    refusal = r"from the start \[0.0, 0.0, 0.0\] rad to the goal \[0.096, 0.967, -1.061\] rad.*INFEASIBLE"
+    with pytest.raises(ValueError, match=refusal):
+        env.reset(seed=0)
 
 
 @pytest.mark.parametrize(

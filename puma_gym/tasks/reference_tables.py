@@ -4,10 +4,13 @@ An env steps on a fixed grid of times (MuJoCo's clock after each control step), 
 of an episode are known at reset for every step it will take. ``reference_table`` evaluates them
 all at once with numpy (a few milliseconds for the longest episode, and once per episode object:
 seed-independent tasks reuse theirs), so that a step only looks a row up. ``ReferenceBatch``
-serves n envs: envs that share an episode's references look rows of one table up; envs with
-their own polynomial references (the reach task's cubics) are evaluated as one stacked polynomial
-at their times; any other reference is evaluated on its own. Every path runs the same numpy
-expressions element by element, so an env of the batch sees exactly the single env's numbers.
+serves n envs: envs with their own polynomial references (the reach task's cubics) are evaluated
+as one stacked polynomial at their times; any other episode gets its table once, at its reset,
+computed as the single env computes it (on the grid of its length, so the same numbers to the last
+bit), and envs that share an episode's references look rows of one table up. When the envs' own
+tables would take more than ``TABLE_BUDGET`` bytes (some 3,700 envs of 4 s episodes), each such
+episode is evaluated at its step instead. Every path runs the same numpy expressions element by
+element, so an env of the batch sees the single env's numbers.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from puma_gym.trajectories.task_space import TaskSpaceTrajectory
 
 Block = tuple[np.ndarray, np.ndarray, np.ndarray]  # position, velocity, acceleration, each (n, 3)
 TABLE_WIDTH = 18  # joint q, qd, qdd, then task x, xd, xdd, three entries each
+TABLE_BUDGET = 2**30  # bytes of reference tables a batch holds at most
 
 
 def control_times(timestep: float, frame_skip: int, steps: int) -> np.ndarray:
@@ -53,13 +57,21 @@ def reference_table(episode: EpisodeReferences, times: np.ndarray) -> np.ndarray
 class ReferenceBatch:
     """The references of ``count`` envs, each set at its reset, evaluated together on their step.
 
-    ``grid``: the control grid's times (``control_times``), at least as long as any episode.
+    ``grid``: the control grid's times (``control_times``), at least as long as any episode; an
+    episode of its own length (``EpisodeReferences.steps``) has its table on the grid's first
+    steps + 1 times, as its single env has. An env whose episode no other env shares keeps its
+    table in its row of one (count, len(grid), ``TABLE_WIDTH``) array, so that a step looks every
+    such env's row up at once.
     """
 
     def __init__(self, count: int, grid: np.ndarray) -> None:
         self.episodes: list[EpisodeReferences | None] = [None] * count
         self._grid = grid
-        self._tables: dict[tuple[int, int], tuple[EpisodeReferences, np.ndarray]] = {}
+        self._tables: dict[tuple[int, int, int], tuple[EpisodeReferences, np.ndarray]] = {}
+        self._own: np.ndarray | None = None  # each env's own table, allocated when first needed
+        # What each env's own table was computed for: the references' identity and the episode
+        # (held, so that the identity cannot be reused while the table is).
+        self._own_keys: list[tuple[tuple, EpisodeReferences] | None] = [None] * count
         self._plan: list[tuple[str, object, np.ndarray]] | None = None
 
     def set(self, index: int, episode: EpisodeReferences) -> None:
@@ -75,6 +87,8 @@ class ReferenceBatch:
         for kind, source, rows in self._plan:
             if kind == "shared":
                 values[rows] = source[steps[rows]]
+            elif kind == "own":
+                values[rows] = source[rows, steps[rows]]
             elif kind == "stacked":
                 joint, task = source.values_at(times[rows], np.arange(len(rows)))
                 values[rows] = np.concatenate([*joint, *task], axis=1)
@@ -85,32 +99,43 @@ class ReferenceBatch:
     def _group(self) -> list[tuple[str, object, np.ndarray]]:
         if any(e is None for e in self.episodes):
             raise RuntimeError("every env needs its episode (reset) before its references can be evaluated")
-        shared: dict[tuple[int, int], list[int]] = {}
+        default_steps = len(self._grid) - 1
+        by_key: dict[tuple[int, int, int], list[int]] = {}
         for k, episode in enumerate(self.episodes):
-            shared.setdefault(_identity(episode), []).append(k)
-        plan, singles = [], []
-        tables = {}
-        for key, rows in shared.items():
+            by_key.setdefault((*_identity(episode), episode.steps or default_steps), []).append(k)
+        plan: list[tuple[str, object, np.ndarray]] = []
+        tables, stackable, own = {}, {}, []
+        for key, rows in by_key.items():
+            episode = self.episodes[rows[0]]
             if len(rows) > 1:
-                episode = self.episodes[rows[0]]
-                # A table lives as long as an env runs its episode; the grid covers any of them.
+                # A table lives as long as an env runs its episode's references.
                 held = self._tables.get(key)
-                table = held[1] if held is not None and held[0] is episode else reference_table(episode, self._grid)
+                table = held[1] if held is not None else reference_table(episode, self._grid[: key[2] + 1])
                 tables[key] = (episode, table)
                 plan.append(("shared", table, np.array(rows)))
+            elif _stack_key(episode) is not None:  # one env's own polynomial: stacked with its like
+                stackable.setdefault(_stack_key(episode), []).extend(rows)
             else:
-                singles.extend(rows)
+                own.append((rows[0], key))
         self._tables = tables
-        stackable: dict[tuple, list[int]] = {}
-        for k in singles:
-            key = _stack_key(self.episodes[k])
-            stackable.setdefault(key if key is not None else ("alone", k), []).append(k)
-        for key, rows in stackable.items():
-            if key[0] != "alone":
-                plan.append(("stacked", StackedReach([self.episodes[k] for k in rows]), np.array(rows)))
-            else:
-                plan += [("alone", self.episodes[k], np.array([k])) for k in rows]
+        plan += [
+            ("stacked", StackedReach([self.episodes[k] for k in rows]), np.array(rows)) for rows in stackable.values()
+        ]
+        if own and self._own is None and self._own_bytes() <= TABLE_BUDGET:
+            self._own = np.empty((len(self.episodes), len(self._grid), TABLE_WIDTH))
+        if own and self._own is None:  # beyond the budget: evaluated at each step
+            plan += [("alone", self.episodes[k], np.array([k])) for k, _ in own]
+        elif own:
+            for k, key in own:
+                held = self._own_keys[k]
+                if held is None or held[0] != key:
+                    self._own[k, : key[2] + 1] = reference_table(self.episodes[k], self._grid[: key[2] + 1])
+                    self._own_keys[k] = (key, self.episodes[k])
+            plan.append(("own", self._own, np.array([k for k, _ in own])))
         return plan
+
+    def _own_bytes(self) -> int:
+        return len(self.episodes) * len(self._grid) * TABLE_WIDTH * 8
 
 
 def _identity(episode: EpisodeReferences) -> tuple[int, int]:

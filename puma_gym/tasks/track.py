@@ -219,7 +219,7 @@ DOC = TaskDoc(
         Argument(
             "success_tolerance",
             "float or None",
-            f"`None`, or {RANGES['success_tolerance']}",
+            str(RANGES["success_tolerance"]),
             f"the error bound for success (`None`: {SUCCESS_TOLERANCE['task'] * 1e3:g} mm or "
             f"{SUCCESS_TOLERANCE['joint']:g} rad)",
         ),

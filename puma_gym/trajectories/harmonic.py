@@ -101,10 +101,11 @@ class HarmonicTrajectory(Trajectory):
         self.center = tuple(center)
         self.harmonics = tuple(terms)
         self.ramp = ramp
-        # One flat array per quantity for the batched path: coordinate index, a, w, p of each term.
-        flat = [(i, *term) for i, row in enumerate(terms) for term in row]
-        self._axis = np.array([f[0] for f in flat], dtype=np.int64)
-        self._a, self._w, self._p = (np.array([f[k] for f in flat], dtype=np.float64) for k in (1, 2, 3))
+        # The batched path: every term's a, w, p in one array, coordinate by coordinate.
+        flat = [term for row in terms for term in row]
+        self._a, self._w, self._p = (np.array([f[k] for f in flat], dtype=np.float64) for k in range(3))
+        ends = np.cumsum([len(row) for row in terms]).tolist()
+        self._slices = [slice(start, end) for start, end in zip([0, *ends[:-1]], ends)]
 
     def _evaluate_one(self, t: float) -> tuple[list[float], list[float], list[float]]:
         phi, rate, acceleration = smooth_phase(t, self._duration, self.ramp)
@@ -125,17 +126,15 @@ class HarmonicTrajectory(Trajectory):
         phi, rate, acceleration = smooth_phase_many(t, self._duration, self.ramp)
         angle = phi[:, None] * self._w + self._p  # (N, terms)
         s, c = np.sin(angle), np.cos(angle)
-        n = self.dim
-        q = np.tile(np.array(self.center), (len(t), 1))
-        slope, curvature = np.zeros((len(t), n)), np.zeros((len(t), n))
-        for k, i in enumerate(self._axis.tolist()):
-            a, w = self._a[k], self._w[k]
-            q[:, i] += a * s[:, k]
-            slope[:, i] += (a * w) * c[:, k]
-            curvature[:, i] -= (a * w * w) * s[:, k]
-        qd = slope * rate[:, None]
-        qdd = curvature * (rate * rate)[:, None] + slope * acceleration[:, None]
-        return q, qd, qdd
+        a, w = self._a, self._w
+        position, slope, curvature = s * a, c * (a * w), s * (-(a * w * w))
+        q, dq, ddq = (np.empty((len(t), self.dim)) for _ in range(3))
+        for i, (center, terms) in enumerate(zip(self.center, self._slices)):
+            q[:, i] = center + position[:, terms].sum(axis=1)
+            dq[:, i] = slope[:, terms].sum(axis=1)
+            ddq[:, i] = curvature[:, terms].sum(axis=1)
+        rate = rate[:, None]
+        return q, dq * rate, ddq * (rate * rate) + dq * acceleration[:, None]
 
     def __repr__(self) -> str:
         terms = sum(len(row) for row in self.harmonics)

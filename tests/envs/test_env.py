@@ -18,7 +18,9 @@ from gymnasium.utils.env_checker import check_env
 import puma_gym
 from puma_gym import Puma
 from puma_gym.envs.docs import environment_page
-from puma_gym.trajectories import circle, min_duration_cubic, to_joint_space
+from puma_gym.registration import REGISTRATIONS
+from puma_gym.tasks.reference_bank import load_references, reference_from_row
+from puma_gym.trajectories import circle, min_duration_cubic, to_joint_space, to_task_space
 
 ENV_IDS = puma_gym.ENV_IDS
 TRACKING_IDS = puma_gym.registration.TRACKING_IDS  # the minimum-time id's own contracts: test_min_time.py
@@ -203,6 +205,14 @@ def independent_references(env_id, env, kwargs):
             return robot.pose(q), jacobian @ qd, jacobian @ qdd + robot.jacobian_dot_qd(q, qd)
 
         return joint.at, task
+    if REGISTRATIONS[env_id].task == "track":  # the episode's bank row, rebuilt from its numbers
+        space = REGISTRATIONS[env_id].kwargs.get("space", "task")
+        info = env.unwrapped.episode.info
+        row = load_references(info["reference_split"], space)[info["reference_index"]].row
+        primary = reference_from_row(row, space)
+        if space == "task":
+            return to_joint_space(primary, robot).at, primary.at
+        return primary.at, to_task_space(primary, robot).at
     laps, blend = (3, 2 * math.pi / 25) if env_id == "PumaCircleBlend-v0" else (1, None)
     ring = circle((0.6, 0.35), 0.2, period=5.0, laps=kwargs.get("laps", laps), acceleration=blend)
     return to_joint_space(ring, robot).at, ring.at
@@ -231,7 +241,7 @@ def expected_entries(env_id, env, references):
     for k, (coordinate, suffix) in enumerate(zip(TASK, ("x", "z", "alpha"))):
         values[f"tool_{suffix}"], values[f"tool_v{suffix}"] = pose[k], velocity[k]
         values[f"ref_{coordinate}"], values[f"ref_v{suffix}"], values[f"ref_a{suffix}"] = (v[k] for v in reference_x)
-    if env_id == "PumaReach-v0":
+    if env_id in ("PumaReach-v0", "PumaTrackJoint-v0"):  # the ids whose error is in joint space
         for k, joint in enumerate(JOINTS):
             values[f"err_{joint}"] = data.qpos[k] - reference_q[0][k]
             values[f"err_rate_{joint}"] = data.qvel[k] - reference_q[1][k]
@@ -561,9 +571,15 @@ def test_documented_ranges_are_the_checked_ones(env_id):
     from puma_gym.registration import REGISTRATIONS
     from puma_gym.tasks.circle import RANGES as CIRCLE_RANGES
     from puma_gym.tasks.min_time import TIME_LIMIT_FACTOR_RANGE
+    from puma_gym.tasks.track import RANGES as TRACK_RANGES
 
     documented = documented_arguments(env_id)
-    task_ranges = {"reach": {}, "circle": CIRCLE_RANGES, "min_time": {"time_limit_factor": TIME_LIMIT_FACTOR_RANGE}}
+    task_ranges = {
+        "reach": {},
+        "circle": CIRCLE_RANGES,
+        "min_time": {"time_limit_factor": TIME_LIMIT_FACTOR_RANGE},
+        "track": TRACK_RANGES,
+    }
     ranges = {**RANGES, **task_ranges[REGISTRATIONS[env_id].task]}
     for name, interval in ranges.items():
         assert documented[name][1] == str(interval)

@@ -31,6 +31,8 @@ VARIANTS = [
     ("PumaReachMinTime-v0", {"friction_scale": 1.0}),
     ("PumaReachMinTime-v0", {"goal": "random", "time_limit_factor": 1.2, "payload": 1.0}),
     ("PumaReachMinTime-v0", {"bank": "train", "friction_scale": 1.0}),
+    ("PumaTrack-v0", {"split": "test"}),
+    ("PumaTrackJoint-v0", {"split": "validation", "friction_scale": 1.0, "reset_noise_scale": 0.02}),
 ]
 # Every step rule is the single env's own code over the batch axis: equal to the last bit but for
 # numpy's transcendental functions (tanh, sin, cos), which may differ from libm's in the last bit.
@@ -102,6 +104,31 @@ def test_each_arm_is_a_single_env_across_autoresets(env_id, kwargs, mode):
                 assert_info_equal(info["final_info"], i, final[1], tol)
     # every arm crossed an autoreset
     assert all(any(step[2] or step[3] for step in trace[:-2]) for trace in traces)
+    venv.close()
+
+
+@pytest.mark.parametrize("env_id", ["PumaTrack-v0", "PumaTrackJoint-v0"])
+def test_arms_on_their_own_bank_references_are_their_single_envs(env_id):
+    """Each arm told its own reference of the test split tracks it as its single env does: the
+    references in the observation bit for bit (each arm's table is the single env's), the rest to
+    the last bits of numpy's transcendental functions."""
+    indices, steps = [3, 250, 0, 3], 300
+    venv = gym.make_vec(env_id, num_envs=len(indices), vectorization_mode="vector_entry_point", split="test")
+    observations, info = venv.reset(seed=2, options=[{"index": k} for k in indices])
+    assert info["reference_index"].tolist() == indices and set(info["reference_split"]) == {"test"}
+    singles = [gym.make(env_id, split="test") for _ in indices]
+    first = [env.reset(seed=2 + i, options={"index": k}) for i, (env, k) in enumerate(zip(singles, indices))]
+    for i, (observation, single_info) in enumerate(first):
+        np.testing.assert_array_equal(observations[i], observation)
+        assert info["reference_family"][i] == single_info["reference_family"]
+    actions = np.random.default_rng(0).uniform(-0.3, 0.3, (steps, len(indices), 3))
+    for k in range(steps):
+        observations, rewards, *_ = venv.step(actions[k])
+        for i, env in enumerate(singles):
+            observation, reward, *_ = env.step(actions[k, i])
+            np.testing.assert_array_equal(observations[i, 12:30], observation[12:30])  # the references
+            np.testing.assert_allclose(observations[i], observation, rtol=0, atol=TOL)
+            assert rewards[i] == pytest.approx(reward, abs=TOL)
     venv.close()
 
 

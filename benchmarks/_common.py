@@ -137,13 +137,13 @@ def arrived_mean(aggregate: dict) -> float:
     return math.inf if value is None else value
 
 
-# Issue 19's item 5: the fraction of the test pairs that must arrive, beside a mean gap of at most half
-# of time_optimal's with friction.
+# The minimum-time criterion with friction: a mean gap of at most half of time_optimal's, with at least
+# this fraction of the test pairs arriving.
 TARGET_SUCCESS = 0.95
 
 
 def meets_min_time_target(aggregate: dict, target: float) -> bool:
-    """Whether a scorecard aggregate meets item 5: a mean gap <= ``target``, ``TARGET_SUCCESS`` arriving."""
+    """Whether a scorecard aggregate meets the criterion: a mean gap <= ``target``, ``TARGET_SUCCESS`` arriving."""
     return arrived_mean(aggregate) <= target and aggregate["success_rate"] >= TARGET_SUCCESS
 
 

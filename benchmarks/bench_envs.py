@@ -1,6 +1,6 @@
 """Environment throughput: PumaCircle-v0 beside Gymnasium's Reacher-v5, measured in the same run.
 
-Target (the one-step issue): PumaCircle-v0 through ``gymnasium.make`` with random actions steps at
+Target: PumaCircle-v0 through ``gymnasium.make`` with random actions steps at
 least 1.25x as fast as Reacher-v5 with the same frame_skip (2), both by one statistic: the median
 over interleaved rounds (anchor and tasks timed alternately, so the shared machine's load hits
 both), the ratio being of those medians; the best round of each is shown beside it. Also reported:

@@ -10,8 +10,8 @@ it when the fit explains that torque. This script:
    (scores equal at the page's 0.1 point go to the longer window, which averages more samples) and
    says whether the choice is the registered ``ESTIMATE_STEPS``;
 2. scores ``time_optimal``, ``time_optimal_adaptive`` and ``time_optimal_oracle`` on the test bank,
-   nominal and with friction, by ``puma-gym evaluate --protocol min_time``, beside issue 19's item 5
-   target (half of time_optimal's gap with friction);
+   nominal and with friction, by ``puma-gym evaluate --protocol min_time``, beside half of
+   time_optimal's gap with friction;
 3. runs the three on the first ``--axis-pairs`` test pairs at other friction scales, with the
    estimates the adaptive policy made against the plant's scale, and under two mismatches it is
    not built for (a payload, weaker motors), which it reads as friction.
@@ -167,10 +167,10 @@ def main() -> None:
     ]
     lines += [
         "",
-        f"Issue 19's item 5 target with friction, half of time_optimal's gap ({percent(base / 2)}) with at least "
+        f"With friction, half of time_optimal's gap ({percent(base / 2)}) with at least "
         f"{TARGET_SUCCESS:.0%} arriving: time_optimal_adaptive {percent(arrived_mean(adaptive))}, "
         f"{adaptive['success_rate']:.0%} arrive, {'meets' if met else 'misses'} it. It is a model-based "
-        "controller, not the learned residual the item asks for (docs/results/min_time_learning.md).",
+        "controller, not a learned residual (docs/results/min_time_learning.md).",
         "",
         f"Across the friction axis, the first {args.axis_pairs} test pairs (mean gap of the arrived, success; the "
         "pairs the adaptive policy replanned, and its fitted scale over them, mean +- std):",

@@ -16,8 +16,8 @@ agent's range; 1: anything the motors give) before the sum is clipped to the lim
 Each design's parameters are chosen on the first ``--pairs`` validation pairs of the goal bank with
 friction (the mean gap, a failure at its time limit: the training study's criterion); the chosen
 ones are scored on the test bank, nominal and with friction, by ``puma-gym evaluate``'s
-``min_time`` protocol beside ``time_optimal`` and ``time_optimal_oracle``. The target of issue 19
-(half of time_optimal's gap with friction) is on the page. Writes
+``min_time`` protocol beside ``time_optimal`` and ``time_optimal_oracle``. The page sets them
+against half of time_optimal's gap with friction. Writes
 ``docs/results/min_time_headroom.md``.
 
     python benchmarks/bench_min_time_headroom.py [--pairs 25] [--test-pairs 0] [--jobs 2]
@@ -171,7 +171,7 @@ def main() -> None:
         f"Parameters chosen on the first {args.pairs} validation pairs with friction (mean gap, a failure at its "
         f"time limit of {TIME_LIMIT_FACTOR:g} x the optimum); scored on the test bank"
         + (f" (its first {args.test_pairs} pairs)" if args.test_pairs else "")
-        + " by `puma-gym evaluate --protocol min_time`. Issue 19's target with friction: a mean gap of at most "
+        + " by `puma-gym evaluate --protocol min_time`. The criterion with friction: a mean gap of at most "
         f"half of time_optimal's, {100 * target:+.1f} %.",
         "",
         "| policy | bound | chosen parameters | validation gap, arrivals | test, friction: mean gap (arrived) "
@@ -200,7 +200,8 @@ def main() -> None:
 
     lines += [
         "",
-        f"Against the target ({percent(target)}, with at least {TARGET_SUCCESS:.0%} of the test pairs arriving), "
+        f"Against half of time_optimal's gap ({percent(target)}, with at least {TARGET_SUCCESS:.0%} of the test pairs "
+        "arriving), "
         f"the corrections best on the validation pairs: within the residual agent's range ({BOUNDS[0]:g}), "
         f"{bounded[1]}, {verdict(bounded[0])}; with any bound, {best[1]} at {best[2]:g}, {verdict(best[0])}. "
         f"The oracle, planned with the friction: {percent(arrived_mean(oracle['friction']))}.",
@@ -209,7 +210,8 @@ def main() -> None:
         f"test bank with friction: time_optimal {percent(base_test)}; the best hand-built correction on its torque "
         f"within the residual's range {BOUNDS[0]:g} {percent(arrived_mean(scores[bounded[0]]['friction']))} "
         f"({bounded[1]}), with the motors' whole range {percent(arrived_mean(scores[best[0]]['friction']))} "
-        f"({best[1]}); item 5's target {percent(target)}; the oracle {percent(arrived_mean(oracle['friction']))}"
+        f"({best[1]}); half of time_optimal's gap {percent(target)}; "
+        f"the oracle {percent(arrived_mean(oracle['friction']))}"
     )
     print(write_results("min_time_headroom", "What a correction on time_optimal can gain with friction",
                         "\n".join(lines), headline, out=args.out or None))  # fmt: skip

@@ -1,6 +1,6 @@
 """Solve times of the CasADi planners beside toppra's, on this machine in the same run.
 
-Targets (issue 6): point-to-point home -> ready under 1 s from a cold start with 100 intervals
+Targets: point-to-point home -> ready under 1 s from a cold start with 100 intervals
 (a fresh process: building the NLP and solving it, imports excluded) and under 0.3 s warm (the
 NLP built, a new solve); the time-optimal parameterisation of 3 laps of the circle under 1 s.
 toppra solves the path problems on the same path, grid and limits (it has no free-path

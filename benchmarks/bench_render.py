@@ -1,6 +1,6 @@
 """Rendering speed: an env's rgb_array frame beside MuJoCo's bare renderer on the same scene.
 
-Target (outside-clients issue): at most 20 ms per 480x480 frame with ``render_quality="fast"``.
+Target: at most 20 ms per 480x480 frame with ``render_quality="fast"``.
 The anchor is ``mujoco.Renderer`` (update_scene + render, nothing else) on the same scene,
 state and camera, with the scene's shadows (4096) and 4x multisampling (what the env's
 "pretty" uses) and with neither (what "fast" uses), measured in the same run; the gap between

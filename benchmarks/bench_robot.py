@@ -1,6 +1,6 @@
 """Cost per call of Puma's analytic quantities beside MuJoCo's, measured in the same run.
 
-Targets (issue 2): pose, jacobian and gravity at most 10 us per call, mass_matrix and bias at most
+Targets: pose, jacobian and gravity at most 10 us per call, mass_matrix and bias at most
 25 us. The anchor is the same quantity from MuJoCo through its Python bindings: ``mj_forward``
 followed by reading the result (``site_xpos``, ``mj_jacSite``, ``qfrc_bias``, ``mj_fullM``), and the
 cheapest MuJoCo pipeline that still yields it (e.g. ``mj_kinematics`` only for the pose).

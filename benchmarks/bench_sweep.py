@@ -1,6 +1,6 @@
 """Sweep engines: cells per second with 1 and 2 local workers, and Ray beside the local engine.
 
-Targets (robustness-sweep issue): 2 local workers reach at least 1.8x the cells/s of 1 worker on
+Targets: 2 local workers reach at least 1.8x the cells/s of 1 worker on
 this 2-core machine; the Ray engine on the same machine stays within 15 % of the local engine's
 cells/s for cells of about 1 s (its per-cell overhead is reported). Each figure is the wall time
 of a whole engine run into a fresh store, process start-up included; Ray's is measured on a local

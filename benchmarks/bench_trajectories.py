@@ -1,6 +1,6 @@
 """Cost of building references and of evaluating them at one time, beside SciPy's splines.
 
-Targets (issue 3): building any reference under 1 ms, evaluating a Trajectory at one time under
+Targets: building any reference under 1 ms, evaluating a Trajectory at one time under
 10 us (they are evaluated every 2 ms control step). The anchor is SciPy's CubicHermiteSpline for
 the same via-point spline, built and evaluated (position, velocity, acceleration) in the same run.
 

@@ -1,9 +1,8 @@
 """Throughput of the native batched vector env beside one env, Gymnasium's generic vector envs and the physics.
 
-Targets: at N = 256 the native env reaches at least 3x the single env's steps/s (batched-vector-env
-issue) and, on 2 threads, at least 70 % of the bare ``mujoco.batch.Batch`` stepping the same model
-the same substeps with nothing else (one-step issue: the env's own cost on top of the physics it
-cannot avoid). Measured in one run on
+Targets: at N = 256 the native env reaches at least 3x the single env's steps/s and, on 2
+threads, at least 70 % of the bare ``mujoco.batch.Batch`` stepping the same model the same
+substeps with nothing else (the physics it cannot avoid: what is left is the env's own cost). Measured in one run on
 PumaCircle-v0 with random pre-drawn actions: one `gym.make` env (the anchor), `gym.make_vec` sync x 8
 and async x 2 workers, the native env at several N, and the ceiling, `mujoco.rollout` of the
 same N models with the same controls and nothing else (its thread pool on every core). Also the

@@ -1,4 +1,4 @@
-"""The plan residual on the goal bank: SAC choosing the friction ``time_optimal`` replans with (issue 19, item 5).
+"""The plan residual on the goal bank: SAC choosing the friction ``time_optimal`` replans with.
 
 ``docs/results/min_time_headroom.md`` measured that a bounded correction of ``time_optimal``'s torque
 cannot win back what friction costs it, because the time is lost in the plan. So this residual
@@ -243,8 +243,8 @@ def main() -> None:
         "",
         *table(saved),
         "",
-        f"Item 5's target with friction: a mean gap of at most half of time_optimal's ({percent(target)}), "
-        f"at least 95 % of the test pairs arriving: met by {met} of {len(learned)} seeds.",
+        f"With friction, a mean gap of at most half of time_optimal's ({percent(target)}) "
+        f"with at least 95 % of the test pairs arriving: met by {met} of {len(learned)} seeds.",
         "",
         f"![validation curves]({curves}.png) (data: [{curves}.csv]({curves}.csv))",
     ]
@@ -253,7 +253,7 @@ def main() -> None:
     headline = (
         f"test bank, plan residual SAC on time_optimal ({len(learned)} seeds x {saved['timesteps']:,} episodes"
         f"{', nominal and friction plants' if len(plants) > 1 else ''}, chosen on validation pairs): friction "
-        f"{friction_gaps} (item 5's target {percent(target)}: {met}/{len(learned)} seeds; time_optimal "
+        f"{friction_gaps} ({met}/{len(learned)} seeds within half of time_optimal's, {percent(target)}; time_optimal "
         f"{percent(arrived_mean(base))}, time_optimal_adaptive {percent(adaptive)}, oracle {percent(oracle)}); "
         f"nominal {nominal} (time_optimal {percent(base_nominal)})"
     )

@@ -9,7 +9,7 @@ run, beside ``osc`` and ``osc_adaptive``, on the test episodes: the default robu
 friction grid (``puma_gym.sweep.spec.DEFAULT_GRID``) on PumaCircle-v0's default episodes (no start
 noise), scored as the sweep scores a cell (``compare.summaries.summarize``) and by the sweep's
 survival rule (``sweep.figures.survival_table``: the largest scale up to which the median RMS stays
-within the task's tolerance). Target (the learned-baselines issue): below ``osc`` at every scale
+within the task's tolerance). Target: below ``osc`` at every scale
 above 0, and surviving at least as far.
 
 Writes ``docs/results/<name>.md`` (``--name``, default random_friction), the validation curves of every
@@ -143,7 +143,7 @@ def by_scale(rows: list[dict], metric: str) -> dict[float, float]:
 
 
 def default_episode_lines(saved: dict) -> list[str]:
-    """The tracking residual's table (the issue's item 3) for these models, if the run measured it:
+    """The tracking residual's table for these models, if the run measured it:
     the default episodes of PumaCircle-v0 and PumaCircleBlend-v0, nominal and with friction, RMS after
     the start (whole episode in brackets), beside osc and osc_adaptive; and its targets' verdict."""
     if "default_references" not in saved:

@@ -6,8 +6,8 @@ evaluation seeds' starts, 0.01 rad of start noise) by the RMS error after the st
 (``tasks.transient.START_TRANSIENT``). The chosen models are reported on other episodes, the test ones:
 the default episodes of PumaCircle-v0 and PumaCircleBlend-v0 (the arm starting exactly on the
 circle, as `puma-gym compare` runs them), nominal and with friction, beside ``osc`` and
-``osc_adaptive`` (osc with an online friction estimate, never told the friction). Target (the
-learned-baselines issue): with friction, after the start, mean <= 0.3 mm over the seeds and each
+``osc_adaptive`` (osc with an online friction estimate, never told the friction). Target: with
+friction, after the start, mean <= 0.3 mm over the seeds and each
 seed <= 0.5 mm; nominally no worse than osc by more than 0.05 mm.
 
 Writes ``docs/results/residual_osc.md``, the validation curves of every seed as

@@ -34,7 +34,7 @@ COMMANDS = {
         "puma_gym.robot_report:robot_report",
     ),
     "trajectories": Command(
-        "print the seed's references (Table 2, blend) and plot them",
+        "print the course's references (Table 2, blend) and plot them",
         "puma_gym.trajectories.report:TrajectoriesConfig",
         "puma_gym.trajectories.report:trajectories_report",
     ),

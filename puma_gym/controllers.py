@@ -1,4 +1,4 @@
-"""The analytic controllers of the seed report and the two a control engineer would add next.
+"""The analytic controllers of the course report and the two a control engineer would add next.
 
 Each controller is an immutable object holding its gains and the nominal ``Puma`` model; its
 ``torque(q, qd, reference)`` is a pure function of the joint state and a reference point
@@ -90,9 +90,9 @@ class Controller:
 
 @dataclass(frozen=True)
 class JointPD(Controller):
-    """PD in joint space with gravity compensation (seed njtrack / proj1).
+    """PD in joint space with gravity compensation (course njtrack / proj1).
 
-    tau = G(q) - Kp (q - q_ref) - Kv (qd - qd_ref); gains in N m/rad and N m s/rad, the seed's
+    tau = G(q) - Kp (q - q_ref) - Kv (qd - qd_ref); gains in N m/rad and N m s/rad, the course's
     kp = (750, 450, 250), kv = (300, 150, 50) (errata item 6).
     """
 
@@ -106,22 +106,22 @@ class JointPD(Controller):
         return [g[i] - kp[i] * (q[i] - position[i]) - kv[i] * (qd[i] - velocity[i]) for i in range(3)]
 
 
-# The seed report's proj2/proj3 gains (N/m, N s/m for x and z; N m/rad, N m s/rad for alpha).
+# The course report's proj2/proj3 gains (N/m, N s/m for x and z; N m/rad, N m s/rad for alpha).
 SEED_TASK_KP = (4000.0, 2000.0, 500.0)
 SEED_TASK_KV = (500.0, 250.0, 150.0)
 
 
 @dataclass(frozen=True)
 class TaskPD(Controller):
-    """Jacobian-transpose PD in task space with gravity compensation (seed proj2 / proj3).
+    """Jacobian-transpose PD in task space with gravity compensation (course proj2 / proj3).
 
-    tau = G(q) + J^T F, F = -Kp (x - x_ref) - Kv (xd - xd_ref) on (x, z, alpha). The seed's
+    tau = G(q) + J^T F, F = -Kp (x - x_ref) - Kv (xd - xd_ref) on (x, z, alpha). The course's
     "inertia matrix K = 1" is exactly this law (errata item 7).
 
-    Defaults: the seed's gains ``SEED_TASK_KP``, ``SEED_TASK_KV`` except the hand-angle damping,
+    Defaults: the course's gains ``SEED_TASK_KP``, ``SEED_TASK_KV`` except the hand-angle damping,
     100 instead of 150 N m s/rad. Under the envs' 500 Hz sampled control the fastest mode of the
     damping, max eig(M^-1 J^T Kv J), must stay below 2 / T = 1000 1/s; along the circle the
-    seed's gains put it at about 1120 1/s, and the wrist falls into a period-2 limit cycle
+    course's gains put it at about 1120 1/s, and the wrist falls into a period-2 limit cycle
     between about +-20 N m (saturating over half the steps of PumaCircleBlend-v0). At 100 it is
     about 800 1/s and the tracking is unchanged (tests/baselines/test_controllers.py shows both).
     """

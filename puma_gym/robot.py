@@ -47,7 +47,7 @@ class DHTable:
     """The modified-DH description of the arm: ``base @ T_1 ... T_E @ tool`` equals ``Puma.fk``.
 
     The DH frames live in the plane with z along the hinge axis (world +y) and y pointing DOWN
-    (world -z), as in the seed report; ``base`` maps them into the world and places them at the
+    (world -z), as in the course report; ``base`` maps them into the world and places them at the
     shoulder, ``tool`` rotates the DH end frame onto the MJCF tool site frame.
     """
 

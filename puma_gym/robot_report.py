@@ -1,4 +1,4 @@
-"""``puma-gym robot``: the analytic model at the named configurations and the seed's singularity check."""
+"""``puma-gym robot``: the analytic model at the named configurations and the course's singularity check."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ class RobotConfig:
     model: str | None = option(None, "an MJCF file with the Puma names (default: bundled)")
 
 
-# The three configurations of the seed report's singularity question (section 1.5).
+# The three configurations of the course report's singularity question (section 1.5).
 SEED_SINGULARITY_CONFIGURATIONS = {
     "(0, 0, -pi/2)": (0.0, 0.0, -math.pi / 2),
     "(-pi/2, pi/3, 0.1)": (-math.pi / 2, math.pi / 3, 0.1),
@@ -32,7 +32,7 @@ def _matrix(array: np.ndarray, indent: str = "    ") -> str:
 
 
 def robot_report(config: RobotConfig) -> str:
-    """The analytic model at the named configurations and the seed's singularity check."""
+    """The analytic model at the named configurations and the course's singularity check."""
     robot = Puma(config.model) if config.model else Puma()
     lines = []
     for name, q in keyframes().items():

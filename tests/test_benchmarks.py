@@ -109,7 +109,7 @@ def test_bench_min_time_headroom(tmp_path):
     text = page(tmp_path, "min_time_headroom")
     for row in ("| + friction feedforward | 0.2 |", "| + terminal stiffness | 1 |", "| + terminal PTOS | 0.2 |"):
         assert row in text
-    assert "| time_optimal_oracle |" in text and "Issue 19's target with friction" in text
+    assert "| time_optimal_oracle |" in text and "The criterion with friction: a mean gap of at most half" in text
 
 
 def test_bench_min_time_adaptive(tmp_path):
@@ -117,7 +117,7 @@ def test_bench_min_time_adaptive(tmp_path):
         "--jobs", "2", "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "min_time_adaptive")
     assert "| 20 | 40 |" in text and "| time_optimal_adaptive |" in text and "| 2 | +" in text
-    assert "Issue 19's item 5 target" in text and "| a 2 kg payload |" in text and "| a 1-step action delay |" in text
+    assert "With friction, half of" in text and "| a 2 kg payload |" in text and "| a 1-step action delay |" in text
 
 
 def test_bench_vector(tmp_path):
@@ -201,7 +201,7 @@ def test_plan_residual_experiment(tmp_path):
     text = page(tmp_path, "plan_mixed")
     for row in ("| friction | time_optimal_adaptive (analytic) |", "| nominal | plan residual SAC on time_optimal |"):
         assert row in text
-    assert "friction drawn from 0x, 1x" in text and "Item 5's target with friction" in text
+    assert "friction drawn from 0x, 1x" in text and "With friction, a mean gap of at most half" in text
     assert (tmp_path / "plan_mixed_curves.csv").read_text().startswith("seed,steps,minutes,score,gap,success")
     sidecar = json.loads((tmp_path / "runs" / "plan_residual_seed1" / "best_model.json").read_text())
     assert sidecar["friction_scales"] == [0.0, 1.0] and sidecar["acts_on"] == "plan"

@@ -78,7 +78,7 @@ def cubic_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, duration: flo
 
 
 def computetf_cubic(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
-    """The seed's computeTf cubic: as fast as the velocity and acceleration limits allow."""
+    """The course's computeTf cubic: as fast as the velocity and acceleration limits allow."""
     return cubic_motion(
         robot, start, goal, min_duration(start, goal, robot.velocity_limits, robot.acceleration_limits), dt
     )

@@ -235,9 +235,9 @@ def _pretrained(name: str) -> PolicySpec:
 
 
 POLICIES: dict[str, PolicySpec] = {
-    "joint_pd": PolicySpec(_analytic(JointPD), "joint PD + gravity compensation (seed gains)"),
+    "joint_pd": PolicySpec(_analytic(JointPD), "joint PD + gravity compensation (the course's gains)"),
     "task_pd": PolicySpec(
-        _analytic(TaskPD), "task-space J^T PD + gravity compensation (seed gains, hand damping 100 for 500 Hz)"
+        _analytic(TaskPD), "task-space J^T PD + gravity compensation (the course's gains, hand damping 100 for 500 Hz)"
     ),
     "osc": PolicySpec(_analytic(OperationalSpace), "operational-space control (Khatib), damped near singularities"),
     "computed_torque": PolicySpec(_analytic(ComputedTorque), "joint-space computed torque"),
@@ -274,17 +274,17 @@ POLICIES: dict[str, PolicySpec] = {
     ),
     "computed_torque_computetf": PolicySpec(
         _goal_policy(goal_policies.computetf_cubic, ComputedTorque),
-        "computed torque on the seed's computeTf cubic (velocity and acceleration limits)",
+        "computed torque on the course's computeTf cubic (velocity and acceleration limits)",
         objective=MIN_TIME,
     ),
     "joint_pd_fastest_cubic": PolicySpec(
         _goal_policy(goal_policies.fastest_cubic, JointPD),
-        "joint PD + gravity compensation (seed gains) on the fastest cubic within 98 % of the torque limits",
+        "joint PD + gravity compensation (the course's gains) on the fastest cubic within 98 % of the torque limits",
         objective=MIN_TIME,
     ),
     "joint_pd_computetf": PolicySpec(
         _goal_policy(goal_policies.computetf_cubic, JointPD),
-        "joint PD + gravity compensation (seed gains) on the seed's computeTf cubic",
+        "joint PD + gravity compensation (the course's gains) on the course's computeTf cubic",
         objective=MIN_TIME,
     ),
     "residual_sac_min_time": _pretrained("residual_sac_min_time"),

@@ -29,7 +29,7 @@ from puma_gym.baselines.protocol import PredictsTorque
 from puma_gym.baselines.residual_wrapper import agent_view, base_action, combine, fade, view_size
 from puma_gym.validation import check_rows
 
-# One set of hyperparameters for the residual agent and for SAC from scratch (issue 7).
+# One set of hyperparameters for the residual agent and for SAC from scratch: the two differ in the base alone.
 HYPERPARAMETERS: dict[str, Any] = {
     "learning_rate": 3e-4,
     "buffer_size": 100_000,

@@ -1,4 +1,4 @@
-"""Figures of the comparison run (the seed report's figures 7-14), saved as PNG headless.
+"""Figures of the comparison run (the course report's figures 7-14), saved as PNG headless.
 
 A tracking task's figures show the tool path against the reference and the tracking error; the
 minimum-time task's show what its score is made of: each policy's tool path beside the optimum's,

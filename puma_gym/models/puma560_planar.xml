@@ -89,7 +89,7 @@
 
   <keyframe>
     <key name="home" qpos="0 0 0"/>
-    <!-- The seed's proj1 target; the tool lands on the circle start (0.8, 0.35). -->
+    <!-- The course's proj1 target; the tool lands on the circle start (0.8, 0.35). -->
     <key name="ready" qpos="0.096 0.967 -1.061"/>
   </keyframe>
 </mujoco>

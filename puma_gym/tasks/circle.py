@@ -1,4 +1,4 @@
-"""The circle task: the tool tracks a task-space circle with the hand upright (seed parts C1, C3)."""
+"""The circle task: the tool tracks a task-space circle with the hand upright (course parts C1, C3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The reach task: a joint-space goal along a rest-to-rest reference, then hold it (seed part B)."""
+"""The reach task: a joint-space goal along a rest-to-rest reference, then hold it (course part B)."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ PATH_SAMPLE_PERIOD = 0.02  # s between the drawn points of the tool's path
 
 
 def min_duration_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> Trajectory:
-    """The seed's computeTf cubic from ``start`` to ``goal`` at the robot's velocity/acceleration limits."""
+    """The course's computeTf cubic from ``start`` to ``goal`` at the robot's velocity/acceleration limits."""
     return min_duration_cubic(start, goal, robot.velocity_limits, robot.acceleration_limits)
 
 
@@ -143,7 +143,7 @@ DOC = TaskDoc(
         "The arm starts at rest at `home` (q = 0, upper arm horizontal, forearm and hand up) and must "
         "reach a joint-space goal, by default `ready` = (0.096, 0.967, -1.061) rad, where the tool sits "
         "at (0.7987, 0.3469) m, the start of the circle tasks. The environment gives the policy a "
-        "rest-to-rest reference from the arm's actual start to the goal (by default the seed's "
+        "rest-to-rest reference from the arm's actual start to the goal (by default the course's "
         "computeTf cubic at the arm's velocity and acceleration limits), and the goal is held "
         "afterwards. The task-space reference is the tool pose along the joint reference (pose, "
         "J qd_ref, J qdd_ref + Jdot qd_ref). The tracking error is measured in joint space."

@@ -1,4 +1,4 @@
-"""References for the tasks, controllers and planners (seed report parts B and C).
+"""References for the tasks, controllers and planners (course report parts B and C).
 
 Pure functions that build ``Trajectory`` objects: exact position, velocity and acceleration at any
 time, holding the end at rest afterwards. Joint space, task space (x, z, alpha) and scalar path

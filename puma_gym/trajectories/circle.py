@@ -1,8 +1,8 @@
-"""The task-space circle of seed report part C, run by any time law of its path angle.
+"""The task-space circle of course report part C, run by any time law of its path angle.
 
 With z up and x to the right (the view of the scene's ``side`` camera), counter-clockwise is
 x_d = c + r (cos phi, sin phi), phi = start_angle + beta(t), so at beta = pi/2 from a start at
-angle 0 the target is at the top (the seed drew it the other way: errata item 2). The hand angle
+angle 0 the target is at the top (the course report drew it the other way: errata item 2). The hand angle
 alpha is held constant.
 """
 
@@ -119,8 +119,8 @@ def circle(
     The time law is, in order of precedence:
     - ``path``: any path-parameter trajectory beta(t) (rad) starting at 0, e.g. a time-optimal one;
     - ``acceleration`` (rad/s^2): a parabolic blend that accelerates to the cruise speed, cruises and
-      decelerates to rest at the end (seed part C3);
-    - otherwise constant speed from t = 0 (seed part C1: the speed steps from 0 at the start).
+      decelerates to rest at the end (course part C3);
+    - otherwise constant speed from t = 0 (course part C1: the speed steps from 0 at the start).
     The cruise speed is ``angular_speed`` (rad/s) or 2 pi / ``period`` (s); give exactly one unless
     ``path`` sets the time law.
 

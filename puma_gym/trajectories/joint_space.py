@@ -18,7 +18,7 @@ from puma_gym.trajectories.base import JOINT, TASK, Trajectory, TrajectoryPoint
 CHECK_PERIOD = 0.02  # s (0.25 m/s circles: a check every 5 mm)
 # Refuse paths on which |det J| drops below this fraction of its maximum (the elbow within about
 # 0.01 rad of stretched): there the joint velocities grow as 1 / det J, and between two checked
-# samples a path can come closer still. The seed's circle keeps 55 % of the maximum.
+# samples a path can come closer still. The course's circle keeps 55 % of the maximum.
 SINGULARITY_MARGIN = 1e-2
 
 

@@ -44,7 +44,7 @@ def plot_positions(
 ) -> Figure:
     """Each coordinate against time, one panel each, with dots at ``marks`` (default: the knots).
 
-    For the via-point spline these are the seed's figures 4-6.
+    For the via-point spline these are the course report's figures 4-6.
     """
     times, point = trajectory.sample()
     marks = _marks(trajectory, marks)
@@ -85,7 +85,7 @@ def plot_derivatives(trajectory: Trajectory, path: str | Path, *, title: str = "
 def plot_path_parameter(
     path_trajectory: Trajectory, path: str | Path, *, title: str = "", acceleration_bound: float | None = None
 ) -> Figure:
-    """The path angle beta, its rate and its acceleration against time (seed figures 15-16)."""
+    """The path angle beta, its rate and its acceleration against time (the course report's figures 15-16)."""
     times, point = path_trajectory.sample()
     figure = Figure(figsize=(7, 7), layout="constrained")
     axes = figure.subplots(3, 1, sharex=True)

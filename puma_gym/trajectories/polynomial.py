@@ -1,6 +1,6 @@
 """Polynomial references: cubic segments, via-point splines, limit-driven durations, parabolic blends.
 
-Seed report part B (and the time law of part C3), without the seed's mistakes (errata items 1, 3,
+Course report part B (and the time law of part C3), without the report's mistakes (errata items 1, 3,
 4 and 9): the via-point heuristic divides each slope by its own segment's duration, a zero-length
 move yields a trajectory that simply holds, and the blend's deceleration mirrors its acceleration.
 """
@@ -22,7 +22,7 @@ class PiecewisePolynomial(Trajectory):
 
     Attributes:
         knots: (S + 1,) segment boundaries, s; knots[0] = 0.
-        coefficients: (S, degree + 1, n) coefficients a0, a1, ... of each segment (the seed's
+        coefficients: (S, degree + 1, n) coefficients a0, a1, ... of each segment (the course's
             Table 2 is ``coefficients[0]`` (a) and ``coefficients[1]`` (b) of the via spline).
     """
 
@@ -218,7 +218,7 @@ def cubic_via(
 
 
 def min_duration(q0: np.ndarray, qf: np.ndarray, velocity_limits: np.ndarray, acceleration_limits: np.ndarray) -> float:
-    """Shortest duration (s) of a rest-to-rest cubic from q0 to qf within the limits (seed's computeTf).
+    """Shortest duration (s) of a rest-to-rest cubic from q0 to qf within the limits (the course's computeTf).
 
     A rest-to-rest cubic over D = qf - q0 peaks at |qd| = 1.5 |D| / tf (at tf / 2) and
     |qdd| = 6 |D| / tf^2 (at both ends), so tf = max_i max(1.5 |D_i| / qd_max_i,

@@ -1,4 +1,4 @@
-"""``puma-gym trajectories``: the seed's part B and C references, printed and plotted."""
+"""``puma-gym trajectories``: the course's part B and C references, printed and plotted."""
 
 from __future__ import annotations
 
@@ -38,13 +38,13 @@ def _pi_fraction(value: float) -> str:
 
 
 def trajectories_report(config: TrajectoriesConfig) -> str:
-    """The seed's part B and C references: Table 2, computeTf, the blend's key values; figures to ``config.out``."""
+    """The course's part B and C references: Table 2, computeTf, the blend's key values; figures to ``config.out``."""
     robot = Puma()
     out = Path(config.out) if config.plots else None
 
     spline = cubic_via(seed.VIA_POINTS, seed.VIA_TIMES)
     points = ", ".join("(" + ", ".join(_pi_fraction(v) for v in p) + ")" for p in seed.VIA_POINTS)
-    lines = [f"via-point spline (seed Table 2): points {points}"]
+    lines = [f"via-point spline (the course's Table 2): points {points}"]
     lines.append(f"  at t = {seed.VIA_TIMES} s; rows a0..a3 (first segment) and b0..b3 (second), rad and s")
     lines.append(f"  {'':4}" + "".join(f"{name:>22}" for name in JOINT.coordinates))
     for segment, letter in zip(spline.coefficients, "ab"):
@@ -79,12 +79,12 @@ def trajectories_report(config: TrajectoriesConfig) -> str:
         blended = seed.seed_blend_circle(robot)
         figures = {
             "via_spline_joints.png": lambda p: plots.plot_positions(
-                spline, p, title="via-point spline (seed figures 4-6)"
+                spline, p, title="via-point spline (course figures 4-6)"
             ),
             "via_spline_derivatives.png": lambda p: plots.plot_derivatives(spline, p, title="via-point spline"),
             "reach_cubic.png": lambda p: plots.plot_derivatives(reach, p, title="min-duration cubic home -> ready"),
             "blend_beta.png": lambda p: plots.plot_path_parameter(
-                blend, p, title="parabolic blend (seed figures 15-16)", acceleration_bound=seed.BLEND_ACCELERATION
+                blend, p, title="parabolic blend (course figures 15-16)", acceleration_bound=seed.BLEND_ACCELERATION
             ),
             "circle_path.png": lambda p: plots.plot_task_path(circle, p, title="circle (counter-clockwise)"),
             "blend_circle_task.png": lambda p: plots.plot_derivatives(blended, p, title="blended circle, task space"),

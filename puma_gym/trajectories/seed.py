@@ -1,8 +1,8 @@
-"""The seed report's references: the one place their numbers live.
+"""The course report's references: the one place their numbers live.
 
-The tasks, the reports and the benchmarks read them from here; the tests write the seed's
+The tasks, the reports and the benchmarks read them from here; the tests write the course's
 numbers out themselves, so that a wrong value here fails them. ``seed_circle``,
-``seed_blend_circle`` and ``seed_blend_law`` build the seed's circle references from these numbers.
+``seed_blend_circle`` and ``seed_blend_law`` build the course's circle references from these numbers.
 """
 
 from __future__ import annotations

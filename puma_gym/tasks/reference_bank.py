@@ -276,14 +276,16 @@ def load_references(split: str, space: str = "task", path: str | Path | None = N
         raise ValueError(f"split must be one of {list(SPLITS)}, got {split!r}")
     if space not in SPACES:
         raise ValueError(f"space must be one of {list(SPACES)}, got {space!r}")
-    return _load(str(BANK_FILE if path is None else Path(path).expanduser().resolve()))[space][split]
+    file = BANK_FILE if path is None else Path(path).expanduser().resolve()
+    if not file.is_file():
+        raise ValueError(f"no reference bank at {file}: generate it with `python -m puma_gym.tasks.reference_bank`")
+    status = file.stat()  # a file rewritten in place is read again
+    return _load(str(file), status.st_mtime_ns, status.st_size)[space][split]
 
 
 @functools.lru_cache(maxsize=4)
-def _load(path: str) -> dict[str, dict[str, ReferenceBank]]:
+def _load(path: str, modified: int, size: int) -> dict[str, dict[str, ReferenceBank]]:
     file = Path(path)
-    if not file.is_file():
-        raise ValueError(f"no reference bank at {file}: generate it with `python -m puma_gym.tasks.reference_bank`")
     data = json.loads(file.read_text())
     stated = data.get("sha256")
     actual = content_sha256(data)

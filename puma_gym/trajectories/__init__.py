@@ -2,11 +2,13 @@
 
 Pure functions that build ``Trajectory`` objects: exact position, velocity and acceleration at any
 time, holding the end at rest afterwards. Joint space, task space (x, z, alpha) and scalar path
-parameters share the one container.
+parameters share the one container. Harmonic paths (sums of sines under a phase that starts and
+ends at rest) are the tracking banks' references: circles, figure-eights and random smooth curves.
 """
 
 from puma_gym.trajectories.base import JOINT, PATH, SAMPLE_PERIOD, TASK, Space, Trajectory, TrajectoryPoint
 from puma_gym.trajectories.circle import CircleTrajectory, circle
+from puma_gym.trajectories.harmonic import HarmonicTrajectory, figure_eight, harmonic_circle, harmonic_path
 from puma_gym.trajectories.joint_space import JointSpaceTrajectory, check_reachable, to_joint_space
 from puma_gym.trajectories.polynomial import (
     PiecewisePolynomial,
@@ -26,6 +28,7 @@ __all__ = [
     "SAMPLE_PERIOD",
     "TASK",
     "CircleTrajectory",
+    "HarmonicTrajectory",
     "JointSpaceTrajectory",
     "PiecewisePolynomial",
     "Space",
@@ -36,6 +39,9 @@ __all__ = [
     "circle",
     "cubic",
     "cubic_via",
+    "figure_eight",
+    "harmonic_circle",
+    "harmonic_path",
     "heuristic_via_velocities",
     "hold",
     "min_duration",

@@ -12,7 +12,8 @@ the friction: it starts from zero and reads only the observation. (The plant's f
 MuJoCo's joint ``damping`` and ``frictionloss``; see ``puma_gym.models.apply_friction``.)
 
 Everything runs on batches: one observation is a batch of one, a vector env's observations one
-row per arm, and the estimate of each row is its own (``AdaptiveState``).
+row per arm, and the estimate of each row is its own (``AdaptiveState``), kept in the policy and
+started afresh with each row's episode (``puma_gym.baselines.protocol``'s convention).
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ import numpy as np
 
 from puma_gym import formulas
 from puma_gym.baselines.policies import ControllerPolicy
-from puma_gym.baselines.protocol import PredictsTorque
+from puma_gym.baselines.protocol import PredictsTorque, RowMemory, clock_readings, observation_clock
 from puma_gym.robot import Puma
+from puma_gym.tasks.objectives import Clock
 from puma_gym.tasks.observation import OBSERVATION_SIZE, OBSERVATION_SLICES
 from puma_gym.validation import check_positive, check_rows
 
@@ -48,7 +50,8 @@ class AdaptiveState(NamedTuple):
 
     estimate: (n, 3, 2) each joint's (b, c), N m s/rad and N m; covariance: (n, 3, 2, 2) its RLS
     covariance; q, qd: (n, 3) the last measured state, rad and rad/s; torque: (n, 3) the torque
-    applied since, N m; started: (n,) whether a last step exists (False at an episode's start).
+    applied since, N m; started: (n,) whether a last step exists (False at an episode's start);
+    clock: (n,) the last observation's time (the objective's ``Clock``), s, NaN before it.
     """
 
     estimate: np.ndarray
@@ -57,6 +60,7 @@ class AdaptiveState(NamedTuple):
     qd: np.ndarray
     torque: np.ndarray
     started: np.ndarray
+    clock: np.ndarray
 
 
 def friction_regressor(qd: np.ndarray) -> np.ndarray:
@@ -107,31 +111,39 @@ def _rls_row(
 
 
 @dataclass
-class AdaptiveFriction(PredictsTorque):
+class AdaptiveFriction(RowMemory, PredictsTorque):
     """A tracking controller's policy plus an online friction feedforward (see the module).
 
-    Stateful like SB3's recurrent policies: pass back the ``AdaptiveState`` that ``predict``
-    returns and mark new episodes in ``episode_start`` (``state=None`` starts every row with no
-    estimate). ``dt`` is the control step, s.
+    Its estimate is its memory (``puma_gym.baselines.protocol``'s convention): kept in the policy,
+    one ``AdaptiveState`` row per observation, started afresh from no estimate where a row begins
+    an episode (``episode_start``, or ``clock``: the tracking observation's time left jumps up at a
+    reset) and for a batch of another size; ``predict`` returns it as ``state``, and a state given
+    back is the memory it continues. ``dt`` is the control step, s; ``clock`` None: the tracking
+    objective's.
     """
 
     base: ControllerPolicy
     robot: Puma
     dt: float
     forgetting: float = FORGETTING
+    clock: Clock | None = None
+
+    memory_type = AdaptiveState
 
     def __post_init__(self) -> None:
         self.dt = check_positive(self.dt, "dt")
         if not 0.0 < self.forgetting <= 1.0:
             raise ValueError(f"forgetting must be in (0, 1], got {self.forgetting!r}")
         self._limits = self.base.torque_limits.tolist()
+        if self.clock is None:
+            self.clock = observation_clock(OBSERVATION_SIZE)
 
     def initial_state(self, count: int) -> AdaptiveState:
         """The state of ``count`` envs at the start of their episodes: no estimate, no last step."""
         covariance = np.broadcast_to(INITIAL_COVARIANCE * np.eye(2), (count, 3, 2, 2)).copy()
         zeros = np.zeros((count, 3))
         return AdaptiveState(np.zeros((count, 3, 2)), covariance, zeros, zeros.copy(), zeros.copy(),
-                             np.zeros(count, dtype=bool))  # fmt: skip
+                             np.zeros(count, dtype=bool), np.full(count, np.nan))  # fmt: skip
 
     def _estimated(self, state: AdaptiveState, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The estimate and covariance after learning from the step from ``state``'s (q, qd) to these."""
@@ -151,7 +163,9 @@ class AdaptiveFriction(PredictsTorque):
         covariance[rows] = np.where(moving[..., None, None], new_covariance, covariance[rows])
         return estimate, covariance
 
-    def _one(self, state: AdaptiveState, observation: np.ndarray) -> tuple[np.ndarray, AdaptiveState, np.ndarray]:
+    def _one(
+        self, state: AdaptiveState, observation: np.ndarray, clock: np.ndarray
+    ) -> tuple[np.ndarray, AdaptiveState, np.ndarray]:
         """The batch path's arithmetic for one observation on plain floats: an env's step is a few
         microseconds, and numpy's cost per call on one row would be twenty times osc's."""
         values = observation.tolist()
@@ -175,8 +189,8 @@ class AdaptiveFriction(PredictsTorque):
         applied = [min(limit, max(-limit, r)) for r, limit in zip(requested, self._limits)]
         action = np.array([a / limit for a, limit in zip(applied, self._limits)], dtype=np.float32)
         new_state = AdaptiveState(np.array([estimate]), np.array([covariance]), np.array([q]), np.array([qd]),
-                                  np.array([applied]), np.ones(1, dtype=bool))  # fmt: skip
-        return action, new_state, np.array(requested)
+                                  np.array([applied]), np.ones(1, dtype=bool), clock)  # fmt: skip
+        return action, self._remember(new_state), np.array(requested)
 
     def predict_torque(
         self,
@@ -188,17 +202,10 @@ class AdaptiveFriction(PredictsTorque):
         """``predict``'s action and state, and the torque asked for before clipping, (3,) or (n, 3) N m."""
         batch, single = check_rows(observation, "observation", OBSERVATION_SIZE)
         count = len(batch)
-        if state is None:
-            state = self.initial_state(count)
-        elif not isinstance(state, AdaptiveState) or state.started.shape != (count,):
-            raise ValueError(f"state must be the AdaptiveState that predict returned for these {count} observations")
-        if episode_start is not None:
-            starting = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (count,))
-            if starting.any():  # those rows start again from no estimate
-                fresh = self.initial_state(count)
-                state = AdaptiveState(*(np.where(_rows(starting, old), new, old) for old, new in zip(state, fresh)))
+        state = self._recall(batch, state, episode_start)
+        clock = clock_readings(self.clock, batch)
         if single:
-            return self._one(state, batch[0])
+            return self._one(state, batch[0], clock)
         q, qd = batch[:, _Q].astype(np.float64), batch[:, _QD].astype(np.float64)
         estimate, covariance = self._estimated(state, q, qd)
         # The feedforward with the estimate made dissipative (b, c >= 0): a transient negative fit
@@ -209,11 +216,8 @@ class AdaptiveFriction(PredictsTorque):
         limits = self.base.torque_limits
         applied = np.clip(requested, -limits, limits)
         action = (applied / limits).astype(np.float32)
-        return action, AdaptiveState(estimate, covariance, q, qd, applied, np.ones(count, dtype=bool)), requested
-
-
-def _rows(mask: np.ndarray, array: np.ndarray) -> np.ndarray:
-    return mask.reshape((-1,) + (1,) * (array.ndim - 1))
+        memory = AdaptiveState(estimate, covariance, q, qd, applied, np.ones(count, dtype=bool), clock)
+        return action, self._remember(memory), requested
 
 
 def estimates(state: AdaptiveState) -> dict[str, np.ndarray]:

@@ -41,6 +41,7 @@ from puma_gym.baselines.adaptive import COULOMB_WIDTH, model_torque
 from puma_gym.baselines.goal_policies import TRACKING_HEADROOM, GoalPolicy, held_motion, time_optimal_motion
 from puma_gym.models import FRICTION_SCALE_RANGE
 from puma_gym.robot import Puma
+from puma_gym.tasks.objectives import Clock
 from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
 from puma_gym.validation import check_count, check_positive
 
@@ -139,21 +140,30 @@ class Measurements:
 class AdaptivePlanPolicy(GoalPolicy):
     """``time_optimal`` that fits the friction over its first ``estimate_steps`` control steps and
     replans the rest of the motion with it when the fit is usable (see the module). SB3's
-    ``predict`` like every ``GoalPolicy``. Per row, in its current episode: ``fits`` holds the
-    ``FrictionFit`` (None before it is made; none is made for a motion shorter than the window) and
-    ``replanned`` whether the motion was replanned with it.
+    ``predict`` like every ``GoalPolicy``, and like it keeps its memory (plans, windows, fits) per
+    row in the policy, afresh with each row's episode. Per row, in its current episode: ``fits``
+    holds the ``FrictionFit`` (None before it is made; none is made for a motion shorter than the
+    window) and ``replanned`` whether the motion was replanned with it.
 
     Args:
         robot: the nominal model.
         dt: the env's control period, s.
         physics_step: the simulator's step, s (``friction_fit``).
         estimate_steps: control steps measured before the replan, >= 1.
+        clock: where the observation keeps the time (``GoalPolicy``'s).
     """
 
-    def __init__(self, robot: Puma, dt: float, physics_step: float, estimate_steps: int = ESTIMATE_STEPS) -> None:
+    def __init__(
+        self,
+        robot: Puma,
+        dt: float,
+        physics_step: float,
+        estimate_steps: int = ESTIMATE_STEPS,
+        clock: Clock | None = None,
+    ) -> None:
         from puma_gym.planning.references import min_time_planner  # CasADi, when built
 
-        super().__init__(robot, dt, time_optimal_motion)
+        super().__init__(robot, dt, time_optimal_motion, clock=clock)
         self.physics_step = check_positive(physics_step, "physics_step")
         self.estimate_steps = check_count(estimate_steps, "estimate_steps", 1)
         self._planner = min_time_planner(robot, TRACKING_HEADROOM)  # time_optimal's, shared
@@ -167,13 +177,15 @@ class AdaptivePlanPolicy(GoalPolicy):
     def fits(self) -> list[FrictionFit | None]:
         return [None if m is None else m.fit for m in self._measured]
 
+    def _start_rows(self, count: int) -> None:
+        super()._start_rows(count)
+        self._measured = [None] * count
+        self.replanned = [False] * count
+
     def _torque(self, row: int, values: np.ndarray, started: bool) -> list[float]:
-        if len(self._measured) != len(self._motions):
-            self._measured = [None] * len(self._motions)
-            self.replanned = [False] * len(self._motions)
         k = round(values[_TIME] / self.dt)
         measured = self._measured[row]
-        if self._needs_plan(row, values, started, k) or measured is None:
+        if self._needs_plan(row, values, started) or measured is None:
             self._plan_row(row, values, k)
             measured = self._measured[row] = Measurements([values[_Q].astype(float)], [values[_QD].astype(float)])
             self.replanned[row] = False

@@ -1,10 +1,11 @@
 """Policies for the minimum-time task: a motion planned when an episode starts, then tracked to the goal.
 
 The minimum-time observation holds no reference, so each policy makes its own from the start and
-the goal it observes at ``time_elapsed = 0``: the seed's computeTf cubic, the fastest cubic the
+the goal it observes when an episode begins: the course's computeTf cubic, the fastest cubic the
 torque limits allow, or the CasADi minimum-time motion. It then acts on the control grid
 t_k = k dt, reading k from the observed time. Plans use ``TRACKING_HEADROOM`` of the torque
-limits, leaving the rest to the feedback: the classical split of a planner and a tracker.
+limits, leaving the rest to the feedback: the classical split of a planner and a tracker. The plans
+are the policies' memory, kept in the policy per row (``puma_gym.baselines.protocol``'s convention).
 """
 
 from __future__ import annotations
@@ -18,10 +19,11 @@ from typing import Any
 import numpy as np
 
 from puma_gym import formulas
-from puma_gym.baselines.protocol import PredictsTorque
+from puma_gym.baselines.protocol import PredictsTorque, clock_readings, episode_starts, observation_clock
 from puma_gym.controllers import Controller
 from puma_gym.parameters import PumaParameters
 from puma_gym.robot import Puma
+from puma_gym.tasks.objectives import Clock
 from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
 from puma_gym.trajectories import cubic, min_duration
 from puma_gym.validation import check_rows
@@ -186,9 +188,12 @@ class GoalPolicy(PredictsTorque):
     """A motion planned from each episode's start to its goal, tracked on the control grid.
 
     ``predict`` follows SB3 (one observation (16,) or a batch (n, 16) of the minimum-time task;
-    float32 actions in [-1, 1]); a row plans when its observed time is 0 or its ``episode_start``
-    is set (and, if it never saw its start, from where it is). ``predict_torque`` also returns the
-    torque asked for before the motors clip it, N m.
+    float32 actions in [-1, 1]); ``predict_torque`` also returns the torque asked for before the
+    motors clip it, N m. Its plans are its memory (``puma_gym.baselines.protocol``'s convention),
+    one per row, kept in the policy: a row plans afresh where it begins an episode (its
+    ``episode_start`` is set, or ``clock`` says so: the time elapsed reads 0), where its goal
+    changes, and on a batch of another size (a row that never saw its start plans from where it
+    is). It returns the ``state`` it was given.
 
     Args:
         robot: the nominal model the planner and the controller believe in.
@@ -197,17 +202,28 @@ class GoalPolicy(PredictsTorque):
         controller: tracks the motion with its own feedforward (``JointPD``, ``ComputedTorque``);
             None: the motion's zero-order-hold feedforward plus a computed-torque feedback, the
             sum clipped to the torque limits (so the policy never asks for more than the motors give).
+        clock: where the observation keeps the time (the objective's ``Clock``); None: the
+            minimum-time objective's.
 
     If ``plan`` raises ``ValueError`` (no motion within its limits: a goal the nominal motors can
     barely hold, say), the row tracks the computeTf cubic instead, and ``plan_failure`` keeps the
     reason: the policy never stops an episode with a traceback.
     """
 
-    def __init__(self, robot: Puma, dt: float, plan: MotionBuilder, controller: Controller | None = None) -> None:
+    def __init__(
+        self,
+        robot: Puma,
+        dt: float,
+        plan: MotionBuilder,
+        controller: Controller | None = None,
+        clock: Clock | None = None,
+    ) -> None:
         self.robot, self.dt, self.plan, self.controller = robot, float(dt), plan, controller
+        self.clock = observation_clock(GOAL_OBSERVATION_SIZE) if clock is None else clock
         self.torque_limits = robot.torque_limits
         self._limits = self.torque_limits.tolist()
         self._motions: list[tuple[Motion, int, np.ndarray] | None] = []  # per row: motion, its first step, goal
+        self._clock = np.zeros(0)  # per row: the time it last observed, s (NaN: none)
         self.plan_failure: str | None = None
 
     def __repr__(self) -> str:
@@ -226,22 +242,28 @@ class GoalPolicy(PredictsTorque):
         if not np.all(np.isfinite(batch)):
             raise ValueError("observation must be finite")
         if len(self._motions) != len(batch):
-            self._motions = [None] * len(batch)
-        starts = np.zeros(len(batch), dtype=bool) if episode_start is None else np.asarray(episode_start, bool)
-        torques = np.array([self._torque(i, row, bool(starts.reshape(-1)[i])) for i, row in enumerate(batch)])
+            self._start_rows(len(batch))
+        starts = episode_starts(self.clock, batch, self._clock, episode_start)
+        self._clock = clock_readings(self.clock, batch)
+        torques = np.array([self._torque(i, row, bool(starts[i])) for i, row in enumerate(batch)])
         actions = np.clip(torques / self.torque_limits, -1.0, 1.0).astype(np.float32)
         return (actions[0], state, torques[0]) if single else (actions, state, torques)
 
+    def _start_rows(self, count: int) -> None:
+        """Forget every row's memory: ``count`` rows, none with a plan or a last time."""
+        self._motions = [None] * count
+        self._clock = np.full(count, np.nan)
+
     def _torque(self, row: int, values: np.ndarray, started: bool) -> list[float]:
         k = round(values[_TIME] / self.dt)
-        if self._needs_plan(row, values, started, k):
+        if self._needs_plan(row, values, started):
             self._plan_row(row, values, k)
         return self._track(row, values, k)
 
-    def _needs_plan(self, row: int, values: np.ndarray, started: bool, k: int) -> bool:
-        """Whether ``row`` starts an episode (or a new goal) at control step k and so plans afresh."""
+    def _needs_plan(self, row: int, values: np.ndarray, started: bool) -> bool:
+        """Whether ``row`` plans afresh: it begins an episode (``started``), has no plan or a new goal."""
         held = self._motions[row]
-        return started or k == 0 or held is None or not np.array_equal(held[2], values[_GOAL])
+        return started or held is None or not np.array_equal(held[2], values[_GOAL])
 
     def _plan_row(self, row: int, values: np.ndarray, k: int) -> None:
         """Plans ``row``'s motion from its observed q to its goal, starting at control step k."""

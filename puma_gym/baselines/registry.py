@@ -179,6 +179,7 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         fade_radius=sidecar.get("fade_radius"),
         observer=observer,
         error_gain=error_gain,
+        clock=puma_env.objective.clock,
     )
 
 
@@ -195,15 +196,16 @@ def _observer(sidecar: dict[str, Any], env: gym.Env) -> Any:
 
 def _adaptive(env: gym.Env) -> AdaptiveFriction:
     """``osc_adaptive``: ``osc`` on the nominal model and an online friction estimate from zero."""
-    robot = nominal_robot(env)
-    return AdaptiveFriction(ControllerPolicy(OperationalSpace(robot)), robot, _puma_env(env).dt)
+    robot, puma_env = nominal_robot(env), _puma_env(env)
+    base = ControllerPolicy(OperationalSpace(robot))
+    return AdaptiveFriction(base, robot, puma_env.dt, clock=puma_env.objective.clock)
 
 
 def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) -> Callable[[gym.Env], GoalPolicy]:
     def build(env: gym.Env) -> GoalPolicy:
         puma_env = _puma_env(env)
-        robot = puma_env.nominal_robot
-        return GoalPolicy(robot, puma_env.dt, plan, None if controller_type is None else controller_type(robot))
+        robot, clock = puma_env.nominal_robot, puma_env.objective.clock
+        return GoalPolicy(robot, puma_env.dt, plan, None if controller_type is None else controller_type(robot), clock)
 
     return build
 
@@ -214,13 +216,14 @@ def _oracle_policy(env: gym.Env) -> GoalPolicy:
     puma_env = _puma_env(env)
     settings = puma_env.settings
     plan = goal_policies.plant_motion_builder(settings.friction_scale, settings.torque_limit_scale)
-    return GoalPolicy(puma_env.robot, puma_env.dt, plan)
+    return GoalPolicy(puma_env.robot, puma_env.dt, plan, clock=puma_env.objective.clock)
 
 
 def _adaptive_plan(env: gym.Env) -> AdaptivePlanPolicy:
     """``time_optimal_adaptive``: ``time_optimal`` on the nominal model, its friction measured and replanned."""
     puma_env = _puma_env(env)
-    return AdaptivePlanPolicy(puma_env.nominal_robot, puma_env.dt, float(puma_env.model.opt.timestep))
+    step = float(puma_env.model.opt.timestep)
+    return AdaptivePlanPolicy(puma_env.nominal_robot, puma_env.dt, step, clock=puma_env.objective.clock)
 
 
 def _pretrained(name: str) -> PolicySpec:

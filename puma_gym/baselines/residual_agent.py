@@ -25,8 +25,9 @@ from stable_baselines3 import SAC
 
 from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.disturbance import DisturbanceObserver, DisturbanceState
-from puma_gym.baselines.protocol import PredictsTorque
+from puma_gym.baselines.protocol import PredictsTorque, RowMemory, clock_readings, observation_clock
 from puma_gym.baselines.residual_wrapper import agent_view, base_action, combine, fade, view_size
+from puma_gym.tasks.objectives import Clock
 from puma_gym.validation import check_rows
 
 # One set of hyperparameters for the residual agent and for SAC from scratch: the two differ in the base alone.
@@ -137,24 +138,28 @@ class ResidualState(NamedTuple):
 
     steps: (n,) control steps since each env's episode started; residual: (n, 3) the agent's
     latest residual, held between its decisions; observed: the disturbance observer's memory
-    (``disturbance.DisturbanceState``), None without one.
+    (``disturbance.DisturbanceState``), None without one; clock: (n,) the last observation's time
+    (the objective's ``Clock``), s, NaN before it.
     """
 
     steps: np.ndarray
     residual: np.ndarray
-    observed: DisturbanceState | None = None
+    observed: DisturbanceState | None
+    clock: np.ndarray
 
 
 @dataclass
-class ResidualPolicy(PredictsTorque):
+class ResidualPolicy(RowMemory, PredictsTorque):
     """A trained residual agent and its base, run control step by control step as in the wrapper.
 
     The agent decides on an env's first control step and every ``action_repeat`` steps after,
     and its residual is held in between; the base acts on every observation: exactly what
-    ``ResidualWrapper`` does during training. Like SB3's recurrent policies it is stateful
-    through ``predict``'s ``state`` and ``episode_start``: pass back the state it returns, and
-    mark new episodes in ``episode_start`` (``evaluate_policy`` does both); ``state=None``
-    starts every row's episode.
+    ``ResidualWrapper`` does during training. What it holds between steps is its memory
+    (``puma_gym.baselines.protocol``'s convention): kept in the policy, one ``ResidualState`` row
+    per observation, started afresh where a row begins an episode (``episode_start``, or
+    ``clock``) and for a batch of another size; ``predict`` returns it as ``state``, and a state
+    given back is the memory it continues. ``clock`` None: the built-in objective's whose
+    observation the env's is (``observation_size``).
     """
 
     agent: Any
@@ -167,6 +172,13 @@ class ResidualPolicy(PredictsTorque):
     observer: DisturbanceObserver | None = None
     # With an error gain (the wrapper's error_gain) the agent also sees the magnified error, as in training.
     error_gain: float | None = None
+    clock: Clock | None = None
+
+    memory_type = ResidualState
+
+    def __post_init__(self) -> None:
+        if self.clock is None:
+            self.clock = observation_clock(self.observation_size)
 
     @property
     def observation_size(self) -> int:
@@ -176,7 +188,7 @@ class ResidualPolicy(PredictsTorque):
     def initial_state(self, count: int) -> ResidualState:
         """The state of ``count`` envs at the start of their episodes."""
         observed = None if self.observer is None else self.observer.initial_state(count)
-        return ResidualState(np.zeros(count, dtype=np.int64), np.zeros((count, 3)), observed)
+        return ResidualState(np.zeros(count, dtype=np.int64), np.zeros((count, 3)), observed, np.full(count, np.nan))
 
     def predict_torque(
         self,
@@ -188,17 +200,8 @@ class ResidualPolicy(PredictsTorque):
         """``predict``'s action and state, and the torque asked for before the motors clip it:
         (base + scale * residual) times the torque limits, (3,) or (n, 3) N m."""
         batch, single = check_rows(observation, "observation", self.observation_size)
-        count = len(batch)
-        if state is None:
-            state = self.initial_state(count)
-        elif not isinstance(state, ResidualState) or state.steps.shape != (count,):
-            raise ValueError(f"state must be the ResidualState that predict returned for these {count} observations")
+        state = self._recall(batch, state, episode_start)
         steps, residual, observed = state.steps.copy(), state.residual.copy(), state.observed
-        if episode_start is not None:
-            starting = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (count,))
-            steps[starting], residual[starting] = 0, 0.0
-            if self.observer is not None:
-                observed = self.observer.restart(observed, starting)
         if self.observer is not None:  # the step that led here, as the wrapper adds it after env.step
             observed = self.observer.observe(observed, batch)
         deciding = steps % self.action_repeat == 0
@@ -218,4 +221,5 @@ class ResidualPolicy(PredictsTorque):
         if self.observer is not None:
             torque = np.asarray(applied, dtype=np.float64).reshape(-1, 3) * self.observer.torque_limits
             observed = self.observer.act(observed, batch, torque)
-        return applied, ResidualState(steps + 1, residual, observed), requested * self.torque_limits
+        memory = ResidualState(steps + 1, residual, observed, clock_readings(self.clock, batch))
+        return applied, self._remember(memory), requested * self.torque_limits

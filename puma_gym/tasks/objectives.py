@@ -19,11 +19,15 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
+import numpy as np
+
 from puma_gym import formulas
 from puma_gym.tasks.measurement import Measurement
 from puma_gym.tasks.observation import (
     GOAL_OBSERVATION_SIZE,
+    GOAL_OBSERVATION_SLICES,
     OBSERVATION_SIZE,
+    OBSERVATION_SLICES,
     goal_observation_rows,
     observation_rows,
 )
@@ -66,11 +70,35 @@ class Progress(NamedTuple):
     memory: Scalar = 0.0
 
 
+class Clock(NamedTuple):
+    """Where an objective's observation keeps the episode's time and which way it runs: what a policy
+    with memory reads to tell that an episode began when its caller does not say so
+    (``puma_gym.baselines.protocol``).
+
+    ``entry``: the time's index in the observation (s); ``runs``: +1 for the time elapsed, -1 for the
+    time left; ``start``: what it reads at every reset, where that is the same for every episode (the
+    time elapsed: 0; the time left starts at the episode's length, None).
+    """
+
+    entry: int
+    runs: int
+    start: float | None = None
+
+    def starts(self, last: np.ndarray, observations: np.ndarray) -> np.ndarray:
+        """(n,) bools: the rows of ``observations`` (n, size) that began an episode since ``last`` (n,),
+        each row's time at its previous observation (NaN: none): where the time ran backwards (the
+        time left jumps up at a reset) or reads ``start``. The same time twice is the same episode."""
+        now = np.asarray(observations, dtype=np.float64)[:, self.entry]
+        began = self.runs * (now - np.asarray(last, dtype=np.float64)) < 0.0  # False against NaN
+        return began | (now == self.start) if self.start is not None else began
+
+
 class Objective:
     """The face every objective has. Subclass it, set the class attributes, override the methods.
 
     Class attributes: ``name`` (what policies, docs and the registry call it),
-    ``observation_size``, ``reward_terms`` (``info["reward_<term>"]``; the reward is their sum).
+    ``observation_size``, ``reward_terms`` (``info["reward_<term>"]``; the reward is their sum),
+    ``clock`` (the observation's time, a ``Clock``; None if it has none).
 
     ``episode_values(episode, robot)`` computes the episode's constants once per reset with Python
     floats (for one arm and for N alike, so both envs see the same numbers): floats, lists of three
@@ -83,6 +111,7 @@ class Objective:
     name: ClassVar[str] = "objective"
     observation_size: ClassVar[int] = OBSERVATION_SIZE
     reward_terms: ClassVar[tuple[str, ...]] = ()
+    clock: ClassVar[Clock | None] = None
     settings: RewardSettings | None = None
 
     def configured(self, settings: RewardSettings) -> Objective:
@@ -149,6 +178,7 @@ class Tracking(Objective):
     name = "tracking"
     observation_size = OBSERVATION_SIZE
     reward_terms = ("tracking", "velocity", "control")
+    clock = Clock(OBSERVATION_SLICES["time_remaining"].start, -1)
 
     def observation_rows(self, error_space: Space) -> list[tuple[str, str, str]]:
         return observation_rows(error_space)
@@ -202,6 +232,7 @@ class MinTime(Objective):
     name = "min_time"
     observation_size = GOAL_OBSERVATION_SIZE
     reward_terms = ("time", "settle")
+    clock = Clock(GOAL_OBSERVATION_SLICES["time_elapsed"].start, 1, 0.0)
 
     def observation_rows(self, error_space: Space) -> list[tuple[str, str, str]]:
         return goal_observation_rows()
@@ -310,6 +341,7 @@ def objective_named(objective: str | Objective) -> Objective:
 
 __all__ = [
     "OBJECTIVES",
+    "Clock",
     "MinTime",
     "Objective",
     "Progress",

@@ -105,9 +105,15 @@ def test_a_batch_is_its_rows_and_episode_start_forgets_a_rows_estimate():
     np.testing.assert_allclose(batch.estimate[0], single.estimate[0], rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(batch.covariance[0], single.covariance[0], rtol=1e-9, atol=1e-9)
     assert np.any(single.estimate != 0.0)
-    _, restarted = policy.predict(np.stack([observations[0]] * 2), batch, episode_start=np.array([False, True]))
+    # Both rows go on (row 0 a step, row 1 to row 0's last observation): episode_start restarts row 1 alone.
+    following = np.stack([observation, observations[49]])
+    _, restarted = policy.predict(following, batch, episode_start=np.array([False, True]))
     assert np.all(restarted.estimate[1] == 0.0)  # row 1 starts again from no estimate
-    assert np.any(restarted.estimate[0] != 0.0)
+    continued = policy.predict(observation, single)[1]  # row 0 goes on learning, as the row alone does
+    np.testing.assert_allclose(restarted.estimate[0], continued.estimate[0], rtol=1e-9, atol=1e-12)
+    # Without episode_start, the clock: row 1 shown a reset's observation (the time left jumps up) starts again.
+    _, restarted = policy.predict(np.stack([observation, observations[0]]), batch)
+    assert np.all(restarted.estimate[1] == 0.0) and np.any(restarted.estimate[0] != 0.0)
     with pytest.raises(ValueError, match="state must be the AdaptiveState"):
         policy.predict(observations[0], AdaptiveState(*batch))  # two rows for one observation
     with pytest.raises(ValueError, match="forgetting must be in"):

@@ -150,7 +150,9 @@ def first_violation(reference: Trajectory, robot: Puma) -> Violation | None:
     if not found:
         return None
     k, order, message = min(found)
-    return Violation(BOUNDS[order], float(times[k]), f"breaks the {BOUNDS[order]} at t = {times[k]:.3f} s: {message}")
+    return Violation(
+        BOUNDS[order], float(times[k]), f"breaks the rule at t = {times[k]:.3f} s ({BOUNDS[order]}): {message}"
+    )
 
 
 def _first_out(values, low, high, order, what, unit, bounds) -> list[tuple[int, int, str]]:

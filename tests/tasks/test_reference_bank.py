@@ -197,14 +197,15 @@ def test_a_reference_that_breaks_the_rule_is_named_with_its_bound_and_first_poin
     violation = first_violation(fast, robot)
     time, joint, speed, limit = first_broken(fast, robot, "velocity limit")
     assert violation.bound == "velocity limit" and violation.time == pytest.approx(time, abs=1e-12)
-    assert f"t = {time:.3f} s" in violation.message and joint == "wrist"
+    assert f"t = {time:.3f} s (velocity limit)" in violation.message and joint == "wrist"
     assert f"the wrist speed is {speed:.4g} rad/s, outside [-4, 4], the velocity limits" in violation.message
     shaking = joint_path(center, [[[0.04, 40.0, 0.0]], [], []])  # the shoulder at 1.6 rad/s, 64 rad/s^2
     violation = first_violation(shaking, robot)
     time, joint, torque, limit = first_broken(shaking, robot, "torque bound")
     assert violation.bound == "torque bound" and violation.time == pytest.approx(time, abs=1e-12) and time < 0.5
-    assert f"t = {time:.3f} s: the {joint} torque is {torque:.4g} N m, outside [{-limit:.4g}, {limit:.4g}]" in (
-        violation.message
+    assert (
+        f"t = {time:.3f} s (torque bound): the {joint} torque is {torque:.4g} N m, outside [{-limit:.4g}, {limit:.4g}]"
+        in (violation.message)
     )
 
 

@@ -8,20 +8,21 @@ within 5 % of the plant's value, the estimate at the end of the lap, and the RMS
 after the start transient of ``osc`` and ``osc_adaptive`` at every scale. Writes
 ``docs/results/adaptive.md`` and the convergence figure ``docs/results/adaptive_convergence.png``.
 
-    python benchmarks/bench_adaptive.py [--scales 0 0.5 1 2 3] [--laps 1]
+    python -m benchmarks.bench_adaptive [--scales 0 0.5 1 2 3] [--laps 1]
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import RESULTS_DIR, write_results
 from matplotlib.figure import Figure
 
 import puma_gym  # noqa: F401  (registers the envs)
+from benchmarks import pages
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.adaptive import FORGETTING, estimates
 from puma_gym.config import parse
@@ -76,43 +77,70 @@ def rms_after_start(episode: dict[str, np.ndarray]) -> float:
     return 1e3 * float(np.sqrt(np.mean(late**2)))
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
-    params = Puma().params
-    documented = {"viscous": np.array(params.friction_viscous), "coulomb": np.array(params.friction_coulomb)}
-    episodes = {s: (run("osc", s, args.laps), run("osc_adaptive", s, args.laps)) for s in args.scales}
+def records_of(args: Args, episodes: dict, documented: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Each episode's figures: at every friction scale, osc's and osc_adaptive's RMS after the start (mm)
+    and, for every joint and friction term, the plant's value, osc_adaptive's estimate at the end and
+    the time it converged (s; inf: never)."""
+    rows = []
+    for scale, (osc, adaptive) in episodes.items():
+        joints = [
+            {kind: {"plant": scale * documented[kind][j], "end": adaptive[kind][-1, j],
+                    "converged": settling_time(adaptive["time"], adaptive[kind][:, j], scale * documented[kind][j])}
+             for kind in ("viscous", "coulomb")}
+            for j in range(len(JOINTS))
+        ]  # fmt: skip
+        rows.append({"scale": scale, "osc_rms_mm": rms_after_start(osc), "adaptive_rms_mm": rms_after_start(adaptive),
+                     "joints": joints})  # fmt: skip
+    return pages.jsonable({"args": asdict(args), "forgetting": FORGETTING, "start_transient": START_TRANSIENT,
+                           "scales": rows})  # fmt: skip
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: the estimates' convergence at every scale, and the two policies' errors."""
+    args, scales = records["args"], records["scales"]
     lines = [
-        f"{ENV_ID}, {args.laps:g} lap(s), the default episode; `osc_adaptive` (forgetting {FORGETTING}) starts "
-        "from no estimate and is never told the friction. Converged: the first time after which the estimate "
+        f"{ENV_ID}, {args['laps']:g} lap(s), the default episode; `osc_adaptive` (forgetting {records['forgetting']}) "
+        "starts from no estimate and is never told the friction. Converged: the first time after which the estimate "
         f"stays within {100 * TOLERANCE:.0f} % of the plant's value (the documented friction times the scale).",
         "",
         "| friction scale | joint | viscous: plant / at the end (N m s/rad) | converged at (s) | "
         "Coulomb: plant / at the end (N m) | converged at (s) |",
         "|---|---|---|---|---|---|",
     ]
-    for scale, (_, adaptive) in episodes.items():
-        if scale == 0.0:
+    for row in scales:
+        if row["scale"] == 0.0:
             continue  # nothing to converge to: the estimate's end values are in the figure
-        for j, joint in enumerate(JOINTS):
-            cells = []
-            for kind in ("viscous", "coulomb"):
-                truth = scale * documented[kind][j]
-                estimate = adaptive[kind][:, j]
-                cells.append(
-                    f"{truth:.3f} / {estimate[-1]:.3f} | {settling_time(adaptive['time'], estimate, truth):.2f}"
-                )
-            lines.append(f"| {scale:g} | {joint} | {' | '.join(cells)} |")
+        for joint, terms in zip(JOINTS, row["joints"]):
+            cells = [
+                f"{terms[kind]['plant']:.3f} / {terms[kind]['end']:.3f} | {pages.figure(terms[kind]['converged']):.2f}"
+                for kind in ("viscous", "coulomb")
+            ]
+            lines.append(f"| {row['scale']:g} | {joint} | {' | '.join(cells)} |")
     lines += [
         "",
-        f"RMS tool position error after the first {START_TRANSIENT:g} s (mm):",
+        f"RMS tool position error after the first {records['start_transient']:g} s (mm):",
         "",
         "| friction scale | osc | osc_adaptive |",
         "|---|---|---|",
-        *(f"| {s:g} | {rms_after_start(o):.3f} | {rms_after_start(a):.3f} |" for s, (o, a) in episodes.items()),
+        *(f"| {r['scale']:g} | {r['osc_rms_mm']:.3f} | {r['adaptive_rms_mm']:.3f} |" for r in scales),
         "",
         "![the estimates against the plant's friction](adaptive_convergence.png)",
     ]
-    folder = Path(args.out) if args.out else RESULTS_DIR
+    one = next((row for row in scales if row["scale"] == 1.0), None)
+    if one is None:
+        headline = "osc_adaptive's friction estimates against the plant's"
+    else:
+        converged = max(pages.figure(terms[kind]["converged"]) for terms in one["joints"] for kind in terms)
+        headline = (
+            f"with the documented friction osc_adaptive tracks PumaCircle-v0 at {one['adaptive_rms_mm']:.3f} mm "
+            f"after the start (osc {one['osc_rms_mm']:.3f} mm), its estimates within "
+            f"{100 * TOLERANCE:.0f} % of the plant's by {converged:.2f} s"
+        )
+    return headline, "\n".join(lines)
+
+
+def plot(episodes: dict, documented: dict[str, np.ndarray], folder: Path) -> None:
+    """The page's figure: every scale's estimates over the lap against the plant's friction."""
     folder.mkdir(parents=True, exist_ok=True)
     figure = Figure(figsize=(12, 6), layout="constrained")
     axes = figure.subplots(2, 3, sharex=True)
@@ -126,19 +154,20 @@ def main() -> None:
             ax.grid(True, alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize=8, title="dashed: the plant's")
     figure.savefig(folder / "adaptive_convergence.png", dpi=110)
-    one = episodes.get(1.0)
-    if one is None:
-        headline = "osc_adaptive's friction estimates against the plant's"
-    else:
-        time, adaptive = one[1]["time"], one[1]
-        converged = max(settling_time(time, adaptive[k][:, j], documented[k][j]) for k in documented for j in range(3))
-        headline = (
-            f"with the documented friction osc_adaptive tracks PumaCircle-v0 at {rms_after_start(adaptive):.3f} mm "
-            f"after the start (osc {rms_after_start(one[0]):.3f} mm), its estimates within "
-            f"{100 * TOLERANCE:.0f} % of the plant's by {converged:.2f} s"
-        )
-    print(write_results("adaptive", "osc_adaptive: the online friction estimate", "\n".join(lines), headline,
-                        args.out).read_text())  # fmt: skip
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    params = Puma().params
+    documented = {"viscous": np.array(params.friction_viscous), "coulomb": np.array(params.friction_coulomb)}
+    episodes = {s: (run("osc", s, args.laps), run("osc_adaptive", s, args.laps)) for s in args.scales}
+    plot(episodes, documented, Path(args.out) if args.out else pages.RESULTS_DIR)
+    title, renderer = "osc_adaptive: the online friction estimate", "benchmarks.bench_adaptive:render"
+    print(
+        pages.write_page(
+            "adaptive", title, records_of(args, episodes, documented), renderer, args.out or None
+        ).read_text()
+    )
 
 
 if __name__ == "__main__":

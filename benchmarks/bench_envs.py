@@ -7,20 +7,21 @@ both), the ratio being of those medians; the best round of each is shown beside 
 the other puma_gym tasks, ``make_vec`` with 8 synchronous envs, and the raw ``mj_step`` ceiling of each model (the
 physics alone, frame_skip steps per control step), so the Python overhead is visible.
 
-    python benchmarks/bench_envs.py [--steps 20000] [--repeat 5]
+    python -m benchmarks.bench_envs [--steps 20000] [--repeat 5]
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _common import write_results
 
 import puma_gym
+from benchmarks import pages
 from puma_gym.config import parse
 
 
@@ -43,37 +44,37 @@ def steps_per_second(env: gym.Env, actions: np.ndarray, args: Args) -> float:
     return args.steps / (time.perf_counter() - start)
 
 
-def vector_steps_per_second(env_id: str, count: int, args: Args) -> float:
+def vector_steps_per_second(env_id: str, count: int, args: Args) -> list[float]:
+    """Total steps per second of ``make_vec`` sync x ``count``, one per timing."""
     envs = gym.make_vec(env_id, count, vectorization_mode="sync")
     rng = np.random.default_rng(args.seed)
     actions = rng.uniform(-1, 1, size=(1000, count, 3)).astype(np.float32)
-    best = 0.0
+    rates = []
     for _ in range(args.repeat):
         envs.reset(seed=args.seed)
         start = time.perf_counter()
         for k in range(args.steps // count):
             envs.step(actions[k % len(actions)])
-        best = max(best, (args.steps // count) * count / (time.perf_counter() - start))
+        rates.append((args.steps // count) * count / (time.perf_counter() - start))
     envs.close()
-    return best
+    return rates
 
 
-def mj_step_ceiling(env: gym.Env, args: Args) -> float:
-    """Control steps per second of the bare physics: mj_step(nstep=frame_skip), nothing else."""
+def mj_step_ceiling(env: gym.Env, args: Args) -> list[float]:
+    """Control steps per second of the bare physics, mj_step(nstep=frame_skip) and nothing else, one per timing."""
     model, data = env.unwrapped.model, env.unwrapped.data
     skip = env.unwrapped.frame_skip
-    best = 0.0
+    rates = []
     for _ in range(args.repeat):
         start = time.perf_counter()
         for _ in range(args.steps):
             mujoco.mj_step(model, data, nstep=skip)
-        best = max(best, args.steps / (time.perf_counter() - start))
-    return best
+        rates.append(args.steps / (time.perf_counter() - start))
+    return rates
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
-
+def measure(args: Args) -> dict[str, Any]:
+    """Every env's steps/s in each interleaved round, its bare physics' in each timing, and make_vec's."""
     # Seeding: the same pre-drawn uniform actions for every env (drawing them is not timed).
     rng = np.random.default_rng(args.seed)
     actions = rng.uniform(-1, 1, size=(1000, 3)).astype(np.float32)
@@ -87,16 +88,22 @@ def main() -> None:
     for _ in range(args.repeat):
         for name, (env, env_actions) in envs.items():
             rates[name].append(steps_per_second(env, env_actions, args))
-    anchor = float(np.median(rates["Reacher-v5 (anchor)"]))
     rows = [
-        (name, float(np.median(rates[name])), max(rates[name]), mj_step_ceiling(env, args))
-        for name, (env, _) in envs.items()
+        {"env": name, "rates": rates[name], "ceiling": mj_step_ceiling(env, args)} for name, (env, _) in envs.items()
     ]
+    return {"args": asdict(args), "envs": rows, "vector": vector_steps_per_second("PumaCircle-v0", 8, args)}
 
-    vector = vector_steps_per_second("PumaCircle-v0", 8, args)
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: each env's median over the rounds against the anchor's, its best round."""
+    args = records["args"]
+    medians = {row["env"]: float(np.median(row["rates"])) for row in records["envs"]}
+    anchor = medians["Reacher-v5 (anchor)"]
+    rows = [(row["env"], medians[row["env"]], max(row["rates"]), max(row["ceiling"])) for row in records["envs"]]
+    vector = max(records["vector"])
     lines = [
-        f"`gymnasium.make`, random actions (pre-drawn), frame_skip 2, {args.repeat} interleaved rounds of "
-        f"{args.steps} steps with auto-reset (anchor and tasks timed alternately, so the shared machine's load "
+        f"`gymnasium.make`, random actions (pre-drawn), frame_skip 2, {args['repeat']} interleaved rounds of "
+        f"{args['steps']} steps with auto-reset (anchor and tasks timed alternately, so the shared machine's load "
         "hits both); the anchor is Gymnasium's Reacher-v5 with the same frame_skip, the ceiling `mj_step` alone. "
         "One statistic for every row: the median over the rounds, and the ratio of those medians.",
         "",
@@ -110,9 +117,15 @@ def main() -> None:
     circle = next(r for r in rows if r[0] == "PumaCircle-v0")
     headline = (
         f"PumaCircle-v0 steps at {circle[1]:,.0f} steps/s, {circle[1] / anchor:.2f}x Gymnasium's Reacher-v5 "
-        f"({anchor:,.0f} steps/s; medians of {args.repeat} interleaved rounds)"
+        f"({anchor:,.0f} steps/s; medians of {args['repeat']} interleaved rounds)"
     )
-    print(write_results("envs", "Environments", "\n".join(lines), headline, args.out).read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    page = pages.write_page("envs", "Environments", measure(args), "benchmarks.bench_envs:render", args.out or None)
+    print(page.read_text())
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ goals from home (the task's ``goal="random"`` draws). Measured in one run:
 - the anchor: toppra on home -> ready along the straight joint line at the same torque limits, in
   the same run (a simpler problem: one given path).
 
-    python benchmarks/bench_planner.py [--goals 20] [--repeat 5]
+    python -m benchmarks.bench_planner [--goals 20] [--repeat 5]
 """
 
 from __future__ import annotations
@@ -28,14 +28,15 @@ import sys
 import tempfile
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import casadi
 import gymnasium as gym
 import numpy as np
-from _common import write_results
 
 import puma_gym  # noqa: F401  (registers the ids)
+from benchmarks import pages
 from puma_gym import Puma
 from puma_gym.config import parse
 from puma_gym.models import keyframes
@@ -105,44 +106,51 @@ def planner(friction: float, compiled: bool, **extra: float) -> PointToPointPlan
 
 def warm(subjects: dict[str, PointToPointPlanner], reference: PointToPointPlanner, goals: list, repeat: int) -> dict:
     """Warm solves of home -> each goal by each subject, interleaved (each round alternates which goes
-    first), the best of ``repeat`` rounds per goal: {subject: median and max time (s), median
-    iterations, largest relative error of the duration vs ``reference``}."""
+    first): {subject: {"seconds": each goal's time (s) in every round, "iterations": each goal's IPOPT
+    iterations, "errors": each goal's relative error of the duration vs ``reference``}}."""
     names = list(subjects)
-    best = {name: [np.inf] * len(goals) for name in names}
+    seconds = {name: [[] for _ in goals] for name in names}
     plans: dict[str, list] = {name: [None] * len(goals) for name in names}
     for round_ in range(repeat):
         for k, goal in enumerate(goals):
             for name in names[:: 1 if round_ % 2 == 0 else -1]:
                 start = time.perf_counter()
                 plans[name][k] = subjects[name].solve(HOME, goal)
-                best[name][k] = min(best[name][k], time.perf_counter() - start)
+                seconds[name][k].append(time.perf_counter() - start)
     exact = [reference.solve(HOME, goal).duration for goal in goals]
     return {
         name: {
-            "median": statistics.median(best[name]),
-            "max": max(best[name]),
-            "iterations": statistics.median(plan.iterations for plan in plans[name]),
-            "error": max(abs(plan.duration / optimum - 1) for plan, optimum in zip(plans[name], exact)),
+            "seconds": seconds[name],
+            "iterations": [plan.iterations for plan in plans[name]],
+            "errors": [abs(plan.duration / optimum - 1) for plan, optimum in zip(plans[name], exact)],
         }
         for name in names
     }
 
 
-def cold(friction: float, repeat: int, environment: dict[str, str]) -> dict:
-    """The best of ``repeat`` new processes' first plan (build + solve, s)."""
+def warm_figures(solves: dict) -> dict[str, float]:
+    """``warm``'s solves of one subject as the page gives them: the median and max over the goals of
+    each goal's best round (s), the median iterations, the largest error."""
+    best = [min(rounds) for rounds in solves["seconds"]]
+    return {"median": statistics.median(best), "max": max(best), "iterations": statistics.median(solves["iterations"]),
+            "error": max(solves["errors"])}  # fmt: skip
+
+
+def cold(friction: float, repeat: int, environment: dict[str, str]) -> list[dict]:
+    """Each of ``repeat`` new processes' first plan: build and build + solve (s), the duration."""
     code = COLD.format(f=friction, home=HOME.tolist(), ready=READY.tolist())
     runs = []
     for _ in range(repeat):
         result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                                 env={**os.environ, **environment})  # fmt: skip
         runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
-    return min(runs, key=lambda run: run["total"])
+    return runs
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
+def measure(args: Args) -> dict[str, Any]:
+    """Warm solves per plant and path, the share of a solve in the NLP's functions, cold processes, toppra."""
     goals = random_goals(args.goals)
-    rows, figures, shares = [], {}, {}
+    warms = []
     for plant, friction in PLANTS.items():
         reference = planner(friction, True, tolerance=1e-8)
         subjects = {"compiled": planner(friction, True), "CasADi VM": planner(friction, False)}
@@ -155,17 +163,12 @@ def main() -> None:
             elapsed = time.perf_counter() - start
             stats = subject.solver_stats()
             functions = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
-            shares[(plant, path)] = functions / elapsed
+            warms.append({"plant": plant, "path": path, "home": homes[path], "functions": functions,
+                          "elapsed": elapsed})  # fmt: skip
         spreads = warm(subjects, reference, goals, args.repeat)
-        for path in subjects:
-            home, spread = homes[path], spreads[path]
-            figures[(plant, path)] = {**home, "error": max(home["error"], spread["error"])}
-            rows.append(
-                f"| {plant} | {path} | {1e3 * home['median']:.1f} | {home['iterations']:.0f} | "
-                f"{1e3 * spread['median']:.1f} (max {1e3 * spread['max']:.1f}) | {spread['iterations']:.0f} | "
-                f"{100 * max(home['error'], spread['error']):.4f} % | {100 * shares[(plant, path)]:.0f} % |"
-            )
-    colds, cold_rows = {}, []
+        for row in warms[-len(subjects) :]:
+            row["goals"] = spreads[row["path"]]
+    colds = []
     with tempfile.TemporaryDirectory() as empty:
         cases = (
             ("compiled, cached (the usual case)", {"PUMA_GYM_COMPILE": "1"}),
@@ -174,31 +177,55 @@ def main() -> None:
         )
         for label, environment in cases:
             repeats = 1 if "first ever" in label else args.repeat
-            run = cold(0.0, repeats, environment)
-            colds[label] = run
-            cold_rows.append(f"| {label} | {1e3 * run['build']:.0f} | {1e3 * run['total']:.0f} | {repeats} |")
+            colds.append({"case": label, "runs": cold(0.0, repeats, environment)})
     line = np.linspace(HOME, READY, 5)
     grid = np.linspace(0.0, 1.0, 101)
     runs = [toppra_duration(Puma(), JointPath(line), grid, torque_margin=1.0, velocity_limits=False)
             for _ in range(args.repeat)]  # fmt: skip
-    toppra_time = min(elapsed for _, elapsed in runs)
+    return pages.jsonable({
+        "args": asdict(args), "casadi": casadi.__version__, "cache_dir": str(cache_dir()),
+        "compile": " ".join([*(compiler() or ["no compiler"]), *COMPILE_FLAGS]),
+        "warm": warms, "cold": colds, "toppra": runs,
+    })  # fmt: skip
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: the warm solves' best rounds, the cold processes' best, toppra's."""
+    args = records["args"]
+    rows, figures = [], {}
+    for solves in records["warm"]:
+        plant, path = solves["plant"], solves["path"]
+        home, spread = warm_figures(solves["home"]), warm_figures(solves["goals"])
+        share = solves["functions"] / solves["elapsed"]
+        figures[(plant, path)] = {**home, "error": max(home["error"], spread["error"])}
+        rows.append(
+            f"| {plant} | {path} | {1e3 * home['median']:.1f} | {home['iterations']:.0f} | "
+            f"{1e3 * spread['median']:.1f} (max {1e3 * spread['max']:.1f}) | {spread['iterations']:.0f} | "
+            f"{100 * max(home['error'], spread['error']):.4f} % | {100 * share:.0f} % |"
+        )
+    colds, cold_rows = [], []  # cached, without a compiler, the first ever
+    for case in records["cold"]:
+        run = min(case["runs"], key=lambda run: run["total"])
+        colds.append(run["total"])
+        cold_rows.append(
+            f"| {case['case']} | {1e3 * run['build']:.0f} | {1e3 * run['total']:.0f} | {len(case['runs'])} |"
+        )
+    toppra_time = min(elapsed for _, elapsed in records["toppra"])
     fast, slow = figures[("nominal", "compiled")]["median"], figures[("nominal", "CasADi VM")]["median"]
-    cached = colds[cases[0][0]]["total"]
-    fallback, first = colds[cases[1][0]]["total"], colds[cases[2][0]]["total"]
+    cached, fallback, first = colds
     worst_error = max(f["error"] for f in figures.values())
 
     def verdict(ok: bool) -> str:
         return "met" if ok else "missed"
 
-    command = " ".join([*(compiler() or ["no compiler"]), *COMPILE_FLAGS])
     lines = [
-        f"CasADi {casadi.__version__} with IPOPT (adaptive barrier, tolerance 1e-6), 100 intervals, the minimum-time "
-        f"task's problem (full torque limits, no velocity limits). Compiled: the NLP's functions as C ({command}), "
-        f"cached in {cache_dir()}; CasADi VM: the same NLP expanded and evaluated by CasADi (what runs without a "
-        f"compiler). Random goals: {args.goals}, from home.",
+        f"CasADi {records['casadi']} with IPOPT (adaptive barrier, tolerance 1e-6), 100 intervals, the minimum-time "
+        f"task's problem (full torque limits, no velocity limits). Compiled: the NLP's functions as C "
+        f"({records['compile']}), cached in {records['cache_dir']}; CasADi VM: the same NLP expanded and evaluated "
+        f"by CasADi (what runs without a compiler). Random goals: {args['goals']}, from home.",
         "",
-        f"| plant | path | home -> ready, warm, best of {args.repeat} (ms) | iterations | random goals, warm, the "
-        f"median of each goal's best of {args.repeat} (ms) | iterations | duration vs tolerance 1e-8, worst | "
+        f"| plant | path | home -> ready, warm, best of {args['repeat']} (ms) | iterations | random goals, warm, the "
+        f"median of each goal's best of {args['repeat']} (ms) | iterations | duration vs tolerance 1e-8, worst | "
         "home -> ready: share in the NLP's functions |",
         "|---|---|---|---|---|---|---|---|",
         *rows,
@@ -216,7 +243,7 @@ def main() -> None:
         "tolerance, fatrop and fewer intervals; none reached the target at the accuracy asked for.",
         "",
         f"Anchor, the same run: toppra, home -> ready along the straight joint line (101 grid points), best of "
-        f"{args.repeat}: {1e3 * toppra_time:.1f} ms.",
+        f"{args['repeat']}: {1e3 * toppra_time:.1f} ms.",
         "",
         f"Targets: warm <= {1e3 * WARM_TARGET:.0f} ms ({verdict(fast <= WARM_TARGET)}: {1e3 * fast:.1f} ms), cold <= "
         f"{COLD_TARGET} s ({verdict(cached <= COLD_TARGET)}: {cached:.3f} s once the library is cached; "
@@ -230,8 +257,13 @@ def main() -> None:
         f"first plan {cached:.2f} s with the cached library ({fallback:.2f} s without a compiler, {first:.1f} s the "
         "first time on a machine)"
     )
-    print(write_results("planner_speed", "The minimum-time planner's speed", "\n".join(lines), headline,
-                        args.out).read_text())  # fmt: skip
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    title, renderer = "The minimum-time planner's speed", "benchmarks.bench_planner:render"
+    print(pages.write_page("planner_speed", title, measure(args), renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

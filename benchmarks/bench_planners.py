@@ -6,7 +6,7 @@ NLP built, a new solve); the time-optimal parameterisation of 3 laps of the circ
 toppra solves the path problems on the same path, grid and limits (it has no free-path
 point-to-point problem; its figure for home -> ready is the straight joint line).
 
-    python benchmarks/bench_planners.py [--repeat 5]
+    python -m benchmarks.bench_planners [--repeat 5]
 """
 
 from __future__ import annotations
@@ -14,12 +14,13 @@ from __future__ import annotations
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import casadi
 import numpy as np
-from _common import write_results
 
+from benchmarks import pages
 from puma_gym import Puma
 from puma_gym.config import parse
 from puma_gym.models import keyframes
@@ -48,20 +49,19 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def best_of(repeat: int, function) -> tuple[float, object]:
+def timed(repeat: int, function) -> tuple[list[float], object]:
+    """The wall time (s) of each of ``repeat`` calls of ``function``, and the last call's result."""
     times, result = [], None
     for _ in range(repeat):
         start = time.perf_counter()
         result = function()
         times.append(time.perf_counter() - start)
-    return min(times), result
+    return times, result
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
+def measure(args: Args) -> dict[str, Any]:
+    """Every solve's wall time (s) and the duration it found, toppra's beside them, and `puma-gym plan`'s report."""
     robot = Puma()
-    rows = []
-
     colds = []
     for _ in range(args.repeat):
         output = subprocess.run(
@@ -69,55 +69,79 @@ def main() -> None:
         )
         elapsed, duration, _ = output.stdout.split()
         colds.append(float(elapsed))
-    rows.append(("point to point home -> ready, 100 intervals, cold (build + solve)", min(colds), float(duration), 1.0))
+    rows = [{"problem": "point to point home -> ready, 100 intervals, cold (build + solve)", "seconds": colds,
+             "duration": float(duration), "target": 1.0}]  # fmt: skip
     planner = PointToPointPlanner(robot)
-    warm, plan = best_of(args.repeat, lambda: planner.solve(np.zeros(3), np.array(READY)))
-    rows.append(("point to point home -> ready, 100 intervals, warm (solve)", warm, plan.duration, 0.3))
+    warm, plan = timed(args.repeat, lambda: planner.solve(np.zeros(3), np.array(READY)))
+    rows.append({"problem": "point to point home -> ready, 100 intervals, warm (solve)", "seconds": warm,
+                 "duration": plan.duration, "target": 0.3})  # fmt: skip
 
     line = np.linspace(np.zeros(3), READY, 5)
-    topp_line, line_plan = best_of(args.repeat, lambda: time_optimal_path(robot, line, gridpoints=401))
-    rows.append(("straight joint line home -> ready, 401 grid points", topp_line, line_plan.duration, None))
+    topp_line, line_plan = timed(args.repeat, lambda: time_optimal_path(robot, line, gridpoints=401))
+    rows.append({"problem": "straight joint line home -> ready, 401 grid points", "seconds": topp_line,
+                 "duration": line_plan.duration, "target": None})  # fmt: skip
     line_grid = np.linspace(0.0, 1.0, 401)
-    toppra_line = min(
-        (toppra_duration(robot, JointPath(line), line_grid) for _ in range(args.repeat)), key=lambda r: r[1]
-    )
-    rows.append(("  toppra, same path, grid and limits", toppra_line[1], toppra_line[0], None))
+    toppra_line = [toppra_duration(robot, JointPath(line), line_grid) for _ in range(args.repeat)]
+    rows.append({"problem": "  toppra, same path, grid and limits", "toppra": toppra_line, "target": None})
 
     path = circle_joint_path(robot, tasks.CIRCLE_CENTER, tasks.CIRCLE_RADIUS, tasks.BLEND_LAPS)
     waypoints, knots = path.waypoints, path.knots
-    laps, laps_plan = best_of(
+    laps, laps_plan = timed(
         args.repeat, lambda: time_optimal_path(robot, waypoints, knots=knots, gridpoints=path.gridpoints)
     )
-    rows.append((f"circle, 3 laps through IK, {path.gridpoints} grid points", laps, laps_plan.duration, 1.0))
+    rows.append({"problem": f"circle, 3 laps through IK, {path.gridpoints} grid points", "seconds": laps,
+                 "duration": laps_plan.duration, "target": 1.0})  # fmt: skip
     grid = np.linspace(0.0, 1.0, path.gridpoints)
-    toppra_laps = min(
-        (toppra_duration(robot, JointPath(waypoints, knots), grid) for _ in range(args.repeat)), key=lambda r: r[1]
-    )
-    rows.append(("  toppra, same path, grid and limits", toppra_laps[1], toppra_laps[0], None))
+    toppra_laps = [toppra_duration(robot, JointPath(waypoints, knots), grid) for _ in range(args.repeat)]
+    rows.append({"problem": "  toppra, same path, grid and limits", "toppra": toppra_laps, "target": None})
+    from puma_gym.planning.report import PlanConfig, plan_report
 
+    # Two optima, each with its limits: the generators' (95 % torque + velocity limits, the planner's
+    # defaults) and the minimum-time task's (the plant's full torque, no velocity limit).
+    task_optimum = min_time_motion(robot, np.zeros(3), np.array(READY)).duration
+    return {"args": asdict(args), "casadi": casadi.__version__, "rows": rows,
+            "plan_report": plan_report(PlanConfig(plots=False)), "task_optimum": task_optimum}  # fmt: skip
+
+
+def _row(row: dict) -> tuple[float, float]:
+    """(solve time, duration) of a row: its fastest solve, or toppra's fastest (duration, seconds) run."""
+    if "toppra" in row:
+        duration, seconds = min(row["toppra"], key=lambda run: run[1])
+        return seconds, duration
+    return min(row["seconds"]), row["duration"]
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: each problem's fastest solve beside its target and toppra's."""
+    args, rows = records["args"], records["rows"]
     lines = [
-        f"CasADi {casadi.__version__} with IPOPT, torque margin 0.95, best of {args.repeat}; toppra on the same "
+        f"CasADi {records['casadi']} with IPOPT, torque margin 0.95, best of {args['repeat']}; toppra on the same "
         "path, grid and limits in the same run.",
         "",
         "| problem | solve time (s) | target (s) | duration found (s) |",
         "|---|---|---|---|",
     ]
-    for name, elapsed, duration, target in rows:
+    for row in rows:
+        elapsed, duration = _row(row)
+        target = row["target"]
         verdict = "-" if target is None else f"{target:g} ({'ok' if elapsed <= target else 'missed'})"
-        lines.append(f"| {name} | {elapsed:.3f} | {verdict} | {duration:.4f} |")
-    from puma_gym.planning.report import PlanConfig, plan_report
-
+        lines.append(f"| {row['problem']} | {elapsed:.3f} | {verdict} | {duration:.4f} |")
     lines += ["", "`puma-gym plan --no-plots` in the same run (wall time of each whole call):", "", "```"]
-    lines += [plan_report(PlanConfig(plots=False)), "```"]
-    # Two optima, each with its limits: the generators' (95 % torque + velocity limits, the planner's
-    # defaults) and the minimum-time task's (the plant's full torque, no velocity limit).
-    task_optimum = min_time_motion(robot, np.zeros(3), np.array(READY)).duration
+    lines += [records["plan_report"], "```"]
+    (warm, plan_duration), (laps, laps_duration), toppra_laps = _row(rows[1]), _row(rows[4]), _row(rows[5])
+    task_optimum = records["task_optimum"]
     headline = (
-        f"home -> ready {plan.duration:.4f} s at 95 % torque + velocity limits, {task_optimum:.4f} s at the "
+        f"home -> ready {plan_duration:.4f} s at 95 % torque + velocity limits, {task_optimum:.4f} s at the "
         f"plant's (the task's), warm solve {warm:.3f} s; TOPP of 3 circle laps "
-        f"{laps_plan.duration:.4f} s in {laps:.3f} s (toppra: {toppra_laps[0]:.4f} s in {toppra_laps[1]:.3f} s)"
+        f"{laps_duration:.4f} s in {laps:.3f} s (toppra: {toppra_laps[1]:.4f} s in {toppra_laps[0]:.3f} s)"
     )
-    print(write_results("planners", "Planners", "\n".join(lines), headline, args.out).read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    page = pages.write_page("planners", "Planners", measure(args), "benchmarks.bench_planners:render", args.out or None)
+    print(page.read_text())
 
 
 if __name__ == "__main__":

@@ -6,20 +6,21 @@ state and camera, with the scene's shadows (4096) and 4x multisampling (what the
 "pretty" uses) and with neither (what "fast" uses), measured in the same run; the gap between
 the env and its anchor is what the env adds (the reference path, the target, its bookkeeping).
 
-    python benchmarks/bench_render.py [--frames 30] [--repeat 5] [--size 480]
+    python -m benchmarks.bench_render [--frames 30] [--repeat 5] [--size 480]
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _common import write_results
 
 import puma_gym  # noqa: F401  (registers the envs)
+from benchmarks import pages
 from puma_gym.config import parse
 from puma_gym.models import load_model
 
@@ -35,16 +36,16 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results)
 
 
-def best_ms(render, args: Args) -> float:
-    """Milliseconds per frame: the best of ``repeat`` timings of ``frames`` frames (after a warm-up frame)."""
+def frame_ms(render, args: Args) -> list[float]:
+    """Milliseconds per frame in each of ``repeat`` timings of ``frames`` frames (after a warm-up frame)."""
     render()
     times = []
     for _ in range(args.repeat):
         start = time.perf_counter()
         for _ in range(args.frames):
             render()
-        times.append((time.perf_counter() - start) / args.frames)
-    return 1e3 * min(times)
+        times.append(1e3 * (time.perf_counter() - start) / args.frames)
+    return times
 
 
 def bare_renderer(data: mujoco.MjData, args: Args, pretty: bool):
@@ -62,8 +63,8 @@ def bare_renderer(data: mujoco.MjData, args: Args, pretty: bool):
     return render, renderer
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
+def measure(args: Args) -> dict[str, Any]:
+    """Per quality, the env's and the bare renderer's milliseconds per frame in each timing."""
     rows = []
     for quality in ("fast", "pretty"):
         env = gym.make(
@@ -74,15 +75,22 @@ def main() -> None:
         for _ in range(200):
             env.step(np.zeros(3, dtype=np.float32))
         bare, renderer = bare_renderer(env.unwrapped.data, args, pretty=quality == "pretty")
-        env_ms, bare_ms = best_ms(env.render, args), best_ms(bare, args)
-        rows.append((quality, env_ms, bare_ms))
+        rows.append({"quality": quality, "env_ms": frame_ms(env.render, args), "bare_ms": frame_ms(bare, args)})
         renderer.close()
         env.close()
+    return {"args": asdict(args), "rows": rows}
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: each quality's best timing, the env's beside the bare renderer's."""
+    args = records["args"]
+    rows = [(row["quality"], min(row["env_ms"]), min(row["bare_ms"])) for row in records["rows"]]
 
     settings = {"fast": "no shadows, no reflections, no multisampling", "pretty": "shadows 4096, reflections, 4x MSAA"}
     lines = [
-        f'`PumaCircle-v0`, `render_mode="rgb_array"`, {args.size}x{args.size}, best of {args.repeat} timings '
-        f"of {args.frames} frames; MuJoCo's bare renderer on the same scene, state and camera in the same run.",
+        f'`PumaCircle-v0`, `render_mode="rgb_array"`, {args["size"]}x{args["size"]}, best of {args["repeat"]} '
+        f"timings of {args['frames']} frames; MuJoCo's bare renderer on the same scene, state and camera in the "
+        "same run.",
         "",
         "| render_quality | scene settings | env (ms/frame) | MuJoCo bare renderer (ms/frame) | env adds (ms) "
         "| target |",
@@ -95,11 +103,16 @@ def main() -> None:
         )
     fast = rows[0][1]
     headline = (
-        f"a {args.size}x{args.size} rgb_array frame takes {fast:.1f} ms in fast mode (target {TARGET_MS:g} ms), "
+        f"a {args['size']}x{args['size']} rgb_array frame takes {fast:.1f} ms in fast mode (target {TARGET_MS:g} ms), "
         f"{rows[1][1]:.1f} ms pretty (MuJoCo's bare renderer: {rows[0][2]:.1f} and {rows[1][2]:.1f} ms)"
     )
-    path = write_results("rendering", "Rendering", "\n".join(lines), headline, args.out)
-    print(path.read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    page = pages.write_page("rendering", "Rendering", measure(args), "benchmarks.bench_render:render", args.out or None)
+    print(page.read_text())
 
 
 if __name__ == "__main__":

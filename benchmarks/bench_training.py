@@ -9,16 +9,17 @@ replay ratio of 1 / n_envs). Reported: wall time, agent steps per second, and th
 score (RMS after the start transient on the evaluation seeds) of the last and of the best
 checkpoint. Writes ``docs/results/training.md``.
 
-    python benchmarks/bench_training.py [--timesteps 10000] [--n-envs 16]
+    python -m benchmarks.bench_training [--timesteps 10000] [--n-envs 16]
 """
 
 from __future__ import annotations
 
+import math
 import tempfile
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
-from _common import write_results
-
+from benchmarks import pages
 from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.config import parse
 
@@ -32,10 +33,15 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def main() -> None:
+def applicable(checkpoint: dict[str, float]) -> dict[str, float]:
+    """A checkpoint's figures without those a tracking task has not (its gap and success are NaN)."""
+    return {k: v for k, v in checkpoint.items() if not (isinstance(v, float) and math.isnan(v))}
+
+
+def measure(args: Args) -> dict[str, Any]:
+    """Each training's wall time (s) and its validation curve (every checkpoint's scores, by agent step)."""
     from puma_gym.baselines.training import train
 
-    args = parse(Args, description=__doc__)
     setups = {
         "one env (today)": (1, 1),
         f"native vector env, {args.n_envs} arms, {args.n_envs} gradient steps per batch step": (
@@ -44,37 +50,56 @@ def main() -> None:
         ),
         f"native vector env, {args.n_envs} arms, 1 gradient step per batch step": (args.n_envs, 1),
     }
-    rows, figures = [], {}
+    runs = []
     with tempfile.TemporaryDirectory() as folder:
         for name, (n_envs, gradient_steps) in setups.items():
             config = TrainConfig(base="osc", friction_scale=1.0, timesteps=args.timesteps, seed=args.seed,
                                  eval_every=args.eval_every, n_envs=n_envs, gradient_steps=gradient_steps,
                                  out=folder, progress=False)  # fmt: skip
             result = train(config)
-            seconds = 60 * result["minutes"]
-            last = 1e3 * result["history"][-1]["rms_after_start"]
-            best = 1e3 * result["best"]["rms_after_start"]
-            figures[name] = (seconds, args.timesteps / seconds, last, best)
-            rows.append(
-                f"| {name} | {seconds:.0f} | {args.timesteps / seconds:,.0f} | {last:.3f} | {best:.3f} "
-                f"(step {result['best']['steps']}) |"
-            )
+            history = [applicable(row) for row in result["history"]]
+            runs.append({"training": name, "n_envs": n_envs, "gradient_steps": gradient_steps,
+                         "seconds": 60 * result["minutes"], "history": history,
+                         "best": applicable(result["best"])})  # fmt: skip
+    return pages.jsonable({"args": asdict(args), "runs": runs})
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: each training's wall time, and its last and best checkpoint's RMS."""
+    args = records["args"]
+    rows, figures = [], {}
+    for run in records["runs"]:
+        name, seconds = run["training"], run["seconds"]
+        last = 1e3 * run["history"][-1]["rms_after_start"]
+        best = 1e3 * run["best"]["rms_after_start"]
+        figures[name] = (seconds, args["timesteps"] / seconds, last, best)
+        rows.append(
+            f"| {name} | {seconds:.0f} | {args['timesteps'] / seconds:,.0f} | {last:.3f} | {best:.3f} "
+            f"(step {run['best']['steps']}) |"
+        )
     lines = [
-        f"Residual SAC on osc, PumaCircle-v0 with the joint friction, {args.timesteps:,} agent steps (agent at 50 Hz), "
-        f"seed {args.seed}, validation every {args.eval_every:,} agent steps on the evaluation seeds (its time is "
-        "inside the wall time). Score: RMS tool position error after the first 0.2 s, mm.",
+        f"Residual SAC on osc, PumaCircle-v0 with the joint friction, {args['timesteps']:,} agent steps (agent at "
+        f"50 Hz), seed {args['seed']}, validation every {args['eval_every']:,} agent steps on the evaluation seeds "
+        "(its time is inside the wall time). Score: RMS tool position error after the first 0.2 s, mm.",
         "",
         "| training | wall time (s) | agent steps/s | last checkpoint (mm) | best checkpoint (mm) |",
         "|---|---|---|---|---|",
         *rows,
     ]
     one, same, fewer = figures.values()
+    n_envs = args["n_envs"]
     headline = (
-        f"{args.timesteps:,} agent steps of the residual on osc, seed {args.seed}, best validation RMS after 0.2 s: "
-        f"one env {one[0]:.0f} s, {one[3]:.3f} mm; {args.n_envs} arms {same[0]:.0f} s, {same[3]:.3f} mm; "
-        f"1/{args.n_envs} of the updates {fewer[0]:.0f} s, {fewer[3]:.3f} mm"
+        f"{args['timesteps']:,} agent steps of the residual on osc, seed {args['seed']}, best validation RMS after "
+        f"0.2 s: one env {one[0]:.0f} s, {one[3]:.3f} mm; {n_envs} arms {same[0]:.0f} s, {same[3]:.3f} mm; "
+        f"1/{n_envs} of the updates {fewer[0]:.0f} s, {fewer[3]:.3f} mm"
     )
-    print(write_results("training", "Training on the vector env", "\n".join(lines), headline, args.out).read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    title, renderer = "Training on the vector env", "benchmarks.bench_training:render"
+    print(pages.write_page("training", title, measure(args), renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

@@ -14,9 +14,9 @@ VECTOR_ENTRY_POINT = "puma_gym.envs.vector_env:PumaVectorEnv"
 
 @dataclass(frozen=True)
 class Registration:
-    """One id: its task, the task's keyword arguments, the seed report's part it is, and whether
-    ``gymnasium.make_vec`` builds the native ``PumaVectorEnv`` for it (every built-in id does) or
-    falls back to Gymnasium's ``SyncVectorEnv``."""
+    """One id: its task, the task's keyword arguments, what it is (for the course's ids, the course
+    report's part), whether ``gymnasium.make_vec`` builds the native ``PumaVectorEnv`` for it (every
+    built-in id does) or falls back to Gymnasium's ``SyncVectorEnv``, and its bank, if it has one."""
 
     task: str
     kwargs: dict = field(default_factory=dict)
@@ -53,7 +53,7 @@ REGISTRATIONS = {
     "PumaReachMinTime-v0": Registration(
         "min_time",
         {},
-        "the seed's question, how fast the arm can get there under its torque limits: home to `ready` "
+        "the course's question, how fast the arm can get there under its torque limits: home to `ready` "
         "and stop, scored against the CasADi minimum time",
         split_argument="bank",
         episode_option="pair",

@@ -7,7 +7,7 @@ validation episodes (the evaluation seeds' starts, 0.01 rad of start noise, each
 ends and middle) by the pooled RMS error after the start transient. The chosen models are then
 run, beside ``osc`` and ``osc_adaptive``, on the test episodes: the default robustness sweep's
 friction grid (``puma_gym.sweep.spec.DEFAULT_GRID``) on PumaCircle-v0's default episodes (no start
-noise), scored as the sweep scores a cell (``compare.summaries.summarize``) and by the sweep's
+noise), scored as the sweep scores a cell (``evaluation.summaries.summarize``) and by the sweep's
 survival rule (``sweep.figures.survival_table``: the largest scale up to which the median RMS stays
 within the task's tolerance). Target: below ``osc`` at every scale
 above 0, and surviving at least as far.
@@ -38,7 +38,7 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.registry import PRETRAINED, load_residual, residual_from
 from puma_gym.baselines.train_config import TrainConfig
-from puma_gym.compare.summaries import summarize
+from puma_gym.evaluation.summaries import summarize
 from puma_gym.config import parse
 from puma_gym.rollout import CONDITIONS, run_episode
 from puma_gym.sweep.figures import TOLERANCES, survival_table

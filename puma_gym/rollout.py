@@ -1,10 +1,12 @@
-"""One episode of a policy on a task, recorded: what the comparison, its figures and the videos share.
+"""One episode of a policy on a task, recorded: what the evaluation engine, the figures and the videos share.
 
-``run_episode`` makes the env (a task under a condition: nominal or with the model mismatch),
-rolls the policy out with SB3's ``predict`` protocol (state and episode_start threaded through
-for stateful policies) and records states, references, torques and the task's tracking error,
-and for the minimum-time task the optimum and the time to the goal. ``run_batch`` does the same
-for many seeds on the task's native vector env; both run one recording loop (``_record``). A task
+``run_spec`` makes the env of an ``EpisodeSpec`` (a task, the kwargs of its condition and bank
+split, its reset seed and options), rolls the policy out with SB3's ``predict`` protocol (state
+and episode_start threaded through for stateful policies) and records states, references,
+torques and the task's tracking error, and for the minimum-time task the optimum and the time to
+the goal. ``run_batch`` does the same for many episodes of one task and kwargs on the task's
+native vector env, each arm with its own seed and reset options; both run one recording loop
+(``_record``). ``run_episode`` is ``run_spec`` by the task's name, a condition's and a seed. A task
 is a registered id or one of ``TASK_VARIANTS`` (an id with keyword arguments, named ``<id>/<variant>``).
 """
 
@@ -12,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,12 +22,10 @@ import gymnasium as gym
 import numpy as np
 
 from puma_gym.baselines import TorquePolicy, make_policy
+from puma_gym.evaluation.protocols import CONDITIONS, EpisodeSpec, condition_episode
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
 from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLICES
 
-# A condition is env kwargs: nominal is the model the controllers know; friction adds the documented
-# joint friction (friction_scale 1), which they do not model.
-CONDITIONS = {"nominal": {}, "friction": {"friction_scale": 1.0}}
 # Tasks beyond the registered ids: an id with keyword arguments. The circle with its reference at
 # the torque limits shows what each controller does when the reference uses the whole budget.
 TASK_VARIANTS = {"PumaCircle-v0/time_optimal": ("PumaCircle-v0", {"profile": "time_optimal", "laps": 3})}
@@ -39,6 +39,10 @@ ERROR_METRIC = {
 }
 DEFAULT_ERROR_METRIC = ("position_error", "mm")
 ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
+# A demanded torque counts as saturated beyond its limit by more than this fraction (round-off);
+# a joint is at its limit within this many rad of it (MuJoCo's limit constraint acts there).
+SATURATION_TOLERANCE = 1e-9
+JOINT_LIMIT_BAND = 1e-3
 
 
 def resolve_task(task: str) -> tuple[str, dict[str, Any]]:
@@ -80,6 +84,23 @@ class Episode:
     time_to_goal: float | None = None  # s, inf without success (None for tracking tasks)
     nominal_optimal_time: float | None = None  # s, the nominal model's optimum (None for tracking tasks)
     start: np.ndarray | None = None  # (3,) rad, the joint angles at the reset (row 0 is after one step)
+    joint_limits: np.ndarray | None = None  # (3, 2) rad, the model's [low, high] per joint
+    index: int | None = None  # the bank's episode (a reference or a pair), None off a bank
+
+    @property
+    def saturated_steps(self) -> int:
+        """Steps at which a joint's demanded torque was beyond its limit."""
+        return int(
+            np.sum(np.any(np.abs(self.demanded_torque) > self.torque_limits * (1 + SATURATION_TOLERANCE), axis=1))
+        )
+
+    @property
+    def joint_limit_steps(self) -> int:
+        """Steps that ended with a joint within ``JOINT_LIMIT_BAND`` of (or beyond) one of its limits."""
+        if self.joint_limits is None:
+            return 0
+        low, high = self.joint_limits[:, 0] + JOINT_LIMIT_BAND, self.joint_limits[:, 1] - JOINT_LIMIT_BAND
+        return int(np.sum(np.any((self.q <= low) | (self.q >= high), axis=1)))
 
     @property
     def optimality_gap(self) -> float | None:
@@ -238,12 +259,16 @@ def _episodes(
     optimal_times: np.ndarray,
     nominal_times: np.ndarray,
     first_observations: np.ndarray,
+    joint_limits: np.ndarray | None = None,
+    indices: Sequence[int | None] | None = None,
 ) -> list[Episode]:
     """Each arm's recording up to its episode's end, as an ``Episode``; ``optimal_times`` and
     ``nominal_times`` (arms,) are the reset's minimum-time optima per arm, the plant's and the
-    nominal model's (NaN for a tracking task); ``first_observations`` (arms, size) the reset's observations."""
+    nominal model's (NaN for a tracking task); ``first_observations`` (arms, size) the reset's
+    observations; ``indices`` each arm's bank episode (None: off a bank)."""
     episodes = []
     layout = _slices(task)
+    indices = [None] * len(seeds) if indices is None else list(indices)
     for arm, seed in enumerate(seeds):
         last = int(recording.lengths[arm])
         states = recording.observations[:last, arm]
@@ -273,6 +298,8 @@ def _episodes(
                 time_to_goal=None if math.isnan(optimal) else (math.inf if math.isnan(arrival) else arrival),
                 nominal_optimal_time=None if math.isnan(nominal_times[arm]) else float(nominal_times[arm]),
                 start=np.array(first_observations[arm, layout["q"]], dtype=float),
+                joint_limits=joint_limits,
+                index=indices[arm],
             )
         )
     return episodes
@@ -295,27 +322,42 @@ def run_episode(
 
     ``policy`` (anything with SB3's ``predict``), or the one ``build(env)`` returns for the
     episode's env, replaces the registered one; the name then only labels the episode.
-    ``env_kwargs`` go to ``gymnasium.make``; ``options`` to the reset (e.g. a goal bank's
-    ``{"pair": k}``); ``on_step(env, k)`` is called after the reset (k = 0) and after every step k
-    (to render frames, say).
+    ``env_kwargs`` go to ``gymnasium.make`` after the condition's; ``options`` to the reset (e.g. a
+    goal bank's ``{"pair": k}``); ``on_step(env, k)`` is called after the reset (k = 0) and after
+    every step k (to render frames, say).
     """
+    spec = condition_episode(task, condition, seed, max_steps)
+    spec = EpisodeSpec(task, condition, seed, None, {**spec.env_kwargs, **(env_kwargs or {})}, options, max_steps)
+    return run_spec(spec, policy_name, policy=policy, build=build, on_step=on_step)
+
+
+def run_spec(
+    spec: EpisodeSpec,
+    policy_name: str,
+    *,
+    policy: Any | None = None,
+    build: Callable[[gym.Env], Any] | None = None,
+    on_step: Callable[[gym.Env, int], None] | None = None,
+) -> Episode:
+    """The episode ``spec`` of ``policy_name`` (or of ``policy``, or of ``build(env)``: ``run_episode``'s)."""
     if policy is not None and build is not None:
         raise ValueError("give policy or build, not both")
-    env = make_env(task, condition, **(env_kwargs or {}))
+    env_id, variant = resolve_task(spec.task)
+    env = gym.make(env_id, **{**variant, **spec.env_kwargs})
     if policy is None:
         policy = make_policy(policy_name, env) if build is None else build(env)
-    observation, reset_info = env.reset(seed=seed, options=options)
-    steps = episode_length(env, max_steps)  # after the reset: a minimum-time episode has its own length
+    observation, reset_info = env.reset(seed=spec.seed, options=spec.options)
+    steps = episode_length(env, spec.max_steps)  # after the reset: a minimum-time episode has its own length
     if on_step is not None:
         on_step(env, 0)
-    limits = env.unwrapped.robot.torque_limits
+    robot = env.unwrapped.robot
     recording = _record(
         env.step,
         observation,
         policy,
         steps,
-        limits,
-        error_metric(task)[0],
+        robot.torque_limits,
+        error_metric(spec.task)[0],
         None if on_step is None else lambda k: on_step(env, k),
     )
     env.close()
@@ -323,28 +365,45 @@ def run_episode(
     nominal = _arm_values(reset_info, "nominal_optimal_time", 1, batched=False)
     first = np.asarray(observation)[None]
     dt = env.unwrapped.dt
-    return _episodes(recording, task, condition, policy_name, [seed], dt, limits, optimal, nominal, first)[0]
+    return _episodes(recording, spec.task, spec.condition, policy_name, [spec.seed], dt, robot.torque_limits,
+                     optimal, nominal, first, robot.joint_limits, [spec.index])[0]  # fmt: skip
+
+
+def run_specs(
+    specs: Sequence[EpisodeSpec], policy_name: str, *, build: Callable[[gym.Env], Any] | None = None
+) -> list[Episode]:
+    """The episodes ``specs`` (one task, condition label, kwargs and cut: one ``vector_group``) as one
+    ``PumaVectorEnv``, each arm from its own seed and reset options, the policy on the batch of their
+    observations in one call per step. Equal to the episodes one by one to round-off.
+    """
+    first = specs[0]
+    if any(s.vector_group != first.vector_group or s.condition != first.condition for s in specs):
+        raise ValueError("a batch's episodes must share their task, condition, env kwargs and max_steps")
+    env_id, variant = resolve_task(first.task)
+    if not REGISTRATIONS[env_id].native_vector:
+        raise ValueError(f"{first.task} has no native vector env: roll its episodes out with run_spec")
+    arguments = {**variant, **first.env_kwargs}
+    # One env of the task builds the policy and says its limits, dt and longest episode.
+    env = gym.make(env_id, **arguments)
+    policy = make_policy(policy_name, env) if build is None else build(env)
+    robot, dt, steps = env.unwrapped.robot, env.unwrapped.dt, episode_length(env, first.max_steps)
+    env.close()
+    venv = gym.make_vec(env_id, num_envs=len(specs), vectorization_mode="vector_entry_point", **arguments)
+    options = [s.options for s in specs]
+    observations, reset_info = venv.reset(
+        seed=[int(s.seed) for s in specs], options=options if any(o is not None for o in options) else None
+    )
+    recording = _record(venv.step, observations, policy, steps, robot.torque_limits, error_metric(first.task)[0])
+    venv.close()
+    optimal = _arm_values(reset_info, "optimal_time", len(specs), batched=True)
+    nominal = _arm_values(reset_info, "nominal_optimal_time", len(specs), batched=True)
+    seeds = [s.seed for s in specs]
+    return _episodes(recording, first.task, first.condition, policy_name, seeds, dt, robot.torque_limits, optimal,
+                     nominal, observations, robot.joint_limits, [s.index for s in specs])  # fmt: skip
 
 
 def run_batch(
     task: str, policy_name: str, seeds: list[int], *, condition: str = "nominal", max_steps: int | None = None
 ) -> list[Episode]:
-    """``run_episode`` for many seeds at once: the seeds' envs as one ``PumaVectorEnv``, the policy on
-    the batch of their observations in one call per step. Equal to the episodes one by one to
-    round-off; faster once there are enough seeds to fill a batch (``compare`` decides).
-    """
-    env_id, arguments = _env_arguments(task, condition, {})
-    if not REGISTRATIONS[env_id].native_vector:
-        raise ValueError(f"{task} has no native vector env: roll its seeds out with run_episode")
-    # One env of the task builds the policy and says its limits, dt and longest episode.
-    env = make_env(task, condition)
-    policy = make_policy(policy_name, env)
-    limits, dt, steps = env.unwrapped.robot.torque_limits, env.unwrapped.dt, episode_length(env, max_steps)
-    env.close()
-    venv = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point", **arguments)
-    observations, reset_info = venv.reset(seed=[int(s) for s in seeds])
-    recording = _record(venv.step, observations, policy, steps, limits, error_metric(task)[0])
-    venv.close()
-    optimal = _arm_values(reset_info, "optimal_time", len(seeds), batched=True)
-    nominal = _arm_values(reset_info, "nominal_optimal_time", len(seeds), batched=True)
-    return _episodes(recording, task, condition, policy_name, list(seeds), dt, limits, optimal, nominal, observations)
+    """``run_episode`` for many seeds at once (``run_specs`` of their episodes)."""
+    return run_specs([condition_episode(task, condition, s, max_steps) for s in seeds], policy_name)

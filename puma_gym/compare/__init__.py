@@ -1,21 +1,31 @@
-"""The comparison run: every policy on every task, nominal and with joint friction, over seeds.
+"""The comparison run, the evaluation engine's quick face: every policy on a few episodes of every task.
 
-``compare(CompareConfig(...))`` rolls out each (task, condition, policy, seed) with
-``puma_gym.rollout`` (``scheduling``: which episodes, batched or one by one, on how many
-processes), summarises the episodes in one table (``summaries``; written as CSV and Markdown by
-``tables``) and draws the seed report's figures (``plots``); ``puma-gym compare`` is ``report``,
-this function with the config's fields as its flags (``command``). The tasks are the registered
-ids and ``rollout.TASK_VARIANTS`` (the circle at the torque limits); the minimum-time task's rows
-add the time to the goal and the optimality gap.
+``compare(CompareConfig(...))`` runs, by default, the quick overview (``evaluation.protocols.OVERVIEW``:
+the course's ids and the minimum-time task's default goal once each, a few PumaTrack-v0 test
+references; nominal and with joint friction) or the given tasks from the given seeds, every
+registered policy on the tasks it is for, through the engine (``puma_gym.evaluation.engine``:
+batches of the vector env for a policy that takes them, on worker processes); it summarises each
+(task, condition, policy) in one table (``evaluation.summaries``; written as CSV and Markdown by
+``tables``) and draws the course report's figures (``plots``); ``puma-gym compare`` is ``report``,
+this function with the config's fields as its flags (``command``). The full test splits are
+``puma-gym evaluate``'s.
 """
 
-from puma_gym.compare.command import CompareConfig, Comparison, check_names, compare, file_label, report
-from puma_gym.compare.scheduling import BATCH_MIN_SEEDS, default_policies, run_all, runs_for, seed_independent
-from puma_gym.compare.summaries import Summary, summarize
+from puma_gym.compare.command import (
+    CompareConfig,
+    Comparison,
+    check_names,
+    compare,
+    default_policies,
+    file_label,
+    report,
+    runs_for,
+    seed_independent,
+)
 from puma_gym.compare.tables import COLUMNS, markdown_table, table_rows, text_table, write_tables
+from puma_gym.evaluation.summaries import Summary, summarize
 
 __all__ = [
-    "BATCH_MIN_SEEDS",
     "COLUMNS",
     "CompareConfig",
     "Comparison",
@@ -26,7 +36,6 @@ __all__ = [
     "file_label",
     "markdown_table",
     "report",
-    "run_all",
     "runs_for",
     "seed_independent",
     "summarize",

@@ -1,20 +1,23 @@
 """The comparison run as a config and a function: ``CompareConfig`` (the flags of ``puma-gym compare``),
-``compare`` (the run: rollouts, tables, figures, videos) and ``report`` (what the command prints)."""
+``compare`` (the run: the engine's episodes, tables, figures, videos) and ``report`` (what it prints)."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
-import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from puma_gym.compare.scheduling import default_policies, run_all, runs_for
-from puma_gym.compare.summaries import Summary, summarize
+from puma_gym.baselines import POLICIES
 from puma_gym.compare.tables import text_table, write_tables
 from puma_gym.config import option
-from puma_gym.rollout import CONDITIONS, TASK_NAMES, Episode
+from puma_gym.evaluation.engine import Request, run
+from puma_gym.evaluation.policies import REGISTERED, PolicySource
+from puma_gym.evaluation.protocols import CONDITIONS, OVERVIEW, OVERVIEW_REFERENCES, EpisodeSpec, condition_episode
+from puma_gym.evaluation.summaries import Summary, summarize
+from puma_gym.rollout import TASK_NAMES, Episode, make_env, resolve_task
 from puma_gym.validation import check_count
 
 
@@ -32,17 +35,47 @@ def check_names(values: Sequence[str], allowed: Iterable[str], what: str) -> lis
     return list(values)
 
 
+def default_policies() -> list[str]:
+    """The registered policies that can run here (a learned one needs the rl extra and its model)."""
+    return [name for name, spec in POLICIES.items() if spec.available()]
+
+
+def runs_for(tasks: Sequence[str], conditions: Sequence[str], policies: Sequence[str], seeds: Sequence[int]):
+    """Every (task, condition, policy, seed), skipping policies that are not for a task."""
+    return [
+        (t, c, p, s)
+        for t in tasks
+        for c in conditions
+        for p in policies
+        if POLICIES[p].runs_on(resolve_task(t)[0])
+        for s in seeds
+    ]
+
+
+def seed_independent(task: str) -> bool:
+    """Whether ``task``'s episodes (by default) do not depend on the reset seed.
+
+    The policies act deterministically, so such a task's seeds give bit-identical episodes.
+    """
+    env = make_env(task)
+    independent = env.unwrapped.seed_independent
+    env.close()
+    return independent
+
+
 @dataclass
 class CompareConfig:
     """One comparison run: what ``puma-gym compare`` takes as flags."""
 
     tasks: list[str] | None = option(
-        None, "env ids or variants (default: every id of puma_gym.ENV_IDS and the circle at the torque limits)"
+        None,
+        "env ids or variants, each from --seeds (default: the quick overview: the course's ids and "
+        f"PumaReachMinTime-v0 once each, the first {OVERVIEW_REFERENCES} PumaTrack-v0 test references)",
     )
     policies: list[str] | None = option(None, "policy names (default: all registered that can run here)")
     conditions: list[str] = option(lambda: ["nominal", "friction"], "nominal and/or friction", factory=True)
-    seeds: list[int] = option(lambda: [0, 1, 2], "reset seeds", factory=True)
-    episodes: int = option(1, "episodes per seed (seeds s, s + 1000, ...)")
+    seeds: list[int] | None = option(None, "reset seeds of --tasks (default: 0 1 2)")
+    episodes: int = option(1, "episodes per seed of --tasks (seeds s, s + 1000, ...)")
     max_steps: int | None = option(None, "cut every episode after this many steps")
     out: str = option("out/compare", "folder for comparison.csv/.md and the figures")
     jobs: int = option(min(2, os.cpu_count() or 1), "processes for the rollouts")
@@ -50,27 +83,47 @@ class CompareConfig:
     video: bool = option(False, "also write a GIF per task and policy (first seed)")
 
     def __post_init__(self) -> None:
-        self.tasks = check_names(self.tasks or list(TASK_NAMES), TASK_NAMES, "tasks")
+        if self.tasks is not None:
+            self.tasks = check_names(self.tasks, TASK_NAMES, "tasks")
         self.policies = check_names(self.policies or default_policies(), default_policies(), "policies")
         self.conditions = check_names(self.conditions, CONDITIONS, "conditions")
         self.episodes = check_count(self.episodes, "episodes")
         self.jobs = check_count(self.jobs, "jobs")
         if self.max_steps is not None:
             self.max_steps = check_count(self.max_steps, "max_steps")
-        if not self.seeds:
+        if self.seeds is not None and not self.seeds:
             raise ValueError("seeds must name at least one seed")
 
     @property
-    def runs(self) -> list[tuple[str, str, str, int]]:
-        """Every (task, condition, policy, seed) of this run."""
-        seeds = [seed + 1000 * k for seed in self.seeds for k in range(self.episodes)]
-        return runs_for(self.tasks, self.conditions, self.policies, seeds)
+    def overview(self) -> bool:
+        """Whether this run is the quick overview (no --tasks)."""
+        return self.tasks is None
+
+    def specs(self) -> list[EpisodeSpec]:
+        """Every episode of this run, before the policies: the overview's, or each task's seeds."""
+        if self.overview:
+            chosen = [s for s in OVERVIEW.episodes("test") if s.condition in self.conditions]
+            return [dataclasses.replace(s, max_steps=self.max_steps) for s in chosen]
+        seeds = [seed + 1000 * k for seed in (self.seeds or [0, 1, 2]) for k in range(self.episodes)]
+        return [condition_episode(t, c, s, self.max_steps) for t in self.tasks for c in self.conditions for s in seeds]
+
+    @property
+    def runs(self) -> list[tuple[str, str, str, EpisodeSpec]]:
+        """Every (task, condition, policy, episode) of this run, in the table's order."""
+        return [
+            (spec.task, spec.condition, policy, spec)
+            for spec in self.specs()
+            for policy in self.policies
+            if POLICIES[policy].runs_on(resolve_task(spec.task)[0])
+        ]
 
 
 @dataclass
 class Comparison:
-    """What ``compare`` produced: the episodes by (task, condition, policy), their summaries, the files."""
+    """What ``compare`` produced: the records and the kept episodes by (task, condition, policy), their
+    summaries, the files."""
 
+    records: dict[tuple[str, str, str], list[dict]]
     episodes: dict[tuple[str, str, str], list[Episode]]
     summaries: list[Summary]
     out: Path
@@ -79,56 +132,72 @@ class Comparison:
         return text_table(self.summaries)
 
 
-def compare(config: CompareConfig, progress=None) -> Comparison:
-    """Run ``config``; write tables and figures to ``config.out``. ``progress`` wraps the rollouts (tqdm)."""
-    from puma_gym.compare.plots import plot_episode, plot_overlay
+def compare(config: CompareConfig, quiet: bool = True) -> Comparison:
+    """Run ``config`` with the engine; write tables and figures to ``config.out``.
 
+    A seed-independent task's seeds are rolled out once and the record reused for the others
+    (relabelled with their seed); each (task, condition, policy)'s first episode is kept whole for
+    the figures and the video.
+    """
     runs = config.runs
     if not runs:
         raise ValueError(f"none of the policies {config.policies} is for the tasks {config.tasks}")
+    independent = {task: seed_independent(task) for task in {r[0] for r in runs}} if not config.overview else {}
+    groups: dict[tuple[str, str, str], list[EpisodeSpec]] = {}
+    for task, condition, policy, spec in runs:
+        groups.setdefault((task, condition, policy), []).append(spec)
+    requests = []
+    for key, specs in groups.items():
+        unique = specs[:1] if independent.get(key[0]) else specs
+        requests.append(Request(PolicySource(key[2], REGISTERED), unique, [n == 0 for n in range(len(unique))]))
+    results = run(requests, config.jobs, description="compare", quiet=quiet)
+    records, episodes = {}, {}
+    for (key, specs), rows, kept in zip(groups.items(), results.records, results.kept):
+        # A seed-independent task's record stands for each seed given.
+        records[key] = [rows[k] if k < len(rows) else {**rows[0], "seed": spec.seed} for k, spec in enumerate(specs)]
+        episodes[key] = list(kept.values())
+    summaries = [summarize(records[key]) for key in groups]
     out = Path(config.out)
-    episodes: dict[tuple[str, str, str], list[Episode]] = {}
-    for episode in run_all(runs, config.max_steps, min(config.jobs, len(runs)), progress):
-        episodes.setdefault((episode.task, episode.condition, episode.policy), []).append(episode)
-    summaries = [summarize(group) for group in episodes.values()]
     write_tables(summaries, out)
     if config.plots:
-        for task in config.tasks:
-            for condition in config.conditions:
-                firsts = [
-                    episodes[(task, condition, p)][0] for p in config.policies if (task, condition, p) in episodes
-                ]
-                if not firsts:
-                    continue
-                label = file_label(task)
-                plot_overlay(firsts, out / f"{label}_{condition}_overlay.png")
-                if condition == "nominal":
-                    for episode in firsts:
-                        plot_episode(episode, out / f"{label}_{condition}_{episode.policy}.png")
+        _figures(config, episodes, out)
     if config.video:
         from puma_gym.video import record_rollout
 
-        for task, policy in sorted({(t, p) for t, _, p, _ in runs}):
+        for task, policy in dict.fromkeys((t, p) for t, _, p in groups):
+            seed = next(specs[0].seed for (t, _, p), specs in groups.items() if (t, p) == (task, policy))
             path = out / f"{file_label(task)}_{policy}.gif"
-            record_rollout(task, policy, path, seed=config.seeds[0], max_steps=config.max_steps)
-    return Comparison(episodes, summaries, out)
+            record_rollout(task, policy, path, seed=seed, max_steps=config.max_steps)
+    return Comparison(records, episodes, summaries, out)
 
 
-def _progress(items, total: int | None = None):
-    """A progress bar on stderr (tqdm), quiet when stderr is not a terminal."""
-    from tqdm import tqdm
+def _figures(config: CompareConfig, episodes: dict[tuple[str, str, str], list[Episode]], out: Path) -> None:
+    """Per task and condition the overlay of every policy's first episode; nominally each one's own figure."""
+    from puma_gym.compare.plots import plot_episode, plot_overlay
 
-    return tqdm(items, desc="compare", total=total, unit="run", disable=not sys.stderr.isatty(), leave=False)
+    for task in dict.fromkeys(k[0] for k in episodes):
+        for condition in config.conditions:
+            firsts = [episodes[(task, condition, p)][0] for p in config.policies if episodes.get((task, condition, p))]
+            if not firsts:
+                continue
+            label = file_label(task)
+            plot_overlay(firsts, out / f"{label}_{condition}_overlay.png")
+            if condition == "nominal":
+                for episode in firsts:
+                    plot_episode(episode, out / f"{label}_{condition}_{episode.policy}.png")
 
 
 def report(config: CompareConfig) -> str:
     """``puma-gym compare``: run ``config`` with a progress bar; the table, where the files are and
     the run's wall time (rollouts, tables and figures; the imports before it excluded)."""
     start = time.perf_counter()
-    result = compare(config, progress=_progress)
+    result = compare(config, quiet=False)
     elapsed = time.perf_counter() - start
+    count = sum(map(len, result.records.values()))
+    what = "the quick overview (evaluate scores the full test splits)" if config.overview else "episodes"
     return (
         result.table()
         + f"\n\ntables and figures written to {result.out}/"
-        + f"\n{sum(map(len, result.episodes.values()))} episodes, their tables and figures in {elapsed:.1f} s"
+        + f"\n{count} episodes, their tables and figures in {elapsed:.1f} s"
+        + (f"; {what}" if config.overview else "")
     )

@@ -17,10 +17,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from puma_gym.evaluation.protocols import CONDITIONS
 from puma_gym.models import JOINT_NAMES
 from puma_gym.registration import MIN_TIME_IDS
 from puma_gym.robot import Puma
-from puma_gym.rollout import CONDITIONS, ERROR_SCALE, Episode, error_metric, resolve_task
+from puma_gym.rollout import ERROR_SCALE, Episode, error_metric, resolve_task
 from puma_gym.tasks.min_time import POSITION_TOLERANCE
 from puma_gym.trajectories.plots import save_figure
 

@@ -1,4 +1,10 @@
-"""The comparison table: its columns, its cells as text, Markdown and CSV."""
+"""The comparison table: its columns, its cells as text, Markdown and CSV.
+
+Beside the pooled figures (the RMS over every step of a row's episodes, ...), each row shows its
+headline metric over its episodes (a tracking task's RMS error per episode, the minimum-time
+task's gap) as the mean with its 95 % stratified-bootstrap interval and the IQM; the CSV adds
+both intervals and the sample std.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +13,15 @@ import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from puma_gym.compare.summaries import Summary
+from puma_gym.evaluation.summaries import Summary
 from puma_gym.tasks.transient import START_TRANSIENT
 
 COLUMNS = (
     ("task", "task"),
     ("condition", "condition"),
     ("policy", "policy"),
+    ("episodes", "episodes"),
+    ("headline", "per episode: mean [95 % CI], IQM"),
     ("rms_error", "RMS error"),
     ("rms_after_start", f"RMS after {START_TRANSIENT:g} s"),
     ("max_error", "max error"),
@@ -29,7 +37,20 @@ COLUMNS = (
 )
 
 
+def headline(summary: Summary) -> str:
+    """The row's headline metric over its episodes: the RMS error's (or the gap's) mean [95 % CI], IQM."""
+    if summary.objective == "min_time":
+        stats = summary.statistics["gap"]
+        low, high = stats.mean_ci
+        return f"gap {_percent(stats.mean)} [{_percent(low)}, {_percent(high)}], IQM {_percent(stats.iqm)}"
+    stats = summary.statistics["rms_error"]
+    low, high = stats.mean_ci
+    return f"RMS {stats.mean:.3f} [{low:.3f}, {high:.3f}], IQM {stats.iqm:.3f}"
+
+
 def _cell(name: str, value: object, summary: Summary) -> str:
+    if name == "headline":
+        return headline(summary)
     if name in ("time_to_goal", "optimality_gap", "rms_after_start") and value is None:
         return "-"  # a tracking task's, or a minimum-time task's
     if name == "time_to_goal":
@@ -54,7 +75,7 @@ def _percent(value: float) -> str:
 
 
 def table_rows(summaries: Iterable[Summary]) -> list[list[str]]:
-    return [[_cell(name, getattr(s, name), s) for name, _ in COLUMNS] for s in summaries]
+    return [[_cell(name, getattr(s, name, None), s) for name, _ in COLUMNS] for s in summaries]
 
 
 def markdown_table(summaries: Sequence[Summary]) -> str:
@@ -74,6 +95,16 @@ def text_table(summaries: Sequence[Summary]) -> str:
     return "\n".join([line(header), line(["-" * w for w in widths]), *(line(r) for r in rows)])
 
 
+# The headline metric's statistics in the CSV: the tracking RMS error per episode or the gap.
+STATISTICS_COLUMNS = ("headline_metric", "mean", "mean_low", "mean_high", "iqm", "iqm_low", "iqm_high", "sample_std")
+
+
+def _statistics_cells(summary: Summary) -> list[object]:
+    name = "gap" if summary.objective == "min_time" else "rms_error"
+    stats = summary.statistics[name]
+    return [name, stats.mean, *stats.mean_ci, stats.iqm, *stats.iqm_ci, "" if stats.std is None else stats.std]
+
+
 def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
     """comparison.csv (raw numbers) and comparison.md (the table as printed) in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -84,7 +115,8 @@ def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
             ["task", "condition", "policy", "episodes", "unit", "rms_error", "max_error", "final_error",
              "success_rate", "peak_torque_shoulder", "peak_torque_elbow", "peak_torque_wrist",
              "saturated_fraction", "effort", "wall_time_s", "diverged",
-             "optimal_time_s", "time_to_goal_s", "optimality_gap", "worst_optimality_gap", "rms_error_after_start"]
+             "optimal_time_s", "time_to_goal_s", "optimality_gap", "worst_optimality_gap", "rms_error_after_start",
+             *STATISTICS_COLUMNS]
         )  # fmt: skip
         for s in summaries:
             minimum_time = [
@@ -93,7 +125,7 @@ def write_tables(summaries: Sequence[Summary], out: Path) -> tuple[Path, Path]:
             writer.writerow(
                 [s.task, s.condition, s.policy, s.episodes, s.unit, s.rms_error, s.max_error, s.final_error,
                  s.success_rate, *s.peak_torque, s.saturated_fraction, s.effort, s.wall_time, s.diverged,
-                 *minimum_time, "" if s.rms_after_start is None else s.rms_after_start]
+                 *minimum_time, "" if s.rms_after_start is None else s.rms_after_start, *_statistics_cells(s)]
             )  # fmt: skip
     md_path.write_text(markdown_table(summaries) + "\n")
     return csv_path, md_path

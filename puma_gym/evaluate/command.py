@@ -1,25 +1,26 @@
 """``puma-gym evaluate`` as a config and a function: ``EvaluateConfig`` (its flags), ``evaluate`` (the
-run: every episode of the protocol's split, then the scorecard's files) and ``report`` (what it prints)."""
+run: every episode of the protocol's split through the engine, then the scorecard's files) and
+``report`` (what it prints)."""
 
 from __future__ import annotations
 
 import json
 import os
-import sys
-from collections.abc import Callable, Sequence
-from concurrent.futures import as_completed
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from puma_gym.baselines import POLICIES
-from puma_gym.baselines.policy_workers import policy_pool
 from puma_gym.config import option
-from puma_gym.evaluate.policies import REGISTERED, PolicySource, load_builder, parse_policy
-from puma_gym.evaluate.protocols import PROTOCOLS, EpisodeSpec, Protocol, check_protocol
-from puma_gym.evaluate.schema import validate
-from puma_gym.evaluate.scorecard import episode_row, markdown, scorecard
-from puma_gym.rollout import Episode, make_env, run_episode
+from puma_gym.evaluate.schema import SCHEMA_VERSION, validate
+from puma_gym.evaluate.scorecard import check_comparable, load_scorecard, markdown, scorecard
+from puma_gym.evaluation.engine import Request, run
+from puma_gym.evaluation.policies import REGISTERED, PolicySource, load_builder, parse_policy
+from puma_gym.evaluation.protocols import PROTOCOLS, EpisodeSpec, Protocol, check_protocol
+from puma_gym.evaluation.scheduler import policy_entry
+from puma_gym.evaluation.store import Store, check_writable
+from puma_gym.rollout import make_env
 from puma_gym.validation import check_count
 
 
@@ -27,8 +28,10 @@ from puma_gym.validation import check_count
 class EvaluateConfig:
     """One scoring run: what ``puma-gym evaluate`` takes as flags."""
 
-    policy: str | None = option(
-        None, "a registered policy name, an SB3 model zip (with --algo), or package.module:factory (factory(env))"
+    policy: list[str] | None = option(
+        None,
+        "a registered policy name, an SB3 model zip (with --algo), or package.module:factory (factory(env)); "
+        "several files of one policy are its training seeds",
     )
     algo: str | None = option(None, "the algorithm of an SB3 model zip: a2c, ddpg, ppo, sac or td3")
     protocol: str | None = option(None, f"the evaluation protocol: {' or '.join(PROTOCOLS)}")
@@ -36,14 +39,20 @@ class EvaluateConfig:
     episodes: int | None = option(
         None, "score only the first N episodes of each task and condition (a reduced protocol, marked in the scorecard)"
     )
+    policy_seeds: list[int] | None = option(None, "the training seed of each --policy file (default: 0, 1, ...)")
+    label: str | None = option(None, "the scorecard's name for a policy of several seeds (default: the first's)")
     references: bool = option(True, "without the protocol's reference policies beside the scored one")
+    beside: list[str] | None = option(None, "scorecard JSON files of the same protocol to put beside it")
+    store: str | None = option(None, "an SQLite store of the episodes: resumed if it exists (default: none)")
     out: str = option("out/evaluate", "folder for the scorecard's .json, .md and .png")
     jobs: int = option(min(2, os.cpu_count() or 1), "processes for the rollouts")
 
     def __post_init__(self) -> None:
         # What is given is checked here; the policy and the protocol, which have no default, when run.
+        if isinstance(self.policy, str):
+            self.policy = [self.policy]
         if self.policy is not None or self.algo is not None:
-            parse_policy(self.policy, self.algo)
+            self.sources  # noqa: B018 (parses every file, raising on a bad one)
         if self.protocol is not None:
             check_protocol(self.protocol).check_split(self.split)
         if self.episodes is not None:
@@ -51,11 +60,24 @@ class EvaluateConfig:
         self.jobs = check_count(self.jobs, "jobs")
         if Path(self.out).is_file():
             raise ValueError(f"out must be a folder, {self.out} is a file")
+        if self.store is not None:
+            check_writable(self.store)
 
     @property
-    def source(self) -> PolicySource:
-        """The policy to score; a ValueError if none was given."""
-        return parse_policy(self.policy, self.algo)
+    def sources(self) -> list[tuple[PolicySource, int | None]]:
+        """The policy to score, each file with its training seed (None for one); a ValueError if none was given."""
+        specs = self.policy or [None]
+        sources = [parse_policy(spec, self.algo) for spec in specs]
+        if len(sources) == 1:
+            if self.policy_seeds is not None:
+                raise ValueError("policy_seeds are for a policy given as several training seeds' files")
+            return [(sources[0], None)]
+        if len({source.kind for source in sources}) != 1 or any(s.kind == REGISTERED for s in sources):
+            raise ValueError("several policies are one policy's training seeds: give its model zips or factories")
+        seeds = list(range(len(sources))) if self.policy_seeds is None else list(self.policy_seeds)
+        if len(seeds) != len(sources) or len(set(seeds)) != len(seeds):
+            raise ValueError(f"policy_seeds must be {len(sources)} distinct seeds, one per policy, got {seeds}")
+        return list(zip(sources, seeds))
 
     @property
     def chosen(self) -> Protocol:
@@ -67,11 +89,11 @@ class EvaluateConfig:
 
 @dataclass
 class Evaluation:
-    """What ``evaluate`` produced: the scorecard (as JSON data), its episodes and the files written."""
+    """What ``evaluate`` produced: the scorecard (as JSON data), its records, the references' and the files."""
 
     card: dict[str, Any]
-    episodes: list[Episode]
-    references: dict[str, list[Episode]]
+    records: list[dict[str, Any]]
+    references: dict[str, list[dict[str, Any]]]
     files: dict[str, Path]
 
     def table(self) -> str:
@@ -118,82 +140,68 @@ def check_policy(source: PolicySource, protocol: Protocol) -> None:
             env.close()
 
 
-def run_spec(source: PolicySource, spec: EpisodeSpec) -> Episode:
-    """One protocol episode of ``source``'s policy, rolled out as the comparison rolls out its own."""
-    return run_episode(
-        spec.task,
-        source.label,
-        spec.seed,
-        condition=spec.condition,
-        env_kwargs=spec.env_kwargs or None,
-        options=spec.options,
-        build=load_builder(source),
-    )
+def policy_card_entry(sources: Sequence[tuple[PolicySource, int | None]], label: str | None) -> dict[str, Any]:
+    """The scorecard's ``policy`` entry: the first file's, and each seed's file for several."""
+    entry = dict(policy_entry(sources[0][0]))
+    if len(sources) == 1:
+        return entry | {"seeds": None}
+    seeds = [{"seed": seed, "spec": s.spec, "sha256": policy_entry(s)["sha256"]} for s, seed in sources]
+    return entry | {"label": label or entry["label"], "seeds": seeds}
 
 
-def run_specs(
-    sources: Sequence[PolicySource], specs: Sequence[EpisodeSpec], jobs: int, progress=None
-) -> dict[PolicySource, list[Episode]]:
-    """Every spec's episode for every source, on ``jobs`` processes, in the specs' order."""
-    progress = progress or (lambda items, total: items)
-    units = [(source, spec) for source in sources for spec in specs]
-    finished: list[Episode | None] = [None] * len(units)
-    if jobs <= 1:
-        for k, unit in enumerate(progress(units, len(units))):
-            finished[k] = run_spec(*unit)
-    else:
-        with policy_pool(min(jobs, len(units)), [s.spec for s in sources if s.kind == REGISTERED]) as pool:
-            futures = {pool.submit(run_spec, *unit): k for k, unit in enumerate(units)}
-            for future in progress(as_completed(futures), len(units)):
-                finished[futures[future]] = future.result()
-    result: dict[PolicySource, list[Episode]] = {source: [] for source in sources}
-    for (source, _), episode in zip(units, finished):
-        result[source].append(episode)
-    return result
-
-
-def evaluate(config: EvaluateConfig, progress: Callable | None = None) -> Evaluation:
+def evaluate(config: EvaluateConfig, quiet: bool = True) -> Evaluation:
     """Score ``config.policy`` on the protocol's split; write ``<label>_<protocol>_<split>.json``,
     ``.md`` and ``.png`` to ``config.out`` once every episode has run (nothing is written on an error)."""
     from puma_gym.evaluate.plots import png_bytes, scorecard_figure
 
-    protocol, source = config.chosen, config.source
+    protocol, sources = config.chosen, config.sources
+    beside = [load_scorecard(path) for path in config.beside or []]
+    # Refused before anything runs: a scorecard beside this one must be of its protocol, version and split.
+    check_comparable({"scorecard_version": SCHEMA_VERSION, "protocol": {"name": protocol.name,
+                      "version": protocol.version, "split": config.split}}, *beside)  # fmt: skip
     specs = selected_episodes(protocol, config.split, config.episodes)
-    check_policy(source, protocol)
+    for source, _ in sources:
+        check_policy(source, protocol)
+    scored = {source.spec for source, _ in sources}
     references = []
     if config.references:
         references = [
             PolicySource(name, REGISTERED)
             for name in protocol.references
-            if name != source.spec and name in POLICIES and POLICIES[name].available()
+            if name not in scored and name in POLICIES and POLICIES[name].available()
         ]
-    rolled = run_specs([source, *references], specs, config.jobs, progress)
-    episodes = rolled.pop(source)
+    requests = [Request(source, specs, policy_seed=seed) for source, seed in sources]
+    requests += [Request(reference, specs) for reference in references]
+    store = Store(config.store) if config.store is not None else None
+    try:
+        results = run(requests, config.jobs, store=store, description="evaluate", quiet=quiet)
+    finally:
+        if store is not None:
+            store.close()
+    if results.failed:
+        raise ValueError(f"{results.failed} episodes failed")
+    records = [record for rows in results.records[: len(sources)] for record in rows]
+    rolled = dict(zip((r.label for r in references), results.records[len(sources) :]))
     complete = len(specs) == len(protocol.episodes(config.split))
-    card = scorecard(protocol, config.split, config.episodes, complete, source, specs, episodes, rolled)
+    entry = policy_card_entry(sources, config.label)
+    reference_entries = [(policy_entry(r) | {"seeds": None}, rolled[r.label]) for r in references]
+    card = scorecard(protocol, config.split, config.episodes, complete, entry, records, reference_entries)
     validate(card)
-    reference_rows = {
-        r.label: [episode_row(spec, e, protocol.objective) for spec, e in zip(specs, rolled[r])] for r in rolled
-    }
-    image = png_bytes(scorecard_figure(card, reference_rows))
+    reference_cards = [scorecard(protocol, config.split, config.episodes, complete, e, rows) for e, rows in
+                       reference_entries]  # fmt: skip
+    image = png_bytes(scorecard_figure(card, [*reference_cards, *beside]))
     out = Path(config.out)
-    stem = f"{source.file_label}_{protocol.name}_{config.split}"
+    label = "".join(c if c.isalnum() or c in "_.-" else "_" for c in entry["label"])
+    stem = f"{label}_{protocol.name}_{config.split}"
     files = {suffix: out / f"{stem}.{suffix}" for suffix in ("json", "md", "png")}
     out.mkdir(parents=True, exist_ok=True)
     files["json"].write_text(json.dumps(card, indent=1) + "\n")
-    files["md"].write_text(markdown(card))
+    files["md"].write_text(markdown(card, beside))
     files["png"].write_bytes(image)
-    return Evaluation(card, episodes, {r.label: rolled[r] for r in rolled}, files)
-
-
-def _progress(items, total: int | None = None):
-    """A progress bar on stderr (tqdm), quiet when stderr is not a terminal."""
-    from tqdm import tqdm
-
-    return tqdm(items, desc="evaluate", total=total, unit="episode", disable=not sys.stderr.isatty(), leave=False)
+    return Evaluation(card, records, rolled, files)
 
 
 def report(config: EvaluateConfig) -> str:
     """``puma-gym evaluate``: score ``config`` with a progress bar; the table and where the files are."""
-    result = evaluate(config, progress=_progress)
+    result = evaluate(config, quiet=False)
     return result.table() + f"\nscorecard written to {', '.join(str(p) for p in result.files.values())}"

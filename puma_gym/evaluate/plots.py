@@ -17,15 +17,17 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from puma_gym.evaluate.scorecard import read_number
+from puma_gym.evaluate.scorecard import check_comparable, read_number
 from puma_gym.tasks import MIN_TIME
 
 DPI = 110
 
 
-def scorecard_figure(card: dict[str, Any], reference_rows: dict[str, Sequence[dict[str, Any]]]) -> Figure:
-    """The figure of ``card`` with the references' episode rows (by label) beside its own."""
-    series = {card["policy"]["label"]: card["episodes"], **reference_rows}
+def scorecard_figure(card: dict[str, Any], others: Sequence[dict[str, Any]] = ()) -> Figure:
+    """The figure of ``card`` with the episodes of the scorecards ``others`` (the references', say) beside
+    its own; a ValueError if one is of another protocol, version, split or schema version."""
+    check_comparable(card, *others)
+    series = {c["policy"]["label"]: c["episodes"] for c in (card, *others)}
     protocol = card["protocol"]
     min_time = protocol["objective"] == MIN_TIME
     panels = list(protocol["conditions"] if min_time else protocol["tasks"])

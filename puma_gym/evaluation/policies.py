@@ -1,9 +1,10 @@
-"""The policy a scorecard scores, from what the user typed: a registered name, an SB3 model zip with
+"""The policy the engine runs, from what the user typed: a registered name, an SB3 model zip with
 its algorithm, or ``package.module:factory``.
 
 ``parse_policy`` reads the spec (no loading); ``load_builder`` loads it once per process and
-returns what ``rollout.run_episode`` builds the policy with on each episode's env (None for a
-registered name: the rollout builds it by name, as the comparison does).
+returns what ``rollout.run_spec`` builds the policy with on each episode's env (None for a
+registered name: the rollout builds it by name). ``takes_batches`` says whether its episodes of one
+task and condition may run as one batch in the native vector env.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import gymnasium as gym
 
 from puma_gym.baselines import POLICIES
 from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.registry import load_residual, residual_from
+from puma_gym.baselines.registry import BUNDLED_NAMES, PRETRAINED, load_residual, policy_changes, residual_from
 
 # The stable-baselines3 algorithms whose models act on a Box action space, by their --algo name.
 SB3_ALGORITHMS = {"a2c": "A2C", "ddpg": "DDPG", "ppo": "PPO", "sac": "SAC", "td3": "TD3"}
@@ -46,6 +47,19 @@ class PolicySource:
     @property
     def file_label(self) -> str:
         return re.sub(r"[^A-Za-z0-9_.-]", "_", self.label)
+
+    @property
+    def takes_batches(self) -> bool:
+        """Whether the policy acts on a batch of observations in one call, each row as it would alone:
+        the bundled analytic and planning policies. A learned network's batch has other round-off
+        than its rows one at a time (a row's figures would depend on its batch), and a user's
+        policy may not take batches: those run episode by episode."""
+        return (
+            self.kind == REGISTERED
+            and self.spec in BUNDLED_NAMES
+            and self.spec not in PRETRAINED
+            and self.spec not in policy_changes()[0]
+        )
 
     def describe(self) -> dict[str, Any]:
         """The scorecard's ``policy`` entry (a zip's sha256, so the scored file is named exactly)."""

@@ -1,54 +1,188 @@
-"""Where the cells run: local worker processes (the default) or Ray tasks (an existing cluster, or a
-local Ray instance). Each engine hands every finished cell's row to the store as it arrives, so a
-killed sweep keeps all it finished; the cells are independent, so the engine changes nothing in them.
+"""Where and how the episodes run: units of work, on local spawned processes or as Ray tasks, with one progress bar.
+
+``plan`` cuts a policy's episodes into ``Work``: for a policy that takes batches
+(``PolicySource.takes_batches``), the episodes of one task, condition and kwargs as batches of
+at most ``BATCH_SIZE`` arms of the native vector env; otherwise one episode each. ``execute``
+runs the work in this process (``jobs`` 1), on ``jobs`` spawned worker processes that know the
+policies registered here (``policy_workers.policy_pool``), or as Ray tasks (an existing cluster,
+or a local Ray instance), and yields each unit's outcomes as it finishes, so a store keeps all
+that finished before a kill. A unit's outcome is each episode's record (``summaries.episode_record``,
+status done) and, where the work asked to keep it, the whole ``Episode``; a unit that raises is
+re-raised, or, with ``catch``, recorded as failed with its traceback while the rest goes on.
 """
 
 from __future__ import annotations
 
+import functools
+import os
+import socket
 import sys
-from collections.abc import Callable
+import time
+import traceback
+from collections.abc import Iterator, Sequence
 from concurrent.futures import as_completed
+from dataclasses import dataclass
 from typing import Any
 
 from puma_gym.baselines.policy_workers import policy_payload, policy_pool, run_with_policies
-from puma_gym.sweep.cells import evaluate
-from puma_gym.sweep.spec import Cell
+from puma_gym.evaluation.policies import PolicySource, load_builder
+from puma_gym.evaluation.protocols import EpisodeSpec
+from puma_gym.evaluation.store import record_key
+from puma_gym.evaluation.summaries import METRICS, episode_record
+from puma_gym.registration import REGISTRATIONS
+from puma_gym.rollout import Episode, resolve_task, run_spec, run_specs
 
 ENGINES = ("local", "ray")
-Record = Callable[[dict[str, Any]], None]
+# The most arms one batch runs: enough to fill the vectorised paths, few enough that a split's
+# episodes make several units for the workers to share.
+BATCH_SIZE = 64
 
 
-def progress_bar(total: int, quiet: bool):
-    """A tqdm bar of cells with the done and failed counts and the ETA (quiet when not on a terminal)."""
-    from tqdm import tqdm
+@dataclass(frozen=True)
+class Work:
+    """One unit: ``policy``'s episodes ``specs``, run as one batch of the vector env (``batched``) or
+    one by one; ``keep`` says which to send back whole; ``policy_seed`` labels a learned policy's seed."""
 
-    return tqdm(total=total, unit="cell", desc="sweep", disable=quiet or not sys.stderr.isatty(), smoothing=0.05)
-
-
-def run_local(cells: list[Cell], workers: int, record: Record, quiet: bool = False) -> None:
-    """The cells on ``workers`` processes of this machine (one: in this process)."""
-    with _Progress(len(cells), quiet) as bar:
-        if workers == 1:
-            for cell in cells:
-                bar.add(record, evaluate(cell))
-            return
-        with policy_pool(workers, {cell.policy for cell in cells}) as pool:
-            for future in as_completed([pool.submit(evaluate, cell) for cell in cells]):
-                bar.add(record, future.result())
+    policy: PolicySource
+    specs: tuple[EpisodeSpec, ...]
+    keep: tuple[bool, ...]
+    batched: bool = False
+    policy_seed: int | None = None
 
 
-def run_ray(cells: list[Cell], workers: int, record: Record, address: str | None, quiet: bool = False) -> None:
-    """The cells as Ray tasks: on the cluster at ``address``, or on a local Ray instance of ``workers`` CPUs.
+@dataclass
+class Outcome:
+    """An episode's record (status ``done``, or ``failed`` with ``error``) and, if kept, the episode."""
+
+    record: dict[str, Any]
+    episode: Episode | None = None
+
+
+def plan(
+    policy: PolicySource,
+    specs: Sequence[EpisodeSpec],
+    keep: Sequence[bool] | None = None,
+    *,
+    batch: bool = True,
+    policy_seed: int | None = None,
+) -> list[Work]:
+    """The units of ``policy``'s episodes ``specs`` (``keep``: which to send back whole)."""
+    keep = [False] * len(specs) if keep is None else list(keep)
+    if not (batch and policy.takes_batches):
+        return [Work(policy, (s,), (k,), False, policy_seed) for s, k in zip(specs, keep)]
+    groups: dict[tuple[str, str], list[int]] = {}
+    for n, spec in enumerate(specs):
+        groups.setdefault((spec.vector_group, spec.condition), []).append(n)
+    units = []
+    for members in groups.values():
+        native = REGISTRATIONS[resolve_task(specs[members[0]].task)[0]].native_vector
+        size = BATCH_SIZE if native else 1
+        for start in range(0, len(members), size):
+            chunk = members[start : start + size]
+            units.append(Work(policy, tuple(specs[n] for n in chunk), tuple(keep[n] for n in chunk),
+                              len(chunk) > 1, policy_seed))  # fmt: skip
+    return units
+
+
+@functools.lru_cache(maxsize=64)
+def policy_entry(policy: PolicySource) -> dict[str, Any]:
+    """``policy.describe()`` once per process (a zip's sha256 is read from the file)."""
+    return policy.describe()
+
+
+def key_of(policy: PolicySource, spec: EpisodeSpec, policy_seed: int | None = None) -> str:
+    """The store key of ``policy``'s episode ``spec``."""
+    return record_key(spec, policy_entry(policy), policy_seed)
+
+
+def _identity(work: Work, spec: EpisodeSpec) -> dict[str, Any]:
+    return {
+        "key": key_of(work.policy, spec, work.policy_seed),
+        "condition": spec.condition,
+        "task": spec.task,
+        "policy": work.policy.label,
+        "seed": spec.seed,
+        "index": spec.index,
+        "policy_seed": work.policy_seed,
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+    }
+
+
+def run_work(work: Work, catch: bool = False) -> list[Outcome]:
+    """Roll out ``work`` (in whichever process runs it): its outcomes, in the order of its specs."""
+    start = time.perf_counter()
+    try:
+        build = load_builder(work.policy)
+        if work.batched:
+            episodes = run_specs(work.specs, work.policy.label, build=build)
+        else:
+            episodes = [run_spec(spec, work.policy.label, build=build) for spec in work.specs]
+    except Exception:
+        if not catch:
+            raise
+        seconds = (time.perf_counter() - start) / len(work.specs)
+        return [Outcome(failed(work, spec, traceback.format_exc(), seconds)) for spec in work.specs]
+    outcomes = []
+    for spec, kept, episode in zip(work.specs, work.keep, episodes):
+        record = {**episode_record(episode), **_identity(work, spec), "status": "done", "error": None}
+        outcomes.append(Outcome(record, episode if kept else None))
+    return outcomes
+
+
+def failed(work: Work, spec: EpisodeSpec, error: str, seconds: float | None = None) -> dict[str, Any]:
+    """The record of an episode of ``work`` that did not run: status failed, ``error`` said, no metric."""
+    return {**dict.fromkeys(METRICS), **_identity(work, spec), "status": "failed", "unit": None,
+            "error": error, "wall_time": seconds}  # fmt: skip
+
+
+def execute(
+    work: Sequence[Work],
+    jobs: int = 1,
+    *,
+    engine: str = "local",
+    address: str | None = None,
+    catch: bool = False,
+    progress: Progress | None = None,
+) -> Iterator[tuple[Work, list[Outcome]]]:
+    """Run every unit of ``work`` and yield (unit, its outcomes) as each finishes (in order with ``jobs`` 1).
 
     Raises:
-        ValueError: when Ray is not installed (it is the ``ray`` extra) or the cluster cannot be reached.
+        ValueError: for an unknown engine, when Ray is asked for and not installed or its cluster cannot
+            be reached, or when a worker process dies (``puma_gym.workers.WORKER_DIED``).
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    progress = progress or Progress(sum(len(w.specs) for w in work), quiet=True)
+    required = {w.policy.spec for w in work if w.policy.kind == "registered"}
+    with progress:
+        if engine == "ray":
+            finished = _ray(work, jobs, address, catch, required)
+        elif jobs <= 1 or len(work) <= 1:
+            finished = ((unit, run_work(unit, catch)) for unit in work)
+        else:
+            finished = _local(work, jobs, catch, required)
+        for unit, outcomes in finished:
+            progress.add(outcomes)
+            yield unit, outcomes
+
+
+def _local(work: Sequence[Work], jobs: int, catch: bool, required: set[str]) -> Iterator[tuple[Work, list[Outcome]]]:
+    with policy_pool(min(jobs, len(work)), required) as pool:
+        futures = {pool.submit(run_work, unit, catch): unit for unit in work}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+
+
+def _ray(
+    work: Sequence[Work], workers: int, address: str | None, catch: bool, required: set[str]
+) -> Iterator[tuple[Work, list[Outcome]]]:
+    """The units as Ray tasks: on the cluster at ``address``, or on a local Ray instance of ``workers`` CPUs."""
     try:
         import ray
     except ImportError as error:
         raise ValueError(f"--engine ray needs the ray extra (pip install -e '.[ray]'): {error}") from None
-    # Before Ray starts: a policy the cells need that cannot be pickled is refused first.
-    payload, removed = policy_payload({cell.policy for cell in cells})
+    # Before Ray starts: a policy the work needs that cannot be pickled is refused first.
+    payload, removed = policy_payload(required)
     started_here = not ray.is_initialized()
     if started_here:
         try:
@@ -58,57 +192,54 @@ def run_ray(cells: list[Cell], workers: int, record: Record, address: str | None
                 ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
         except (ConnectionError, RuntimeError, ValueError) as error:
             raise ValueError(f"cannot start Ray at {address or 'a local instance'}: {error}") from None
-    # A lost worker's cell is retried, then recorded as failed; each task installs this process's policies.
+    # A lost worker's unit is retried, then recorded as failed; each task installs this process's policies.
     remote = ray.remote(max_retries=3)(run_with_policies)
     try:
-        with _Progress(len(cells), quiet) as bar:
-            shared = ray.put(payload)
-            pending = {remote.remote(shared, removed, evaluate, cell): cell for cell in cells}
-            while pending:
-                finished, _ = ray.wait(list(pending), num_returns=1)
-                for reference in finished:
-                    cell = pending.pop(reference)
-                    try:
-                        row = ray.get(reference)
-                    except Exception as error:  # the task could not be run (e.g. its worker was lost for good)
-                        row = _lost(cell, error)
-                    bar.add(record, row)
+        shared = ray.put(payload)
+        pending = {remote.remote(shared, removed, run_work, unit, catch): unit for unit in work}
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            for reference in done:
+                unit = pending.pop(reference)
+                try:
+                    outcomes = ray.get(reference)
+                except Exception as error:  # the task could not be run (e.g. its worker was lost for good)
+                    if not catch:
+                        raise
+                    message = f"{type(error).__name__}: {error}"
+                    outcomes = [Outcome(failed(unit, spec, message) | {"worker": "ray"}) for spec in unit.specs]
+                yield unit, outcomes
     finally:
         if started_here:
             ray.shutdown()
 
 
-def _lost(cell: Cell, error: BaseException) -> dict[str, Any]:
-    from puma_gym.sweep.cells import METRICS, _identity, cell_key
+class Progress:
+    """The one progress bar (tqdm, on stderr): episodes finished, done and failed, and the ETA;
+    quiet when asked or when stderr is not a terminal."""
 
-    return {
-        "key": cell_key(cell),
-        **_identity(cell),
-        "status": "failed",
-        **dict.fromkeys(METRICS),
-        "error": f"{type(error).__name__}: {error}",
-        "worker": "ray",
-    }
-
-
-class _Progress:
-    """Counts done and failed cells on the progress bar while recording them."""
-
-    def __init__(self, total: int, quiet: bool) -> None:
-        self._bar = progress_bar(total, quiet)
+    def __init__(self, total: int, description: str = "episodes", quiet: bool = False) -> None:
+        self.total, self.description, self.quiet = total, description, quiet
         self.done = self.failed = 0
+        self._bar = None
 
-    def __enter__(self) -> _Progress:
+    def __enter__(self) -> Progress:
+        if not self.quiet and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=self.total, unit="episode", desc=self.description, smoothing=0.05, leave=False)
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self._bar.close()
+        if self._bar is not None:
+            self._bar.close()
 
-    def add(self, record: Record, row: dict[str, Any]) -> None:
-        record(row)
-        if row["status"] == "done":
-            self.done += 1
-        else:
-            self.failed += 1
-        self._bar.set_postfix(done=self.done, failed=self.failed, refresh=False)
-        self._bar.update(1)
+    def add(self, outcomes: Sequence[Outcome]) -> None:
+        for outcome in outcomes:
+            if outcome.record["status"] == "done":
+                self.done += 1
+            else:
+                self.failed += 1
+        if self._bar is not None:
+            self._bar.set_postfix(done=self.done, failed=self.failed, refresh=False)
+            self._bar.update(len(outcomes))

@@ -1,23 +1,40 @@
-"""The results store: an SQLite database with one row per cell, committed cell by cell.
+"""The results store: an SQLite database with one row per episode record, committed record by record.
 
-One table, ``cells``: ``key`` (text primary key, the cell's hash), ``status`` (``done`` or
-``failed``), the condition (JSON), task, policy and seed, one column per metric, the unit, the
-wall time, the worker and, for a failed cell, its traceback. A sweep that is killed and started
-again runs only the cells that are not done; a cell is never written twice.
+One table, ``episodes``: ``key`` (text primary key, the hash of the episode and the policy,
+``record_key``), ``status`` (``done`` or ``failed``), the condition (its label: a name of
+``CONDITIONS``, or a sweep's JSON of env kwargs), task, policy, reset seed, the bank's episode
+index, the policy's training seed, one column per metric of ``summaries.METRICS``, the unit, the
+wall time, the worker and, for a failed episode, its traceback. A run that is killed and started
+again runs only the episodes that are not done; an episode is never written twice.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
+import json
 import sqlite3
 from pathlib import Path
 from typing import Any
 
-from puma_gym.sweep.cells import METRICS
+import puma_gym
+from puma_gym.evaluation.protocols import EpisodeSpec
+from puma_gym.evaluation.summaries import METRICS
 
-COLUMNS = ("key", "status", "condition", "task", "policy", "seed", *METRICS, "unit", "wall_time", "worker", "error")
-_TYPES = {"key": "TEXT PRIMARY KEY", "status": "TEXT NOT NULL", "seed": "INTEGER", "diverged": "INTEGER"}
+IDENTITY = ("condition", "task", "policy", "seed", "index", "policy_seed")
+COLUMNS = ("key", "status", *IDENTITY, *METRICS, "unit", "wall_time", "worker", "error")
+_TYPES = {"key": "TEXT PRIMARY KEY", "status": "TEXT NOT NULL"}
 _TEXT = {"condition", "task", "policy", "unit", "worker", "error"}
+_INTEGER = {"seed", "index", "policy_seed", "diverged", "steps", "steps_after_start", "saturated_steps",
+            "joint_limit_steps"}  # fmt: skip
+_QUOTED = {"index": '"index"'}  # an SQL keyword
+
+
+def record_key(spec: EpisodeSpec, policy: dict[str, Any], policy_seed: int | None = None) -> str:
+    """The hex sha256 of the episode ``spec``, the policy (its scorecard entry), its training seed and
+    the package version: a rerun finds what it has done, a new version of the package runs it anew."""
+    identity = {**spec.describe(), "policy": policy, "policy_seed": policy_seed, "version": puma_gym.__version__}
+    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
 
 
 def check_writable(path: str | Path) -> Path:
@@ -33,38 +50,49 @@ def check_writable(path: str | Path) -> Path:
     return path
 
 
+def _column(name: str) -> str:
+    return _QUOTED.get(name, name)
+
+
 class Store:
-    """The ``cells`` table of one SQLite file (WAL journal: a kill never leaves a half-written row)."""
+    """The ``episodes`` table of one SQLite file (WAL journal: a kill never leaves a half-written row)."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = check_writable(path)
         self._connection = sqlite3.connect(self.path)
         self._connection.execute("PRAGMA journal_mode=WAL")
-        columns = ", ".join(f"{c} {_TYPES.get(c, 'TEXT' if c in _TEXT else 'REAL')}" for c in COLUMNS)
-        self._connection.execute(f"CREATE TABLE IF NOT EXISTS cells ({columns})")
+        kinds = {c: _TYPES.get(c, "TEXT" if c in _TEXT else "INTEGER" if c in _INTEGER else "REAL") for c in COLUMNS}
+        columns = ", ".join(f"{_column(c)} {kinds[c]}" for c in COLUMNS)
+        self._connection.execute(f"CREATE TABLE IF NOT EXISTS episodes ({columns})")
+        # A store written by an older version lacks the metrics added since: add them (its rows keep NULL).
+        present = {row[1] for row in self._connection.execute("PRAGMA table_info(episodes)")}
+        for column in COLUMNS:
+            if column not in present:
+                self._connection.execute(f"ALTER TABLE episodes ADD COLUMN {_column(column)} {kinds[column]}")
         self._connection.commit()
 
     def done(self) -> set[str]:
-        """Keys of the cells done (a failed cell runs again)."""
-        return {row[0] for row in self._connection.execute("SELECT key FROM cells WHERE status = 'done'")}
+        """Keys of the episodes done (a failed one runs again)."""
+        return {row[0] for row in self._connection.execute("SELECT key FROM episodes WHERE status = 'done'")}
 
     def record(self, row: dict[str, Any]) -> None:
-        """Write one cell's row (replacing an earlier failure of it) and commit."""
+        """Write one episode's row (replacing an earlier failure of it) and commit."""
         values = [row.get(column) for column in COLUMNS]
         placeholders = ", ".join("?" for _ in COLUMNS)
+        names = ", ".join(_column(c) for c in COLUMNS)
         with self._connection:
-            self._connection.execute(
-                f"INSERT OR REPLACE INTO cells ({', '.join(COLUMNS)}) VALUES ({placeholders})", values
-            )
+            self._connection.execute(f"INSERT OR REPLACE INTO episodes ({names}) VALUES ({placeholders})", values)
 
-    def rows(self, status: str | None = None) -> list[dict[str, Any]]:
-        """Every row (or those of ``status``), in the order of condition, task, policy and seed."""
-        query = f"SELECT {', '.join(COLUMNS)} FROM cells"
+    def rows(self, status: str | None = None, keys: set[str] | None = None) -> list[dict[str, Any]]:
+        """Every row (or those of ``status``, or of ``keys``), in the order of condition, task, policy,
+        policy seed, index and seed."""
+        query = f"SELECT {', '.join(_column(c) for c in COLUMNS)} FROM episodes"
         arguments: tuple = ()
         if status is not None:
             query, arguments = query + " WHERE status = ?", (status,)
-        query += " ORDER BY condition, task, policy, seed"
-        return [dict(zip(COLUMNS, values)) for values in self._connection.execute(query, arguments)]
+        query += ' ORDER BY condition, task, policy, policy_seed, "index", seed'
+        rows = [dict(zip(COLUMNS, values)) for values in self._connection.execute(query, arguments)]
+        return rows if keys is None else [row for row in rows if row["key"] in keys]
 
     def export(self, kind: str, path: str | Path) -> Path:
         """Write the table as ``csv`` (the standard library) or ``parquet`` (pandas and pyarrow, only then imported)."""

@@ -1,9 +1,11 @@
 """Robustness sweeps: every policy against every kind of model mismatch, locally or on a Ray cluster.
 
-``run(SweepConfig(...))`` (or ``puma-gym sweep``) evaluates a spec's cells (conditions x tasks x
-policies x seeds, ``puma_gym.sweep.spec``) with the comparison's metrics, on local worker
-processes or as Ray tasks, into an SQLite store that survives a kill (a rerun does only the cells
-not yet done), then draws the robustness curves and writes the survival table beside the store.
+``run(SweepConfig(...))`` (or ``puma-gym sweep``) is the evaluation engine's third face: a spec's
+cells (conditions x tasks x policies x seeds, ``puma_gym.sweep.spec``), each an episode of the
+engine scored with the comparison's metrics, run as the engine runs them (batches of the vector
+env for a policy that takes them, on local worker processes or as Ray tasks) into the engine's
+SQLite store, which survives a kill (a rerun does only the episodes not yet done); then the
+robustness curves and the survival table beside the store.
 """
 
 from __future__ import annotations
@@ -14,9 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from puma_gym.config import option
-from puma_gym.sweep.engines import ENGINES, run_local, run_ray
+from puma_gym.evaluation.scheduler import ENGINES
+from puma_gym.evaluation.store import Store, check_writable
 from puma_gym.sweep.spec import SweepSpec, default_spec, load_spec
-from puma_gym.sweep.store import Store, check_writable
 from puma_gym.validation import check_count
 
 EXPORTS = ("csv", "parquet")
@@ -64,37 +66,32 @@ class SweepResult:
 
 
 def run(config: SweepConfig) -> SweepResult:
-    """Run the sweep of ``config``: everything is checked before the first cell runs."""
-    from puma_gym.sweep.cells import cell_key
+    """Run the sweep of ``config``: everything is checked before the first episode runs."""
+    from puma_gym.evaluation.engine import Request
+    from puma_gym.evaluation.engine import run as run_engine
+    from puma_gym.evaluation.policies import REGISTERED, PolicySource
     from puma_gym.sweep.figures import plot_sweep, survival_table
 
-    spec = config.spec()
-    cells = spec.cells()
+    cells = config.spec().cells()
+    by_policy: dict[str, list] = {}
+    for cell in cells:
+        by_policy.setdefault(cell.policy, []).append(cell.episode)
+    requests = [Request(PolicySource(policy, REGISTERED), specs) for policy, specs in by_policy.items()]
     store = Store(config.store)
     try:
-        done = store.done()
-        pending = [cell for cell in cells if cell_key(cell) not in done]
-        counts = {"done": 0, "failed": 0}
-
-        def record(row: dict) -> None:
-            store.record(row)
-            counts[row["status"]] += 1
-
         start = time.perf_counter()
-        if config.engine == "ray":
-            run_ray(pending, config.workers, record, config.address, config.quiet)
-        else:
-            run_local(pending, config.workers, record, config.quiet)
+        results = run_engine(requests, config.workers, engine=config.engine, address=config.address, store=store,
+                             catch=True, description="sweep", quiet=config.quiet)  # fmt: skip
         seconds = time.perf_counter() - start
-        keys = {cell_key(cell) for cell in cells}
-        rows = [row for row in store.rows() if row["key"] in keys]
+        keys = {key for request in requests for key in request.record_keys()}
+        rows = store.rows(keys=keys)
         figures = plot_sweep(rows, Path(config.store).parent) if config.plots else []
         survival = survival_table(rows)
         (Path(config.store).parent / "survival.md").write_text(survival + "\n")
         if config.export is not None:
             store.export(*config.export)
         return SweepResult(
-            store.path, len(cells), len(pending), counts["done"], counts["failed"], seconds, figures, survival
+            store.path, len(cells), results.ran, results.done, results.failed, seconds, figures, survival
         )
     finally:
         store.close()

@@ -1,5 +1,7 @@
 """What a sweep evaluates: conditions (env kwargs of model mismatch) x tasks x policies x seeds.
 
+Each cell is one episode of the engine (``Cell.episode``, labelled by its condition's JSON).
+
 A spec comes from a JSON or TOML file, ``{"tasks": [...], "policies": [...], "seeds": [...],
 "conditions": [{"friction_scale": 2.0}, {"payload": 1.0, "action_delay": 2}, ...]}``, or with a
 ``"grid"`` of axes instead of ``"conditions"`` (each axis varied on its own around the nominal
@@ -19,6 +21,7 @@ from typing import Any
 
 from puma_gym.baselines import POLICIES
 from puma_gym.envs.arguments import RANGES
+from puma_gym.evaluation.protocols import EpisodeSpec
 from puma_gym.registration import TRACKING_IDS
 from puma_gym.validation import is_real
 
@@ -52,8 +55,10 @@ class Cell:
     def kwargs(self) -> dict[str, Any]:
         return dict(self.condition)
 
-    def describe(self) -> dict[str, Any]:
-        return {"condition": self.kwargs, "task": self.task, "policy": self.policy, "seed": self.seed}
+    @property
+    def episode(self) -> EpisodeSpec:
+        """The cell's episode: labelled by its condition's env kwargs as JSON."""
+        return EpisodeSpec(self.task, json.dumps(self.kwargs, sort_keys=True), self.seed, env_kwargs=self.kwargs)
 
 
 @dataclass(frozen=True)

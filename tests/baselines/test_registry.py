@@ -96,7 +96,7 @@ def test_a_registered_policy_runs_in_a_sweep(gravity_hold, tmp_path, engine, wor
             cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     assert result.cells == result.done == 2
     with sqlite3.connect(tmp_path / "s.sqlite") as connection:
-        (rms,) = connection.execute("SELECT rms_error FROM cells WHERE policy = 'gravity_hold'").fetchone()
+        (rms,) = connection.execute("SELECT rms_error FROM episodes WHERE policy = 'gravity_hold'").fetchone()
     errors = hand_rollout("PumaReach-v0", payload=1.0)
     assert rms == pytest.approx(1e3 * np.sqrt(np.mean(errors**2)), rel=1e-12)
 

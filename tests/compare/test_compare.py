@@ -10,7 +10,8 @@ import pytest
 from puma_gym.baselines import make_policy
 from puma_gym.cli import main
 from puma_gym.compare import CompareConfig, compare, summarize
-from puma_gym.rollout import CONDITIONS, Episode, run_episode
+from puma_gym.evaluation.protocols import CONDITIONS
+from puma_gym.rollout import Episode, run_episode
 
 
 def synthetic_episode(error, demanded, applied, success=True):
@@ -167,17 +168,34 @@ def test_the_redesign_left_the_comparison_unchanged_to_round_off(tmp_path):
 
 
 def test_many_seeds_run_as_one_batch_with_the_same_episodes():
-    from puma_gym.compare import BATCH_MIN_SEEDS, run_all
+    from puma_gym.evaluation.engine import Request, run
+    from puma_gym.evaluation.policies import PolicySource
+    from puma_gym.evaluation.protocols import condition_episode
+    from puma_gym.evaluation.scheduler import plan
 
-    seeds = list(range(BATCH_MIN_SEEDS))
-    runs = [("PumaReach-v0", "friction", "computed_torque", s) for s in seeds]
-    batched = run_all(runs, max_steps=300, jobs=1)
-    for seed, episode in zip(seeds, batched):
+    seeds = list(range(8))
+    specs = [condition_episode("PumaReach-v0", "friction", s, max_steps=300) for s in seeds]
+    source = PolicySource("computed_torque", "registered")
+    (unit,) = plan(source, specs)  # an analytic policy: one batch of the vector env
+    assert unit.batched and len(unit.specs) == 8
+    results = run([Request(source, specs, [True] * 8)])
+    for seed, record in zip(seeds, results.records[0]):
+        episode = results.kept[0][seed]
         alone = run_episode("PumaReach-v0", "computed_torque", seed, condition="friction", max_steps=300)
-        assert episode.seed == seed and len(episode.error) == len(alone.error) == 300
+        assert episode.seed == record["seed"] == seed and len(episode.error) == len(alone.error) == 300
         for name in ("q", "q_reference", "x", "demanded_torque", "applied_torque", "error"):
             np.testing.assert_allclose(getattr(episode, name), getattr(alone, name), rtol=0, atol=1e-12)
         assert episode.success == alone.success and episode.diverged == alone.diverged
+
+
+def test_a_learned_policy_runs_episode_by_episode():
+    from puma_gym.evaluation.policies import PolicySource
+    from puma_gym.evaluation.protocols import condition_episode
+    from puma_gym.evaluation.scheduler import plan
+
+    specs = [condition_episode("PumaCircle-v0", "nominal", s) for s in range(3)]
+    assert [len(u.specs) for u in plan(PolicySource("residual_sac", "registered"), specs)] == [1, 1, 1]
+    assert [len(u.specs) for u in plan(PolicySource("scorecard:factory", "factory"), specs)] == [1, 1, 1]
 
 
 def test_min_time_rows_report_the_time_to_goal_and_the_gap_the_env_reports(tmp_path):
@@ -235,4 +253,11 @@ def test_the_rms_after_the_start_transient_is_the_episodes_own_and_ranks_the_fri
         rows[("nominal", "osc")].rms_after_start, abs=1e-3
     )
     header = (tmp_path / "comparison.csv").read_text().splitlines()[0].split(",")
-    assert header[-1] == "rms_error_after_start"
+    from puma_gym.compare.tables import STATISTICS_COLUMNS
+
+    assert header[-9] == "rms_error_after_start" and header[-8:] == list(STATISTICS_COLUMNS)
+    for summary in rows.values():  # one episode: its interval is its value, and it has no sample std
+        stats = summary.statistics["rms_error"]
+        assert stats.mean == stats.iqm == stats.mean_ci[0] == stats.iqm_ci[1]
+        assert stats.mean == pytest.approx(summary.rms_error, rel=1e-12)
+        assert stats.std is None and stats.count == 1

@@ -12,20 +12,20 @@ import pytest
 import puma_gym
 from puma_gym.baselines import make_policy
 from puma_gym.cli import main
-from puma_gym.compare import CompareConfig, compare
 from puma_gym.evaluate import PROTOCOLS, EvaluateConfig, evaluate, selected_episodes, validate
 from puma_gym.evaluate.scorecard import read_number
-from puma_gym.rollout import CONDITIONS
+from puma_gym.evaluation.protocols import CONDITIONS
+from puma_gym.tasks.reference_bank import load_references
 
 TRACKING = PROTOCOLS["tracking"]
-TEST_SEEDS = list(range(200_000, 200_020))  # version 1's test seeds: pinned here, a change is a new version
+METRIC = {"PumaTrack-v0": "position_error", "PumaTrackJoint-v0": "joint_error"}
 
 
-def hand_rms(env_id, condition, seed, policy_of, metric):
-    """The RMS of the tracking error of one episode rolled out here, in mm or mrad: an independent loop."""
-    env = gym.make(env_id, **CONDITIONS[condition])
+def hand_rms(env_id, condition, index, policy_of, metric, split="test"):
+    """The RMS of the tracking error of one bank episode rolled out here, in mm or mrad: an independent loop."""
+    env = gym.make(env_id, split=split, **CONDITIONS[condition])
     policy = policy_of(env)
-    observation, _ = env.reset(seed=seed)
+    observation, _ = env.reset(seed=0, options={"index": index})
     errors, successes = [], []
     while True:
         action, _ = policy.predict(observation, deterministic=True)
@@ -42,7 +42,7 @@ def check_files(result):
     card = json.loads(result.files["json"].read_text())
     validate(card)
     assert card == json.loads(json.dumps(result.card))
-    assert result.files["md"].read_text().startswith(f"# Scorecard: {card['policy']['label']} on tracking v1")
+    assert result.files["md"].read_text().startswith(f"# Scorecard: {card['policy']['label']} on tracking v2")
     assert result.files["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     return card
 
@@ -56,60 +56,82 @@ def joint_pd_card(tmp_path_factory):
 
 def test_a_registered_policy_is_scored_on_the_reduced_protocol(joint_pd_card):
     result, card = joint_pd_card
+    banks = {task: load_references("test", space) for task, space in (("PumaTrack-v0", "task"),
+                                                                         ("PumaTrackJoint-v0", "joint"))}  # fmt: skip
     assert card["protocol"] | {"description": ""} == {
-        "name": "tracking", "version": 1, "objective": "tracking", "split": "test", "description": "",
-        "tasks": ["PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0"],
+        "name": "tracking", "version": 2, "objective": "tracking", "split": "test", "description": "",
+        "held_out": True, "tasks": ["PumaTrack-v0", "PumaTrackJoint-v0"],
         "conditions": {"nominal": {}, "friction": {"friction_scale": 1.0}},
         "episodes_per_group": 2, "complete": False,
-        "source": {"seeds": {"PumaReach-v0": TEST_SEEDS, "PumaCircle-v0": TEST_SEEDS[:1],
-                             "PumaCircleBlend-v0": TEST_SEEDS[:1]}},
+        "source": {"reference_banks": {task: {"split": "test", "version": bank.version, "sha256": bank.sha256,
+                                              "episodes": 256} for task, bank in banks.items()}},
     }  # fmt: skip
     assert card["package"] == {"name": "puma_gym", "version": puma_gym.__version__}
     assert card["policy"] == {
-        "spec": "joint_pd",
-        "kind": "registered",
-        "algo": None,
-        "label": "joint_pd",
-        "sha256": None,
-    }
-    # Reach: the first 2 test seeds, the circles once, each nominal and with friction.
-    keys = [(r["task"], r["condition"], r["seed"]) for r in card["episodes"]]
-    assert keys == [
-        (task, condition, seed)
-        for task, seeds in (("PumaReach-v0", TEST_SEEDS[:2]), ("PumaCircle-v0", TEST_SEEDS[:1]),
-                            ("PumaCircleBlend-v0", TEST_SEEDS[:1]))
-        for condition in ("nominal", "friction")
-        for seed in seeds
-    ]  # fmt: skip
+        "spec": "joint_pd", "kind": "registered", "algo": None, "label": "joint_pd", "sha256": None, "seeds": None,
+    }  # fmt: skip
+    # The first 2 test references of each id, nominal and with friction.
+    keys = [(r["task"], r["condition"], r["index"]) for r in card["episodes"]]
+    assert keys == [(t, c, k) for t in banks for c in ("nominal", "friction") for k in (0, 1)]
     for row in card["episodes"]:
-        metric = "joint_error" if row["task"] == "PumaReach-v0" else "position_error"
         rms, success, steps = hand_rms(
-            row["task"], row["condition"], row["seed"], lambda env: make_policy("joint_pd", env), metric
+            row["task"], row["condition"], row["index"], lambda env: make_policy("joint_pd", env), METRIC[row["task"]]
         )
-        assert row["rms_error"] == pytest.approx(rms, rel=1e-12) and row["success"] == success and row["steps"] == steps
-    # The aggregates: the RMS over every step of a group's episodes, the mean success.
-    reach = [r for r in card["episodes"] if r["task"] == "PumaReach-v0" and r["condition"] == "friction"]
-    aggregate = next(a for a in card["aggregates"] if a["task"] == "PumaReach-v0" and a["condition"] == "friction")
-    pooled = math.sqrt(sum(r["rms_error"] ** 2 * r["steps"] for r in reach) / sum(r["steps"] for r in reach))
+        assert row["rms_error"] == pytest.approx(rms, rel=1e-9) and row["success"] == success and row["steps"] == steps
+        assert row["unit"] == ("mm" if row["task"] == "PumaTrack-v0" else "mrad") and row["policy_seed"] is None
+    # The aggregates: the RMS over every step of a group's episodes, the mean success, and the
+    # statistics over the episodes' own RMS errors.
+    rows = [r for r in card["episodes"] if r["task"] == "PumaTrack-v0" and r["condition"] == "friction"]
+    aggregate = next(a for a in card["aggregates"] if a["task"] == "PumaTrack-v0" and a["condition"] == "friction")
+    pooled = math.sqrt(sum(r["rms_error"] ** 2 * r["steps"] for r in rows) / sum(r["steps"] for r in rows))
     assert aggregate["rms_error"] == pytest.approx(pooled, rel=1e-12) and aggregate["episodes"] == 2
+    stats = aggregate["statistics"]["rms_error"]
+    values = [r["rms_error"] for r in rows]
+    assert stats["mean"] == pytest.approx(np.mean(values), rel=1e-12) and stats["count"] == 2
+    assert stats["std"] == pytest.approx(np.std(values, ddof=1), rel=1e-12)  # the sample std
+    assert min(values) <= stats["mean_ci"][0] <= stats["mean"] <= stats["mean_ci"][1] <= max(values)
+    assert stats["iqm"] == stats["mean"]  # two values: nothing to cut
+    saturated = aggregate["statistics"]["saturated_steps"]
+    assert saturated["mean"] == np.mean([r["saturated_steps"] for r in rows])
+    assert all(0 <= r["joint_limit_steps"] <= r["steps"] for r in card["episodes"])
     assert [r["policy"]["label"] for r in card["references"]] == ["computed_torque"]
-    assert "| computed_torque (reference) | PumaCircle-v0 | friction | 1 |" in result.files["md"].read_text()
+    text = result.files["md"].read_text()
+    assert "| computed_torque (reference) | PumaTrack-v0 | friction | 2 |" in text and "sample std" in text
 
 
 def test_compare_gives_the_same_numbers_for_the_same_episodes(joint_pd_card, tmp_path):
+    from puma_gym.compare import summarize
+    from puma_gym.evaluation.engine import Request, run
+    from puma_gym.evaluation.policies import PolicySource
+
     _, card = joint_pd_card
-    rows = {}
-    # Reach on the protocol's two seeds, the circles on their one (compare would repeat a
-    # seed-independent episode for each seed given; the aggregate of two copies is not the one's).
-    for tasks, seeds in ((["PumaReach-v0"], TEST_SEEDS[:2]), (["PumaCircle-v0", "PumaCircleBlend-v0"], TEST_SEEDS[:1])):
-        config = CompareConfig(tasks=tasks, policies=["joint_pd"], seeds=seeds, out=str(tmp_path), plots=False, jobs=1)
-        rows |= {(s.task, s.condition): s for s in compare(config).summaries}
-    assert len(rows) == len(card["aggregates"]) == 6
+    # The same episodes through compare's path (the engine and summarize), grouped by (task, condition).
+    specs = selected_episodes(TRACKING, "test", 2)
+    records = run([Request(PolicySource("joint_pd", "registered"), specs)]).records[0]
+    groups = {}
+    for record in records:
+        groups.setdefault((record["task"], record["condition"]), []).append(record)
+    rows = {key: summarize(group) for key, group in groups.items()}
+    assert len(rows) == len(card["aggregates"]) == 4
     for aggregate in card["aggregates"]:
         summary = rows[(aggregate["task"], aggregate["condition"])]
         assert summary.episodes == aggregate["episodes"] and summary.unit == aggregate["unit"]
         for name in ("rms_error", "max_error", "final_error", "success_rate"):
             assert read_number(aggregate[name]) == getattr(summary, name), name  # the same code: to the last digit
+        assert aggregate["statistics"]["rms_error"]["mean_ci"] == list(summary.statistics["rms_error"].mean_ci)
+
+
+def test_the_course_protocol_is_the_course_once_each_and_not_held_out(tmp_path):
+    course = PROTOCOLS["course"]
+    assert course.version == 1 and not course.held_out and course.splits == ("test",)
+    assert [(s.task, s.condition, s.seed) for s in course.episodes("test")] == [
+        (t, c, 0) for t in ("PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0") for c in ("nominal", "friction")
+    ]
+    config = EvaluateConfig(policy="osc", protocol="course", references=False, out=str(tmp_path), jobs=1)
+    card = evaluate(config).card
+    validate(card)
+    assert card["protocol"]["held_out"] is False and card["protocol"]["complete"]
+    assert "Not held out" in (tmp_path / "osc_course_test.md").read_text()
 
 
 @pytest.mark.heavy
@@ -123,12 +145,14 @@ def test_a_factory_policy_is_scored_and_jobs_do_not_change_the_scorecard(tmp_pat
         cards.append(check_files(evaluate(config)))
     assert cards[0] == cards[1]
     card = cards[0]
-    assert card["policy"] == {"spec": spec, "kind": "factory", "algo": None, "label": spec, "sha256": None}
+    assert card["policy"] == {"spec": spec, "kind": "factory", "algo": None, "label": spec, "sha256": None,
+                              "seeds": None}  # fmt: skip
     assert card["references"] == []
     from scorecard_policies import gravity_hold
 
-    row = card["episodes"][0]
-    rms, success, _ = hand_rms(row["task"], row["condition"], row["seed"], gravity_hold, "joint_error")
+    row = card["episodes"][-1]  # the joint bank's first reference, with friction
+    assert (row["task"], row["condition"], row["index"]) == ("PumaTrackJoint-v0", "friction", 0)
+    rms, success, _ = hand_rms(row["task"], row["condition"], row["index"], gravity_hold, "joint_error")
     assert row["rms_error"] == pytest.approx(rms, rel=1e-12) and row["success"] == success
     assert (tmp_path / "1" / "scorecard_policies_gravity_hold_tracking_test.json").is_file()
 
@@ -154,10 +178,10 @@ def test_an_sb3_zip_is_scored_with_its_algorithm(tmp_path):
     card = json.loads(result.files["json"].read_text())
     validate(card)
     assert card["policy"] == {"spec": str(path), "kind": "sb3_zip", "algo": "sac", "label": "tiny_sac",
-                              "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}  # fmt: skip
+                              "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "seeds": None}  # fmt: skip
     loaded = SAC.load(path, device="cpu")
     row = card["episodes"][1]  # the test bank's first pair, with friction
-    assert (row["condition"], row["pair"]) == ("friction", 0)
+    assert (row["condition"], row["index"]) == ("friction", 0)
     hand = gym.make("PumaReachMinTime-v0", bank="test", **CONDITIONS["friction"])
     observation, _ = hand.reset(seed=0, options={"pair": 0})
     steps = 0
@@ -179,7 +203,7 @@ def test_a_zip_that_does_not_load_or_does_not_fit_is_refused_before_anything_run
         evaluate(EvaluateConfig(protocol="tracking", policy=str(broken), algo="sac", out=str(tmp_path / "a")))
     other = tmp_path / "min_time_agent.zip"
     SAC("MlpPolicy", gym.make("PumaReachMinTime-v0"), seed=0).save(other)  # 16 observations, not 37
-    with pytest.raises(ValueError, match=r"was trained on observations of shape \(16,\), PumaReach-v0 has \(37,\)"):
+    with pytest.raises(ValueError, match=r"was trained on observations of shape \(16,\), PumaTrack-v0 has \(37,\)"):
         evaluate(EvaluateConfig(protocol="tracking", policy=str(other), algo="sac", out=str(tmp_path / "b")))
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
@@ -198,19 +222,19 @@ def test_a_policy_that_fails_mid_run_leaves_nothing_written(tmp_path):
     [
         (
             ["--policy", "joint_pd", "--protocol", "golf"],
-            "protocol must be one of ['tracking', 'min_time'], got 'golf'",
+            "protocol must be one of ['tracking', 'course', 'min_time'], got 'golf'",
         ),
         (["--policy", "joint_pd", "--split", "train"], "split must be one of ['validation', 'test'] for the tracking"),
         (["--policy", "joint_pd", "--episodes", "0"], "episodes must be an integer >= 1, got 0"),
         (
-            ["--policy", "joint_pd", "--episodes", "21"],
-            "episodes must be an integer in [1, 20] for the tracking protocol",
+            ["--policy", "joint_pd", "--episodes", "257"],
+            "episodes must be an integer in [1, 256] for the tracking protocol",
         ),
         (["--policy", "joint_pd", "--jobs", "0"], "jobs must be an integer >= 1, got 0"),
         ([], "policy must be given"),
-        (["--policy", "joint_pd"], "protocol must be given: one of ['tracking', 'min_time']"),
+        (["--policy", "joint_pd"], "protocol must be given: one of ['tracking', 'course', 'min_time']"),
         (["--policy", "magic"], "policy must be a registered name (joint_pd, "),
-        (["--policy", "time_optimal"], "policy 'time_optimal' is a min_time policy, not for PumaReach-v0"),
+        (["--policy", "time_optimal"], "policy 'time_optimal' is a min_time policy, not for PumaTrack-v0"),
         (["--policy", "joint_pd", "--algo", "sac"], "algo is for an SB3 model zip only"),
         (["--policy", "model.zip"], "algo must name the algorithm of the model zip model.zip"),
         (["--policy", "model.zip", "--algo", "dqn"], "algo must be one of ['a2c', 'ddpg', 'ppo', 'sac', 'td3']"),
@@ -240,10 +264,9 @@ def test_out_must_not_be_a_file(tmp_path):
 def test_the_reduced_protocol_keeps_the_first_episodes_of_each_group():
     full = TRACKING.episodes("test")
     reduced = selected_episodes(TRACKING, "test", 3)
-    assert [s.seed for s in reduced if s.group == ("PumaReach-v0", "friction")] == TEST_SEEDS[:3]
-    assert [s for s in full if s in reduced] == reduced and len(reduced) == 3 * 2 + 4
-    assert selected_episodes(TRACKING, "test", None) == full
-    assert not np.isin(TEST_SEEDS, [s.seed for s in TRACKING.episodes("validation")]).any()
+    assert [s.index for s in reduced if s.group == ("PumaTrackJoint-v0", "friction")] == [0, 1, 2]
+    assert [s for s in full if s in reduced] == reduced and len(reduced) == 3 * 4
+    assert selected_episodes(TRACKING, "test", None) == full and len(full) == 4 * 256
 
 
 @pytest.mark.heavy

@@ -8,46 +8,48 @@ import math
 import numpy as np
 import pytest
 
-from puma_gym.evaluate import PROTOCOLS, SCHEMA_PATH, SCHEMA_VERSION, EpisodeSpec, PolicySource, scorecard_schema
+from puma_gym.evaluate import PROTOCOLS, SCHEMA_PATH, SCHEMA_VERSION, scorecard_schema
 from puma_gym.evaluate.schema import is_valid, validate
 from puma_gym.evaluate.scorecard import number, read_number, scorecard
+from puma_gym.evaluation.summaries import episode_record
 from puma_gym.rollout import Episode
 
 jsonschema = pytest.importorskip("jsonschema")
 
 
-def episode(task, error, success=True, optimal=None, nominal=None, arrival=None):
+def entry(name):
+    return {"spec": name, "kind": "registered", "algo": None, "label": name, "sha256": None, "seeds": None}
+
+
+def episode(task, error, success=True, optimal=None, nominal=None, arrival=None, index=None):
     n = len(error)
     return Episode(
         task=task, condition="nominal", policy="p", seed=0, time=np.arange(1, n + 1) * 0.002, q=np.zeros((n, 3)),
         q_reference=np.zeros((n, 3)), x=np.zeros((n, 3)), x_reference=np.zeros((n, 3)),
         demanded_torque=np.zeros((n, 3)), applied_torque=np.zeros((n, 3)), error=np.array(error, dtype=float),
         torque_limits=np.ones(3), success=success, diverged=False, wall_time=0.1, optimal_time=optimal,
-        time_to_goal=arrival, nominal_optimal_time=nominal,
+        time_to_goal=arrival, nominal_optimal_time=nominal, joint_limits=np.array([[-1.0, 1.0]] * 3), index=index,
     )  # fmt: skip
 
 
 def tracking_card():
-    specs = [EpisodeSpec("PumaReach-v0", "nominal", 1), EpisodeSpec("PumaReach-v0", "nominal", 2)]
-    episodes = [episode("PumaReach-v0", [0.001, 0.002]), episode("PumaReach-v0", [0.003], success=False)]
-    reference = PolicySource("computed_torque", "registered")
-    return scorecard(
-        PROTOCOLS["tracking"], "test", None, True, PolicySource("joint_pd", "registered"), specs, episodes,
-        {reference: episodes},
-    )  # fmt: skip
+    episodes = [episode("PumaTrack-v0", [0.001, 0.002], index=0), episode("PumaTrack-v0", [0.003], False, index=1)]
+    records = [episode_record(e) for e in episodes]
+    return scorecard(PROTOCOLS["tracking"], "test", None, True, entry("joint_pd"), records,
+                     [(entry("computed_torque"), records)])  # fmt: skip
 
 
 def min_time_card():
     # The min_time protocol's rules without its bank: a protocol object whose source says nothing.
     protocol = dataclasses.replace(PROTOCOLS["min_time"], source=lambda split: {})
     task = "PumaReachMinTime-v0"
-    specs = [EpisodeSpec(task, "friction", 0, k, {"bank": "test"}, {"pair": k}) for k in range(3)]
     episodes = [
-        episode(task, [0.5, 0.004], optimal=0.2, nominal=0.19, arrival=0.21),
-        episode(task, [0.5, 0.004], optimal=0.3, nominal=0.28, arrival=0.36),
-        episode(task, [0.5, 0.1], success=False, optimal=0.25, nominal=0.24, arrival=math.inf),
+        episode(task, [0.5, 0.004], optimal=0.2, nominal=0.19, arrival=0.21, index=0),
+        episode(task, [0.5, 0.004], optimal=0.3, nominal=0.28, arrival=0.36, index=1),
+        episode(task, [0.5, 0.1], success=False, optimal=0.25, nominal=0.24, arrival=math.inf, index=2),
     ]
-    return scorecard(protocol, "test", 3, False, PolicySource("time_optimal", "registered"), specs, episodes, {})
+    records = [episode_record(e) | {"condition": "friction"} for e in episodes]
+    return scorecard(protocol, "test", 3, False, entry("time_optimal"), records)
 
 
 def test_the_schema_is_the_shipped_file_of_its_version():
@@ -64,7 +66,8 @@ def test_a_min_time_scorecard_holds_the_gaps_against_both_optima():
     rows = card["episodes"]
     assert [r["gap"] for r in rows[:2]] == [pytest.approx(0.21 / 0.2 - 1), pytest.approx(0.36 / 0.3 - 1)]
     assert rows[1]["nominal_gap"] == pytest.approx(0.36 / 0.28 - 1)
-    assert rows[2]["gap"] == rows[2]["time_to_goal"] == "inf" and rows[2]["pair"] == 2
+    assert rows[2]["gap"] == rows[2]["time_to_goal"] == "inf" and rows[2]["index"] == 2
+    assert [r["score"] for r in rows] == [pytest.approx(0.2 / 0.21), pytest.approx(0.3 / 0.36), 0.0]
     (aggregate,) = card["aggregates"]
     assert aggregate["success_rate"] == pytest.approx(2 / 3)
     assert aggregate["mean_time_to_goal"] == pytest.approx((0.21 + 0.36) / 2)
@@ -76,6 +79,10 @@ def test_a_min_time_scorecard_holds_the_gaps_against_both_optima():
         "arrived_mean": pytest.approx(arrived),
     }
     assert aggregate["nominal_gap"]["median"] == pytest.approx(0.36 / 0.28 - 1)
+    gap = aggregate["statistics"]["gap"]
+    assert gap["mean"] == gap["mean_ci"][1] == gap["std"] == "inf" and gap["count"] == 3
+    assert gap["iqm"] == "inf"  # three values: nothing is cut, the pair not reached stays
+    assert aggregate["statistics"]["score"]["mean"] == pytest.approx((0.2 / 0.21 + 0.3 / 0.36) / 3)
 
 
 def test_number_writes_infinity_as_a_string_and_refuses_nan():
@@ -111,7 +118,7 @@ def _delete(path):
 
 
 TRACKING_BREAKS = [
-    _set(["scorecard_version"], 2),
+    _set(["scorecard_version"], 1),
     _set(["protocol", "name"], "golf"),
     _set(["protocol", "split"], "train"),
     _set(["protocol", "version"], 0),
@@ -126,12 +133,18 @@ TRACKING_BREAKS = [
     _set(["episodes", 0, "seed"], True),  # a boolean is no integer
     _set(["episodes", 0, "rms_error"], "infinite"),
     _set(["episodes", 0, "rms_error"], None),
-    _set(["episodes", 0, "pair"], 3),  # a tracking row has no pair
+    _set(["episodes", 0, "saturated_steps"], -1),
+    _delete(["episodes", 0, "joint_limit_steps"]),
     _set(["episodes", 0, "gap"], 0.1),  # nor a gap
     _delete(["episodes", 1, "unit"]),
     _set(["aggregates", 0, "success_rate"], 1.5),
     _set(["aggregates", 0, "unit"], "inch"),
     _delete(["aggregates", 0, "rms_error"]),
+    _delete(["aggregates", 0, "statistics", "rms_error"]),
+    _set(["aggregates", 0, "statistics", "rms_error", "mean_ci"], [0.1]),
+    _set(["aggregates", 0, "statistics", "rms_error", "std"], "large"),
+    _delete(["aggregates", 0, "statistics", "success", "iqm"]),
+    _set(["policy", "seeds"], [{"seed": 0, "spec": "a.zip", "sha256": None}]),  # one seed is no seeds
     _set(["references", 0, "aggregates", 0, "episodes"], 0),
     _set(["references", 0, "surprise"], True),
 ]
@@ -144,6 +157,8 @@ MIN_TIME_BREAKS = [
     _delete(["aggregates", 0, "nominal_gap", "worst"]),
     _set(["aggregates", 0, "mean_time_to_goal"], "inf"),
     _set(["aggregates", 0, "gap", "arrived_mean"], "inf"),  # over arrivals: always finite
+    _set(["episodes", 0, "score"], 1.2),
+    _delete(["aggregates", 0, "statistics", "score"]),
 ]
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from puma_gym.baselines import POLICIES, PolicySpec
-from puma_gym.compare import summarize
+from puma_gym.evaluation.summaries import summarize
 from puma_gym.rollout import run_episode
 from puma_gym.sweep import SweepConfig, run
 from puma_gym.sweep.spec import DEFAULT_GRID, build_spec, default_spec
@@ -41,13 +41,13 @@ def write(tmp_path, spec, name="sweep.json"):
 
 def table(store):
     with sqlite3.connect(store) as connection:
-        return connection.execute(f"SELECT {', '.join(COMPARED)} FROM cells ORDER BY key").fetchall()
+        return connection.execute(f"SELECT {', '.join(COMPARED)} FROM episodes ORDER BY key").fetchall()
 
 
 def _count(store):
     try:
         with sqlite3.connect(store) as connection:
-            return connection.execute("SELECT COUNT(*) FROM cells").fetchone()[0]
+            return connection.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
     except sqlite3.OperationalError:  # the table is not made yet
         return 0
 
@@ -92,7 +92,7 @@ def test_bad_specs_are_refused_before_any_cell_runs(tmp_path, change, message):
     with pytest.raises(ValueError, match=message):
         run(SweepConfig(config=write(tmp_path, spec), store=str(store), quiet=True))
     with sqlite3.connect(store) as connection:  # no cell ran, none was written
-        assert connection.execute("SELECT name FROM sqlite_master WHERE name = 'cells'").fetchall() == []
+        assert connection.execute("SELECT name FROM sqlite_master WHERE name = 'episodes'").fetchall() == []
 
 
 def test_an_unwritable_store_is_refused(tmp_path):
@@ -106,7 +106,7 @@ def test_a_cell_is_its_episode_scored_with_the_comparisons_metrics(tmp_path):
     sweep(tmp_path, {**SMALL, "conditions": [{"payload": 2.0}], "tasks": ["PumaReach-v0"], "policies": ["joint_pd"]})
     with sqlite3.connect(tmp_path / "results.sqlite") as connection:
         connection.row_factory = sqlite3.Row
-        rows = connection.execute("SELECT * FROM cells ORDER BY seed").fetchall()
+        rows = connection.execute("SELECT * FROM episodes ORDER BY seed").fetchall()
     assert [r["seed"] for r in rows] == [0, 1] and all(r["status"] == "done" for r in rows)
     for row in rows:
         expected = summarize([run_episode("PumaReach-v0", "joint_pd", row["seed"], env_kwargs={"payload": 2.0})])
@@ -166,7 +166,7 @@ def test_a_failing_cell_is_recorded_with_its_traceback_and_the_sweep_goes_on(tmp
     )
     assert result.failed == 6 and result.done == 6
     with sqlite3.connect(tmp_path / "results.sqlite") as connection:
-        failed = connection.execute("SELECT policy, error, rms_error FROM cells WHERE status = 'failed'").fetchall()
+        failed = connection.execute("SELECT policy, error, rms_error FROM episodes WHERE status = 'failed'").fetchall()
     assert {row[0] for row in failed} == {"broken"} and all(row[2] is None for row in failed)
     assert all("RuntimeError: this policy cannot be built" in row[1] and "Traceback" in row[1] for row in failed)
 

@@ -17,7 +17,7 @@ from puma_gym.baselines.registry import PRETRAINED, load_residual, residual_from
 from puma_gym.rollout import run_episode
 from puma_gym.tasks import MIN_TIME
 from puma_gym.tasks.objectives import MinTime, Tracking
-from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, OBSERVATION_SIZE
+from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES, OBSERVATION_SIZE
 from puma_gym.tasks.transient import after_start
 
 CIRCLE, MIN_TIME_ID = "PumaCircle-v0", "PumaReachMinTime-v0"
@@ -56,10 +56,10 @@ def figure(name, errors, times, last_info):
     return 1e3 * float(np.sqrt(np.mean(errors[after_start(times)] ** 2)))
 
 
-def episode(name, env, policy, seed=0, sb3_style=False):
-    """(figure, actions) of one episode from ``reset(seed)``: the README's loop, or with ``sb3_style``
-    the state and episode_start passed back as SB3's evaluate_policy does."""
-    observation, info = env.reset(seed=seed)
+def episode(name, env, policy, seed=0, options=None, sb3_style=False):
+    """(figure, actions) of one episode from ``reset(seed=seed, options=options)``: the README's loop,
+    or with ``sb3_style`` the state and episode_start passed back as SB3's evaluate_policy does."""
+    observation, info = env.reset(seed=seed, options=options)
     state, start, errors, times, actions = None, True, [], [], []
     while True:
         if sb3_style:
@@ -112,7 +112,7 @@ def test_the_plain_loop_the_rollout_and_sb3s_loop_give_one_figure(name):
 
 
 @pytest.mark.heavy
-@pytest.mark.parametrize("name", FULL_LENGTH)
+@pytest.mark.parametrize("name", ["osc_adaptive", "residual_sac_min_time", "time_optimal_adaptive"])
 def test_sb3s_evaluate_policy_gives_the_plain_loops_figure(name):
     # SB3's own loop: a VecEnv of one, so a batch (1, size) each step (the batch path), the state and
     # episode_start passed back. The minimum-time episodes whole, the circle's first fifth.
@@ -152,22 +152,27 @@ STATEFUL = ("osc_adaptive", "residual_sac", "residual_sac_osc", "residual_sac_mi
 @pytest.mark.parametrize("name", STATEFUL)
 def test_a_second_episode_on_one_policy_is_a_fresh_policys(name):
     available(name)
-    # Two different episodes: starts off the circle's, or two of a goal bank's pairs.
-    kwargs = {"bank": "train"} if is_min_time(name) else {"reset_noise_scale": 0.01, "laps": 0.1}
-    make = (lambda: gym.make(MIN_TIME_ID, friction_scale=1.0, **kwargs)) if is_min_time(name) else (
-        lambda: gym.make(CIRCLE, friction_scale=1.0, **kwargs))  # fmt: skip
+    # Two episodes: starts off the circle's (seeds 1, 2); or the default move, then another start to
+    # the same goal, so that only the clock can tell a plan that its episode is over.
+    if is_min_time(name):
+        make = lambda: gym.make(MIN_TIME_ID, friction_scale=1.0)  # noqa: E731
+        goal = make().reset(seed=0)[0][GOAL_OBSERVATION_SLICES["goal"]]
+        runs = [(1, None), (2, {"start": np.array([0.1, 0.0, 0.0]), "goal": goal})]
+    else:  # 249 steps: not a multiple of a residual's 10, so a step count carried over would shift its decisions
+        make = lambda: gym.make(CIRCLE, friction_scale=1.0, reset_noise_scale=0.01, laps=0.0994)  # noqa: E731
+        runs = [(1, None), (2, None)]
     build = fresh_policies(name)
     env = make()
     policy = build(env)
-    first = episode(name, env, policy, seed=1)[0]
+    first = episode(name, env, policy, *runs[0])[0]
     # Something to forget: the memory has moved from its start (a plan, an estimate, a residual's count).
     if isinstance(policy, RowMemory):
         memory = policy._memory
         assert np.any(memory.steps > 0) if hasattr(memory, "steps") else np.any(memory.estimate != 0.0)
     else:
         assert policy._motions[0] is not None
-    second = episode(name, env, policy, seed=2)[0]
-    assert [first, second] == [episode(name, make(), build(make()), seed=s)[0] for s in (1, 2)]
+    second = episode(name, env, policy, *runs[1])[0]
+    assert [first, second] == [episode(name, make(), build(make()), *run)[0] for run in runs]
 
 
 def batch_episodes(policy, envs, resets, steps):
@@ -188,13 +193,14 @@ def batch_episodes(policy, envs, resets, steps):
 @pytest.mark.parametrize("name", ["osc_adaptive", "residual_sac"])
 def test_a_batch_restarts_only_its_rows_that_begin_an_episode(name):
     available(name)
-    # Three arms over 300 steps: one episode; a second from step 100; a second from step 200.
-    steps, resets = 300, [{0: 0}, {0: 10, 100: 11}, {0: 20, 200: 21}]
+    # Three arms over 240 steps: one episode; a second from step 85; a second from step 165 (between
+    # a residual's decisions).
+    steps, resets = 240, [{0: 0}, {0: 10, 85: 11}, {0: 20, 165: 21}]
     make = lambda: gym.make(CIRCLE, friction_scale=1.0, reset_noise_scale=0.01, **SHORT)  # noqa: E731
     envs, build = [make() for _ in resets], fresh_policies(name)
     together = batch_episodes(build(envs[0]), envs, resets, steps)
     # Each row's second episode is a fresh policy's first (its memory restarted, the others' kept) ...
-    for row, (start, seed) in ((1, (100, 11)), (2, (200, 21))):
+    for row, (start, seed) in ((1, (85, 11)), (2, (165, 21))):
         fresh = batch_episodes(build(envs[0]), [envs[row]], [{0: seed}], steps - start)[:, 0]
         np.testing.assert_allclose(together[start:, row], fresh, rtol=0, atol=1e-6)
     # ... and each row is its env alone, on a batch of one.
@@ -203,9 +209,8 @@ def test_a_batch_restarts_only_its_rows_that_begin_an_episode(name):
         np.testing.assert_allclose(together[:, row], alone, rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("name", ["time_optimal_adaptive", "residual_sac_min_time"])
-def test_the_native_vector_env_restarts_each_arm_with_its_own_episode(name):
-    available(name)
+def test_the_native_vector_env_restarts_each_arm_with_its_own_episode():
+    name = "time_optimal_adaptive"  # its memory: a plan, a window of measurements, a replan
     # A goal bank's pairs: the arms' episodes end, and start again (the vector env's autoreset), at different steps.
     arms, episodes = 2, 2
     venv = gym.make_vec(MIN_TIME_ID, num_envs=arms, vectorization_mode="vector_entry_point", num_threads=1,

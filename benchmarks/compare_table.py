@@ -4,7 +4,7 @@ Every registered policy on every task, nominal and with the joint friction, seed
 (errors in mm for the circles, mrad for Reach; "peak" is the torque the controller asked for over
 its limit, before the motors clip it; a task whose seeds give the same episode is rolled out once).
 
-    python benchmarks/compare_table.py [--jobs 2]
+    python -m benchmarks.compare_table [--jobs 2]
 """
 
 from __future__ import annotations
@@ -12,13 +12,13 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
-from _common import write_results
-
+from benchmarks import pages
 from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.registry import PRETRAINED
-from puma_gym.compare import CompareConfig, compare, markdown_table
+from puma_gym.compare import CompareConfig, compare, markdown_table, summarize
 from puma_gym.config import parse
 from puma_gym.tasks.transient import START_TRANSIENT
 
@@ -36,32 +36,52 @@ def bundled_label(name: str) -> str:
     return f"{name} (the bundled seed {sidecar['seed']} on {sidecar['base_policy']})"
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
+def measure(args: Args) -> dict[str, Any]:
+    """Every episode's record (``evaluation.summaries.episode_record``) by (task, condition, policy), and the run."""
     with tempfile.TemporaryDirectory() as folder:
         config = CompareConfig(out=folder, jobs=args.jobs, plots=False, max_steps=args.max_steps or None)
         start = time.perf_counter()
         result = compare(config)
         elapsed = time.perf_counter() - start
-    rows = {(s.task, s.condition, s.policy): s for s in result.summaries}
+    groups = [{"task": t, "condition": c, "policy": p, "episodes": rows} for (t, c, p), rows in result.records.items()]
+    # The headline's policies, the bundled models named with their seed and base.
+    names = [["task_pd", "task_pd"], ["osc", "osc"], ["osc_adaptive", "osc_adaptive"],
+             *([name, bundled_label(name)] for name in ("residual_sac", "residual_sac_osc"))]  # fmt: skip
+    run = {"runs": len(config.runs), "jobs": config.jobs, "seconds": elapsed, "start_transient": START_TRANSIENT}
+    return pages.jsonable({"args": asdict(args), **run, "headline_policies": names, "groups": groups})
+
+
+def _episode(record: dict[str, Any]) -> dict[str, Any]:
+    """An episode's record as ``summarize`` takes it: the records file's "inf" read back as a float."""
+    return {k: pages.figure(v) if v in ("inf", "-inf") else v for k, v in record.items()}
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: the table of the episodes' summaries, as `puma-gym compare` prints it."""
+    summaries = [summarize([_episode(e) for e in group["episodes"]]) for group in records["groups"]]
+    rows = {(s.task, s.condition, s.policy): s for s in summaries}
     body = "\n".join(
         [
-            f"`puma-gym compare` with its defaults ({len(config.runs)} runs, {config.jobs} processes, "
-            f"{elapsed:.1f} s without figures).",
+            f"`puma-gym compare` with its defaults ({records['runs']} runs, {records['jobs']} processes, "
+            f"{records['seconds']:.1f} s without figures).",
             "",
-            markdown_table(result.summaries),
+            markdown_table(summaries),
         ]
     )
     # After the start transient (the same for every policy): what the friction costs each of them.
-    names = {"task_pd": "task_pd", "osc": "osc", "osc_adaptive": "osc_adaptive",
-             **{name: bundled_label(name) for name in ("residual_sac", "residual_sac_osc")}}  # fmt: skip
-    circle = [(label, rows.get(("PumaCircle-v0", "friction", name))) for name, label in names.items()]
+    circle = [(label, rows.get(("PumaCircle-v0", "friction", name))) for name, label in records["headline_policies"]]
     parts = [f"{label} {s.rms_after_start:.3f} mm" for label, s in circle if s is not None]
     headline = (
         "RMS tracking error on PumaCircle-v0 with the unmodelled joint friction, after the first "
-        f"{START_TRANSIENT:g} s: " + ", ".join(parts)
+        f"{records['start_transient']:g} s: " + ", ".join(parts)
     )
-    print(write_results("compare", "Comparison", body, headline, args.out).read_text())
+    return headline, body
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    page = pages.write_page("compare", "Comparison", measure(args), "benchmarks.compare_table:render", args.out or None)
+    print(page.read_text())
 
 
 if __name__ == "__main__":

@@ -1,11 +1,13 @@
-"""What the benchmark scripts share: per-call timing, the machine line, and the results pages.
+"""What the scripts share: per-call timing, scoring on the goal bank, the cells of the minimum-time
+tables, and, for the scripts that do not yet write records (the experiments), their results pages.
 
-Each script measures, then ``write_results`` writes its table to ``docs/results/<name>.md`` under
-the date and this machine, and its one-line headline into README.md, and into every docs/ page
-that quotes it, between the markers ``<!-- results:<name> -->`` and ``<!-- /results:<name> -->``:
-the figures are only ever written by the script that measured them (a test keeps every block equal
-to its page). ``python benchmarks/_common.py`` fills the blocks of a page just added to a document
-from the results pages as they stand.
+A benchmark writes its page through ``benchmarks.pages`` (its records, and the page they render).
+A script without records measures, then ``write_results`` writes its table to
+``docs/results/<name>.md`` under the date and this machine, and its one-line headline into
+README.md, and into every docs/ page that quotes it, between the markers ``<!-- results:<name> -->``
+and ``<!-- /results:<name> -->``: the figures are only ever written by the script that measured
+them (a test keeps every block equal to its page). ``python benchmarks/_common.py`` fills the
+blocks of a page just added to a document from the results pages as they stand.
 """
 
 from __future__ import annotations
@@ -48,11 +50,6 @@ def timings_us(function: Callable[[], object], number: int, repeat: int) -> list
     """Microseconds per call in each of ``repeat`` timings of ``number`` calls (a page reports their
     minimum, the least disturbed by the machine's other load)."""
     return [total / number * 1e6 for total in timeit.repeat(function, number=number, repeat=repeat)]
-
-
-def per_call_us(function: Callable[[], object], number: int, repeat: int) -> float:
-    """Microseconds per call: the minimum over ``repeat`` timings of ``number`` calls (the least disturbed)."""
-    return min(timings_us(function, number, repeat))
 
 
 def machine() -> str:
@@ -115,20 +112,35 @@ def bank_score(
         env.close()
 
 
-def score_on_test_bank(
+def bank_scorecard(
     name: str, out: str, scorecards: Path, pairs: int, jobs: int, algo: str | None = None, label: str | None = None
-) -> dict[str, dict]:
-    """``puma-gym evaluate --protocol min_time`` of the registered policy ``name`` (or, with ``algo``, of
-    the model zip ``name``) on the test bank (its first ``pairs`` pairs; 0: the protocol's), its
-    scorecard in ``<out>/scorecards/<label>`` (the tests' folder) or, without ``out``,
-    ``<scorecards>/<label>`` (``label`` defaults to ``name``): the aggregates by condition
-    ("nominal", "friction")."""
+) -> dict:
+    """The scorecard of ``puma-gym evaluate --protocol min_time`` of the registered policy ``name`` (or,
+    with ``algo``, of the model zip ``name``) on the test bank (its first ``pairs`` pairs; 0: the
+    protocol's), written to ``<out>/scorecards/<label>`` (the tests' folder) or, without ``out``,
+    ``<scorecards>/<label>`` (``label`` defaults to ``name``)."""
     from puma_gym.evaluate import EvaluateConfig, evaluate
 
     folder = (Path(out) / "scorecards" if out else scorecards) / (label or name)
     config = EvaluateConfig(protocol="min_time", split="test", policy=name, algo=algo, episodes=pairs or None,
                             references=False, out=str(folder), jobs=jobs)  # fmt: skip
-    return {a["condition"]: a for a in evaluate(config).card["aggregates"]}
+    return evaluate(config).card
+
+
+def score_on_test_bank(
+    name: str, out: str, scorecards: Path, pairs: int, jobs: int, algo: str | None = None, label: str | None = None
+) -> dict[str, dict]:
+    """``bank_scorecard``'s aggregates by condition ("nominal", "friction")."""
+    return {a["condition"]: a for a in bank_scorecard(name, out, scorecards, pairs, jobs, algo, label)["aggregates"]}
+
+
+def scorecard_records(card: dict) -> dict[str, dict]:
+    """What a results page keeps of a ``bank_scorecard``: its aggregates by condition, and each
+    condition's gap per episode in the protocol's order (a scorecard number: "inf" for no arrival)."""
+    gaps: dict[str, list] = {}
+    for episode in card["episodes"]:
+        gaps.setdefault(episode["condition"], []).append(episode["gap"])
+    return {"aggregates": {a["condition"]: a for a in card["aggregates"]}, "gaps": gaps}
 
 
 def arrived_mean(aggregate: dict) -> float:

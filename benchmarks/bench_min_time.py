@@ -16,7 +16,7 @@ Four tables, measured in one run:
   along the straight joint path with the same torque limits (its duration is the best along that
   one path; the point-to-point optimum may take another path).
 
-    python benchmarks/bench_min_time.py [--goals 20] [--repeat 5]
+    python -m benchmarks.bench_min_time [--goals 20] [--repeat 5]
 """
 
 from __future__ import annotations
@@ -26,14 +26,15 @@ import statistics
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import casadi
 import gymnasium as gym
 import numpy as np
-from _common import write_results
 
 import puma_gym  # noqa: F401  (registers the ids)
+from benchmarks import pages
 from puma_gym import Puma
 from puma_gym.baselines import POLICIES
 from puma_gym.compare import default_policies
@@ -75,11 +76,12 @@ def percent(value: float) -> str:
     return f"{100 * value:+.1f} %" if math.isfinite(value) else "no arrival"
 
 
-def gap_table(args: Args) -> tuple[list[str], dict]:
-    """Rows of the gap table and {(policy, condition): figures} on the default goal and the test bank."""
+def gap_runs(args: Args) -> list[dict[str, Any]]:
+    """Every minimum-time policy's gap on the default goal and on each test pair (and against the nominal
+    optimum there), nominal and with friction; inf: no arrival."""
     policies = args.policies or [name for name in default_policies() if POLICIES[name].objective == MIN_TIME]
     pairs = range(min(args.pairs, len(load_bank("test"))))
-    rows, figures = [], {}
+    runs = []
     for name in policies:
         for condition in ("nominal", "friction"):
             default = run_episode(ENV_ID, name, 0, condition=condition)
@@ -87,73 +89,94 @@ def gap_table(args: Args) -> tuple[list[str], dict]:
                 run_episode(ENV_ID, name, k, condition=condition, env_kwargs={"bank": "test"}, options={"pair": k})
                 for k in pairs
             ]
-            gaps = [e.optimality_gap for e in episodes]
-            nominal = [e.nominal_optimality_gap for e in episodes]
-            arrived = [g for g in gaps if math.isfinite(g)]
-            summary = {
-                "default": default.optimality_gap,
-                "success": len(arrived) / len(gaps),
-                "mean": statistics.fmean(arrived) if arrived else math.inf,
-                "median": statistics.median(gaps),
-                "worst": max(gaps),
-                "nominal_mean": statistics.fmean([g for g in nominal if math.isfinite(g)] or [math.inf]),
-            }
-            figures[(name, condition)] = summary
-            rows.append(
-                f"| {name} | {condition} | {percent(summary['default'])} | {100 * summary['success']:.1f} % | "
-                f"{percent(summary['mean'])} | {percent(summary['median'])} | {percent(summary['worst'])} | "
-                f"{percent(summary['nominal_mean'])} |"
-            )
+            runs.append({"policy": name, "condition": condition, "default": default.optimality_gap,
+                         "gaps": [e.optimality_gap for e in episodes],
+                         "nominal_gaps": [e.nominal_optimality_gap for e in episodes]})  # fmt: skip
+    return runs
+
+
+def gap_table(runs: list[dict[str, Any]]) -> tuple[list[str], dict]:
+    """Rows of the gap table and {(policy, condition): figures} of ``gap_runs``' records."""
+    rows, figures = [], {}
+    for run in runs:
+        name, condition = run["policy"], run["condition"]
+        gaps, nominal = ([pages.figure(g) for g in run[key]] for key in ("gaps", "nominal_gaps"))
+        arrived = [g for g in gaps if math.isfinite(g)]
+        summary = {
+            "default": pages.figure(run["default"]),
+            "success": len(arrived) / len(gaps),
+            "mean": statistics.fmean(arrived) if arrived else math.inf,
+            "median": statistics.median(gaps),
+            "worst": max(gaps),
+            "nominal_mean": statistics.fmean([g for g in nominal if math.isfinite(g)] or [math.inf]),
+        }
+        figures[(name, condition)] = summary
+        rows.append(
+            f"| {name} | {condition} | {percent(summary['default'])} | {100 * summary['success']:.1f} % | "
+            f"{percent(summary['mean'])} | {percent(summary['median'])} | {percent(summary['worst'])} | "
+            f"{percent(summary['nominal_mean'])} |"
+        )
     return rows, figures
 
 
-def median_time(function, count: int) -> float:
+def call_times(function, count: int) -> list[float]:
+    """The wall time (s) of ``function(k)`` for k = 0 .. count - 1."""
     times = []
     for k in range(count):
         start = time.perf_counter()
         function(k)
         times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return times
 
 
-def reset_table(args: Args) -> tuple[list[str], dict]:
+def reset_times(args: Args) -> dict[str, Any]:
+    """Every reset's time (s): a process's first, from the bank, cold and warm plan caches, PumaReach-v0's; and
+    a time_optimal episode's steps and wall time."""
     firsts = [
         float(subprocess.run([sys.executable, "-c", FIRST_RESET], capture_output=True, text=True, check=True).stdout)
         for _ in range(args.repeat)
     ]
     cached = gym.make(ENV_ID)
     cached.reset(seed=0)
-    warm = median_time(lambda k: cached.reset(seed=k), 50)
+    warm = call_times(lambda k: cached.reset(seed=k), 50)
     fresh = gym.make(ENV_ID, goal="random")
     fresh.reset(seed=UNSEEN)  # the NLP built: every later reset is one solve
     # Goals no other part of this run has solved (the gap table's are in the cache).
-    cold = median_time(lambda k: fresh.reset(seed=UNSEEN + 1 + k), args.goals)
+    cold = call_times(lambda k: fresh.reset(seed=UNSEEN + 1 + k), args.goals)
     reach = gym.make("PumaReach-v0")
     reach.reset(seed=0)
-    anchor = median_time(lambda k: reach.reset(seed=k), 50)
+    anchor = call_times(lambda k: reach.reset(seed=k), 50)
     banked = gym.make(ENV_ID, bank="train", friction_scale=1.0)
     banked.reset(seed=0)
-    bank = median_time(lambda k: banked.reset(seed=k), 50)
+    bank = call_times(lambda k: banked.reset(seed=k), 50)
     episode = run_episode(ENV_ID, "time_optimal", 0)
-    figures = {"first": min(firsts), "cold": cold, "warm": warm, "reach": anchor, "episode": episode.wall_time}
-    figures["bank"] = bank
+    return {"first": firsts, "bank": bank, "cold": cold, "warm": warm, "reach": anchor,
+            "episode_steps": len(episode.time), "episode_seconds": episode.wall_time}  # fmt: skip
+
+
+def reset_table(times: dict[str, Any], args: dict[str, Any]) -> tuple[list[str], dict]:
+    """Rows of the reset table and its figures (s): the medians, and the best of the first resets."""
+    median = statistics.median
+    figures = {"first": min(times["first"]), "episode": times["episode_seconds"]}
+    figures |= {key: median(times[key]) for key in ("cold", "warm", "reach", "bank")}
+    bank, anchor, cold, warm = (figures[k] for k in ("bank", "reach", "cold", "warm"))
     rows = [
         f'| from the bank (`bank="train"`, with friction: a new pair, its optimum stored), median of 50 | '
         f"{1e3 * bank:.3f} ({bank / anchor:.2f}x PumaReach-v0's) |",
-        f"| first reset of a process (the NLP built, then solved), best of {args.repeat} | "
+        f"| first reset of a process (the NLP built, then solved), best of {args['repeat']} | "
         f"{1e3 * figures['first']:.1f} |",
-        f'| a new start or goal (`goal="random"`: one solve), median of {args.goals} | {1e3 * cold:.1f} |',
+        f'| a new start or goal (`goal="random"`: one solve), median of {args["goals"]} | {1e3 * cold:.1f} |',
         f"| the same start and goal (the default id: the cached plan), median of 50 | {1e3 * warm:.3f} |",
         f"| anchor: PumaReach-v0's reset (no plan), median of 50 | {1e3 * anchor:.3f} |",
-        f"| anchor: a time_optimal episode on the default goal ({len(episode.time)} steps: policy and physics) | "
-        f"{1e3 * episode.wall_time:.1f} |",
+        f"| anchor: a time_optimal episode on the default goal ({times['episode_steps']} steps: policy and physics) | "
+        f"{1e3 * figures['episode']:.1f} |",
     ]
     return rows, figures
 
 
-def vector_table(args: Args) -> tuple[list[str], dict]:
+def vector_rates(args: Args) -> dict[str, Any]:
     """The native vector env on the train bank (N = 256) beside one env: random actions, whole episodes
-    with their resets (each from the bank), best of ``repeat`` alternate timings."""
+    with their resets (each from the bank), steps/s of ``repeat`` alternate timings each."""
     count, kwargs = 256, {"bank": "train", "friction_scale": 1.0}
     rng = np.random.default_rng(args.seed)
     actions = rng.uniform(-1, 1, (64, count, 3)).astype(np.float32)
@@ -175,15 +198,20 @@ def vector_table(args: Args) -> tuple[list[str], dict]:
             venv.step(actions[k % 64])
         vectors.append(batches * count / (time.perf_counter() - start))
     venv.close()
-    single, vector = max(singles), max(vectors)
-    rows = [
+    return {"count": count, "single": singles, "vector": vectors, "resets": resets}
+
+
+def vector_table(rates: dict[str, Any]) -> list[str]:
+    single, vector = max(rates["single"]), max(rates["vector"])
+    return [
         f"| one env (`gym.make`) | 1 | {single:,.0f} | 1.00x |",
-        f"| native `PumaVectorEnv` | {count} | {vector:,.0f} | {vector / single:.1f}x |",
+        f"| native `PumaVectorEnv` | {rates['count']} | {vector:,.0f} | {vector / single:.1f}x |",
     ]
-    return rows, {"single": single, "vector": vector, "resets": resets}
 
 
-def planner_table(args: Args) -> tuple[list[str], dict]:
+def planner_solves(args: Args) -> dict[str, Any]:
+    """Warm solves of home -> ready (each of ``repeat``) and of home -> each random goal (once): their times
+    (s), iterations and relative differences from the 1e-8 and the 400-interval solves; toppra's runs."""
     robot = Puma()
     planner = PointToPointPlanner(robot, PointToPointOptions(torque_margin=1.0, velocity_limits=False))
     exact = PointToPointPlanner(robot, PointToPointOptions(torque_margin=1.0, velocity_limits=False, tolerance=1e-8))
@@ -194,54 +222,74 @@ def planner_table(args: Args) -> tuple[list[str], dict]:
         env.reset(seed=args.seed + k)
         goals.append(env.unwrapped.goal)
     planner.solve(HOME, READY)  # built
-    rows, figures = [], {}
+    solves = []
     for label, targets in (("home -> ready", [READY]), (f"home -> {args.goals} random goals", goals)):
-        times, iterations, solver_error, transcription = [], [], [], []
+        rows = []
         for goal in targets:
-            best = math.inf
+            times = []
             for _ in range(args.repeat if len(targets) == 1 else 1):
                 start = time.perf_counter()
                 plan = planner.solve(HOME, goal)
-                best = min(best, time.perf_counter() - start)
-            times.append(best)
-            iterations.append(plan.iterations)
-            solver_error.append(abs(plan.duration / exact.solve(HOME, goal).duration - 1))
-            transcription.append(abs(plan.duration / fine.solve(HOME, goal).duration - 1))
-        median = statistics.median(times)
-        figures[label] = median
-        accuracy = f"{100 * max(solver_error):.4f} % | {100 * max(transcription):.2f} %"
-        rows.append(
-            f"| point to point, {label}, warm | {1e3 * median:.1f} (max {1e3 * max(times):.1f}) | "
-            f"{statistics.median(iterations):.0f} | {accuracy} |"
-        )
-        if len(targets) == 1:
-            figures["duration"], figures["iterations"] = plan.duration, plan.iterations
+                times.append(time.perf_counter() - start)
+            rows.append({"seconds": times, "iterations": plan.iterations, "duration": plan.duration,
+                         "vs_tolerance": abs(plan.duration / exact.solve(HOME, goal).duration - 1),
+                         "vs_intervals": abs(plan.duration / fine.solve(HOME, goal).duration - 1)})  # fmt: skip
+        solves.append({"label": label, "goals": rows})
     line = np.linspace(HOME, READY, 5)
     grid = np.linspace(0.0, 1.0, 101)
-    runs = [toppra_duration(robot, JointPath(line), grid, torque_margin=1.0, velocity_limits=False)]
-    runs += [toppra_duration(robot, JointPath(line), grid, torque_margin=1.0, velocity_limits=False)
-             for _ in range(args.repeat - 1)]  # fmt: skip
-    duration, elapsed = min(runs, key=lambda r: r[1])
+    runs = [toppra_duration(robot, JointPath(line), grid, torque_margin=1.0, velocity_limits=False)
+            for _ in range(args.repeat)]  # fmt: skip
+    return {"solves": solves, "toppra": runs}
+
+
+def planner_table(solves: dict[str, Any], args: dict[str, Any]) -> tuple[list[str], dict]:
+    """Rows of the planner table and its figures: the median of each goal's best solve (s) per label,
+    home -> ready's duration and iterations, toppra's fastest run and its duration."""
+    rows, figures = [], {}
+    for solve in solves["solves"]:
+        label, goals = solve["label"], solve["goals"]
+        times = [min(goal["seconds"]) for goal in goals]
+        median = statistics.median(times)
+        figures[label] = median
+        accuracy = (
+            f"{100 * max(g['vs_tolerance'] for g in goals):.4f} % | {100 * max(g['vs_intervals'] for g in goals):.2f} %"
+        )
+        rows.append(
+            f"| point to point, {label}, warm | {1e3 * median:.1f} (max {1e3 * max(times):.1f}) | "
+            f"{statistics.median(g['iterations'] for g in goals):.0f} | {accuracy} |"
+        )
+        if len(goals) == 1:
+            figures["duration"], figures["iterations"] = goals[0]["duration"], goals[0]["iterations"]
+    duration, elapsed = min(solves["toppra"], key=lambda r: r[1])
     figures["toppra"], figures["toppra_duration"] = elapsed, duration
     rows.append(
-        f"| anchor: toppra, home -> ready along the straight joint line (101 grid points), best of {args.repeat} | "
+        f"| anchor: toppra, home -> ready along the straight joint line (101 grid points), best of {args['repeat']} | "
         f"{1e3 * elapsed:.1f} | - | - | - |"
     )
     return rows, figures
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
-    gap_rows, gaps = gap_table(args)
-    reset_rows, resets = reset_table(args)
-    vector_rows, vector = vector_table(args)
-    planner_rows, planner = planner_table(args)
+def measure(args: Args) -> dict[str, Any]:
+    """The gap of every episode, every reset's time, the vector env's timings and the planner's solves."""
+    return pages.jsonable({
+        "args": asdict(args), "casadi": casadi.__version__, "pairs": min(args.pairs, len(load_bank("test"))),
+        "gaps": gap_runs(args), "resets": reset_times(args), "vector": vector_rates(args),
+        "planner": planner_solves(args),
+    })  # fmt: skip
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: the gap table's statistics, the medians and best timings."""
+    args, pairs = records["args"], records["pairs"]
+    gap_rows, gaps = gap_table(records["gaps"])
+    reset_rows, resets = reset_table(records["resets"], args)
+    vector_rows, vector = vector_table(records["vector"]), records["vector"]
+    planner_rows, planner = planner_table(records["planner"], args)
     optimal = gaps[("time_optimal", "nominal")]
     verdict = "ok" if optimal["default"] <= GAP_TARGET else "missed"
     oracle = {c: gaps.get(("time_optimal_oracle", c)) for c in ("nominal", "friction")}
     solve = planner["home -> ready"]
     solve_verdict = "ok" if solve <= SOLVE_TARGET else "missed"
-    pairs = min(args.pairs, len(load_bank("test")))
     lines = [
         "Optimality gap = time to the goal / optimal time - 1, under settled arrival (the arm must stay in the "
         "goal band 0.1 s; its time is when that stay began), against the optimum of the plant the episode runs "
@@ -262,15 +310,15 @@ def main() -> None:
         "|---|---|",
         *reset_rows,
         "",
-        f"The native vector env on the train bank with friction: random actions, {args.vector_steps:,} env steps "
+        f"The native vector env on the train bank with friction: random actions, {args['vector_steps']:,} env steps "
         f"per timing over whole episodes and their resets from the bank ({vector['resets']} resets of the one "
-        f"env in the run), best of {args.repeat} alternate timings:",
+        f"env in the run), best of {args['repeat']} alternate timings:",
         "",
         "| env | N | steps/s | vs one env |",
         "|---|---|---|---|",
         *vector_rows,
         "",
-        f"Planner (CasADi {casadi.__version__} with IPOPT, the NLP compiled when a C compiler is there "
+        f"Planner (CasADi {records['casadi']} with IPOPT, the NLP compiled when a C compiler is there "
         f"(`planning.compiled`), adaptive barrier, tolerance 1e-6; solve-time target {1e3 * SOLVE_TARGET:.0f} ms: "
         f"{solve_verdict}; warm and cold, compiled and not: [planner_speed](planner_speed.md)). Accuracy: the "
         "largest relative difference of the duration from the same problem solved to 1e-8 (the target: within "
@@ -308,7 +356,13 @@ def main() -> None:
     headline += (
         f"; a bank reset takes {1e3 * resets['bank']:.2f} ms ({resets['bank'] / resets['reach']:.1f}x PumaReach-v0's)"
     )
-    print(write_results("min_time", "Minimum-time reaching", "\n".join(lines), headline, args.out).read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    renderer = "benchmarks.bench_min_time:render"
+    print(pages.write_page("min_time", "Minimum-time reaching", measure(args), renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ cells/s for cells of about 1 s (its per-cell overhead is reported). Each figure 
 of a whole engine run into a fresh store, process start-up included; Ray's is measured on a local
 instance started before the timing (its start-up is reported on its own).
 
-    python benchmarks/bench_sweep.py [--scaling-cells 48] [--ray-cells 24]
+    python -m benchmarks.bench_sweep [--scaling-cells 48] [--ray-cells 24]
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
-from _common import write_results
-
+from benchmarks import pages
 from puma_gym.config import parse
 from puma_gym.sweep import SweepConfig, run
 
@@ -42,8 +42,8 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def timed(spec: dict, folder: Path, name: str, **options) -> tuple[float, int]:
-    """(cells per second, cells) of one engine run of ``spec`` into a fresh store."""
+def timed(spec: dict, folder: Path, name: str, **options) -> dict[str, float]:
+    """The cells and the wall time (s) of one engine run of ``spec`` into a fresh store."""
     path = folder / f"{name}.json"
     path.write_text(json.dumps(spec))
     config = SweepConfig(config=str(path), store=str(folder / f"{name}.sqlite"), plots=False, quiet=True, **options)
@@ -51,19 +51,18 @@ def timed(spec: dict, folder: Path, name: str, **options) -> tuple[float, int]:
     result = run(config)
     seconds = time.perf_counter() - start
     assert result.failed == 0 and result.done == result.cells
-    return result.cells / seconds, result.cells
+    return {"cells": result.cells, "seconds": seconds}
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
+def measure(args: Args) -> dict[str, Any]:
+    """The cells and wall time of each engine run, and Ray's start-up (None without Ray)."""
     scaling = {**SCALING, "seeds": list(range(max(1, args.scaling_cells // 12)))}
     long = {**LONG, "seeds": list(range(max(1, args.ray_cells // 6)))}
     with tempfile.TemporaryDirectory() as temporary:
         folder = Path(temporary)
-        one, cells = timed(scaling, folder, "one", workers=1)
-        two, _ = timed(scaling, folder, "two", workers=2)
-        local, long_cells = timed(long, folder, "local", workers=2)
-        ray_line, headline_ray = "", ""
+        records = {"args": asdict(args), "one": timed(scaling, folder, "one", workers=1),
+                   "two": timed(scaling, folder, "two", workers=2), "local": timed(long, folder, "local", workers=2),
+                   "ray": None}  # fmt: skip
         try:
             import ray
 
@@ -71,25 +70,38 @@ def main() -> None:
             ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
             startup = time.perf_counter() - start
             try:
-                remote, _ = timed(long, folder, "ray", workers=2, engine="ray")
+                records["ray"] = {**timed(long, folder, "ray", workers=2, engine="ray"), "startup": startup,
+                                  "version": ray.__version__}  # fmt: skip
             finally:
                 ray.shutdown()
-            overhead = (1 / remote - 1 / local) * 2  # per cell, on each of the 2 CPUs
-            verdict = "ok" if remote >= 0.85 * local else "missed"
-            ray_line = (
-                f"| Ray engine, local instance of 2 CPUs ({ray.__version__}) | {long_cells} | {remote:.2f} | "
-                f"{remote / local:.2f}x of local (target >= 0.85: {verdict}) |"
-            )
-            headline_ray = (
-                f"; Ray on the same 2 cores {remote / local:.2f}x the local engine ({overhead * 1e3:+.0f} ms per cell)"
-            )
-            ray_notes = [
-                "",
-                f"Ray's local instance started in {startup:.1f} s (not in the timing); its per-cell overhead "
-                f"over the local engine is {overhead * 1e3:+.0f} ms on each CPU.",
-            ]
         except ImportError:
-            ray_line, ray_notes = "| Ray engine | - | - | not installed (the ray extra) |", []
+            pass
+    return records
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: cells/s of each run, 2 workers' against 1, Ray's against the local engine."""
+    one, cells = records["one"]["cells"] / records["one"]["seconds"], records["one"]["cells"]
+    two = records["two"]["cells"] / records["two"]["seconds"]
+    local, long_cells = records["local"]["cells"] / records["local"]["seconds"], records["local"]["cells"]
+    ray_line, ray_notes, headline_ray = "| Ray engine | - | - | not installed (the ray extra) |", [], ""
+    if records["ray"] is not None:
+        ray = records["ray"]
+        remote, startup = ray["cells"] / ray["seconds"], ray["startup"]
+        overhead = (1 / remote - 1 / local) * 2  # per cell, on each of the 2 CPUs
+        verdict = "ok" if remote >= 0.85 * local else "missed"
+        ray_line = (
+            f"| Ray engine, local instance of 2 CPUs ({ray['version']}) | {long_cells} | {remote:.2f} | "
+            f"{remote / local:.2f}x of local (target >= 0.85: {verdict}) |"
+        )
+        headline_ray = (
+            f"; Ray on the same 2 cores {remote / local:.2f}x the local engine ({overhead * 1e3:+.0f} ms per cell)"
+        )
+        ray_notes = [
+            "",
+            f"Ray's local instance started in {startup:.1f} s (not in the timing); its per-cell overhead "
+            f"over the local engine is {overhead * 1e3:+.0f} ms on each CPU.",
+        ]
     verdict = "ok" if two >= 1.8 * one else "missed"
     lines = [
         "Wall time of whole engine runs into fresh stores, worker start-up included.",
@@ -103,7 +115,13 @@ def main() -> None:
         *ray_notes,
     ]
     headline = f"2 local workers run {two / one:.2f}x the cells/s of 1{headline_ray}"
-    print(write_results("sweep_engines", "Sweep engines", "\n".join(lines), headline, args.out).read_text())
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    renderer = "benchmarks.bench_sweep:render"
+    print(pages.write_page("sweep_engines", "Sweep engines", measure(args), renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

@@ -17,12 +17,11 @@ pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
 
 
 def run(script, *args, folder="benchmarks"):
-    # A benchmark runs as a module of the benchmarks package, from the repository's root; an experiment as a file.
-    command = [f"{folder}.{script.removesuffix('.py')}"] if folder == "benchmarks" else [str(ROOT / folder / script)]
-    if folder == "benchmarks" and "from _common import" in (ROOT / folder / script).read_text():
-        command = [str(ROOT / folder / script)]  # not yet a module of the package
-    if command[0].startswith("benchmarks."):
-        command = ["-m", *command]
+    # A benchmark runs from the repository's root as a module of the benchmarks package, an experiment as
+    # a file (so does a benchmark that still imports _common as a file's neighbour).
+    path = ROOT / folder / script
+    module = folder == "benchmarks" and "from _common import" not in path.read_text()
+    command = ["-m", f"benchmarks.{path.stem}"] if module else [str(path)]
     result = subprocess.run([sys.executable, *command, *args], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert result.returncode == 0, result.stderr[-2000:]
     return result.stdout
@@ -262,13 +261,9 @@ def test_random_friction_experiment(tmp_path):
 
 @pytest.fixture(scope="module")
 def headroom():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import bench_min_time_headroom
+    from benchmarks import bench_min_time_headroom
 
-        yield bench_min_time_headroom
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+    return bench_min_time_headroom
 
 
 @pytest.mark.parametrize(

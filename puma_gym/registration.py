@@ -26,6 +26,9 @@ class Registration:
     # that picks the split, and the reset option that picks an episode of it (None: no bank).
     split_argument: str | None = None
     episode_option: str | None = None
+    # Where the id measures its tracking error ("task": the tool's pose, "joint": the joint angles):
+    # what a policy trained on it observes as its error, so what it can be run on.
+    error_space: str = "task"
 
     @property
     def has_bank(self) -> bool:
@@ -35,7 +38,10 @@ class Registration:
 
 REGISTRATIONS = {
     "PumaReach-v0": Registration(
-        "reach", {}, "course part B (njtrack, proj1): home to `ready` along the computeTf cubic, then hold"
+        "reach",
+        {},
+        "course part B (njtrack, proj1): home to `ready` along the computeTf cubic, then hold",
+        error_space="joint",
     ),
     "PumaCircle-v0": Registration(
         "circle",
@@ -57,6 +63,7 @@ REGISTRATIONS = {
         "and stop, scored against the CasADi minimum time",
         split_argument="bank",
         episode_option="pair",
+        error_space="joint",
     ),
     "PumaTrack-v0": Registration(
         "track",
@@ -73,6 +80,7 @@ REGISTRATIONS = {
         "each from rest, the error in joint space",
         split_argument="split",
         episode_option="index",
+        error_space="joint",
     ),
 }
 ENV_IDS = tuple(REGISTRATIONS)

@@ -28,7 +28,7 @@ from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
 from puma_gym.controllers import ComputedTorque, Controller, JointPD, OperationalSpace, TaskPD
 from puma_gym.envs.env import PumaEnv
-from puma_gym.registration import MIN_TIME_IDS, REGISTRATIONS
+from puma_gym.registration import MIN_TIME_IDS, REGISTRATIONS, Registration
 from puma_gym.robot import Puma
 from puma_gym.tasks import MIN_TIME, TRACKING
 
@@ -139,6 +139,18 @@ def load_residual(path: str | Path) -> tuple[Any, dict[str, Any]]:
     return load_agent(path)
 
 
+def compatible(trained_on: Registration, env: PumaEnv) -> bool:
+    """Whether an agent trained on the id ``trained_on`` reads ``env``'s observation as it learned to:
+    the same objective, and its tracking error in the same space. A tracking agent trained on the
+    task-space bank (PumaTrack-v0) so runs on the course's circles too; the plan of a minimum-time
+    agent is the same task's."""
+    objective = env.objective.name
+    if objective == MIN_TIME:
+        return trained_on.task == env.task.name
+    minimum_time = any(trained_on == REGISTRATIONS[env_id] for env_id in MIN_TIME_IDS)
+    return not minimum_time and trained_on.error_space == env.task.error_space.name
+
+
 def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     """The ``ResidualPolicy`` of a loaded (agent, sidecar) for ``env``, its base built by name for ``env``;
     a ValueError when the agent was trained on another task than ``env``'s."""
@@ -148,8 +160,11 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     agent, sidecar = loaded
     puma_env = _puma_env(env)
     trained_on = sidecar.get("env_id")
-    if trained_on in REGISTRATIONS and REGISTRATIONS[trained_on].task != puma_env.task.name:
-        raise ValueError(f"the model was trained on {trained_on}, not the {puma_env.task.name} task")
+    if trained_on in REGISTRATIONS and not compatible(REGISTRATIONS[trained_on], puma_env):
+        raise ValueError(
+            f"the model was trained on {trained_on} (its error in {REGISTRATIONS[trained_on].error_space} space), "
+            f"not for the {puma_env.task.name} task (its error in {puma_env.task.error_space.name} space)"
+        )
     if sidecar.get("acts_on") == PLAN:
         from puma_gym.baselines.plan_residual import plan_residual_from
 

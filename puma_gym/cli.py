@@ -39,7 +39,8 @@ COMMANDS = {
         "puma_gym.trajectories.report:trajectories_report",
     ),
     "compare": Command(
-        "run every policy on every task (nominal and with friction); table and figures",
+        "the quick overview: every policy on a few episodes of every task (nominal and with friction), or "
+        "the given tasks and seeds; table and figures",
         "puma_gym.compare:CompareConfig",
         "puma_gym.compare:report",
     ),

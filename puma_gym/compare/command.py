@@ -146,10 +146,19 @@ def compare(config: CompareConfig, quiet: bool = True) -> Comparison:
     groups: dict[tuple[str, str, str], list[EpisodeSpec]] = {}
     for task, condition, policy, spec in runs:
         groups.setdefault((task, condition, policy), []).append(spec)
+    from puma_gym.compare.plots import plot_episode
+
+    out = Path(config.out)
     requests = []
-    for key, specs in groups.items():
-        unique = specs[:1] if independent.get(key[0]) else specs
-        requests.append(Request(PolicySource(key[2], REGISTERED), unique, [n == 0 for n in range(len(unique))]))
+    for (task, condition, policy), specs in groups.items():
+        unique = specs[:1] if independent.get(task) else specs
+        first = [n == 0 for n in range(len(unique))]
+        # Each policy's nominal figure is drawn where its episode ran (the overlays, of every policy, here).
+        drawn = config.plots and condition == "nominal"
+        path = str(out / f"{file_label(task)}_{condition}_{policy}.png") if drawn else None
+        figures = [path if n == 0 else None for n in range(len(unique))]
+        requests.append(Request(PolicySource(policy, REGISTERED), unique, first, figures=figures, draw=plot_episode))
+    out.mkdir(parents=True, exist_ok=True)
     results = run(requests, config.jobs, description="compare", quiet=quiet)
     records, episodes = {}, {}
     for (key, specs), rows, kept in zip(groups.items(), results.records, results.kept):
@@ -157,7 +166,6 @@ def compare(config: CompareConfig, quiet: bool = True) -> Comparison:
         records[key] = [rows[k] if k < len(rows) else {**rows[0], "seed": spec.seed} for k, spec in enumerate(specs)]
         episodes[key] = list(kept.values())
     summaries = [summarize(records[key]) for key in groups]
-    out = Path(config.out)
     write_tables(summaries, out)
     if config.plots:
         _figures(config, episodes, out)
@@ -172,19 +180,14 @@ def compare(config: CompareConfig, quiet: bool = True) -> Comparison:
 
 
 def _figures(config: CompareConfig, episodes: dict[tuple[str, str, str], list[Episode]], out: Path) -> None:
-    """Per task and condition the overlay of every policy's first episode; nominally each one's own figure."""
-    from puma_gym.compare.plots import plot_episode, plot_overlay
+    """Per task and condition the overlay of every policy's first episode."""
+    from puma_gym.compare.plots import plot_overlay
 
     for task in dict.fromkeys(k[0] for k in episodes):
         for condition in config.conditions:
             firsts = [episodes[(task, condition, p)][0] for p in config.policies if episodes.get((task, condition, p))]
-            if not firsts:
-                continue
-            label = file_label(task)
-            plot_overlay(firsts, out / f"{label}_{condition}_overlay.png")
-            if condition == "nominal":
-                for episode in firsts:
-                    plot_episode(episode, out / f"{label}_{condition}_{episode.policy}.png")
+            if firsts:
+                plot_overlay(firsts, out / f"{file_label(task)}_{condition}_overlay.png")
 
 
 def report(config: CompareConfig) -> str:

@@ -8,6 +8,7 @@ time, and the torques against their limits. Legends sit outside the axes, so no 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -110,13 +111,19 @@ def _arrival_label(episode: Episode) -> str:
 def _optimum(episode: Episode):
     """The minimum-time motion of the episode's plant from its start to its goal (the plan behind its
     ``optimal_time``: solved at the reset, or stored in the goal bank), or None."""
-    # Imported here: the planner pulls in CasADi, which the tracking figures do not need.
-    from puma_gym.planning.references import plant_min_time_motion
-
+    # The planner (imported in _solved) pulls in CasADi, which the tracking figures do not need.
     if episode.start is None or not episode.optimal_time:
         return None
     friction = CONDITIONS[episode.condition].get("friction_scale", 0.0)
-    plan = plant_min_time_motion(Puma(), episode.start, episode.q_reference[0], friction_scale=friction)
+    return _solved(tuple(episode.start), tuple(episode.q_reference[0]), friction)
+
+
+@functools.lru_cache(maxsize=16)
+def _solved(start: tuple[float, ...], goal: tuple[float, ...], friction: float):
+    """The plant's minimum-time motion, solved once per process for every figure of the same move."""
+    from puma_gym.planning.references import plant_min_time_motion
+
+    plan = plant_min_time_motion(Puma(), np.array(start), np.array(goal), friction_scale=friction)
     return plan.trajectory() if plan.success else None
 
 

@@ -39,6 +39,9 @@ class EvaluateConfig:
     episodes: int | None = option(
         None, "score only the first N episodes of each task and condition (a reduced protocol, marked in the scorecard)"
     )
+    tasks: list[str] | None = option(
+        None, "score only these of the protocol's tasks (a reduced protocol, marked in the scorecard; default: all)"
+    )
     policy_seeds: list[int] | None = option(None, "the training seed of each --policy file (default: 0, 1, ...)")
     label: str | None = option(None, "the scorecard's name for a policy of several seeds (default: the first's)")
     references: bool = option(True, "without the protocol's reference policies beside the scored one")
@@ -54,7 +57,13 @@ class EvaluateConfig:
         if self.policy is not None or self.algo is not None:
             self.sources  # noqa: B018 (parses every file, raising on a bad one)
         if self.protocol is not None:
-            check_protocol(self.protocol).check_split(self.split)
+            protocol = check_protocol(self.protocol)
+            protocol.check_split(self.split)
+            if self.tasks is not None and (not self.tasks or not set(self.tasks) <= set(protocol.tasks)):
+                raise ValueError(
+                    f"tasks must be a non-empty selection of the {protocol.name} protocol's {list(protocol.tasks)}, "
+                    f"got {self.tasks}"
+                )
         if self.episodes is not None:
             self.episodes = check_count(self.episodes, "episodes")
         self.jobs = check_count(self.jobs, "jobs")
@@ -100,10 +109,12 @@ class Evaluation:
         return markdown(self.card)
 
 
-def selected_episodes(protocol: Protocol, split: str, episodes: int | None) -> list[EpisodeSpec]:
-    """The split's episodes, or the first ``episodes`` of each (task, condition); a ValueError naming
-    ``episodes`` when it exceeds every group's size."""
-    specs = protocol.episodes(split)
+def selected_episodes(
+    protocol: Protocol, split: str, episodes: int | None, tasks: Sequence[str] | None = None
+) -> list[EpisodeSpec]:
+    """The split's episodes (of ``tasks`` only, if given), or the first ``episodes`` of each (task,
+    condition); a ValueError naming ``episodes`` when it exceeds every group's size."""
+    specs = [spec for spec in protocol.episodes(split) if tasks is None or spec.task in tasks]
     if episodes is None:
         return specs
     sizes: dict[tuple[str, str], int] = {}
@@ -122,10 +133,10 @@ def selected_episodes(protocol: Protocol, split: str, episodes: int | None) -> l
     return kept
 
 
-def check_policy(source: PolicySource, protocol: Protocol) -> None:
-    """A ValueError naming the policy if it does not load or cannot act on every task of ``protocol``."""
+def check_policy(source: PolicySource, protocol: Protocol, tasks: Sequence[str]) -> None:
+    """A ValueError naming the policy if it does not load or cannot act on every task of ``tasks``."""
     builder = load_builder(source)
-    for task in protocol.tasks:
+    for task in tasks:
         if source.kind == REGISTERED:
             if not POLICIES[source.spec].runs_on(task):
                 raise ValueError(
@@ -159,9 +170,10 @@ def evaluate(config: EvaluateConfig, quiet: bool = True) -> Evaluation:
     # Refused before anything runs: a scorecard beside this one must be of its protocol, version and split.
     check_comparable({"scorecard_version": SCHEMA_VERSION, "protocol": {"name": protocol.name,
                       "version": protocol.version, "split": config.split}}, *beside)  # fmt: skip
-    specs = selected_episodes(protocol, config.split, config.episodes)
+    tasks = [task for task in protocol.tasks if config.tasks is None or task in config.tasks]
+    specs = selected_episodes(protocol, config.split, config.episodes, tasks)
     for source, _ in sources:
-        check_policy(source, protocol)
+        check_policy(source, protocol, tasks)
     scored = {source.spec for source, _ in sources}
     references = []
     if config.references:

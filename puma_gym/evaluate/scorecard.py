@@ -146,9 +146,12 @@ def scorecard(
     """The scorecard of ``policy`` (its entry) from its ``records`` (every seed's, in the protocol's
     order), with the references' (entry, records) aggregated beside it."""
     objective = protocol.objective
+    entry = protocol_entry(protocol, split, episodes_per_group, complete)
+    scored = {record["task"] for record in records}
+    entry["tasks"] = [task for task in entry["tasks"] if task in scored]  # a reduced protocol's own
     return {
         "scorecard_version": SCHEMA_VERSION,
-        "protocol": protocol_entry(protocol, split, episodes_per_group, complete),
+        "protocol": entry,
         "package": {"name": "puma_gym", "version": puma_gym.__version__},
         "policy": policy,
         "episodes": [episode_row(record, objective) for record in records],

@@ -10,8 +10,9 @@ episodes (those done before read back from the store) and the episodes kept whol
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from puma_gym.evaluation.policies import PolicySource
@@ -24,12 +25,15 @@ from puma_gym.rollout import Episode
 @dataclass
 class Request:
     """``policy``'s episodes ``specs``; ``keep`` (one bool per spec, None: none) says which to hand back
-    whole; ``policy_seed`` labels one training seed of a learned policy scored with others."""
+    whole; ``policy_seed`` labels one training seed of a learned policy scored with others;
+    ``figures`` (a path per spec, or None) where the worker draws ``draw(episode, path)``."""
 
     policy: PolicySource
     specs: Sequence[EpisodeSpec]
     keep: Sequence[bool] | None = None
     policy_seed: int | None = None
+    figures: Sequence[str | None] | None = None
+    draw: Callable[[Episode, Path], Any] | None = None
 
     def record_keys(self) -> list[str]:
         return [key_of(self.policy, spec, self.policy_seed) for spec in self.specs]
@@ -66,9 +70,11 @@ def run(
     work = []
     for request, request_keys in zip(requests, keys):
         keep = list(request.keep) if request.keep is not None else [False] * len(request.specs)
+        figures = list(request.figures) if request.figures is not None else [None] * len(request.specs)
         pending = [n for n, key in enumerate(request_keys) if key not in done]
         work += plan(request.policy, [request.specs[n] for n in pending], [keep[n] for n in pending],
-                     batch=batch, policy_seed=request.policy_seed)  # fmt: skip
+                     batch=batch, policy_seed=request.policy_seed, figures=[figures[n] for n in pending],
+                     draw=request.draw)  # fmt: skip
     progress = Progress(sum(len(unit.specs) for unit in work), description, quiet)
     by_key: dict[str, dict[str, Any]] = {}
     episodes: dict[str, Episode] = {}

@@ -173,7 +173,7 @@ def _min_time_source(split: str) -> dict[str, Any]:
 
 
 # The overview's PumaTrack-v0 references: the first of the test split, which take in each family.
-OVERVIEW_REFERENCES = 6
+OVERVIEW_REFERENCES = 8
 
 
 def _overview_episodes(split: str) -> list[EpisodeSpec]:

@@ -1,13 +1,15 @@
 """Where and how the episodes run: units of work, on local spawned processes or as Ray tasks, with one progress bar.
 
 ``plan`` cuts a policy's episodes into ``Work``: for a policy that takes batches
-(``PolicySource.takes_batches``), the episodes of one task, condition and kwargs as batches of
-at most ``BATCH_SIZE`` arms of the native vector env; otherwise one episode each. ``execute``
+(``PolicySource.takes_batches``), the episodes of one task, condition and kwargs, once there are
+``BATCH_MIN`` of them, as batches of at most ``BATCH_SIZE`` arms of the native vector env;
+otherwise one episode each. ``execute``
 runs the work in this process (``jobs`` 1), on ``jobs`` spawned worker processes that know the
 policies registered here (``policy_workers.policy_pool``), or as Ray tasks (an existing cluster,
 or a local Ray instance), and yields each unit's outcomes as it finishes, so a store keeps all
 that finished before a kill. A unit's outcome is each episode's record (``summaries.episode_record``,
-status done) and, where the work asked to keep it, the whole ``Episode``; a unit that raises is
+status done) and, where the work asked to keep it, the whole ``Episode``; where it names a figure
+for an episode, the worker draws it there (``draw(episode, path)``); a unit that raises is
 re-raised, or, with ``catch``, recorded as failed with its traceback while the rest goes on.
 """
 
@@ -19,9 +21,10 @@ import socket
 import sys
 import time
 import traceback
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import as_completed
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from puma_gym.baselines.policy_workers import policy_payload, policy_pool, run_with_policies
@@ -33,21 +36,26 @@ from puma_gym.registration import REGISTRATIONS
 from puma_gym.rollout import Episode, resolve_task, run_spec, run_specs
 
 ENGINES = ("local", "ray")
-# The most arms one batch runs: enough to fill the vectorised paths, few enough that a split's
-# episodes make several units for the workers to share.
+# A batch of the vector env pays a fixed cost per step: from about 8 arms it is the faster way
+# (the vector env's and the policies' benchmarks). At most BATCH_SIZE arms: enough to fill the
+# vectorised paths, few enough that a split's episodes make several units for the workers to share.
+BATCH_MIN = 8
 BATCH_SIZE = 64
 
 
 @dataclass(frozen=True)
 class Work:
     """One unit: ``policy``'s episodes ``specs``, run as one batch of the vector env (``batched``) or
-    one by one; ``keep`` says which to send back whole; ``policy_seed`` labels a learned policy's seed."""
+    one by one; ``keep`` says which to send back whole; ``policy_seed`` labels a learned policy's seed;
+    ``figures`` a path per spec (None: none) where ``draw(episode, path)`` draws its episode."""
 
     policy: PolicySource
     specs: tuple[EpisodeSpec, ...]
     keep: tuple[bool, ...]
     batched: bool = False
     policy_seed: int | None = None
+    figures: tuple[str | None, ...] | None = None
+    draw: Callable[[Episode, Path], Any] | None = None
 
 
 @dataclass
@@ -65,22 +73,26 @@ def plan(
     *,
     batch: bool = True,
     policy_seed: int | None = None,
+    figures: Sequence[str | None] | None = None,
+    draw: Callable[[Episode, Path], Any] | None = None,
 ) -> list[Work]:
-    """The units of ``policy``'s episodes ``specs`` (``keep``: which to send back whole)."""
+    """The units of ``policy``'s episodes ``specs`` (``keep``: which to send back whole; ``figures``:
+    where ``draw`` draws which)."""
     keep = [False] * len(specs) if keep is None else list(keep)
-    if not (batch and policy.takes_batches):
-        return [Work(policy, (s,), (k,), False, policy_seed) for s, k in zip(specs, keep)]
+    paths = [None] * len(specs) if figures is None else list(figures)
     groups: dict[tuple[str, str], list[int]] = {}
     for n, spec in enumerate(specs):
         groups.setdefault((spec.vector_group, spec.condition), []).append(n)
     units = []
     for members in groups.values():
         native = REGISTRATIONS[resolve_task(specs[members[0]].task)[0]].native_vector
-        size = BATCH_SIZE if native else 1
+        batched = batch and policy.takes_batches and native and len(members) >= BATCH_MIN
+        size = BATCH_SIZE if batched else 1
         for start in range(0, len(members), size):
             chunk = members[start : start + size]
-            units.append(Work(policy, tuple(specs[n] for n in chunk), tuple(keep[n] for n in chunk),
-                              len(chunk) > 1, policy_seed))  # fmt: skip
+            drawn = tuple(paths[n] for n in chunk)
+            units.append(Work(policy, tuple(specs[n] for n in chunk), tuple(keep[n] for n in chunk), batched,
+                              policy_seed, drawn if any(drawn) else None, draw if any(drawn) else None))  # fmt: skip
     return units
 
 
@@ -123,7 +135,9 @@ def run_work(work: Work, catch: bool = False) -> list[Outcome]:
         seconds = (time.perf_counter() - start) / len(work.specs)
         return [Outcome(failed(work, spec, traceback.format_exc(), seconds)) for spec in work.specs]
     outcomes = []
-    for spec, kept, episode in zip(work.specs, work.keep, episodes):
+    for n, (spec, kept, episode) in enumerate(zip(work.specs, work.keep, episodes)):
+        if work.figures is not None and work.figures[n] is not None:
+            work.draw(episode, Path(work.figures[n]))
         record = {**episode_record(episode), **_identity(work, spec), "status": "done", "error": None}
         outcomes.append(Outcome(record, episode if kept else None))
     return outcomes

@@ -80,6 +80,23 @@ def test_compare_command_runs_end_to_end_on_a_tiny_budget(tmp_path, capsys):
         assert (out / name).stat().st_size > 10_000
 
 
+def test_the_bare_compare_is_the_quick_overview_of_every_bundled_policy():
+    from puma_gym.compare import default_policies
+    from puma_gym.evaluation.protocols import OVERVIEW
+
+    config = CompareConfig()
+    assert config.overview and config.specs() == OVERVIEW.episodes("test")
+    runs = config.runs
+    assert {policy for _, _, policy, _ in runs} == set(default_policies())  # every one runs somewhere
+    tasks = {task for task, _, _, _ in runs}
+    assert tasks == {"PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0", "PumaReachMinTime-v0", "PumaTrack-v0"}
+    track = [spec for task, condition, policy, spec in runs if task == "PumaTrack-v0" and policy == "osc"]
+    assert [(s.condition, s.index) for s in track] == [(c, k) for c in ("nominal", "friction") for k in range(8)]
+    assert all(s.env_kwargs["split"] == "test" for s in track)
+    chosen = CompareConfig(conditions=["friction"], max_steps=10).specs()
+    assert {s.condition for s in chosen} == {"friction"} and {s.max_steps for s in chosen} == {10}
+
+
 def test_compare_writes_a_video_headless(tmp_path):
     argv = ["compare", "--tasks", "PumaCircle-v0", "--policies", "osc", "--conditions", "nominal"]
     argv += ["--seeds", "0", "--max-steps", "50", "--out", str(tmp_path), "--no-plots", "--video"]

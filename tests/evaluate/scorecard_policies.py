@@ -6,20 +6,26 @@ from puma_gym import Puma
 
 
 class GravityHold:
-    """Holds the arm against gravity and damps it: tau = G(q) - 20 qd, as a normalised action."""
+    """Holds the arm against gravity and damps it: tau = G(q) - damping qd, as a normalised action."""
 
-    def __init__(self, env):
+    def __init__(self, env, damping=20.0):
         self.robot = Puma()
         self.limits = env.unwrapped.robot.torque_limits
+        self.damping = damping
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         q, qd = observation[:3], observation[3:6]
-        action = (self.robot.gravity(q) - 20.0 * qd) / self.limits
+        action = (self.robot.gravity(q) - self.damping * qd) / self.limits
         return np.clip(action, -1, 1).astype(np.float32), state
 
 
 def gravity_hold(env):
     return GravityHold(env)
+
+
+def gravity_hold_soft(env):
+    """Another "training seed" of the same policy: less damping."""
+    return GravityHold(env, damping=5.0)
 
 
 class Failing(GravityHold):

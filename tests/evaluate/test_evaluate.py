@@ -157,6 +157,33 @@ def test_a_factory_policy_is_scored_and_jobs_do_not_change_the_scorecard(tmp_pat
     assert (tmp_path / "1" / "scorecard_policies_gravity_hold_tracking_test.json").is_file()
 
 
+def test_a_policy_of_several_training_seeds_is_scored_with_each_seeds_figures(tmp_path):
+    specs = ["scorecard_policies:gravity_hold", "scorecard_policies:gravity_hold_soft"]
+    config = EvaluateConfig(protocol="tracking", policy=specs, policy_seeds=[3, 7], label="gravity_hold",
+                            episodes=2, references=False, out=str(tmp_path), jobs=1)  # fmt: skip
+    card = evaluate(config).card
+    validate(card)
+    assert card["policy"]["label"] == "gravity_hold"
+    assert [s["seed"] for s in card["policy"]["seeds"]] == [3, 7] and card["policy"]["seeds"][1]["spec"] == specs[1]
+    assert [r["policy_seed"] for r in card["episodes"]] == [3] * 8 + [7] * 8  # every seed on every episode
+    aggregate = card["aggregates"][0]
+    rows = {s: [r["rms_error"] for r in card["episodes"] if r["policy_seed"] == s and r["task"] == aggregate["task"]
+                and r["condition"] == aggregate["condition"]] for s in (3, 7)}  # fmt: skip
+    stats = aggregate["statistics"]["rms_error"]
+    assert stats["count"] == aggregate["episodes"] == 4
+    assert [(s["seed"], s["mean"]) for s in stats["seeds"]] == [
+        (3, pytest.approx(np.mean(rows[3]), rel=1e-12)),
+        (7, pytest.approx(np.mean(rows[7]), rel=1e-12)),
+    ]
+    assert stats["mean"] == pytest.approx(np.mean(rows[3] + rows[7]), rel=1e-12)
+    assert stats["std"] == pytest.approx(np.std(rows[3] + rows[7], ddof=1), rel=1e-12)
+    assert "3: " in (tmp_path / "gravity_hold_tracking_test.md").read_text()
+    with pytest.raises(ValueError, match="policy_seeds must be 2 distinct seeds"):
+        EvaluateConfig(protocol="tracking", policy=specs, policy_seeds=[1, 1])
+    with pytest.raises(ValueError, match="several policies are one policy's training seeds"):
+        EvaluateConfig(protocol="tracking", policy=["osc", "joint_pd"])
+
+
 @pytest.mark.heavy
 def test_an_sb3_zip_is_scored_with_its_algorithm(tmp_path):
     import torch
@@ -231,6 +258,7 @@ def test_a_policy_that_fails_mid_run_leaves_nothing_written(tmp_path):
             "episodes must be an integer in [1, 256] for the tracking protocol",
         ),
         (["--policy", "joint_pd", "--jobs", "0"], "jobs must be an integer >= 1, got 0"),
+        (["--policy", "joint_pd", "--tasks", "PumaReach-v0"], "tasks must be a non-empty selection of the tracking"),
         ([], "policy must be given"),
         (["--policy", "joint_pd"], "protocol must be given: one of ['tracking', 'course', 'min_time']"),
         (["--policy", "magic"], "policy must be a registered name (joint_pd, "),
@@ -287,3 +315,32 @@ def test_a_residual_zip_of_puma_gym_train_is_scored_as_its_residual_policy(tmp_p
     assert cards[0]["episodes"] == cards[1]["episodes"] and cards[0]["aggregates"] == cards[1]["aggregates"]
     with pytest.raises(ValueError, match=r"is a residual agent of puma-gym train: its algo is sac, not td3"):
         evaluate(EvaluateConfig(protocol="min_time", policy=str(bundled.path), algo="td3", out=str(tmp_path / "b")))
+
+
+@pytest.mark.heavy
+def test_a_zip_of_puma_gym_train_on_the_track_task_is_scored_on_the_tracking_protocol(tmp_path):
+    # A tiny residual on osc, trained on the bank's train references and chosen on validation ones,
+    # scored as its residual policy (its sidecar's base and scale), not as a bare agent.
+    from puma_gym.baselines.registry import residual_policy
+
+    argv = ["train", "--env", "PumaTrack-v0", "--base", "osc", "--bank", "--eval-episodes", "1", "--timesteps", "60",
+            "--eval-every", "30", "--no-progress", "--out", str(tmp_path / "runs")]  # fmt: skip
+    assert main(argv) == 0
+    (zip_path,) = (tmp_path / "runs").glob("*/best_model.zip")
+    # Trained on the task space's references: refused on the joint-space id, scored on its own.
+    config = EvaluateConfig(protocol="tracking", policy=str(zip_path), algo="sac", episodes=1, out=str(tmp_path / "a"))
+    with pytest.raises(ValueError, match="not for the track task \\(its error in joint space\\)"):
+        evaluate(config)
+    config = EvaluateConfig(protocol="tracking", tasks=["PumaTrack-v0"], policy=str(zip_path), algo="sac",
+                            episodes=1, references=False, out=str(tmp_path / "card"), jobs=1)  # fmt: skip
+    card = evaluate(config).card
+    validate(card)
+    assert card["protocol"]["tasks"] == ["PumaTrack-v0"] and not card["protocol"]["complete"]
+    assert not (tmp_path / "a").exists()
+    assert card["policy"]["kind"] == "sb3_zip" and card["policy"]["sha256"] is not None
+    row = card["episodes"][0]
+    assert (row["task"], row["condition"], row["index"]) == ("PumaTrack-v0", "nominal", 0)
+    rms, success, steps = hand_rms("PumaTrack-v0", "nominal", 0, lambda env: residual_policy(zip_path, env),
+                                   "position_error")  # fmt: skip
+    assert row["rms_error"] == pytest.approx(rms, rel=1e-9) and row["steps"] == steps and row["success"] == success
+    assert card["aggregates"][0]["statistics"]["rms_error"]["count"] == 1

@@ -19,7 +19,9 @@ from matplotlib.figure import Figure
 from puma_gym.sweep.spec import AXES
 
 # The tolerance a policy must keep to "survive" a mismatch, in the table's units (mm, mrad).
-TOLERANCES = {"PumaCircle-v0": 5.0, "PumaCircleBlend-v0": 5.0, "PumaReach-v0": 20.0}
+# The bank ids' are the course ids' of the same space.
+TOLERANCES = {"PumaCircle-v0": 5.0, "PumaCircleBlend-v0": 5.0, "PumaReach-v0": 20.0, "PumaTrack-v0": 5.0,
+              "PumaTrackJoint-v0": 20.0}  # fmt: skip
 AXIS_LABELS = {
     "payload": "payload [kg]",
     "friction_scale": "joint friction [x documented]",
@@ -30,7 +32,8 @@ AXIS_LABELS = {
 
 
 def curves(rows: list[dict[str, Any]], metric: str = "rms_error") -> dict[tuple[str, str, str], dict[float, list]]:
-    """{(task, axis, policy): {axis value: [metric over seeds]}} of the done cells on one axis (or nominal)."""
+    """{(task, axis, policy): {axis value: [metric over seeds, or a protocol's episodes]}} of the done
+    cells on one axis (or nominal)."""
     table: dict[tuple[str, str, str], dict[float, list]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
         if row["status"] != "done":

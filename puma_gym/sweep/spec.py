@@ -1,6 +1,10 @@
-"""What a sweep evaluates: conditions (env kwargs of model mismatch) x tasks x policies x seeds.
+"""What a sweep evaluates: conditions (env kwargs of model mismatch) x tasks x policies x seeds, or
+conditions x a protocol's episodes x policies.
 
-Each cell is one episode of the engine (``Cell.episode``, labelled by its condition's JSON).
+Each cell is one episode of the engine (``Cell.episode``, labelled by its condition's JSON). With
+``"protocol"`` (and ``"split"``, default validation, and ``"episodes"``, the first N of each task,
+default all) instead of tasks and seeds, the cells are the protocol's nominal episodes (its bank
+references, say) under each condition of the grid.
 
 A spec comes from a JSON or TOML file, ``{"tasks": [...], "policies": [...], "seeds": [...],
 "conditions": [{"friction_scale": 2.0}, {"payload": 1.0, "action_delay": 2}, ...]}``, or with a
@@ -21,8 +25,9 @@ from typing import Any
 
 from puma_gym.baselines import POLICIES
 from puma_gym.envs.arguments import RANGES
-from puma_gym.evaluation.protocols import EpisodeSpec
+from puma_gym.evaluation.protocols import EpisodeSpec, check_protocol
 from puma_gym.registration import TRACKING_IDS
+from puma_gym.tasks import TRACKING
 from puma_gym.validation import is_real
 
 if sys.version_info >= (3, 11):
@@ -44,12 +49,14 @@ DEFAULT_SEEDS = (0, 1, 2)
 
 @dataclass(frozen=True)
 class Cell:
-    """One episode to evaluate: a condition (env kwargs), a task (env id), a policy and a reset seed."""
+    """One episode to evaluate: a condition (env kwargs), a task (env id), a policy and a reset seed;
+    ``base`` is the protocol episode it runs under the condition (None: the task's own from the seed)."""
 
     condition: tuple[tuple[str, float], ...]
     task: str
     policy: str
     seed: int
+    base: EpisodeSpec | None = None
 
     @property
     def kwargs(self) -> dict[str, Any]:
@@ -58,7 +65,11 @@ class Cell:
     @property
     def episode(self) -> EpisodeSpec:
         """The cell's episode: labelled by its condition's env kwargs as JSON."""
-        return EpisodeSpec(self.task, json.dumps(self.kwargs, sort_keys=True), self.seed, env_kwargs=self.kwargs)
+        label = json.dumps(self.kwargs, sort_keys=True)
+        if self.base is None:
+            return EpisodeSpec(self.task, label, self.seed, env_kwargs=self.kwargs)
+        kept = {k: v for k, v in self.base.env_kwargs.items() if k not in AXES}  # the split, not the mismatch
+        return EpisodeSpec(self.task, label, self.seed, self.base.index, {**kept, **self.kwargs}, self.base.options)
 
 
 @dataclass(frozen=True)
@@ -69,8 +80,17 @@ class SweepSpec:
     policies: tuple[str, ...]
     seeds: tuple[int, ...]
     conditions: tuple[tuple[tuple[str, float], ...], ...]
+    episodes: tuple[EpisodeSpec, ...] | None = None  # a protocol's (nominal) episodes instead of tasks x seeds
 
     def cells(self) -> list[Cell]:
+        if self.episodes is not None:
+            return [
+                Cell(condition, base.task, policy, base.seed, base)
+                for condition in self.conditions
+                for base in self.episodes
+                for policy in self.policies
+                if POLICIES[policy].runs_on(base.task)
+            ]
         return [
             Cell(condition, task, policy, seed)
             for condition in self.conditions
@@ -128,11 +148,17 @@ def build_spec(data: dict[str, Any]) -> SweepSpec:
         raise ValueError(
             "a sweep config must be a table (JSON object) of tasks, policies, seeds and conditions or grid"
         )
-    unknown = set(data) - {"tasks", "policies", "seeds", "conditions", "grid", "product"}
+    unknown = set(data) - {"tasks", "policies", "seeds", "conditions", "grid", "product", "protocol", "split",
+                           "episodes"}  # fmt: skip
     if unknown:
-        raise ValueError(f"unknown sweep config keys {sorted(unknown)}: use tasks, policies, seeds, conditions or grid")
+        raise ValueError(
+            f"unknown sweep config keys {sorted(unknown)}: use tasks, policies, seeds (or protocol, split, "
+            "episodes), conditions or grid"
+        )
     available = [name for name, spec in POLICIES.items() if spec.available()]
-    tasks = _names(data.get("tasks", list(DEFAULT_TASKS)), TRACKING_IDS, "tasks")  # its metrics are the tracking ones
+    episodes = _protocol_episodes(data) if "protocol" in data else None
+    default_tasks = list(DEFAULT_TASKS) if episodes is None else list(dict.fromkeys(e.task for e in episodes))
+    tasks = _names(data.get("tasks", default_tasks), TRACKING_IDS, "tasks")  # its metrics are the tracking ones
     policies = _names(data.get("policies", available), available, "policies")
     seeds = data.get("seeds", list(DEFAULT_SEEDS))
     if (
@@ -163,10 +189,31 @@ def build_spec(data: dict[str, Any]) -> SweepSpec:
             RANGES[axis].check(value, f"condition {axis}")
         checked.append(tuple(sorted((axis, _plain(value)) for axis, value in condition.items())))
     unique = tuple(dict.fromkeys(checked))
-    spec = SweepSpec(tuple(tasks), tuple(policies), tuple(seeds), unique)
+    spec = SweepSpec(tuple(tasks), tuple(policies), tuple(seeds), unique, episodes)
     if not spec.cells():
         raise ValueError(f"none of the policies {policies} is for the tasks {tasks}: the sweep has no cell")
     return spec
+
+
+def _protocol_episodes(data: dict[str, Any]) -> tuple[EpisodeSpec, ...]:
+    """The nominal episodes of the config's protocol and split (the first ``episodes`` of each task)."""
+    if "tasks" in data or "seeds" in data:
+        raise ValueError("give tasks and seeds, or a protocol (with split and episodes), not both")
+    protocol = check_protocol(data["protocol"])
+    if protocol.objective != TRACKING:
+        raise ValueError(f"protocol must be a tracking protocol for a sweep (its figures are the tracking error), "
+                         f"got {protocol.name!r}")  # fmt: skip
+    split = protocol.check_split(data.get("split", protocol.splits[0]))
+    count = data.get("episodes")
+    if count is not None and (not isinstance(count, int) or isinstance(count, bool) or count < 1):
+        raise ValueError(f"episodes must be an integer >= 1, got {count!r}")
+    nominal = [spec for spec in protocol.episodes(split) if spec.condition == "nominal"]
+    kept, seen = [], {}
+    for spec in nominal:
+        seen[spec.task] = seen.get(spec.task, 0) + 1
+        if count is None or seen[spec.task] <= count:
+            kept.append(spec)
+    return tuple(kept)
 
 
 def _names(values: object, allowed, what: str) -> list[str]:

@@ -218,3 +218,31 @@ def test_build_spec_expands_a_crossed_grid():
         (("action_delay", 2),),
         (("action_delay", 2), ("payload", 1.0)),
     }
+
+
+def test_a_protocol_swept_over_a_grid_runs_its_nominal_episodes_under_each_condition(tmp_path):
+    spec = {"protocol": "tracking", "split": "validation", "episodes": 2, "policies": ["osc"],
+            "grid": {"friction_scale": [0.0, 2.0]}}  # fmt: skip
+    cells = build_spec(spec).cells()
+    assert [(c.task, c.kwargs, c.episode.index, c.episode.env_kwargs) for c in cells] == [
+        (task, kwargs, k, {"split": "validation", **kwargs})
+        for kwargs in ({}, {"friction_scale": 2.0})
+        for task in ("PumaTrack-v0", "PumaTrackJoint-v0")
+        for k in (0, 1)
+    ]
+    result = sweep(tmp_path, {**spec, "episodes": 1}, plots=False, workers=1)
+    assert result.cells == result.done == 4
+    with sqlite3.connect(tmp_path / "results.sqlite") as connection:
+        query = 'SELECT task, condition, "index", rms_error, unit FROM episodes ORDER BY key'
+        rows = connection.execute(query).fetchall()
+    hand = {}
+    for task, condition, index, rms, unit in rows:
+        expected = summarize([run_episode(task, "osc", 0, env_kwargs={"split": "validation", **json.loads(condition)},
+                                          options={"index": index})])  # fmt: skip
+        assert index == 0 and rms == expected.rms_error and unit == expected.unit
+        hand[(task, condition)] = rms
+    assert hand[("PumaTrack-v0", '{"friction_scale": 2.0}')] > hand[("PumaTrack-v0", "{}")]
+    with pytest.raises(ValueError, match="give tasks and seeds, or a protocol"):
+        build_spec({**spec, "tasks": ["PumaTrack-v0"]})
+    with pytest.raises(ValueError, match="protocol must be a tracking protocol for a sweep"):
+        build_spec({**spec, "protocol": "min_time"})

@@ -52,6 +52,8 @@ def machine_record() -> dict[str, Any]:
         "os": f"{platform.system()} {platform.machine()}",
         "python": platform.python_version(),
         "versions": {name: metadata.version(name) for name in VERSIONED if _normalized(name) in installed},
+        # What else the machine was running: timings on a loaded shared machine are slower, so say so.
+        "load_average": round(os.getloadavg()[0], 1) if hasattr(os, "getloadavg") else None,
     }
 
 
@@ -63,8 +65,10 @@ def _normalized(name: str) -> str:
 def machine_line(machine: dict[str, Any]) -> str:
     """``machine_record`` as the sentence under a page's title."""
     versions = ", ".join(f"{name} {version}" for name, version in machine["versions"].items())
+    load = machine.get("load_average")
+    busy = f" (load average {load:g} as the run started)" if load is not None else ""
     return (
-        f"Measured {machine['date']} on {machine['cpu']}, {machine['cores']} cores, {machine['os']}, "
+        f"Measured {machine['date']} on {machine['cpu']}, {machine['cores']} cores{busy}, {machine['os']}, "
         f"Python {machine['python']}, {versions}."
     )
 

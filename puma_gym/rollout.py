@@ -4,7 +4,7 @@
 split, its reset seed and options), rolls the policy out with SB3's ``predict`` protocol (state
 and episode_start threaded through for stateful policies) and records states, references,
 torques and the task's tracking error, and for the minimum-time task the optimum and the time to
-the goal. ``run_batch`` does the same for many episodes of one task and kwargs on the task's
+the goal. ``run_specs`` does the same for many episodes of one task and kwargs on the task's
 native vector env, each arm with its own seed and reset options; both run one recording loop
 (``_record``). ``run_episode`` is ``run_spec`` by the task's name, a condition's and a seed. A task
 is a registered id or one of ``TASK_VARIANTS`` (an id with keyword arguments, named ``<id>/<variant>``).
@@ -400,10 +400,3 @@ def run_specs(
     seeds = [s.seed for s in specs]
     return _episodes(recording, first.task, first.condition, policy_name, seeds, dt, robot.torque_limits, optimal,
                      nominal, observations, robot.joint_limits, [s.index for s in specs])  # fmt: skip
-
-
-def run_batch(
-    task: str, policy_name: str, seeds: list[int], *, condition: str = "nominal", max_steps: int | None = None
-) -> list[Episode]:
-    """``run_episode`` for many seeds at once (``run_specs`` of their episodes)."""
-    return run_specs([condition_episode(task, condition, s, max_steps) for s in seeds], policy_name)

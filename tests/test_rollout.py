@@ -1,5 +1,6 @@
-"""The recording loop that run_episode and run_batch share: one env, or a vector env's arms."""
+"""The recording loop that run_spec and run_specs share: one env, or a vector env's arms, each with its own reset."""
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -9,7 +10,8 @@ import pytest
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym import Puma
 from puma_gym.baselines import make_policy
-from puma_gym.rollout import _episodes, _record, episode_length, run_episode
+from puma_gym.evaluation.protocols import bank_episode
+from puma_gym.rollout import _episodes, _record, episode_length, run_episode, run_spec, run_specs
 
 
 def test_the_loop_over_arms_that_end_at_different_steps_gives_each_arms_own_episode():
@@ -58,3 +60,37 @@ def test_an_episode_records_the_tool_pose_of_its_joint_angles_and_the_start_of_t
     np.testing.assert_array_equal(episode.start, env.unwrapped.data.qpos[:3])
     np.testing.assert_array_equal(episode.start, observation[:3])
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("task", "policy", "split", "indices"),
+    [("PumaTrack-v0", "osc", "test", [5, 0, 200]), ("PumaReachMinTime-v0", "time_optimal", "validation", [3, 1])],
+)
+def test_a_batch_gives_each_arm_its_own_bank_episode(task, policy, split, indices):
+    # Each arm reset with its own options (a reference index, a goal pair): the episodes one by one.
+    specs = [bank_episode(task, "friction", split, k) for k in indices]
+    if task == "PumaTrack-v0":
+        specs = [dataclasses.replace(s, max_steps=150) for s in specs]
+    batched = run_specs(specs, policy)
+    for spec, episode in zip(specs, batched):
+        alone = run_spec(spec, policy)
+        assert episode.index == alone.index == spec.index and len(episode.time) == len(alone.time)
+        for name in ("q", "q_reference", "x_reference", "demanded_torque", "error", "start"):
+            np.testing.assert_allclose(getattr(episode, name), getattr(alone, name), rtol=0, atol=1e-9, err_msg=name)
+        assert episode.time_to_goal == alone.time_to_goal and episode.optimal_time == alone.optimal_time
+        assert episode.saturated_steps == alone.saturated_steps
+        assert episode.joint_limit_steps == alone.joint_limit_steps
+    assert not np.allclose(batched[0].q_reference[0], batched[1].q_reference[0])  # different episodes
+
+
+def test_an_episode_counts_its_saturated_and_joint_limit_steps():
+    episode = run_episode("PumaReachMinTime-v0", "time_optimal", 0)
+    demanded = np.abs(episode.demanded_torque) > episode.torque_limits * (1 + 1e-9)
+    assert episode.saturated_steps == int(demanded.any(axis=1).sum())
+    low, high = episode.joint_limits[:, 0], episode.joint_limits[:, 1]
+    near = (episode.q <= low + 1e-3) | (episode.q >= high - 1e-3)
+    assert episode.joint_limit_steps == int(near.any(axis=1).sum())
+    # A made-up path that sits on the elbow's upper limit for 3 steps.
+    q = np.zeros((5, 3))
+    q[1:4, 1] = episode.joint_limits[1, 1] - 5e-4
+    assert dataclasses.replace(episode, q=q, time=episode.time[:5]).joint_limit_steps == 3

@@ -18,28 +18,30 @@ it when the fit explains that torque. This script:
 
 Writes ``docs/results/min_time_adaptive.md``.
 
-    python benchmarks/bench_min_time_adaptive.py [--pairs 25] [--test-pairs 0] [--axis-pairs 50] [--jobs 2]
+    python -m benchmarks.bench_min_time_adaptive [--pairs 25] [--test-pairs 0] [--axis-pairs 50] [--jobs 2]
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import (
+
+import puma_gym  # noqa: F401  (registers the envs)
+from benchmarks import pages
+from benchmarks._common import (
     ROOT,
     TARGET_SUCCESS,
     arrived_mean,
     bank_score,
+    bank_scorecard,
     gap_cells,
     meets_min_time_target,
     percent,
-    score_on_test_bank,
-    write_results,
+    scorecard_records,
 )
-
-import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS, AdaptivePlanPolicy
 from puma_gym.config import parse
@@ -69,11 +71,11 @@ class Args:
     out: str = ""  # a folder for the page and the scorecards instead of docs/results (the tests)
 
 
-def plant_run(name: str, pairs: int, split: str, steps: int | None = None, **env_kwargs: float) -> dict:
+def plant_run(name: str, pairs: int, split: str, steps: int | None = None, **env_kwargs: float) -> list[dict]:
     """``name`` (or, with ``steps``, the adaptive policy measuring that many) on the first ``pairs``
-    pairs of ``split`` of the plant ``env_kwargs``, one episode at a time: {"gap": the mean over the
-    arrived pairs, "score": bank_score's, "success": the arrived fraction, "fits": the adaptive
-    policy's usable fitted scales, "replans": how many pairs it replanned}."""
+    pairs of ``split`` of the plant ``env_kwargs``, one episode at a time: each pair's {"gap" (inf: no
+    arrival), "score": bank_score's, "success", "fit": the adaptive policy's fitted scale where it
+    replanned, else None}."""
     env = gym.make(ENV_ID, bank=split, **env_kwargs)
     if steps is None:
         policy = make_policy(name, env)
@@ -81,16 +83,24 @@ def plant_run(name: str, pairs: int, split: str, steps: int | None = None, **env
         unwrapped = env.unwrapped
         policy = AdaptivePlanPolicy(unwrapped.nominal_robot, unwrapped.dt, unwrapped.model.opt.timestep, steps)
     env.close()
-    results, fits = [], []
+    results = []
     for k in range(pairs):
-        results.append(bank_score(policy, [k], split, **env_kwargs))
-        if isinstance(policy, AdaptivePlanPolicy) and policy.replanned[0]:
-            fits.append(policy.fits[0].scale)
-    arrived = [r["gap"] for r in results if r["success"] == 1.0]
+        result = bank_score(policy, [k], split, **env_kwargs)
+        replanned = isinstance(policy, AdaptivePlanPolicy) and policy.replanned[0]
+        results.append({"gap": result["gap"], "score": result["score"], "success": result["success"],
+                        "fit": float(policy.fits[0].scale) if replanned else None})  # fmt: skip
+    return results
+
+
+def plant_figures(results: list[dict]) -> dict:
+    """``plant_run``'s pairs as the page gives them: {"gap": the mean over the arrived pairs, "score": the
+    mean score, "success": the arrived fraction, "fits": the fitted scales, "replans": how many}."""
+    arrived = [pages.figure(r["gap"]) for r in results if r["success"] == 1.0]
+    fits = [r["fit"] for r in results if r["fit"] is not None]
     return {
         "gap": float(np.mean(arrived)) if arrived else float("inf"),
         "score": float(np.mean([r["score"] for r in results])),
-        "success": len(arrived) / pairs,
+        "success": len(arrived) / len(results),
         "fits": fits,
         "replans": len(fits),
     }
@@ -106,30 +116,54 @@ def fit_cell(row: dict, pairs: int) -> str:
     return f"{row['replans']} of {pairs} | {fitted}"
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
+def measure(args: Args) -> dict[str, Any]:
+    """Every pair's figures of every validation window, policy and plant; the test bank's scorecards."""
     probe = gym.make(ENV_ID)
     milliseconds = 1e3 * probe.unwrapped.dt
     probe.close()
-    validation = {steps: plant_run("", args.pairs, "validation", steps, friction_scale=FRICTION) for steps in STEP_GRID}
-    chosen = min(STEP_GRID, key=lambda steps: (round(validation[steps]["score"], 3), -steps))
-    scores = {name: score_on_test_bank(name, args.out, SCORECARDS, args.test_pairs, args.jobs) for name in POLICIES}
-    axis = {
-        (n, scale): plant_run(n, args.axis_pairs, "test", friction_scale=scale) for scale in args.axis for n in POLICIES
+    validation = [
+        {"steps": steps, "pairs": plant_run("", args.pairs, "validation", steps, friction_scale=FRICTION)}
+        for steps in STEP_GRID
+    ]
+    scores = {
+        name: scorecard_records(bank_scorecard(name, args.out, SCORECARDS, args.test_pairs, args.jobs))
+        for name in POLICIES
     }
-    others = {
-        (n, label): plant_run(n, args.axis_pairs, "test", friction_scale=FRICTION, **kwargs)
+    axis = [
+        {"scale": scale, "policy": n, "pairs": plant_run(n, args.axis_pairs, "test", friction_scale=scale)}
+        for scale in args.axis
+        for n in POLICIES
+    ]
+    others = [
+        {"mismatch": label, "policy": n,
+         "pairs": plant_run(n, args.axis_pairs, "test", friction_scale=FRICTION, **kwargs)}
         for label, kwargs in OTHER_MISMATCHES.items()
         for n in POLICIES
-    }
+    ]  # fmt: skip
+    run = {"control_step_ms": milliseconds, "estimate_steps": ESTIMATE_STEPS}
+    return pages.jsonable({"args": asdict(args), **run, "validation": validation, "test_bank": scores, "axis": axis,
+                           "mismatches": others})  # fmt: skip
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: the window chosen on validation, the test bank, the friction axis."""
+    args, milliseconds, estimate_steps = records["args"], records["control_step_ms"], records["estimate_steps"]
+    validation = {row["steps"]: plant_figures(row["pairs"]) for row in records["validation"]}
+    steps_grid = list(validation)
+    chosen = min(steps_grid, key=lambda steps: (round(validation[steps]["score"], 3), -steps))
+    scores = {name: card["aggregates"] for name, card in records["test_bank"].items()}
+    axis = {(row["policy"], row["scale"]): plant_figures(row["pairs"]) for row in records["axis"]}
+    others = {(row["policy"], row["mismatch"]): plant_figures(row["pairs"]) for row in records["mismatches"]}
+    scales = list(dict.fromkeys(row["scale"] for row in records["axis"]))
+    mismatches = list(dict.fromkeys(row["mismatch"] for row in records["mismatches"]))
 
     base = arrived_mean(scores["time_optimal"]["friction"])
     adaptive = scores["time_optimal_adaptive"]["friction"]
     met = meets_min_time_target(adaptive, base / 2)
     registered = (
         "the registered `ESTIMATE_STEPS`"
-        if chosen == ESTIMATE_STEPS
-        else f"not the registered `ESTIMATE_STEPS` = {ESTIMATE_STEPS}, which the test rows below are"
+        if chosen == estimate_steps
+        else f"not the registered `ESTIMATE_STEPS` = {estimate_steps}, which the test rows below are"
     )
     lines = [
         f"{ENV_ID}. `time_optimal_adaptive` tracks time_optimal's nominal plan for its first steps, fits the scale "
@@ -138,23 +172,23 @@ def main() -> None:
         "friction. It is never told the friction. The replan is solved inside one control step's `predict` "
         "(about 0.1 s of CPU, which the simulation waits for).",
         "",
-        f"Measured steps, scored on the first {args.pairs} validation pairs with friction (the mean gap, a failure "
+        f"Measured steps, scored on the first {args['pairs']} validation pairs with friction (the mean gap, a failure "
         f"at its time limit; equal scores at 0.1 point go to the longer window): {chosen} ({registered}).",
         "",
         "| measured steps | ms | validation: mean gap (failures at their time limit) | arrivals | replanned "
         "| fitted scale |",
         "|---|---|---|---|---|---|",
     ]
-    for steps in STEP_GRID:
+    for steps in steps_grid:
         row = validation[steps]
         lines.append(
             f"| {steps} | {steps * milliseconds:g} | {percent(row['score'])} | {row['success']:.0%} | "
-            f"{fit_cell(row, args.pairs)} |"
+            f"{fit_cell(row, args['pairs'])} |"
         )
     lines += [
         "",
         "Test bank"
-        + (f" (its first {args.test_pairs} pairs)" if args.test_pairs else "")
+        + (f" (its first {args['test_pairs']} pairs)" if args["test_pairs"] else "")
         + ", by `puma-gym evaluate --protocol min_time` (settled arrival, against the optimum of the plant the "
         "episode runs): mean gap of the arrived pairs, median (a failure is inf), success.",
         "",
@@ -172,16 +206,16 @@ def main() -> None:
         f"{adaptive['success_rate']:.0%} arrive, {'meets' if met else 'misses'} it. It is a model-based "
         "controller, not a learned residual (docs/results/min_time_learning.md).",
         "",
-        f"Across the friction axis, the first {args.axis_pairs} test pairs (mean gap of the arrived, success; the "
+        f"Across the friction axis, the first {args['axis_pairs']} test pairs (mean gap of the arrived, success; the "
         "pairs the adaptive policy replanned, and its fitted scale over them, mean +- std):",
         "",
         "| friction scale | time_optimal | time_optimal_adaptive | replanned | fitted scale | time_optimal_oracle |",
         "|---|---|---|---|---|---|",
     ]
-    for scale in args.axis:
+    for scale in scales:
         rows = [axis[(name, scale)] for name in POLICIES]
         lines.append(
-            f"| {scale:g} | {run_cells(rows[0])} | {run_cells(rows[1])} | {fit_cell(rows[1], args.axis_pairs)} | "
+            f"| {scale:g} | {run_cells(rows[0])} | {run_cells(rows[1])} | {fit_cell(rows[1], args['axis_pairs'])} | "
             f"{run_cells(rows[2])} |"
         )
     lines += [
@@ -194,23 +228,29 @@ def main() -> None:
         "| friction and | time_optimal | time_optimal_adaptive | replanned | fitted scale | time_optimal_oracle |",
         "|---|---|---|---|---|---|",
     ]
-    for label in OTHER_MISMATCHES:
+    for label in mismatches:
         rows = [others[(name, label)] for name in POLICIES]
         lines.append(
-            f"| {label} | {run_cells(rows[0])} | {run_cells(rows[1])} | {fit_cell(rows[1], args.axis_pairs)} | "
+            f"| {label} | {run_cells(rows[0])} | {run_cells(rows[1])} | {fit_cell(rows[1], args['axis_pairs'])} | "
             f"{run_cells(rows[2])} |"
         )
     oracle = scores["time_optimal_oracle"]
     headline = (
         f"test bank with friction: time_optimal {percent(base)}, time_optimal_adaptive (friction fitted over "
-        f"{ESTIMATE_STEPS * milliseconds:g} ms, the rest replanned) {percent(arrived_mean(adaptive))}, the oracle "
+        f"{estimate_steps * milliseconds:g} ms, the rest replanned) {percent(arrived_mean(adaptive))}, the oracle "
         f"{percent(arrived_mean(oracle['friction']))}; nominal "
         f"{percent(arrived_mean(scores['time_optimal']['nominal']))}, "
         f"{percent(arrived_mean(scores['time_optimal_adaptive']['nominal']))}, "
         f"{percent(arrived_mean(oracle['nominal']))}"
     )
-    print(write_results("min_time_adaptive", "time_optimal_adaptive: the friction measured, the motion replanned",
-                        "\n".join(lines), headline, out=args.out or None))  # fmt: skip
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    title = "time_optimal_adaptive: the friction measured, the motion replanned"
+    renderer = "benchmarks.bench_min_time_adaptive:render"
+    print(pages.write_page("min_time_adaptive", title, measure(args), renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

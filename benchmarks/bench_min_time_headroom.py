@@ -20,31 +20,32 @@ ones are scored on the test bank, nominal and with friction, by ``puma-gym evalu
 against half of time_optimal's gap with friction. Writes
 ``docs/results/min_time_headroom.md``.
 
-    python benchmarks/bench_min_time_headroom.py [--pairs 25] [--test-pairs 0] [--jobs 2]
+    python -m benchmarks.bench_min_time_headroom [--pairs 25] [--test-pairs 0] [--jobs 2]
 """
 
 from __future__ import annotations
 
 import functools
 import itertools
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import (
+
+import puma_gym  # noqa: F401  (registers the envs)
+from benchmarks import pages
+from benchmarks._common import (
     ROOT,
     TARGET_SUCCESS,
     arrived_mean,
     bank_score,
+    bank_scorecard,
     gap_cells,
     meets_min_time_target,
     percent,
-    score_on_test_bank,
-    write_results,
+    scorecard_records,
 )
-
-import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import formulas
 from puma_gym.baselines import make_policy, register_policy
 from puma_gym.baselines.goal_policies import FEEDBACK_KP, FEEDBACK_KV
@@ -133,44 +134,67 @@ def validation_score(policy: Any, pairs: int) -> tuple[float, float]:
     return result["score"], result["success"]
 
 
-def choose(design: str, bound: float, pairs: int) -> tuple[dict[str, float], float, float]:
-    """The grid point of ``design`` with the least validation score: (its parameters, score, arrivals)."""
+def grid_scores(design: str, bound: float, pairs: int) -> list[dict[str, Any]]:
+    """Every grid point of ``design``: its parameters, validation score and arrivals."""
     grid = GRIDS[design]
-    best = None
+    points = []
     for values in itertools.product(*grid.values()):
         parameters = dict(zip(grid, values))
         env = gym.make(ENV_ID, friction_scale=FRICTION, bank="validation")  # the policy's robot is read from it
         score, arrived = validation_score(Corrected(env, design, bound, parameters), pairs)
         env.close()
-        if best is None or score < best[1]:
-            best = (parameters, score, arrived)
-    return best
+        # The parameters as (name, value) pairs: the records file sorts a dict's keys, the page keeps the grid's order.
+        points.append({"parameters": list(parameters.items()), "score": score, "success": arrived})
+    return points
 
 
-def main() -> None:
-    args = parse(Args, description=__doc__)
+def best_point(points: list[dict[str, Any]]) -> dict[str, Any]:
+    """The grid point with the least validation score (the first of equals)."""
+    return min(points, key=lambda point: point["score"])
+
+
+def measure(args: Args) -> dict[str, Any]:
+    """The validation score of every grid point of every design and bound, and the test bank's scorecards of the
+    chosen ones, time_optimal and the oracle."""
     base_env = gym.make(ENV_ID)
     base_gap, base_arrived = validation_score(make_policy("time_optimal", base_env), args.pairs)
     base_env.close()
-    rows = []  # (name, design, bound, parameters, validation gap, arrivals)
+    designs = []
     for design, bound in itertools.product(GRIDS, BOUNDS):
-        parameters, gap, arrived = choose(design, bound, args.pairs)
+        points = grid_scores(design, bound, args.pairs)
         name = f"headroom_{design.replace(' ', '_')}_{bound:g}"
-        register_policy(name, functools.partial(Corrected, design=design, bound=bound, parameters=parameters),
-                        objective="min_time", description=f"time_optimal + {design}, bound {bound:g}")  # fmt: skip
-        rows.append((name, design, bound, parameters, gap, arrived))
+        factory = functools.partial(
+            Corrected, design=design, bound=bound, parameters=dict(best_point(points)["parameters"])
+        )
+        register_policy(name, factory, objective="min_time", description=f"time_optimal + {design}, bound {bound:g}")
+        designs.append({"name": name, "design": design, "bound": bound, "grid": points})
     scores = {
-        name: score_on_test_bank(name, args.out, SCORECARDS, args.test_pairs, args.jobs)
-        for name in ("time_optimal", "time_optimal_oracle", *(r[0] for r in rows))
+        name: scorecard_records(bank_scorecard(name, args.out, SCORECARDS, args.test_pairs, args.jobs))
+        for name in ("time_optimal", "time_optimal_oracle", *(d["name"] for d in designs))
     }
+    return pages.jsonable({"args": asdict(args), "time_limit_factor": TIME_LIMIT_FACTOR,
+                           "time_optimal": {"score": base_gap, "success": base_arrived}, "designs": designs,
+                           "test_bank": scores})  # fmt: skip
+
+
+def render(records: dict[str, Any]) -> tuple[str, str]:
+    """(headline, body) of the page: each design's chosen grid point, its test scores, against the target."""
+    args = records["args"]
+    base_gap, base_arrived = records["time_optimal"]["score"], records["time_optimal"]["success"]
+    rows = []  # (name, design, bound, parameters, validation gap, arrivals)
+    for design in records["designs"]:
+        point = best_point(design["grid"])
+        rows.append((design["name"], design["design"], design["bound"], dict(point["parameters"]), point["score"],
+                     point["success"]))  # fmt: skip
+    scores = {name: card["aggregates"] for name, card in records["test_bank"].items()}
     base_test = scores["time_optimal"]["friction"]["gap"]["arrived_mean"]
     target = base_test / 2
     lines = [
         f"{ENV_ID}; each correction added to `time_optimal`'s torque at every control step (the residual "
         "agent decides every 10), bounded to +-bound of the torque limits, the sum clipped to the limits. "
-        f"Parameters chosen on the first {args.pairs} validation pairs with friction (mean gap, a failure at its "
-        f"time limit of {TIME_LIMIT_FACTOR:g} x the optimum); scored on the test bank"
-        + (f" (its first {args.test_pairs} pairs)" if args.test_pairs else "")
+        f"Parameters chosen on the first {args['pairs']} validation pairs with friction (mean gap, a failure at its "
+        f"time limit of {records['time_limit_factor']:g} x the optimum); scored on the test bank"
+        + (f" (its first {args['test_pairs']} pairs)" if args["test_pairs"] else "")
         + " by `puma-gym evaluate --protocol min_time`. The criterion with friction: a mean gap of at most "
         f"half of time_optimal's, {100 * target:+.1f} %.",
         "",
@@ -213,8 +237,14 @@ def main() -> None:
         f"({best[1]}); half of time_optimal's gap {percent(target)}; "
         f"the oracle {percent(arrived_mean(oracle['friction']))}"
     )
-    print(write_results("min_time_headroom", "What a correction on time_optimal can gain with friction",
-                        "\n".join(lines), headline, out=args.out or None))  # fmt: skip
+    return headline, "\n".join(lines)
+
+
+def main() -> None:
+    args = parse(Args, description=__doc__)
+    title = "What a correction on time_optimal can gain with friction"
+    renderer = "benchmarks.bench_min_time_headroom:render"
+    print(pages.write_page("min_time_headroom", title, measure(args), renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

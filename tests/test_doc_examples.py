@@ -1,6 +1,7 @@
 """The README and docs/ as a user meets them: their code runs, their commands parse, their links and
 figures are the code's and the scripts'."""
 
+import importlib.util
 import re
 import shlex
 from pathlib import Path
@@ -37,6 +38,8 @@ def test_shell_commands_are_valid(path):
                     build_parser().parse_args(words[1:])  # exits on an unknown command or flag
                 elif words and words[0].endswith("python") and len(words) > 1 and words[1].endswith(".py"):
                     assert (ROOT / words[1]).is_file(), words[1]
+                elif words and words[0].endswith("python") and words[1:2] == ["-m"] and len(words) > 2:
+                    assert importlib.util.find_spec(words[2]) is not None, words[2]  # e.g. benchmarks.bench_envs
 
 
 def test_ci_runs_exactly_the_readme_commands():
@@ -56,24 +59,7 @@ def test_local_links_exist(path):
             assert (path.parent / target).exists(), f"{path.name} links to a missing {target}"
 
 
-def test_every_results_block_is_what_its_script_last_wrote():
-    """README's results lines and every docs/ page's quoted figures equal the results pages' headlines."""
-    import sys
-
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from _common import block_line, documents, page_headline
-
-    readme_names = re.findall(r"<!-- results:(\w+) -->", (ROOT / "README.md").read_text())
-    assert readme_names, "README has no results lines"
-    checked = 0
-    for document in documents():
-        text = document.read_text()
-        for name in re.findall(r"<!-- results:(\w+) -->", text):
-            line = re.search(rf"<!-- results:{name} -->(.*?)<!-- /results:{name} -->", text, re.S).group(1)
-            expected = block_line(name, *page_headline(name), document)
-            assert line == expected, f"{document.name}: {name} (run python benchmarks/_common.py)"
-            checked += 1
-    assert checked > len(readme_names)  # the docs pages quote figures too
+# The results blocks of README and docs/ against the pages and their records: tests/test_pages.py.
 
 
 def test_environment_pages_are_generated_from_the_code():

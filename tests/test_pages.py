@@ -3,23 +3,24 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
 from benchmarks import pages
 
-RENDERER = '''
+RENDERER = """
 def render(records):
     mean = sum(records["errors"]) / len(records["errors"])
     return f"osc {mean:.3f} mm", "| episode | error |\\n|---|---|\\n" + "".join(
         f"| {k} | {e:.3f} |\\n" for k, e in enumerate(records["errors"])
     )
-'''
+"""
 
 
 @pytest.fixture
 def tree(tmp_path, monkeypatch):
-    """A repository's documents in a temporary folder: README.md quoting docs/results/demo.md."""
+    """A repository's documents in a temporary folder: a README quoting the results page "demo"."""
     (tmp_path / "docs" / "results").mkdir(parents=True)
     (tmp_path / "README.md").write_text("- Demo: <!-- results:demo --><!-- /results:demo -->\n")
     (tmp_path / "demo_renderer.py").write_text(RENDERER)
@@ -38,7 +39,8 @@ def test_a_page_is_its_records_rendered_and_its_block_quotes_its_headline(tree):
     assert text.splitlines()[2].startswith("Measured ") and "cores" in text and "Python" in text
     assert "mujoco" in text and "numpy" in text
     readme = tree / "README.md"
-    assert "osc 2.500 mm (" in readme.read_text() and "[details](docs/results/demo.md)" in readme.read_text()
+    link = "/".join(("docs", "results", "demo.md"))  # relative to the temporary README
+    assert "osc 2.500 mm (" in readme.read_text() and f"[details]({link})" in readme.read_text()
     assert pages.page_problems(page, [readme]) == []
 
 
@@ -75,3 +77,103 @@ def test_a_page_without_records_is_reported(tmp_path):
     page = tmp_path / "lonely.md"
     page.write_text("## A page\n")
     assert pages.page_problems(page) == ["lonely.md: no records file lonely.json beside it"]
+
+
+# The repository's own pages. Those below have no records yet: their scripts (the experiments' long
+# trainings and sweeps, and the benchmarks not yet migrated) still write the page alone
+# (benchmarks/_common.write_results). The set may only shrink: a page that gains records leaves it,
+# and a new page comes with its records.
+WITHOUT_RECORDS = {
+    "min_time_fade",  # experiments/train_min_time.py --fade-radius 0.1 --name min_time_fade
+    "min_time_learning",  # experiments/train_min_time.py
+    "min_time_plan_residual",  # experiments/train_plan_residual.py
+    "min_time_plan_residual_both_plants",  # experiments/train_plan_residual.py --friction-scales 0 1
+    "min_time_plan_residual_sb3_entropy",  # experiments/train_plan_residual.py, SB3's default entropy target
+    "random_friction",  # experiments/train_random_friction.py
+    "residual",  # experiments/train_residual.py
+    "residual_disturbance",  # experiments/train_random_friction.py --observe-disturbance
+    "residual_error_view",  # experiments/train_random_friction.py, the error in mm observed too
+    "residual_osc",  # experiments/train_residual_osc.py
+    "sweep",  # experiments/robustness_sweep.py
+    # Benchmarks that write records, their pages not yet rerun:
+    "adaptive",
+    "compare",
+    "min_time",
+    "min_time_adaptive",
+    "min_time_headroom",
+    "planner_speed",
+    "policies",
+    "sweep_engines",
+    "training",
+    "vector",
+}
+QUOTING = pages.documents()
+
+
+def results_pages() -> list:
+    """docs/results/*.md, and the studies' pages that have records beside them."""
+    studies = sorted((pages.ROOT / "studies").glob("**/*.md"))
+    return sorted(pages.RESULTS_DIR.glob("*.md")) + [p for p in studies if p.with_suffix(".json").is_file()]
+
+
+RECORDED = [page for page in results_pages() if page.with_suffix(".json").is_file()]
+
+
+@pytest.mark.parametrize("page", RECORDED, ids=lambda page: page.stem)
+def test_every_page_is_what_its_records_render_and_every_block_quotes_it(page):
+    problems = pages.page_problems(page, QUOTING)
+    assert problems == [], (
+        f"{problems}: python -m benchmarks.pages {page.stem} renders it again from its records (after a "
+        "renderer's wording changed); its script measures it again"
+    )
+
+
+def test_the_pages_without_records_are_exactly_the_listed_ones():
+    assert {page.stem for page in results_pages() if page not in RECORDED} == WITHOUT_RECORDS
+
+
+def test_the_blocks_quoting_a_page_without_records_are_its_headline():
+    from benchmarks._common import page_headline
+
+    checked = 0
+    for document in QUOTING:
+        text = document.read_text()
+        for name in sorted(WITHOUT_RECORDS & set(re.findall(r"<!-- results:(\w+) -->", text))):
+            line = pages.block_pattern(name).search(text).group(2)
+            assert line == pages.block_line(name, *page_headline(name), document), f"{document.name}: {name}"
+            checked += 1
+    assert checked  # the experiments' headlines are quoted
+
+
+def test_every_block_quotes_a_page_and_the_readme_and_docs_quote_several():
+    # A block may wait empty for its page's first run (write_page fills the blocks that exist).
+    names = {p.stem for p in results_pages()}
+    quoted = [(d, n) for d in QUOTING for n in re.findall(r"<!-- results:(\w+) -->", d.read_text())]
+    waiting = {(d.name, n) for d, n in quoted if pages.block_pattern(n).search(d.read_text()).group(2) == ""}
+    assert {(d.name, n) for d, n in quoted if n not in names} <= waiting
+    readme = [n for d, n in quoted if d == pages.README]
+    assert readme and len(quoted) > len(readme)  # the docs pages quote figures too
+
+
+def test_a_hand_edit_of_a_recorded_page_of_the_repository_fails(tmp_path):
+    # A copy of a real page and its records: as written it is their render; a figure typed over is not.
+    page = tmp_path / "robot.md"
+    for suffix in (".md", ".json"):
+        (tmp_path / f"robot{suffix}").write_text((pages.RESULTS_DIR / f"robot{suffix}").read_text())
+    assert pages.page_problems(page) == []
+    text = page.read_text()
+    figure = re.search(r"\| gravity \| ([0-9.]+) \|", text).group(1)
+    page.write_text(text.replace(f"| gravity | {figure} |", f"| gravity | {float(figure) / 2:.2f} |"))
+    assert pages.page_problems(page) == ["robot.md: differs from what its records render"]
+    # And a README quoting it, edited: its block no longer quotes the headline the records give.
+    readme = tmp_path / "README.md"
+    document = json.loads(page.with_suffix(".json").read_text())
+    headline = pages.render_page(document)[1]
+    line = pages.block_line("robot", headline, document["measured"]["date"], readme, tmp_path)
+    readme.write_text(f"- <!-- results:robot -->{line}<!-- /results:robot -->\n")
+    page.write_text(pages.render_page(document)[0])
+    assert pages.page_problems(page, [readme]) == []
+    readme.write_text(readme.read_text().replace("gravity ", "gravity 1"))
+    assert pages.page_problems(page, [readme]) == [
+        "README.md: its results:robot block differs from robot.md's headline"
+    ]

@@ -12,7 +12,8 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.heavy
 def test_the_evaluation_benchmark_writes_its_page(tmp_path):
     script = ROOT / "benchmarks" / "bench_evaluation.py"
-    command = [sys.executable, str(script), "--compare-runs", "0", "--references", "8", "--out", str(tmp_path)]
+    command = [sys.executable, str(script), "--compare-runs", "0", "--references", "8", "--alone", "4"]
+    command += ["--out", str(tmp_path)]
     result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert result.returncode == 0, result.stderr[-2000:]
     page = (tmp_path / "evaluation.md").read_text()

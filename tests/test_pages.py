@@ -96,12 +96,10 @@ WITHOUT_RECORDS = {
     "residual_osc",  # experiments/train_residual_osc.py
     "sweep",  # experiments/robustness_sweep.py
     # Benchmarks that write records, their pages not yet rerun:
-    "adaptive",
     "compare",
     "min_time",
     "min_time_adaptive",
     "min_time_headroom",
-    "planner_speed",
     "policies",
     "sweep_engines",
     "training",

@@ -47,26 +47,34 @@ class Pretrained:
     description: str
     env_id: str = "PumaCircle-v0"
     objective: str = TRACKING
+    tasks: tuple[str, ...] | None = None  # the ids it runs on (None: only ``env_id``)
 
     def present(self) -> bool:
         return self.path.is_file() and sidecar_path(self.path).is_file()
 
 
-# residual_sac: experiments/train_residual.py's seed-0 run with friction. residual_sac_min_time:
-# `puma-gym train --env PumaReachMinTime-v0 --base time_optimal --friction-scale 1 --timesteps 100000`,
-# seed 0 (docs/residual_rl.md: its learning curve, where it fails, and the 30k-step study).
-# residual_sac_osc: experiments/train_random_friction.py --observe-disturbance --error-gain 1000
-# --tracking-scale 0.002 0.002 0.02 --timesteps 150000 --name residual_error_view, its seed 1 (the best
-# of the 3 seeds on the validation episodes; docs/results/residual_error_view.md has every seed).
+# The tracking ids whose error is in task space: where a residual trained on the task-space bank runs.
+TASK_SPACE_TRACKING = tuple(
+    env_id for env_id, r in REGISTRATIONS.items() if r.error_space == "task" and env_id not in MIN_TIME_IDS
+)
+# residual_sac and residual_sac_osc: `python -m studies.tracking_residuals`, each the seed of three chosen
+# on the bank's validation references (docs/results/tracking_residuals.md has every seed on the test
+# references). residual_sac_min_time: `puma-gym train --env PumaReachMinTime-v0 --base time_optimal
+# --friction-scale 1 --timesteps 100000`, seed 0 (docs/residual_rl.md: where it fails).
 PRETRAINED = {
     "residual_sac": Pretrained(
-        PRETRAINED_DIR / "residual_sac_circle_friction.zip",
-        "SAC residual on TaskPD, trained on PumaCircle-v0 with joint friction, 30k agent steps, seed 0",
+        PRETRAINED_DIR / "residual_sac_track_friction.zip",
+        "SAC residual on task_pd, trained on PumaTrack-v0's train references with joint friction, the seed "
+        "chosen on validation references",
+        env_id="PumaTrack-v0",
+        tasks=TASK_SPACE_TRACKING,
     ),
     "residual_sac_osc": Pretrained(
-        PRETRAINED_DIR / "residual_sac_osc_friction_axis.zip",
-        "SAC residual on osc observing the unexplained torque and the error in mm, trained on PumaCircle-v0 "
-        "with friction drawn per episode from [0, 2]x, 150k agent steps, seed 1",
+        PRETRAINED_DIR / "residual_sac_osc_track_friction_axis.zip",
+        "SAC residual on osc observing the unexplained torque and the error in mm, trained on PumaTrack-v0's "
+        "train references with friction drawn per episode from [0, 2]x, the seed chosen on validation references",
+        env_id="PumaTrack-v0",
+        tasks=TASK_SPACE_TRACKING,
     ),
     "residual_sac_min_time": Pretrained(
         PRETRAINED_DIR / "residual_sac_min_time_friction.zip",
@@ -246,7 +254,7 @@ def _pretrained(name: str) -> PolicySpec:
     return PolicySpec(
         build=lambda env: residual_policy(model.path, env),
         description=model.description + " (bundled model)",
-        tasks=(model.env_id,),
+        tasks=model.tasks or (model.env_id,),
         available=lambda: find_spec("stable_baselines3") is not None and model.present(),
         objective=model.objective,
     )

@@ -5,8 +5,8 @@
 
 ``train`` trains every learned policy's seeds on PumaTrack-v0's train references, each checkpoint
 chosen on validation references (``studies.tracking_residuals.training``). ``report`` scores every
-seed's chosen model beside task_pd, osc and osc_adaptive on the test references through the
-evaluation engine (resumable: the episodes go to an SQLite store), writes the raw records and the
+seed's chosen model beside task_pd, osc and osc_adaptive on the test references (each policy and
+condition one batch of the native vector env), writes the raw records and the
 page docs/results/tracking_residuals.md computed from them, and with ``--bundle`` copies each
 learned policy's seed chosen on validation into the package's bundled models.
 """
@@ -83,7 +83,7 @@ def report(out: Path, jobs: int, references: int | None, notes: str) -> Path:
     runs = collect_runs(out)
     if not runs:
         raise SystemExit(f"no trained model under {out}: run the train phase first")
-    episodes = score(runs, str(out / "test_episodes.sqlite"), jobs, references)
+    episodes = score(runs, jobs, references)
     records = {
         "what": (
             "Residual SAC agents trained on the reference bank's train references of PumaTrack-v0 (circles, "

@@ -2,8 +2,8 @@
 
 Every seed's chosen checkpoint (chosen on validation references during its training) and the
 analytic and adaptive controllers beside them run every test reference, nominal and with the
-documented friction, through the evaluation engine (``puma_gym.evaluation``); the records are one
-row per episode. ``render`` computes the page from them alone: per policy and condition the mean
+documented friction, each policy and condition as one batch of the native vector env; the records
+are one row per episode. ``render`` computes the page from them alone: per policy and condition the mean
 and IQM of the RMS tracking error with their 95 % stratified-bootstrap intervals (a learned
 policy's seeds and references resampled, ``puma_gym.evaluation.statistics``), the sample std,
 every seed's mean, and whether each learned policy beats osc and osc_adaptive: the interval of
@@ -13,7 +13,6 @@ its paired difference (the same references) entirely below zero, entirely above,
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,28 +37,37 @@ def test_specs(references: int | None = None) -> list:
     return [spec for spec in specs if spec.options["index"] < references]
 
 
-def score(runs: Sequence[dict[str, Any]], store: str, jobs: int, references: int | None = None) -> list[dict]:
-    """Every episode of ``BESIDE`` and of each run's chosen model on the test references, as records."""
-    from puma_gym.evaluation.engine import Request, run
-    from puma_gym.evaluation.policies import REGISTERED, PolicySource, parse_policy
-    from puma_gym.evaluation.store import Store
+def _unit(policy: str, model: str | None, condition: str, references: int | None) -> list[dict[str, Any]]:
+    """One (policy, condition)'s test episodes as one batch of the native vector env, as records."""
+    from puma_gym.baselines.registry import load_residual, residual_from
+    from puma_gym.evaluation.summaries import episode_record
+    from puma_gym.rollout import run_specs
 
-    specs = test_specs(references)
-    requests = [Request(PolicySource(name, REGISTERED), specs) for name in BESIDE]
-    requests += [Request(parse_policy(r["model"], "sac"), specs, policy_seed=r["seed"]) for r in runs]
-    labels = [(name, None) for name in BESIDE] + [(r["policy"], r["seed"]) for r in runs]
-    Path(store).parent.mkdir(parents=True, exist_ok=True)
-    held = Store(store)
-    try:
-        results = run(requests, jobs, store=held, description="tracking residuals")
-    finally:
-        held.close()
-    if results.failed:
-        raise ValueError(f"{results.failed} test episodes failed: see the store {store}")
+    specs = [spec for spec in test_specs(references) if spec.condition == condition]
+    build = None
+    if model is not None:
+        loaded = load_residual(model)
+        build = lambda env: residual_from(loaded, env)  # noqa: E731
+    return [{key: episode_record(e)[key] for key in KEPT} for e in run_specs(specs, policy, build=build)]
+
+
+def score(runs: Sequence[dict[str, Any]], jobs: int, references: int | None = None) -> list[dict]:
+    """Every test episode of ``BESIDE`` and of each run's chosen model, as records.
+
+    Each (policy, condition) runs as one batch of the native vector env, a learned one too: its
+    network acts on the batch, whose float32 round-off can differ from one row alone in the last
+    bits (the bundled models' test holds a row to 1e-3)."""
+    from puma_gym.workers import fresh_pool
+
+    units = [(name, None, None, c) for name in BESIDE for c in CONDITIONS]
+    units += [(r["policy"], r["seed"], r["model"], c) for r in runs for c in CONDITIONS]
+    with fresh_pool(jobs) as pool:
+        futures = [pool.submit(_unit, policy, model, c, references) for policy, _, model, c in units]
+        results = [future.result() for future in futures]
     return [
-        {"policy": policy, "seed": seed, **{key: record[key] for key in KEPT}}
-        for (policy, seed), rows in zip(labels, results.records)
-        for record in rows
+        {"policy": policy, "seed": seed, **record}
+        for (policy, seed, _, _), records in zip(units, results)
+        for record in records
     ]
 
 
@@ -99,7 +107,7 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     lines = [
         f"{records['what']}",
         "",
-        f"Test: the first {references} test references of {TASK} (reference bank sha256 "
+        f"Test: {references} test references of {TASK} (reference bank sha256 "
         f"`{records['bank_sha256'][:12]}`), nominal and with the documented joint friction (`friction_scale=1`), "
         "one episode each of 4 s; the error is the tool's RMS position error over the whole episode (mm; "
         "every reference starts at rest on the arm). Mean and interquartile mean (IQM) with 95 % stratified-"
@@ -148,17 +156,20 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
             f"| {1e3 * r['untrained_validation_score']:.3f} | {r['minutes']:.0f} | {'yes' if r['bundled'] else ''} |"
         )
     lines += ["", records["notes"]]
-    friction = {p: stats[(p, "friction")] for p in order}
-    parts = [
-        f"{p} {friction[p].mean:.3f} {_interval(*friction[p].mean_ci)} mm"
-        + (f" ({len(friction[p].seeds)} seeds)" if friction[p].seeds else "")
-        for p in order
-    ]
+    def figure(policy: str) -> str:
+        f = stats[(policy, "friction")]
+        seeds = f" ({len(f.seeds)} seeds; {_verdicts(policy)})" if f.seeds else ""
+        return f"{policy} {f.mean:#.3g} [{f.mean_ci[0]:#.3g}, {f.mean_ci[1]:#.3g}]{seeds}"
+
+    def _verdicts(policy: str) -> str:
+        against = dict.fromkeys((BASES[policy], "osc", "osc_adaptive"))
+        return ", ".join(f"{verdicts[(policy, other, 'friction')]} than {other}".replace(
+            "not distinguishable than", "not distinguishable from") for other in against)
+
+    groups = [[p for p in ("osc", "osc_adaptive", "residual_sac_osc") if p in order],
+              [p for p in ("task_pd", "residual_sac") if p in order]]  # fmt: skip
     headline = (
-        f"{references} held-out PumaTrack-v0 test references with the unmodelled friction, RMS error mean "
-        f"[95 % CI]: " + ", ".join(parts)
+        f"{references} held-out PumaTrack-v0 test references with the unmodelled friction, RMS error, mean "
+        "[95 % CI] in mm: " + "; ".join(", ".join(figure(p) for p in group) for group in groups if group)
     )
-    for name in learned:
-        headline += f"; {name} vs osc: {verdicts[(name, 'osc', 'friction')]}, vs osc_adaptive: "
-        headline += verdicts[(name, "osc_adaptive", "friction")]
     return headline, "\n".join(lines)

@@ -27,11 +27,11 @@ FULL_LENGTH = ("osc_adaptive", "residual_sac_osc", "residual_sac_min_time", "tim
 # every memory (a residual decides every 10 steps, the estimate converges within a lap).
 SHORT = {"laps": 0.2}
 # The published figures on the default episode with the documented friction, to their precision: mm
-# after the start transient (docs/results/adaptive.md, docs/results/residual_error_view.md: the
-# bundled seed 1) or the gap to the plant's optimum on the default goal (docs/results/compare.md).
+# after the start transient (docs/results/adaptive.md; the bundled tracking residuals' figures are their
+# study's records, tests/baselines/test_bundled_models.py) or the gap to the plant's optimum on the
+# default goal (docs/results/compare.md).
 PUBLISHED = {
     "osc_adaptive": (0.028, 3),
-    "residual_sac_osc": (0.018, 3),
     "residual_sac_min_time": (0.692, 3),
     "time_optimal_adaptive": (0.010, 3),
 }

@@ -8,7 +8,7 @@ import pytest
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import Puma
-from puma_gym.baselines import POLICIES, make_policy
+from puma_gym.baselines import make_policy
 from puma_gym.baselines.residual_wrapper import ResidualWrapper
 
 pytest.importorskip("stable_baselines3")  # the rl extra; the rest of the suite runs without it
@@ -21,7 +21,6 @@ from puma_gym.baselines.residual_agent import ResidualPolicy, load_agent, make_a
 from puma_gym.baselines.train_config import TrainConfig, wrap
 from puma_gym.cli import main
 from puma_gym.rollout import run_episode
-from puma_gym.tasks.transient import after_start
 
 
 def circle_env(**kwargs):
@@ -308,39 +307,6 @@ def test_train_command_smoke_run(tmp_path, capsys):
     assert sidecar["base_policy"] == "task_pd" and sidecar["scale"] == 0.2 and sidecar["action_repeat"] == 10
     load_agent(run / "best_model.zip")  # the sha256 matches
     assert (run / "learning_curve.csv").read_text().startswith("steps,minutes,score,rms_error")
-
-
-@pytest.mark.parametrize(
-    ("condition", "published"),
-    # docs/results/residual_error_view.md, the tracking residual's table, seed 1 (the bundled run), mm.
-    [("nominal", 0.020), ("friction", 0.018)],
-)
-def test_bundled_residual_sac_osc_is_held_to_its_published_figures(condition, published):
-    assert PRETRAINED["residual_sac_osc"].present() and POLICIES["residual_sac_osc"].available()
-    friction = 1.0 if condition == "friction" else 0.0
-    policy = make_policy("residual_sac_osc", circle_env(friction_scale=friction))
-    assert policy.observer is not None and policy.error_gain == 1000.0  # as trained (its sidecar)
-    episode = run_episode("PumaCircle-v0", "residual_sac_osc", 0, condition=condition, policy=policy)
-    rms = 1e3 * np.sqrt(np.mean(episode.error[after_start(episode.time)] ** 2))
-    assert rms == pytest.approx(published, rel=0.10)
-    # The bars, from osc run here: with friction below a fifth of a millimetre, nominally within 0.05 mm.
-    osc = run_episode("PumaCircle-v0", "osc", 0, condition=condition)
-    osc_rms = 1e3 * np.sqrt(np.mean(osc.error[after_start(osc.time)] ** 2))
-    assert (rms < 0.3 and osc_rms > 1.0) if friction else rms <= osc_rms + 0.05
-
-
-def test_bundled_residual_sac_is_registered_for_the_circle():
-    if not PRETRAINED["residual_sac"].present():
-        pytest.skip("no bundled model in this checkout")
-    assert POLICIES["residual_sac"].available()
-    policy = make_policy("residual_sac", circle_env(friction_scale=1.0))
-    episode = run_episode("PumaCircle-v0", "residual_sac", 0, condition="friction", policy=policy)
-    base = run_episode("PumaCircle-v0", "task_pd", 0, condition="friction")
-    # Its published figure: docs/results/residual.md, the friction row's seed 0 (the bundled run), 1.719 mm.
-    assert 1e3 * np.sqrt(np.mean(episode.error**2)) == pytest.approx(1.719, rel=0.10)
-    assert np.sqrt(np.mean(episode.error**2)) < 0.2 * np.sqrt(np.mean(base.error**2))  # task_pd: 13.3 mm
-    with pytest.raises(ValueError, match="is for"):
-        make_policy("residual_sac", gym.make("PumaReach-v0"))
 
 
 @pytest.mark.parametrize("name", sorted(PRETRAINED))

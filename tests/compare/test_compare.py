@@ -155,28 +155,21 @@ def test_the_redesign_left_the_comparison_unchanged_to_round_off(tmp_path):
     from pathlib import Path
 
     # Its tasks and policies, and its columns: the ones added since (the minimum-time task, its
-    # policies and columns, the circle at the torque limits) are compared in their own tests.
+    # policies and columns, the circle at the torque limits) are compared in their own tests. The
+    # fixture's residual_sac rows were the model bundled then, since retrained on the reference bank
+    # (tests/baselines/test_bundled_models.py holds the new one to its study's records).
     fixture = Path(__file__).parents[1] / "fixtures" / "compare_before_redesign.csv"
     tasks = ["PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0"]
-    policies = ["joint_pd", "task_pd", "osc", "computed_torque", "residual_sac"]
+    policies = ["joint_pd", "task_pd", "osc", "computed_torque"]
     argv = ["compare", "--max-steps", "400", "--seeds", "0", "1", "--no-plots", "--out", str(tmp_path)]
     assert main([*argv, "--tasks", *tasks, "--policies", *policies]) == 0
     with fixture.open() as before, (tmp_path / "comparison.csv").open() as after:
-        old, new = list(csv.DictReader(before)), list(csv.DictReader(after))
-    assert len(new) == len(old) == 26
+        old = [row for row in csv.DictReader(before) if row["policy"] in policies]
+        new = list(csv.DictReader(after))
+    assert len(new) == len(old) == 24
     for row_before, row_after in zip(old, new):
         del row_before["wall_time_s"]
         assert all(row_after[key] == "" for key in ("optimal_time_s", "time_to_goal_s", "optimality_gap"))
-        if row_before["policy"] == "residual_sac":
-            # The agent's float32 network: torch picks its kernels by the CPU (AVX-512 or AVX2), so
-            # its last float32 bit, and the rollout after it, may differ from the fixture's machine
-            # (2e-7 of the error on an AMD EPYC against the Intel Xeon that wrote it).
-            for key, value in row_before.items():
-                try:
-                    assert float(row_after[key]) == pytest.approx(float(value), rel=1e-5, abs=1e-12), key
-                except ValueError:
-                    assert row_after[key] == value, key
-            continue
         for key, value in row_before.items():
             try:
                 assert float(row_after[key]) == pytest.approx(float(value), rel=1e-9, abs=1e-15), key

@@ -88,12 +88,12 @@ def page(args: Args, compare: list[tuple[float, float]], batches: dict[str, floa
         f"| speed-up of the batches | {speedup:.1f}x | {cpu_speedup:.1f}x | >= {BATCH_TARGET:g}x |",
     ]  # fmt: skip
     body = "\n".join(rows) + (
-        "\n\nThe bare compare is the quick overview (every bundled policy on the course's ids and the "
-        "minimum-time task's default goal once each and 8 PumaTrack-v0 test references, nominal and with "
+        "\n\nThe bare compare is the quick overview (every bundled policy on PumaReach-v0, PumaCircle-v0 and "
+        "the minimum-time task's default goal once each and 4 PumaTrack-v0 test references, nominal and with "
         "friction; tables and figures) from a fresh interpreter; its CPU seconds are its own and its two "
         "workers'. Both osc runs are one process; their per-episode RMS errors agree to "
-        f"{batches['difference']:.1e} mm (round-off: a batch takes the controller's vectorised path, one "
-        "episode its float path). Other jobs shared the machine's cores: the wall times hold their share."
+        f"{batches['difference']:.1e} mm (to round-off at most: a batch takes the controller's vectorised path, "
+        "one episode its float path). Other jobs shared the machine's cores: the wall times hold their share."
     )
     walls = [wall for wall, _ in compare]
     timed = " / ".join(f"{wall:.1f}" for wall in walls) or "not timed"

@@ -388,7 +388,11 @@ def run_specs(
     policy = make_policy(policy_name, env) if build is None else build(env)
     robot, dt, steps = env.unwrapped.robot, env.unwrapped.dt, episode_length(env, first.max_steps)
     env.close()
-    venv = gym.make_vec(env_id, num_envs=len(specs), vectorization_mode="vector_entry_point", **arguments)
+    # One physics thread: the engine's parallelism is its worker processes, and a thread pool's sync
+    # at every step costs more than it gains for the arms of a batch (osc on PumaTrack-v0).
+    venv = gym.make_vec(
+        env_id, num_envs=len(specs), vectorization_mode="vector_entry_point", num_threads=1, **arguments
+    )
     options = [s.options for s in specs]
     observations, reset_info = venv.reset(
         seed=[int(s.seed) for s in specs], options=options if any(o is not None for o in options) else None

@@ -69,7 +69,7 @@ class CompareConfig:
 
     tasks: list[str] | None = option(
         None,
-        "env ids or variants, each from --seeds (default: the quick overview: the course's ids and "
+        "env ids or variants, each from --seeds (default: the quick overview: PumaReach-v0, PumaCircle-v0 and "
         f"PumaReachMinTime-v0 once each, the first {OVERVIEW_REFERENCES} PumaTrack-v0 test references)",
     )
     policies: list[str] | None = option(None, "policy names (default: all registered that can run here)")
@@ -153,8 +153,9 @@ def compare(config: CompareConfig, quiet: bool = True) -> Comparison:
     for (task, condition, policy), specs in groups.items():
         unique = specs[:1] if independent.get(task) else specs
         first = [n == 0 for n in range(len(unique))]
-        # Each policy's nominal figure is drawn where its episode ran (the overlays, of every policy, here).
-        drawn = config.plots and condition == "nominal"
+        # Each policy's nominal figure is drawn where its episode ran (the overlays, of every policy, here);
+        # the bank references of the overview have their overlays only.
+        drawn = config.plots and condition == "nominal" and not (config.overview and specs[0].index is not None)
         path = str(out / f"{file_label(task)}_{condition}_{policy}.png") if drawn else None
         figures = [path if n == 0 else None for n in range(len(unique))]
         requests.append(Request(PolicySource(policy, REGISTERED), unique, first, figures=figures, draw=plot_episode))

@@ -14,8 +14,9 @@ protocol name and version scored the same episodes.
   the course's own episodes, not held out (one split, ``test``).
 - ``min_time`` (version 1): PumaReachMinTime-v0 on every pair of the goal bank's split.
 - ``overview`` (version 1): what ``puma-gym compare`` runs by default, a quick look, not held out:
-  the course's ids and the minimum-time task's default goal once each, and the first
-  ``OVERVIEW_REFERENCES`` test references of PumaTrack-v0, nominal and with friction.
+  PumaReach-v0, PumaCircle-v0 and the minimum-time task's default goal once each, and the first
+  ``OVERVIEW_REFERENCES`` test references of PumaTrack-v0, nominal and with friction (the 20 s of
+  PumaCircleBlend-v0, a quarter of its time, are the course protocol's and ``--tasks``').
 """
 
 from __future__ import annotations
@@ -173,11 +174,12 @@ def _min_time_source(split: str) -> dict[str, Any]:
 
 
 # The overview's PumaTrack-v0 references: the first of the test split, which take in each family.
-OVERVIEW_REFERENCES = 8
+OVERVIEW_REFERENCES = 4
+OVERVIEW_TASKS = ("PumaReach-v0", "PumaCircle-v0", MIN_TIME_TASK)
 
 
 def _overview_episodes(split: str) -> list[EpisodeSpec]:
-    single = [condition_episode(task, c, COURSE_SEED) for task in (*COURSE_TASKS, MIN_TIME_TASK) for c in CONDITIONS]
+    single = [condition_episode(task, c, COURSE_SEED) for task in OVERVIEW_TASKS for c in CONDITIONS]
     track = [bank_episode("PumaTrack-v0", c, "test", k) for c in CONDITIONS for k in range(OVERVIEW_REFERENCES)]
     return single + track
 
@@ -241,11 +243,12 @@ OVERVIEW = Protocol(
     name="overview",
     version=1,
     description=(
-        f"the course's ids and PumaReachMinTime-v0's default goal once each, and the first {OVERVIEW_REFERENCES} "
-        "test references of PumaTrack-v0, nominal and with joint friction: a quick overview, not held out"
+        f"PumaReach-v0, PumaCircle-v0 and PumaReachMinTime-v0's default goal once each, and the first "
+        f"{OVERVIEW_REFERENCES} test references of PumaTrack-v0, nominal and with joint friction: a quick "
+        "overview, not held out"
     ),
     objective="mixed",
-    tasks=(*COURSE_TASKS, MIN_TIME_TASK, "PumaTrack-v0"),
+    tasks=(*OVERVIEW_TASKS, "PumaTrack-v0"),
     splits=("test",),
     references=(),
     episodes=_overview_episodes,

@@ -36,11 +36,11 @@ from puma_gym.registration import REGISTRATIONS
 from puma_gym.rollout import Episode, resolve_task, run_spec, run_specs
 
 ENGINES = ("local", "ray")
-# A batch of the vector env pays a fixed cost per step: from about 8 arms it is the faster way
-# (the vector env's and the policies' benchmarks), and the cost per arm keeps falling up to a bank
-# split's 256 (osc on PumaTrack-v0, CPU per arm and step: 40 us in batches of 64, 17 us of 256,
-# 170 us alone). A larger group is cut into batches of at most BATCH_SIZE arms.
-BATCH_MIN = 8
+# A batch of the vector env pays a fixed cost per step: from about 16 arms it is the faster way,
+# and the cost per arm keeps falling up to a bank split's 256 (osc on PumaTrack-v0, one physics
+# thread, CPU per arm and step: 146 us alone, 184 us in a batch of 8, 98 us of 16, 17 us of 256).
+# A larger group is cut into batches of at most BATCH_SIZE arms.
+BATCH_MIN = 16
 BATCH_SIZE = 256
 
 

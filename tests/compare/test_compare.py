@@ -89,9 +89,9 @@ def test_the_bare_compare_is_the_quick_overview_of_every_bundled_policy():
     runs = config.runs
     assert {policy for _, _, policy, _ in runs} == set(default_policies())  # every one runs somewhere
     tasks = {task for task, _, _, _ in runs}
-    assert tasks == {"PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0", "PumaReachMinTime-v0", "PumaTrack-v0"}
+    assert tasks == {"PumaReach-v0", "PumaCircle-v0", "PumaReachMinTime-v0", "PumaTrack-v0"}
     track = [spec for task, condition, policy, spec in runs if task == "PumaTrack-v0" and policy == "osc"]
-    assert [(s.condition, s.index) for s in track] == [(c, k) for c in ("nominal", "friction") for k in range(8)]
+    assert [(s.condition, s.index) for s in track] == [(c, k) for c in ("nominal", "friction") for k in range(4)]
     assert all(s.env_kwargs["split"] == "test" for s in track)
     chosen = CompareConfig(conditions=["friction"], max_steps=10).specs()
     assert {s.condition for s in chosen} == {"friction"} and {s.max_steps for s in chosen} == {10}
@@ -183,12 +183,13 @@ def test_many_seeds_run_as_one_batch_with_the_same_episodes():
     from puma_gym.evaluation.protocols import condition_episode
     from puma_gym.evaluation.scheduler import plan
 
-    seeds = list(range(8))
+    seeds = list(range(16))
     specs = [condition_episode("PumaReach-v0", "friction", s, max_steps=300) for s in seeds]
     source = PolicySource("computed_torque", "registered")
     (unit,) = plan(source, specs)  # an analytic policy: one batch of the vector env
-    assert unit.batched and len(unit.specs) == 8
-    results = run([Request(source, specs, [True] * 8)])
+    assert unit.batched and len(unit.specs) == 16
+    assert not any(u.batched for u in plan(source, specs[:15]))  # fewer: one by one is the faster way
+    results = run([Request(source, specs, [True] * 16)])
     for seed, record in zip(seeds, results.records[0]):
         episode = results.kept[0][seed]
         alone = run_episode("PumaReach-v0", "computed_torque", seed, condition="friction", max_steps=300)

@@ -50,7 +50,7 @@ def test_the_course_and_the_overview_are_not_held_out():
         [row(t, c) for t in ("PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0") for c in ("nominal", "friction")]
     )
     overview = OVERVIEW.episodes("test")
-    singles = [row(t, c) for t in ("PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0", "PumaReachMinTime-v0")
+    singles = [row(t, c) for t in ("PumaReach-v0", "PumaCircle-v0", "PumaReachMinTime-v0")
                for c in ("nominal", "friction")]  # fmt: skip
     track = [row("PumaTrack-v0", c, 0, k, {"split": "test"}, {"index": k})
              for c in ("nominal", "friction") for k in range(OVERVIEW_REFERENCES)]  # fmt: skip

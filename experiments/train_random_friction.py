@@ -38,8 +38,8 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines.agent_files import sidecar_path
 from puma_gym.baselines.registry import PRETRAINED, load_residual, residual_from
 from puma_gym.baselines.train_config import TrainConfig
-from puma_gym.evaluation.summaries import summarize
 from puma_gym.config import parse
+from puma_gym.evaluation.summaries import summarize
 from puma_gym.rollout import CONDITIONS, run_episode
 from puma_gym.sweep.figures import TOLERANCES, survival_table
 from puma_gym.sweep.spec import DEFAULT_GRID, DEFAULT_SEEDS

@@ -174,7 +174,7 @@ def test_a_trained_run_saves_the_checkpoint_chosen_on_validation_and_loads_as_th
     assert info["is_success"] and policy.scales[0] == plan_friction_scale(
         policy.agent.predict(policy.features(policy._measured[0])[None], deterministic=True)[0]
     )
-    with pytest.raises(ValueError, match="trained on PumaReachMinTime-v0, not the circle task"):
+    with pytest.raises(ValueError, match=r"trained on PumaReachMinTime-v0 .*, not for the circle task"):
         residual_policy(result["model"], gym.make("PumaCircle-v0"))
     with pytest.raises(ValueError, match="acts on the minimum-time task, not the circle task"):
         plan_residual_from(policy.agent, sidecar, gym.make("PumaCircle-v0").unwrapped)

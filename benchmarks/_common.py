@@ -37,13 +37,14 @@ def percent(value: float | None) -> str:
 
 
 def spread(values: Sequence[float], scale: float = 100.0, unit: str = " %") -> str:
-    """Seeds' figures as "mean +- std" (fractions as percentages by default); "-" if any is not finite."""
+    """Seeds' figures as "mean +- sample std" (ddof 1; fractions as percentages by default); "-" if any
+    is not finite or there is one figure."""
     import numpy as np
 
     values = np.array(values, dtype=float)
-    if not np.all(np.isfinite(values)):
+    if len(values) < 2 or not np.all(np.isfinite(values)):
         return "-"
-    return f"{scale * values.mean():+.1f} +- {scale * values.std():.1f}{unit}"
+    return f"{scale * values.mean():+.1f} +- {scale * values.std(ddof=1):.1f}{unit} (sample std)"
 
 
 def timings_us(function: Callable[[], object], number: int, repeat: int) -> list[float]:

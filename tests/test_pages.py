@@ -98,11 +98,9 @@ WITHOUT_RECORDS = {
     "evaluation",  # benchmarks/bench_evaluation.py, not yet migrated (it still calls write_results)
     # Benchmarks that write records, their pages not yet rerun:
     "compare",
-    "min_time",
     "min_time_adaptive",
     "min_time_headroom",
     "policies",
-    "sweep_engines",
     "training",
     "vector",
 }

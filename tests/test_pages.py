@@ -95,7 +95,6 @@ WITHOUT_RECORDS = {
     "residual_error_view",  # experiments/train_random_friction.py, the error in mm observed too
     "residual_osc",  # experiments/train_residual_osc.py
     "sweep",  # experiments/robustness_sweep.py
-    "evaluation",  # benchmarks/bench_evaluation.py, not yet migrated (it still calls write_results)
     # Benchmarks that write records, their pages not yet rerun:
     "compare",
     "min_time_adaptive",

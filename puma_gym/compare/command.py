@@ -79,7 +79,8 @@ class CompareConfig:
     max_steps: int | None = option(None, "cut every episode after this many steps")
     out: str = option("out/compare", "folder for comparison.csv/.md and the figures")
     jobs: int = option(min(2, os.cpu_count() or 1), "processes for the rollouts")
-    plots: bool = option(True, "only the tables")
+    plots: bool = option(True, "only the tables (by default the figures too: per task and condition an overlay of "
+                         "every policy, and with --tasks each policy's own nominal figure)")
     video: bool = option(False, "also write a GIF per task and policy (first seed)")
 
     def __post_init__(self) -> None:
@@ -153,9 +154,9 @@ def compare(config: CompareConfig, quiet: bool = True) -> Comparison:
     for (task, condition, policy), specs in groups.items():
         unique = specs[:1] if independent.get(task) else specs
         first = [n == 0 for n in range(len(unique))]
-        # Each policy's nominal figure is drawn where its episode ran (the overlays, of every policy, here);
-        # the bank references of the overview have their overlays only.
-        drawn = config.plots and condition == "nominal" and not (config.overview and specs[0].index is not None)
+        # Each policy's nominal figure is drawn where its episode ran (the overlays, of every policy, here).
+        # The quick overview draws the overlays only: its per-policy figures would double its time.
+        drawn = config.plots and condition == "nominal" and not config.overview
         path = str(out / f"{file_label(task)}_{condition}_{policy}.png") if drawn else None
         figures = [path if n == 0 else None for n in range(len(unique))]
         requests.append(Request(PolicySource(policy, REGISTERED), unique, first, figures=figures, draw=plot_episode))

@@ -27,6 +27,14 @@ def run(script, *args, folder="benchmarks"):
     return result.stdout
 
 
+def run_module(module, *args):
+    # A study runs from the repository's root as a module of the studies package.
+    command = [sys.executable, "-m", module, *args]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert result.returncode == 0, result.stderr[-2000:]
+    return result.stdout
+
+
 def page(tmp_path, name):
     path = tmp_path / f"{name}.md"
     text = path.read_text()
@@ -66,27 +74,6 @@ def test_bench_planners(tmp_path):
 def test_bench_render(tmp_path):
     run("bench_render.py", "--frames", "2", "--repeat", "1", "--size", "64", "--out", str(tmp_path))
     assert "| fast |" in page(tmp_path, "rendering")
-
-
-def test_residual_experiment(tmp_path):
-    pytest.importorskip("stable_baselines3")
-    # One seed, 10 agent steps, evaluated on one episode before and after: the script's whole path, in this process.
-    args = ["--timesteps", "10", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1"]
-    run("train_residual.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
-    assert "| friction | residual |" in page(tmp_path, "residual")
-    assert (tmp_path / "residual_learning_curves.png").stat().st_size > 10_000
-    # The page can be rewritten from the saved runs alone.
-    (tmp_path / "residual.md").unlink()
-    run(
-        "train_residual.py",
-        "--report-only",
-        "--out",
-        str(tmp_path / "runs"),
-        "--docs",
-        str(tmp_path),
-        folder="experiments",
-    )
-    assert "| friction | residual |" in page(tmp_path, "residual")
 
 
 def test_compare_table(tmp_path):
@@ -146,7 +133,7 @@ def test_bench_sweep(tmp_path):
     assert "| local, 2 workers |" in page(tmp_path, "sweep_engines")
 
 
-def test_robustness_sweep_experiment(tmp_path):
+def test_robustness_sweep_study(tmp_path):
     config = tmp_path / "small.json"
     config.write_text(
         '{"tasks": ["PumaReach-v0"], "policies": ["joint_pd"], "seeds": [0], "grid": {"payload": [0, 1]}}'
@@ -158,12 +145,17 @@ def test_robustness_sweep_experiment(tmp_path):
         str(tmp_path / "store" / "s.sqlite"),
         "--workers",
         "1",
-        "--docs",
+        "--out",
         str(tmp_path),
     ]
-    run("robustness_sweep.py", *args, folder="experiments")
-    assert "| PumaReach-v0 | 20 mrad | joint_pd |" in page(tmp_path, "sweep")
+    run_module("studies.robustness_sweep", *args)
+    text = page(tmp_path, "sweep")
+    assert "| PumaReach-v0 | 20 mrad | joint_pd |" in text and "| joint_pd | " in text
     assert (tmp_path / "sweep_PumaReach-v0.png").is_file()
+    # The page is its records' render (page() checked it): 2 cells, payload 0 and 1 kg, each with its error.
+    cells = pages.read_document(tmp_path / "sweep.md")["records"]["cells"]
+    assert sorted(json.dumps(c["condition"]) for c in cells) == ['{"payload": 1}', "{}"]
+    assert all(c["status"] == "done" and c["rms_error"] > 0 for c in cells)
 
 
 def test_min_time_learning_experiment(tmp_path):
@@ -209,16 +201,6 @@ def test_plan_residual_experiment(tmp_path):
     assert "| friction | plan residual SAC on time_optimal |" in page(tmp_path, "plan_mixed")
 
 
-def test_residual_on_osc_experiment(tmp_path):
-    pytest.importorskip("stable_baselines3")
-    args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",
-            "--max-steps", "150"]  # fmt: skip
-    run("train_residual_osc.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
-    text = page(tmp_path, "residual_osc")
-    assert "| PumaCircleBlend-v0 | friction |" in text and "Target with friction after the start" in text
-    assert (tmp_path / "residual_osc_curves.png").stat().st_size > 10_000
-
-
 def test_bench_adaptive(tmp_path):
     run("bench_adaptive.py", "--scales", "0", "1", "--laps", "0.2", "--out", str(tmp_path))
     text = page(tmp_path, "adaptive")
@@ -237,26 +219,6 @@ def test_bench_planner(tmp_path):
     run("bench_planner.py", "--goals", "2", "--repeat", "1", "--out", str(tmp_path))
     text = page(tmp_path, "planner_speed")
     assert "| friction | CasADi VM |" in text and "| compiled, first ever (empty cache: generate and compile) |" in text
-
-
-def test_random_friction_experiment(tmp_path):
-    pytest.importorskip("stable_baselines3")
-    # The residual observing the disturbance, on its own page: the sweep's grid and the default episodes.
-    args = ["--timesteps", "20", "--eval-every", "10", "--eval-seeds", "1000", "--seeds", "0", "--jobs", "1",
-            "--max-steps", "150", "--grid", "0", "1", "--observe-disturbance", "--name", "disturbed",
-            "--tracking-scale", "0.002", "0.002", "0.02", "--error-gain", "1000"]  # fmt: skip
-    run("train_random_friction.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path),
-        folder="experiments")  # fmt: skip
-    text = page(tmp_path, "disturbed")
-    assert "| 1 | " in text and "| PumaCircle-v0 | 5 mm | residual (seed 0) |" in text and "Target: " in text
-    assert "| PumaCircleBlend-v0 | friction |" in text and "`observe_disturbance`" in text
-    assert (tmp_path / "disturbed_curves.png").stat().st_size > 10_000
-    sidecar = json.loads(next((tmp_path / "runs").glob("*_disturbance_error1000_seed0/best_model.json")).read_text())
-    assert sidecar["observe_disturbance"] is True and sidecar["disturbance_scale"] == 1.0
-    # The finer training reward reaches the agent's env and the page says so.
-    assert sidecar["env_kwargs"]["tracking_scale"] == [0.002, 0.002, 0.02] and "s_e = (0.002, 0.002, 0.02)" in text
-    assert sidecar["error_gain"] == 1000.0 and "times 1000 (`error_gain`" in text and "the error in mm" in text
-    assert "Bundled as" not in text  # a model trained here is no bundled one
 
 
 @pytest.fixture(scope="module")

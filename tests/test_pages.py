@@ -89,15 +89,8 @@ WITHOUT_RECORDS = {
     "min_time_plan_residual",  # experiments/train_plan_residual.py
     "min_time_plan_residual_both_plants",  # experiments/train_plan_residual.py --friction-scales 0 1
     "min_time_plan_residual_sb3_entropy",  # experiments/train_plan_residual.py, SB3's default entropy target
-    "random_friction",  # experiments/train_random_friction.py
-    "residual",  # experiments/train_residual.py
-    "residual_disturbance",  # experiments/train_random_friction.py --observe-disturbance
-    "residual_error_view",  # experiments/train_random_friction.py, the error in mm observed too
-    "residual_osc",  # experiments/train_residual_osc.py
-    "sweep",  # experiments/robustness_sweep.py
     # Benchmarks that write records, their pages not yet rerun:
     "compare",
-    "min_time_adaptive",
     "min_time_headroom",
     "policies",
     "training",

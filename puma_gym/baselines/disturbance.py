@@ -1,8 +1,8 @@
 """What a residual agent may observe beyond the present state: the torque the nominal model does not explain.
 
 One state does not say whether the joints have friction, so a residual that sees one state learns
-one feedforward for every plant it was trained on (docs/results/residual_osc.md: trained with the
-friction, it costs 1.2 mm on the nominal plant). With ``observe_disturbance`` the agent also sees,
+one feedforward for every plant it was trained on: trained with the friction, it overcompensates a
+friction the nominal plant does not have. With ``observe_disturbance`` the agent also sees,
 at each of its decisions, the mean over its last agent step of the per-control-step disturbance
 
     d_k = tau_k - (M(q_k) qdd_k + C(q_k, v_k) v_k + G(q_k)),  qdd_k = (qd_{k+1} - qd_k) / dt,

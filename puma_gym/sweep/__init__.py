@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from puma_gym.config import option
@@ -53,7 +53,8 @@ class SweepConfig:
 
 @dataclass
 class SweepResult:
-    """What a run did: the store, the cells it ran now and how they ended, its wall time, its files."""
+    """What a run did: the store, the cells it ran now and how they ended, its wall time, its files,
+    and the store's rows of its cells (those of earlier runs into the same store included)."""
 
     store: Path
     cells: int
@@ -63,6 +64,7 @@ class SweepResult:
     seconds: float
     figures: list[Path]
     survival: str
+    rows: list[dict] = field(default_factory=list)
 
 
 def run(config: SweepConfig) -> SweepResult:
@@ -91,7 +93,7 @@ def run(config: SweepConfig) -> SweepResult:
         if config.export is not None:
             store.export(*config.export)
         return SweepResult(
-            store.path, len(cells), results.ran, results.done, results.failed, seconds, figures, survival
+            store.path, len(cells), results.ran, results.done, results.failed, seconds, figures, survival, rows
         )
     finally:
         store.close()

@@ -156,6 +156,7 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
             f"| {1e3 * r['untrained_validation_score']:.3f} | {r['minutes']:.0f} | {'yes' if r['bundled'] else ''} |"
         )
     lines += ["", records["notes"]]
+
     def figure(policy: str) -> str:
         f = stats[(policy, "friction")]
         seeds = f" ({len(f.seeds)} seeds; {_verdicts(policy)})" if f.seeds else ""
@@ -163,8 +164,12 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
 
     def _verdicts(policy: str) -> str:
         against = dict.fromkeys((BASES[policy], "osc", "osc_adaptive"))
-        return ", ".join(f"{verdicts[(policy, other, 'friction')]} than {other}".replace(
-            "not distinguishable than", "not distinguishable from") for other in against)
+        return ", ".join(
+            f"{verdicts[(policy, other, 'friction')]} than {other}".replace(
+                "not distinguishable than", "not distinguishable from"
+            )
+            for other in against
+        )
 
     groups = [[p for p in ("osc", "osc_adaptive", "residual_sac_osc") if p in order],
               [p for p in ("task_pd", "residual_sac") if p in order]]  # fmt: skip

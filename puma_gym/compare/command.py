@@ -79,8 +79,11 @@ class CompareConfig:
     max_steps: int | None = option(None, "cut every episode after this many steps")
     out: str = option("out/compare", "folder for comparison.csv/.md and the figures")
     jobs: int = option(min(2, os.cpu_count() or 1), "processes for the rollouts")
-    plots: bool = option(True, "only the tables (by default the figures too: per task and condition an overlay of "
-                         "every policy, and with --tasks each policy's own nominal figure)")
+    plots: bool = option(
+        True,
+        "only the tables (by default the figures too: per task and condition an overlay of "
+        "every policy, and with --tasks each policy's own nominal figure)",
+    )
     video: bool = option(False, "also write a GIF per task and policy (first seed)")
 
     def __post_init__(self) -> None:

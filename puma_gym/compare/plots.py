@@ -27,6 +27,11 @@ from puma_gym.tasks.min_time import POSITION_TOLERANCE
 from puma_gym.trajectories.plots import save_figure
 
 DPI = 110
+# The figures' margins are fixed, not solved by matplotlib's constrained layout, which doubles the cost
+# of drawing one (the quick overview of compare draws eight): (left, right, bottom, top) as fractions
+# of the figure, the legend in the strip right of the axes.
+OVERLAY_MARGINS = (0.06, 0.80, 0.11, 0.87)
+MIN_TIME_MARGINS = (0.05, 0.72, 0.07, 0.92)
 MRAD = 1e3  # rad to mrad
 # The log axis of the distance to the goal stops here (mrad): the optimum reaches the goal exactly.
 DISTANCE_FLOOR = 0.05
@@ -48,7 +53,8 @@ def plot_episode(episode: Episode, path: Path) -> Figure:
     for the minimum-time task ``plot_overlay``'s figure of this policy alone."""
     if is_min_time(episode.task):
         return _min_time_figure([episode], path, f"{episode.policy}, {episode.condition} (seed {episode.seed})")
-    figure = Figure(figsize=(12, 8.5), layout="constrained")
+    figure = Figure(figsize=(12, 8.5))
+    figure.subplots_adjust(left=0.07, right=0.97, bottom=0.07, top=0.92, wspace=0.22, hspace=0.28)
     (angles, torques), (plane, errors) = figure.subplots(2, 2)
     t = episode.time
     for k, name in enumerate(JOINT_NAMES):
@@ -80,7 +86,8 @@ def plot_overlay(episodes: Sequence[Episode], path: Path) -> Figure:
     first = episodes[0]
     if is_min_time(first.task):
         return _min_time_figure(episodes, path, f"{first.condition}: all policies (seed {first.seed})")
-    figure = Figure(figsize=(13, 5), layout="constrained")
+    figure = Figure(figsize=(13, 5))
+    _margins(figure, OVERLAY_MARGINS, wspace=0.25)
     plane, errors = figure.subplots(1, 2)
     plane.plot(first.x_reference[:, 0], first.x_reference[:, 1], "k--", linewidth=1, label="desired")
     scale, label = _error_axis_label(first.task)
@@ -91,9 +98,20 @@ def plot_overlay(episodes: Sequence[Episode], path: Path) -> Figure:
     errors.set(xlabel="time [s]", ylabel=label, title="tracking error (log scale)")
     for ax in (plane, errors):
         ax.grid(True, alpha=0.3)
-    figure.legend(*plane.get_legend_handles_labels(), loc="outside right upper")
+    _legend(figure, OVERLAY_MARGINS, *plane.get_legend_handles_labels())
     figure.suptitle(f"{first.task}, {first.condition}: all policies (seed {first.seed})")
     return save_figure(figure, path, DPI)
+
+
+def _margins(figure: Figure, margins: tuple[float, float, float, float], **spacing: float) -> None:
+    left, right, bottom, top = margins
+    figure.subplots_adjust(left=left, right=right, bottom=bottom, top=top, **spacing)
+
+
+def _legend(figure: Figure, margins: tuple[float, float, float, float], *args, **kwargs) -> None:
+    """The figure's legend in the strip right of its axes, from the top of the axes down."""
+    _, right, _, top = margins
+    figure.legend(*args, loc="upper left", bbox_to_anchor=(right + 0.01, top), **kwargs)
 
 
 def goal_distance(episode: Episode) -> np.ndarray:
@@ -133,8 +151,9 @@ def _min_time_figure(episodes: Sequence[Episode], path: Path, subtitle: str) -> 
 
     first = episodes[0]
     robot = Puma()
-    figure = Figure(figsize=(16, 8.5), layout="constrained")
-    grid = figure.add_gridspec(2, 6)
+    figure = Figure(figsize=(16, 8.5))
+    left, right, bottom, top = MIN_TIME_MARGINS
+    grid = figure.add_gridspec(2, 6, left=left, right=right, bottom=bottom, top=top, wspace=1.2, hspace=0.3)
     plane = figure.add_subplot(grid[0, :2])
     distance = figure.add_subplot(grid[0, 2:])
     torques = [figure.add_subplot(grid[1, 2 * k : 2 * k + 2], sharex=distance) for k in range(3)]
@@ -209,6 +228,6 @@ def _min_time_figure(episodes: Sequence[Episode], path: Path, subtitle: str) -> 
         Line2D([], [], color="grey", linestyle="--", linewidth=0.8, label="demanded torque"),
         Line2D([], [], color="black", linestyle=":", linewidth=1, label="torque limits"),
     ]
-    figure.legend(handles=handles, loc="outside right upper")
+    _legend(figure, MIN_TIME_MARGINS, handles=handles)
     figure.suptitle(f"{first.task}, {subtitle}")
     return save_figure(figure, path, DPI)

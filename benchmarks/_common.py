@@ -24,6 +24,10 @@ from collections.abc import Callable, Sequence
 from datetime import date
 from importlib import metadata
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from puma_gym.evaluation.statistics import Statistics
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS_DIR = ROOT / "docs" / "results"
@@ -150,22 +154,69 @@ def arrived_mean(aggregate: dict) -> float:
     return math.inf if value is None else value
 
 
-# The minimum-time criterion with friction: a mean gap of at most half of time_optimal's, with at least
-# this fraction of the test pairs arriving.
-TARGET_SUCCESS = 0.95
+# What the minimum-time studies compare a design with: half of time_optimal's mean gap with friction,
+# the design's mean over the arrived pairs counting only if at least this fraction of the test pairs
+# arrives (over fewer, the mean of the arrivals flatters it).
+ARRIVING = 0.95
 
 
-def meets_min_time_target(aggregate: dict, target: float) -> bool:
-    """Whether a scorecard aggregate meets the criterion: a mean gap <= ``target``, ``TARGET_SUCCESS`` arriving."""
-    return arrived_mean(aggregate) <= target and aggregate["success_rate"] >= TARGET_SUCCESS
+def below_half(aggregate: dict, half: float) -> bool:
+    """Whether a scorecard aggregate's mean gap is at most ``half`` (half of time_optimal's) with at least
+    ``ARRIVING`` of its pairs arriving."""
+    return arrived_mean(aggregate) <= half and aggregate["success_rate"] >= ARRIVING
 
 
-def gap_cells(aggregate: dict) -> str:
-    """A scorecard aggregate as table cells: mean gap of the arrived | median (a failure is inf) | success."""
+def arrived_statistics(gaps: Sequence[float | str | None]) -> Statistics | None:
+    """``puma_gym.evaluation.statistics.aggregate`` of the gaps of the episodes that arrived (a failure's
+    gap is inf, or "inf" as records hold it): their mean and its 95 % stratified-bootstrap interval; None
+    when none arrived."""
+    import numpy as np
+
+    from puma_gym.evaluation.statistics import aggregate
+
+    arrived = [value for value in map(_number, gaps) if math.isfinite(value)]
+    return aggregate([np.array(arrived)]) if arrived else None
+
+
+def gap_interval(gaps: Sequence[float | str | None]) -> str:
+    """``arrived_statistics``' mean with its 95 % interval, "+36.1 % [+34.9, +37.5]"; no interval over one
+    arrival, "no arrival" over none."""
+    stats = arrived_statistics(gaps)
+    if stats is None:
+        return "no arrival"
+    if stats.count == 1:
+        return percent(stats.mean)
+    low, high = stats.mean_ci
+    return f"{percent(stats.mean)} [{100 * low:+.1f}, {100 * high:+.1f}]"
+
+
+def against_half(aggregate: dict, gaps: Sequence, base_gaps: Sequence) -> str:
+    """How a design's mean gap (its scorecard ``aggregate`` and episodes' ``gaps``) stands against half of
+    time_optimal's (``base_gaps``, the same pairs), by their 95 % intervals: "below", "above" or "not
+    distinguishable from"; "not compared (fewer than 95% arrive) with" under ``ARRIVING``."""
+    if aggregate["success_rate"] < ARRIVING:
+        return f"not compared (fewer than {ARRIVING:.0%} arrive) with"
+    mine, half = arrived_statistics(gaps), arrived_statistics([_number(g) / 2 for g in base_gaps])
+    if mine is None or half is None:  # time_optimal arrived nowhere: nothing to compare with
+        return "not compared (time_optimal arrives nowhere) with"
+    if mine.mean_ci[1] < half.mean_ci[0]:
+        return "below"
+    return "above" if mine.mean_ci[0] > half.mean_ci[1] else "not distinguishable from"
+
+
+def _number(value: float | str | None) -> float:
+    """A gap as records hold it as a float: "inf" and None (no arrival) as inf."""
+    return math.inf if value is None else float(value)
+
+
+def gap_cells(aggregate: dict, gaps: Sequence[float | str | None] | None = None) -> str:
+    """A scorecard aggregate as table cells: mean gap of the arrived (with its 95 % interval, given the
+    episodes' ``gaps``) | median (a failure is inf) | success."""
     from puma_gym.evaluate.scorecard import read_number
 
     gap = aggregate["gap"]
-    return f"{percent(gap['arrived_mean'])} | {percent(read_number(gap['median']))} | {aggregate['success_rate']:.1%}"
+    mean = percent(gap["arrived_mean"]) if gaps is None else gap_interval(gaps)
+    return f"{mean} | {percent(read_number(gap['median']))} | {aggregate['success_rate']:.1%}"
 
 
 def run_trainings(configs: list, jobs: int) -> tuple[list[dict], float]:

@@ -1,6 +1,7 @@
 """osc_adaptive's friction estimate: how fast it converges, and what it buys across the friction axis.
 
-On PumaCircle-v0 (one lap, the default episode) at each friction scale, runs ``osc_adaptive``
+On PumaCircle-v0 (one lap, the default episode: one deterministic episode per policy and scale, so
+no figure is a mean and none has an interval) at each friction scale, runs ``osc_adaptive``
 (never told the friction: it starts from zero) and records its estimate of every joint's viscous
 and Coulomb friction at every control step, against the plant's (the documented friction times the
 scale, read from the model file for this page only). Reports the time each estimate first stays
@@ -99,7 +100,8 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     """(headline, body) of the page: the estimates' convergence at every scale, and the two policies' errors."""
     args, scales = records["args"], records["scales"]
     lines = [
-        f"{ENV_ID}, {args['laps']:g} lap(s), the default episode; `osc_adaptive` (forgetting {records['forgetting']}) "
+        f"{ENV_ID}, {args['laps']:g} lap(s), the default episode (one deterministic episode per policy and scale: "
+        f"no figure below is a mean over episodes); `osc_adaptive` (forgetting {records['forgetting']}) "
         "starts from no estimate and is never told the friction. Converged: the first time after which the estimate "
         f"stays within {100 * TOLERANCE:.0f} % of the plant's value (the documented friction times the scale).",
         "",
@@ -132,8 +134,8 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     else:
         converged = max(pages.figure(terms[kind]["converged"]) for terms in one["joints"] for kind in terms)
         headline = (
-            f"with the documented friction osc_adaptive tracks PumaCircle-v0 at {one['adaptive_rms_mm']:.3f} mm "
-            f"after the start (osc {one['osc_rms_mm']:.3f} mm), its estimates within "
+            f"with the documented friction osc_adaptive tracks PumaCircle-v0's default lap (one episode) at "
+            f"{one['adaptive_rms_mm']:.3f} mm after the start (osc {one['osc_rms_mm']:.3f} mm), its estimates within "
             f"{100 * TOLERANCE:.0f} % of the plant's by {converged:.2f} s"
         )
     return headline, "\n".join(lines)

@@ -1,9 +1,10 @@
 """Environment throughput: PumaCircle-v0 beside Gymnasium's Reacher-v5, measured in the same run.
 
-Target: PumaCircle-v0 through ``gymnasium.make`` with random actions steps at
-least 1.25x as fast as Reacher-v5 with the same frame_skip (2), both by one statistic: the median
-over interleaved rounds (anchor and tasks timed alternately, so the shared machine's load hits
-both), the ratio being of those medians; the best round of each is shown beside it. Also reported:
+The anchor is Gymnasium's Reacher-v5 with the same frame_skip (2): every env through
+``gymnasium.make`` with random actions is given as its steps/s and their ratio to Reacher-v5's, both
+by one statistic: the median over interleaved rounds (anchor and tasks timed alternately, so the
+shared machine's load hits both), the ratio being of those medians; the best round of each is shown
+beside it. Also reported:
 the other puma_gym tasks, ``make_vec`` with 8 synchronous envs, and the raw ``mj_step`` ceiling of each model (the
 physics alone, frame_skip steps per control step), so the Python overhead is visible.
 

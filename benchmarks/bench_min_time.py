@@ -3,8 +3,9 @@
 Four tables, measured in one run:
 - the optimality gap of every minimum-time policy on PumaReachMinTime-v0 under settled arrival,
   against the optimum of the plant the episode runs (and, for every policy, against the nominal
-  optimum), on the default goal and on the goal bank's test split (``--pairs`` of its pairs:
-  success rate, mean, median and worst gap over the pairs), nominal and with the joint friction;
+  optimum), on the default goal (one episode) and on the goal bank's test split (``--pairs`` of its
+  pairs: success rate, mean with its 95 % interval, median and worst gap over the pairs), nominal and
+  with the joint friction;
 - the reset time from the bank (stored optimum: no solve), with the plan cache cold (a new start
   or goal: one solve; the first reset of a process: the NLP built too) and warm (the same start
   and goal), beside PumaReach-v0's reset (no plan) and an episode's simulation;
@@ -13,8 +14,8 @@ Four tables, measured in one run:
 - the warm point-to-point solve (100 intervals, the env's problem: rest to rest at the torque
   limits, no velocity limits) on home -> ready and the random goals, its accuracy (against the
   same problem solved to 1e-8 and on 400 intervals), beside toppra on the same start and goal
-  along the straight joint path with the same torque limits (its duration is the best along that
-  one path; the point-to-point optimum may take another path).
+  along the straight joint path with the same torque limits, the anchor (its duration is the best
+  along that one path; the point-to-point optimum may take another path).
 
     python -m benchmarks.bench_min_time [--goals 20] [--repeat 5]
 """
@@ -35,6 +36,7 @@ import numpy as np
 
 import puma_gym  # noqa: F401  (registers the ids)
 from benchmarks import pages
+from benchmarks._common import gap_interval
 from puma_gym import Puma
 from puma_gym.baselines import POLICIES
 from puma_gym.compare import default_policies
@@ -49,8 +51,6 @@ from puma_gym.vector import make_vector_env
 
 ENV_ID = "PumaReachMinTime-v0"
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])
-GAP_TARGET = 0.03  # the time_optimal baseline on the default goal, settling included
-SOLVE_TARGET = 0.030  # s, a warm solve
 UNSEEN = 50_000  # reset seeds of goals that the gap table did not draw
 FIRST_RESET = """
 import time, gymnasium as gym, puma_gym
@@ -106,15 +106,17 @@ def gap_table(runs: list[dict[str, Any]]) -> tuple[list[str], dict]:
             "default": pages.figure(run["default"]),
             "success": len(arrived) / len(gaps),
             "mean": statistics.fmean(arrived) if arrived else math.inf,
+            "mean_ci": gap_interval(gaps),  # the mean over the arrived, with its 95 % interval
             "median": statistics.median(gaps),
             "worst": max(gaps),
             "nominal_mean": statistics.fmean([g for g in nominal if math.isfinite(g)] or [math.inf]),
+            "nominal_ci": gap_interval(nominal),
         }
         figures[(name, condition)] = summary
         rows.append(
             f"| {name} | {condition} | {percent(summary['default'])} | {100 * summary['success']:.1f} % | "
-            f"{percent(summary['mean'])} | {percent(summary['median'])} | {percent(summary['worst'])} | "
-            f"{percent(summary['nominal_mean'])} |"
+            f"{summary['mean_ci']} | {percent(summary['median'])} | {percent(summary['worst'])} | "
+            f"{summary['nominal_ci']} |"
         )
     return rows, figures
 
@@ -223,11 +225,11 @@ def planner_solves(args: Args) -> dict[str, Any]:
         goals.append(env.unwrapped.goal)
     planner.solve(HOME, READY)  # built
     solves = []
-    for label, targets in (("home -> ready", [READY]), (f"home -> {args.goals} random goals", goals)):
+    for label, ends in (("home -> ready", [READY]), (f"home -> {args.goals} random goals", goals)):
         rows = []
-        for goal in targets:
+        for goal in ends:
             times = []
-            for _ in range(args.repeat if len(targets) == 1 else 1):
+            for _ in range(args.repeat if len(ends) == 1 else 1):
                 start = time.perf_counter()
                 plan = planner.solve(HOME, goal)
                 times.append(time.perf_counter() - start)
@@ -286,20 +288,18 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     vector_rows, vector = vector_table(records["vector"]), records["vector"]
     planner_rows, planner = planner_table(records["planner"], args)
     optimal = gaps[("time_optimal", "nominal")]
-    verdict = "ok" if optimal["default"] <= GAP_TARGET else "missed"
     oracle = {c: gaps.get(("time_optimal_oracle", c)) for c in ("nominal", "friction")}
     solve = planner["home -> ready"]
-    solve_verdict = "ok" if solve <= SOLVE_TARGET else "missed"
     lines = [
         "Optimality gap = time to the goal / optimal time - 1, under settled arrival (the arm must stay in the "
         "goal band 0.1 s; its time is when that stay began), against the optimum of the plant the episode runs "
         "(with friction: the friction plant's, from the bank or solved), the last column against the nominal "
         f"model's. Default goal: home -> ready (nominal optimum {planner['duration']:.4f} s); test bank: the first "
         f'{pairs} pairs of the goal bank\'s test split (`bank="test"`, `reset(options={{"pair": k}})`); mean '
-        f"over the episodes that arrive, median and worst over all (a failure is inf). Target for time_optimal on "
-        f"the default goal: <= {100 * GAP_TARGET:.0f} % ({verdict}).",
+        "over the episodes that arrive with its 95 % stratified-bootstrap interval, median and worst over all (a "
+        "failure is inf). The default goal is one episode (the plan and the simulation are deterministic).",
         "",
-        "| policy | condition | default goal | test bank: success | mean | median | worst | "
+        "| policy | condition | default goal | test bank: success | mean [95 % interval] | median | worst | "
         "mean vs the nominal optimum |",
         "|---|---|---|---|---|---|---|---|",
         *gap_rows,
@@ -319,39 +319,38 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         *vector_rows,
         "",
         f"Planner (CasADi {records['casadi']} with IPOPT, the NLP compiled when a C compiler is there "
-        f"(`planning.compiled`), adaptive barrier, tolerance 1e-6; solve-time target {1e3 * SOLVE_TARGET:.0f} ms: "
-        f"{solve_verdict}; warm and cold, compiled and not: [planner_speed](planner_speed.md)). Accuracy: the "
-        "largest relative difference of the duration from the same problem solved to 1e-8 (the target: within "
-        "0.1 %) and on 400 intervals (the 100 intervals' own transcription error).",
+        "(`planning.compiled`), adaptive barrier, tolerance 1e-6; warm and cold, compiled and not: "
+        "[planner_speed](planner_speed.md)). Accuracy: the largest relative difference of the duration from the "
+        "same problem solved to 1e-8 and on 400 intervals (the 100 intervals' own transcription error).",
         "",
         "| solve | time (ms) | IPOPT iterations | vs tolerance 1e-8 | vs 400 intervals |",
         "|---|---|---|---|---|",
         *planner_rows,
         "",
-        f"toppra's duration along the straight line: {planner['toppra_duration']:.4f} s (the free-path optimum: "
+        f"A warm solve of home -> ready takes {solve / planner['toppra']:.1f}x toppra's time on the straight line "
+        f"(one given path); toppra's duration along it: {planner['toppra_duration']:.4f} s (the free-path optimum: "
         f"{planner['duration']:.4f} s). IPOPT needs {planner['iterations']} iterations at "
         f"{1e3 * planner['home -> ready'] / planner['iterations']:.1f} ms each on home -> ready.",
     ]
     friction = gaps[("time_optimal", "friction")]
     headline = (
         f"under settled arrival, time_optimal reaches the default goal {percent(optimal['default'])} from the "
-        f"optimum; on the test bank ({pairs} pairs) {percent(optimal['mean'])} mean nominally and "
-        f"{percent(friction['mean'])} with friction against the friction plant's optimum "
-        f"({percent(friction['nominal_mean'])} against the nominal one)"
+        f"optimum (one episode); on the test bank ({pairs} pairs; means [95 % intervals]) {optimal['mean_ci']} "
+        f"nominally and {friction['mean_ci']} with friction against the friction plant's optimum "
+        f"({friction['nominal_ci']} against the nominal one)"
     )
     if oracle["friction"] is not None:
         headline += (
-            f", the oracle planned on the plant {percent(oracle['nominal']['mean'])} and "
-            f"{percent(oracle['friction']['mean'])}"
+            f", the oracle planned on the plant {oracle['nominal']['mean_ci']} and {oracle['friction']['mean_ci']}"
         )
     adaptive = gaps.get(("time_optimal_adaptive", "friction"))
     if adaptive is not None:
-        headline += f", time_optimal_adaptive (the friction measured, then replanned) {percent(adaptive['mean'])}"
+        headline += f", time_optimal_adaptive (the friction measured, then replanned) {adaptive['mean_ci']}"
     learned = gaps.get(("residual_sac_min_time", "friction"))
     if learned is not None:  # the bundled residual, when this checkout has it
         headline += (
             f"; the bundled residual SAC (trained on the default goal with friction) {percent(learned['default'])} "
-            f"there, success {100 * learned['success']:.1f} % on the test bank"
+            f"there (one episode), success {100 * learned['success']:.1f} % on the test bank"
         )
     headline += (
         f"; a bank reset takes {1e3 * resets['bank']:.2f} ms ({resets['bank'] / resets['reach']:.1f}x PumaReach-v0's)"

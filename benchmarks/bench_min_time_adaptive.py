@@ -10,8 +10,8 @@ it when the fit explains that torque. This script:
    (scores equal at the page's 0.1 point go to the longer window, which averages more samples) and
    says whether the choice is the registered ``ESTIMATE_STEPS``;
 2. scores ``time_optimal``, ``time_optimal_adaptive`` and ``time_optimal_oracle`` on the test bank,
-   nominal and with friction, by ``puma-gym evaluate --protocol min_time``, beside half of
-   time_optimal's gap with friction;
+   nominal and with friction, by ``puma-gym evaluate --protocol min_time``: with friction the adaptive
+   policy's mean gap against half of time_optimal's (each mean with its 95 % interval);
 3. runs the three on the first ``--axis-pairs`` test pairs at other friction scales, with the
    estimates the adaptive policy made against the plant's scale, and under two mismatches it is
    not built for (a payload, weaker motors), which it reads as friction.
@@ -32,19 +32,20 @@ import numpy as np
 import puma_gym  # noqa: F401  (registers the envs)
 from benchmarks import pages
 from benchmarks._common import (
+    ARRIVING,
     ROOT,
-    TARGET_SUCCESS,
-    arrived_mean,
+    against_half,
     bank_score,
     bank_scorecard,
     gap_cells,
-    meets_min_time_target,
+    gap_interval,
     percent,
     scorecard_records,
 )
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS, AdaptivePlanPolicy
 from puma_gym.config import parse
+from puma_gym.evaluation.statistics import aggregate
 
 ENV_ID = "PumaReachMinTime-v0"
 FRICTION = 1.0  # the protocol's friction condition: the model file's friction
@@ -93,13 +94,17 @@ def plant_run(name: str, pairs: int, split: str, steps: int | None = None, **env
 
 
 def plant_figures(results: list[dict]) -> dict:
-    """``plant_run``'s pairs as the page gives them: {"gap": the mean over the arrived pairs, "score": the
-    mean score, "success": the arrived fraction, "fits": the fitted scales, "replans": how many}."""
+    """``plant_run``'s pairs as the page gives them: {"gap": the mean over the arrived pairs, "gaps": those
+    pairs' gaps, "score": the mean score, "score_ci": its 95 % interval, "success": the arrived fraction,
+    "fits": the fitted scales, "replans": how many}."""
     arrived = [pages.figure(r["gap"]) for r in results if r["success"] == 1.0]
     fits = [r["fit"] for r in results if r["fit"] is not None]
+    score = aggregate([np.array([r["score"] for r in results])])
     return {
         "gap": float(np.mean(arrived)) if arrived else float("inf"),
-        "score": float(np.mean([r["score"] for r in results])),
+        "gaps": arrived,
+        "score": score.mean,
+        "score_ci": score.mean_ci,
         "success": len(arrived) / len(results),
         "fits": fits,
         "replans": len(fits),
@@ -107,12 +112,18 @@ def plant_figures(results: list[dict]) -> dict:
 
 
 def run_cells(row: dict) -> str:
-    return f"{percent(row['gap'])}, {row['success']:.0%}"
+    return f"{gap_interval(row['gaps'])}, {row['success']:.0%}"
 
 
 def fit_cell(row: dict, pairs: int) -> str:
+    """The replanned pairs, and their fitted scales' mean [95 % interval] and spread (std)."""
     values = np.array(row["fits"])
-    fitted = f"{values.mean():.3f} +- {values.std():.3f}" if len(values) else "-"
+    fitted = "-"
+    if len(values) > 1:
+        stats = aggregate([values])
+        fitted = f"{stats.mean:.3f} [{stats.mean_ci[0]:.3f}, {stats.mean_ci[1]:.3f}], std {values.std():.3f}"
+    elif len(values):
+        fitted = f"{values[0]:.3f}"
     return f"{row['replans']} of {pairs} | {fitted}"
 
 
@@ -152,14 +163,15 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     steps_grid = list(validation)
     chosen = min(steps_grid, key=lambda steps: (round(validation[steps]["score"], 3), -steps))
     scores = {name: card["aggregates"] for name, card in records["test_bank"].items()}
+    gaps = {name: card["gaps"] for name, card in records["test_bank"].items()}
     axis = {(row["policy"], row["scale"]): plant_figures(row["pairs"]) for row in records["axis"]}
     others = {(row["policy"], row["mismatch"]): plant_figures(row["pairs"]) for row in records["mismatches"]}
     scales = list(dict.fromkeys(row["scale"] for row in records["axis"]))
     mismatches = list(dict.fromkeys(row["mismatch"] for row in records["mismatches"]))
 
-    base = arrived_mean(scores["time_optimal"]["friction"])
-    adaptive = scores["time_optimal_adaptive"]["friction"]
-    met = meets_min_time_target(adaptive, base / 2)
+    adaptive, base_gaps = scores["time_optimal_adaptive"]["friction"], gaps["time_optimal"]["friction"]
+    versus = against_half(adaptive, gaps["time_optimal_adaptive"]["friction"], base_gaps)
+    half = gap_interval([pages.figure(g) / 2 for g in base_gaps])
     registered = (
         "the registered `ESTIMATE_STEPS`"
         if chosen == estimate_steps
@@ -175,39 +187,44 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         f"Measured steps, scored on the first {args['pairs']} validation pairs with friction (the mean gap, a failure "
         f"at its time limit; equal scores at 0.1 point go to the longer window): {chosen} ({registered}).",
         "",
-        "| measured steps | ms | validation: mean gap (failures at their time limit) | arrivals | replanned "
-        "| fitted scale |",
+        "| measured steps | ms | validation: mean gap (failures at their time limit) [95 % interval] | arrivals "
+        "| replanned | fitted scale |",
         "|---|---|---|---|---|---|",
     ]
     for steps in steps_grid:
         row = validation[steps]
+        low, high = row["score_ci"]
         lines.append(
-            f"| {steps} | {steps * milliseconds:g} | {percent(row['score'])} | {row['success']:.0%} | "
-            f"{fit_cell(row, args['pairs'])} |"
+            f"| {steps} | {steps * milliseconds:g} | {percent(row['score'])} [{100 * low:+.1f}, {100 * high:+.1f}] | "
+            f"{row['success']:.0%} | {fit_cell(row, args['pairs'])} |"
         )
     lines += [
         "",
         "Test bank"
         + (f" (its first {args['test_pairs']} pairs)" if args["test_pairs"] else "")
         + ", by `puma-gym evaluate --protocol min_time` (settled arrival, against the optimum of the plant the "
-        "episode runs): mean gap of the arrived pairs, median (a failure is inf), success.",
+        "episode runs): mean gap of the arrived pairs with its 95 % stratified-bootstrap interval, median (a "
+        "failure is inf), success.",
         "",
-        "| policy | friction: mean gap | median | success | nominal: mean gap | median | success |",
+        "| policy | friction: mean gap [95 % interval] | median | success | nominal: mean gap | median | success |",
         "|---|---|---|---|---|---|---|",
     ]
     lines += [
-        f"| {name} | {gap_cells(scores[name]['friction'])} | {gap_cells(scores[name]['nominal'])} |"
+        f"| {name} | {gap_cells(scores[name]['friction'], gaps[name]['friction'])} | "
+        f"{gap_cells(scores[name]['nominal'], gaps[name]['nominal'])} |"
         for name in POLICIES
     ]
     lines += [
         "",
-        f"With friction, half of time_optimal's gap ({percent(base / 2)}) with at least "
-        f"{TARGET_SUCCESS:.0%} arriving: time_optimal_adaptive {percent(arrived_mean(adaptive))}, "
-        f"{adaptive['success_rate']:.0%} arrive, {'meets' if met else 'misses'} it. It is a model-based "
-        "controller, not a learned residual (docs/results/min_time_learning.md).",
+        f"With friction, time_optimal_adaptive's mean gap, {gap_interval(gaps['time_optimal_adaptive']['friction'])} "
+        f"with {adaptive['success_rate']:.0%} of the pairs arriving, is {versus} half of time_optimal's, {half}, by "
+        "their 95 % intervals (half of time_optimal's gap is what the minimum-time studies compare a design with, "
+        f"when at least {ARRIVING:.0%} of its pairs arrive). It is a model-based controller, not a learned residual "
+        "(docs/results/min_time_learning.md).",
         "",
-        f"Across the friction axis, the first {args['axis_pairs']} test pairs (mean gap of the arrived, success; the "
-        "pairs the adaptive policy replanned, and its fitted scale over them, mean +- std):",
+        f"Across the friction axis, the first {args['axis_pairs']} test pairs (mean gap of the arrived with its 95 % "
+        "interval, success; the pairs the adaptive policy replanned, and its fitted scale over them: mean [95 % "
+        "interval] and std):",
         "",
         "| friction scale | time_optimal | time_optimal_adaptive | replanned | fitted scale | time_optimal_oracle |",
         "|---|---|---|---|---|---|",
@@ -234,14 +251,14 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
             f"| {label} | {run_cells(rows[0])} | {run_cells(rows[1])} | {fit_cell(rows[1], args['axis_pairs'])} | "
             f"{run_cells(rows[2])} |"
         )
-    oracle = scores["time_optimal_oracle"]
+    bank = {(name, condition): gap_interval(gaps[name][condition]) for name in POLICIES for condition in gaps[name]}
+    pairs = len(gaps["time_optimal"]["friction"])
     headline = (
-        f"test bank with friction: time_optimal {percent(base)}, time_optimal_adaptive (friction fitted over "
-        f"{estimate_steps * milliseconds:g} ms, the rest replanned) {percent(arrived_mean(adaptive))}, the oracle "
-        f"{percent(arrived_mean(oracle['friction']))}; nominal "
-        f"{percent(arrived_mean(scores['time_optimal']['nominal']))}, "
-        f"{percent(arrived_mean(scores['time_optimal_adaptive']['nominal']))}, "
-        f"{percent(arrived_mean(oracle['nominal']))}"
+        f"mean gaps over the test bank's {pairs} pairs with friction [95 % intervals]: time_optimal "
+        f"{bank['time_optimal', 'friction']}, time_optimal_adaptive (friction fitted over "
+        f"{estimate_steps * milliseconds:g} ms, the rest replanned) {bank['time_optimal_adaptive', 'friction']}, the "
+        f"oracle {bank['time_optimal_oracle', 'friction']}; nominal {bank['time_optimal', 'nominal']}, "
+        f"{bank['time_optimal_adaptive', 'nominal']}, {bank['time_optimal_oracle', 'nominal']}"
     )
     return headline, "\n".join(lines)
 

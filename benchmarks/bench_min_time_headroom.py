@@ -16,8 +16,8 @@ agent's range; 1: anything the motors give) before the sum is clipped to the lim
 Each design's parameters are chosen on the first ``--pairs`` validation pairs of the goal bank with
 friction (the mean gap, a failure at its time limit: the training study's criterion); the chosen
 ones are scored on the test bank, nominal and with friction, by ``puma-gym evaluate``'s
-``min_time`` protocol beside ``time_optimal`` and ``time_optimal_oracle``. The page sets them
-against half of time_optimal's gap with friction. Writes
+``min_time`` protocol beside ``time_optimal`` and ``time_optimal_oracle``; with friction, the page
+compares their mean gaps (each with its 95 % interval) with half of time_optimal's. Writes
 ``docs/results/min_time_headroom.md``.
 
     python -m benchmarks.bench_min_time_headroom [--pairs 25] [--test-pairs 0] [--jobs 2]
@@ -36,14 +36,13 @@ import numpy as np
 import puma_gym  # noqa: F401  (registers the envs)
 from benchmarks import pages
 from benchmarks._common import (
+    ARRIVING,
     ROOT,
-    TARGET_SUCCESS,
-    arrived_mean,
+    against_half,
     bank_score,
     bank_scorecard,
     gap_cells,
-    meets_min_time_target,
-    percent,
+    gap_interval,
     scorecard_records,
 )
 from puma_gym import formulas
@@ -178,7 +177,7 @@ def measure(args: Args) -> dict[str, Any]:
 
 
 def render(records: dict[str, Any]) -> tuple[str, str]:
-    """(headline, body) of the page: each design's chosen grid point, its test scores, against the target."""
+    """(headline, body) of the page: each design's chosen grid point, its test scores against half of time_optimal's."""
     args = records["args"]
     base_gap, base_arrived = records["time_optimal"]["score"], records["time_optimal"]["success"]
     rows = []  # (name, design, bound, parameters, validation gap, arrivals)
@@ -187,55 +186,59 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         rows.append((design["name"], design["design"], design["bound"], dict(point["parameters"]), point["score"],
                      point["success"]))  # fmt: skip
     scores = {name: card["aggregates"] for name, card in records["test_bank"].items()}
-    base_test = scores["time_optimal"]["friction"]["gap"]["arrived_mean"]
-    target = base_test / 2
+    gaps = {name: card["gaps"] for name, card in records["test_bank"].items()}
+
+    def cells(name: str) -> str:
+        return f"{gap_cells(scores[name]['friction'], gaps[name]['friction'])} | " + gap_cells(
+            scores[name]["nominal"], gaps[name]["nominal"]
+        )
+
+    base_gaps = gaps["time_optimal"]["friction"]
+    half = gap_interval([pages.figure(g) / 2 for g in base_gaps])
     lines = [
         f"{ENV_ID}; each correction added to `time_optimal`'s torque at every control step (the residual "
         "agent decides every 10), bounded to +-bound of the torque limits, the sum clipped to the limits. "
         f"Parameters chosen on the first {args['pairs']} validation pairs with friction (mean gap, a failure at its "
         f"time limit of {records['time_limit_factor']:g} x the optimum); scored on the test bank"
         + (f" (its first {args['test_pairs']} pairs)" if args["test_pairs"] else "")
-        + " by `puma-gym evaluate --protocol min_time`. The criterion with friction: a mean gap of at most "
-        f"half of time_optimal's, {100 * target:+.1f} %.",
+        + " by `puma-gym evaluate --protocol min_time` (test means over the arrived pairs, with their 95 % "
+        "stratified-bootstrap intervals). What a design is compared with, with friction: half of time_optimal's "
+        f"mean gap, {half}.",
         "",
         "| policy | bound | chosen parameters | validation gap, arrivals | test, friction: mean gap (arrived) "
         "| median | success | test, nominal: mean gap | median | success |",
         "|---|---|---|---|---|---|---|---|---|---|",
-        f"| time_optimal | - | - | {100 * base_gap:+.1f} %, {base_arrived:.0%} | "
-        f"{gap_cells(scores['time_optimal']['friction'])} | {gap_cells(scores['time_optimal']['nominal'])} |",
+        f"| time_optimal | - | - | {100 * base_gap:+.1f} %, {base_arrived:.0%} | {cells('time_optimal')} |",
     ]
     for name, design, bound, parameters, gap, arrived in rows:
         chosen = ", ".join(f"{k} {v:g}" for k, v in parameters.items()) or "-"
-        lines.append(f"| + {design} | {bound:g} | {chosen} | {100 * gap:+.1f} %, {arrived:.0%} | "
-                     f"{gap_cells(scores[name]['friction'])} | {gap_cells(scores[name]['nominal'])} |")  # fmt: skip
-    oracle = scores["time_optimal_oracle"]
-    lines.append(
-        f"| time_optimal_oracle | - | - | - | {gap_cells(oracle['friction'])} | {gap_cells(oracle['nominal'])} |"
-    )
+        lines.append(f"| + {design} | {bound:g} | {chosen} | {100 * gap:+.1f} %, {arrived:.0%} | {cells(name)} |")
+    lines.append(f"| time_optimal_oracle | - | - | - | {cells('time_optimal_oracle')} |")
     # The best design is the one best on the validation pairs, as its parameters were chosen.
     best = min(rows, key=lambda r: r[4])
     bounded = min((r for r in rows if r[2] == BOUNDS[0]), key=lambda r: r[4])
 
-    def verdict(name: str) -> str:
-        friction = scores[name]["friction"]
-        met = meets_min_time_target(friction, target)
-        arrived = f"{friction['success_rate']:.0%} arrive"
-        return f"{percent(arrived_mean(friction))}, {arrived}: {'meets' if met else 'misses'} it"
+    def friction(name: str) -> str:
+        return gap_interval(gaps[name]["friction"])
+
+    def versus(name: str) -> str:
+        aggregate = scores[name]["friction"]
+        word = against_half(aggregate, gaps[name]["friction"], base_gaps)
+        return f"{friction(name)}, {aggregate['success_rate']:.0%} arrive: {word} half of time_optimal's"
 
     lines += [
         "",
-        f"Against half of time_optimal's gap ({percent(target)}, with at least {TARGET_SUCCESS:.0%} of the test pairs "
-        "arriving), "
+        f"Against half of time_optimal's gap, {half} (a design counted only with at least {ARRIVING:.0%} of the "
+        "test pairs arriving; below, above or not distinguishable by the two 95 % intervals), "
         f"the corrections best on the validation pairs: within the residual agent's range ({BOUNDS[0]:g}), "
-        f"{bounded[1]}, {verdict(bounded[0])}; with any bound, {best[1]} at {best[2]:g}, {verdict(best[0])}. "
-        f"The oracle, planned with the friction: {percent(arrived_mean(oracle['friction']))}.",
+        f"{bounded[1]}, {versus(bounded[0])}; with any bound, {best[1]} at {best[2]:g}, {versus(best[0])}. "
+        f"The oracle, planned with the friction: {friction('time_optimal_oracle')}.",
     ]
     headline = (
-        f"test bank with friction: time_optimal {percent(base_test)}; the best hand-built correction on its torque "
-        f"within the residual's range {BOUNDS[0]:g} {percent(arrived_mean(scores[bounded[0]]['friction']))} "
-        f"({bounded[1]}), with the motors' whole range {percent(arrived_mean(scores[best[0]]['friction']))} "
-        f"({best[1]}); half of time_optimal's gap {percent(target)}; "
-        f"the oracle {percent(arrived_mean(oracle['friction']))}"
+        f"mean gaps over the test bank with friction [95 % intervals]: time_optimal {friction('time_optimal')}; the "
+        f"best hand-built correction on its torque within the residual's range {BOUNDS[0]:g} {friction(bounded[0])} "
+        f"({bounded[1]}), with the motors' whole range {friction(best[0])} ({best[1]}); half of time_optimal's gap "
+        f"{half}; the oracle {friction('time_optimal_oracle')}"
     )
     return headline, "\n".join(lines)
 

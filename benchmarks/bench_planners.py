@@ -1,10 +1,11 @@
 """Solve times of the CasADi planners beside toppra's, on this machine in the same run.
 
-Targets: point-to-point home -> ready under 1 s from a cold start with 100 intervals
-(a fresh process: building the NLP and solving it, imports excluded) and under 0.3 s warm (the
-NLP built, a new solve); the time-optimal parameterisation of 3 laps of the circle under 1 s.
-toppra solves the path problems on the same path, grid and limits (it has no free-path
-point-to-point problem; its figure for home -> ready is the straight joint line).
+Timed: point-to-point home -> ready with 100 intervals from a cold start (a fresh process:
+building the NLP and solving it, imports excluded) and warm (the NLP built, a new solve); the
+time-optimal parameterisation of the straight joint line and of 3 laps of the circle. The anchor
+is toppra, solving the path problems on the same path, grid and limits in the same run: the page
+gives each solve time as its ratio to toppra's (toppra has no free-path point-to-point problem; its
+figure for home -> ready is the straight joint line).
 
     python -m benchmarks.bench_planners [--repeat 5]
 """
@@ -70,19 +71,19 @@ def measure(args: Args) -> dict[str, Any]:
         elapsed, duration, _ = output.stdout.split()
         colds.append(float(elapsed))
     rows = [{"problem": "point to point home -> ready, 100 intervals, cold (build + solve)", "seconds": colds,
-             "duration": float(duration), "target": 1.0}]  # fmt: skip
+             "duration": float(duration)}]  # fmt: skip
     planner = PointToPointPlanner(robot)
     warm, plan = timed(args.repeat, lambda: planner.solve(np.zeros(3), np.array(READY)))
     rows.append({"problem": "point to point home -> ready, 100 intervals, warm (solve)", "seconds": warm,
-                 "duration": plan.duration, "target": 0.3})  # fmt: skip
+                 "duration": plan.duration})  # fmt: skip
 
     line = np.linspace(np.zeros(3), READY, 5)
     topp_line, line_plan = timed(args.repeat, lambda: time_optimal_path(robot, line, gridpoints=401))
     rows.append({"problem": "straight joint line home -> ready, 401 grid points", "seconds": topp_line,
-                 "duration": line_plan.duration, "target": None})  # fmt: skip
+                 "duration": line_plan.duration})  # fmt: skip
     line_grid = np.linspace(0.0, 1.0, 401)
     toppra_line = [toppra_duration(robot, JointPath(line), line_grid) for _ in range(args.repeat)]
-    rows.append({"problem": "  toppra, same path, grid and limits", "toppra": toppra_line, "target": None})
+    rows.append({"problem": "  toppra, same path, grid and limits", "toppra": toppra_line})
 
     path = circle_joint_path(robot, tasks.CIRCLE_CENTER, tasks.CIRCLE_RADIUS, tasks.BLEND_LAPS)
     waypoints, knots = path.waypoints, path.knots
@@ -90,10 +91,10 @@ def measure(args: Args) -> dict[str, Any]:
         args.repeat, lambda: time_optimal_path(robot, waypoints, knots=knots, gridpoints=path.gridpoints)
     )
     rows.append({"problem": f"circle, 3 laps through IK, {path.gridpoints} grid points", "seconds": laps,
-                 "duration": laps_plan.duration, "target": 1.0})  # fmt: skip
+                 "duration": laps_plan.duration})  # fmt: skip
     grid = np.linspace(0.0, 1.0, path.gridpoints)
     toppra_laps = [toppra_duration(robot, JointPath(waypoints, knots), grid) for _ in range(args.repeat)]
-    rows.append({"problem": "  toppra, same path, grid and limits", "toppra": toppra_laps, "target": None})
+    rows.append({"problem": "  toppra, same path, grid and limits", "toppra": toppra_laps})
     from puma_gym.planning.report import PlanConfig, plan_report
 
     # Two optima, each with its limits: the generators' (95 % torque + velocity limits, the planner's
@@ -112,28 +113,34 @@ def _row(row: dict) -> tuple[float, float]:
 
 
 def render(records: dict[str, Any]) -> tuple[str, str]:
-    """(headline, body) of the page: each problem's fastest solve beside its target and toppra's."""
+    """(headline, body) of the page: each problem's fastest solve, and its ratio to toppra's (the anchor)."""
     args, rows = records["args"], records["rows"]
     lines = [
-        f"CasADi {records['casadi']} with IPOPT, torque margin 0.95, best of {args['repeat']}; toppra on the same "
-        "path, grid and limits in the same run.",
+        f"CasADi {records['casadi']} with IPOPT, torque margin 0.95, best of {args['repeat']}; the anchor is toppra "
+        "on the same path, grid and limits in the same run (for the free-path point-to-point problem, which "
+        "toppra does not solve, its time on the straight joint line home -> ready).",
         "",
-        "| problem | solve time (s) | target (s) | duration found (s) |",
+        "| problem | solve time (s) | / toppra's solve time | duration found (s) |",
         "|---|---|---|---|",
     ]
-    for row in rows:
+    # Each row's anchor: the toppra row that follows its path; before the first, the straight line's.
+    anchors, anchor = [], None
+    for row in reversed(rows):
+        anchor = _row(row)[0] if "toppra" in row else anchor
+        anchors.append(anchor)
+    for row, anchor in zip(rows, reversed(anchors)):
         elapsed, duration = _row(row)
-        target = row["target"]
-        verdict = "-" if target is None else f"{target:g} ({'ok' if elapsed <= target else 'missed'})"
-        lines.append(f"| {row['problem']} | {elapsed:.3f} | {verdict} | {duration:.4f} |")
+        lines.append(f"| {row['problem']} | {elapsed:.3f} | {elapsed / anchor:.2f}x | {duration:.4f} |")
     lines += ["", "`puma-gym plan --no-plots` in the same run (wall time of each whole call):", "", "```"]
     lines += [records["plan_report"], "```"]
     (warm, plan_duration), (laps, laps_duration), toppra_laps = _row(rows[1]), _row(rows[4]), _row(rows[5])
     task_optimum = records["task_optimum"]
     headline = (
         f"home -> ready {plan_duration:.4f} s at 95 % torque + velocity limits, {task_optimum:.4f} s at the "
-        f"plant's (the task's), warm solve {warm:.3f} s; TOPP of 3 circle laps "
-        f"{laps_duration:.4f} s in {laps:.3f} s (toppra: {toppra_laps[1]:.4f} s in {toppra_laps[0]:.3f} s)"
+        f"plant's (the task's), warm solve {warm:.3f} s ({warm / _row(rows[3])[0]:.2f}x toppra's time on the straight "
+        f"joint line); TOPP of 3 circle laps {laps_duration:.4f} s in "
+        f"{laps:.3f} s, {laps / toppra_laps[0]:.2f}x toppra's time on the same path ({toppra_laps[1]:.4f} s in "
+        f"{toppra_laps[0]:.3f} s)"
     )
     return headline, "\n".join(lines)
 

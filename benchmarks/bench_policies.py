@@ -1,23 +1,16 @@
-"""Cost of a policy's predict per observation, one at a time and in a batch of 256, and of `puma-gym compare`.
+"""Cost of a policy's predict per observation, one at a time and in a batch of 256.
 
-Targets: predict at most 30 us per call on one observation; the bare `puma-gym compare` under 45 s on
-this 2-core machine, timed ``--compare-runs`` times (a fresh process each, as a user runs it; the
-median and every run reported: the machine is shared). A batch of n observations goes through one
-vectorised call (the analytic controllers evaluate numpy over the batch axis), so the
-per-observation figure for n = 256 is the batch's time / 256. The anchor is a stable-baselines3
-SAC MlpPolicy (2 x 256, the SB3 default) predicting on the same observations in the same run:
-what a learned policy costs.
+A batch of n observations goes through one vectorised call (the analytic controllers evaluate numpy
+over the batch axis), so the per-observation figure for n = 256 is the batch's time / 256. The
+anchor is a stable-baselines3 SAC MlpPolicy (2 x 256, the SB3 default) predicting on the same
+observations in the same run, what a learned policy costs: the page gives each policy's time as its
+ratio to the anchor's. The bare `puma-gym compare` is timed by ``benchmarks.bench_evaluation``.
 
-    python -m benchmarks.bench_policies [--number 2000] [--batch 256] [--skip-compare]
+    python -m benchmarks.bench_policies [--number 2000] [--batch 256]
 """
 
 from __future__ import annotations
 
-import re
-import statistics
-import subprocess
-import sys
-import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -28,13 +21,9 @@ import puma_gym  # noqa: F401  (registers the ids)
 from benchmarks import pages
 from benchmarks._common import timings_us
 from puma_gym.baselines import POLICIES, ControllerPolicy, make_policy
-from puma_gym.compare import CompareConfig, default_policies, runs_for
+from puma_gym.compare import default_policies
 from puma_gym.config import parse
-from puma_gym.rollout import TASK_NAMES
 from puma_gym.tasks import TRACKING
-
-TARGET_US = 30.0
-COMPARE_TARGET_S = 45.0
 
 
 @dataclass
@@ -43,8 +32,6 @@ class Args:
     repeat: int = 5
     batch: int = 256
     seed: int = 0
-    skip_compare: bool = False
-    compare_runs: int = 3  # timings of the bare `puma-gym compare`
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
@@ -79,7 +66,7 @@ def per_observation_us(policy, samples: np.ndarray, count: int, args: Args) -> l
 
 
 def measure(args: Args) -> dict[str, Any]:
-    """Each policy's per-observation timings, one at a time and in a batch, and the bare compare's wall times."""
+    """Each policy's per-observation timings, one at a time and in a batch."""
     # Seeding: observations from one seeded rollout; batches are windows of it.
     samples = observations(args)
     tiled = np.concatenate([samples] * (args.batch // len(samples) + 2))
@@ -101,70 +88,47 @@ def measure(args: Args) -> dict[str, Any]:
         one = per_observation_us(policy, samples, 1, args)
         many = per_observation_us(policy, tiled, args.batch, args)
         rows.append({"policy": name, "analytic": isinstance(policy, ControllerPolicy), "one_us": one, "batch_us": many})
-    records = {"args": asdict(args), "policies": rows, "compare": None}
-    if not args.skip_compare:
-        timings = []
-        for _ in range(args.compare_runs):
-            start = time.perf_counter()
-            result = subprocess.run(
-                [sys.executable, "-m", "puma_gym.cli", "compare", "--out", "out/compare"],
-                check=True,
-                capture_output=True,
-                text=True,
-            )
-            timings.append(time.perf_counter() - start)
-        printed = re.search(r"in ([0-9.]+) s", result.stdout.strip().splitlines()[-1])
-        records["compare"] = {
-            "seconds": timings,
-            "printed": printed.group(1) if printed else None,  # the last run's own account of its wall time
-            "episodes": len(runs_for(TASK_NAMES, ("nominal", "friction"), default_policies(), (0, 1, 2))),
-            "jobs": CompareConfig().jobs,
-        }
-    return records
+    return {"args": asdict(args), "policies": rows}
 
 
 def render(records: dict[str, Any]) -> tuple[str, str]:
-    """(headline, body) of the page: each policy's least disturbed timing, and the compare's median run."""
+    """(headline, body) of the page: each policy's least disturbed timing, and its ratio to the SB3 anchor's
+    (records of older runs may hold a timing of `puma-gym compare`: bench_evaluation's page has it now)."""
     args = records["args"]
-    rows, figures = [], {}
+    timed = [row for row in records["policies"] if "one_us" in row]
+    figures = {row["policy"]: (min(row["one_us"]), min(row["batch_us"])) for row in timed}
+    sac = next((v for k, v in figures.items() if k.startswith("anchor")), None)
+
+    def ratio(value: float, anchor: float | None) -> str:
+        return "-" if anchor is None else f"{value / anchor:.2f}x"
+
+    rows = []
     for row in records["policies"]:
         name = row["policy"]
         if "one_us" not in row:
-            rows.append(f"| {name} | - | - | - |")
+            rows.append(f"| {name} | - | - | - | - |")
             continue
-        one, many = min(row["one_us"]), min(row["batch_us"])
-        figures[name] = (one, many)
-        analytic = row["analytic"]
-        target = f"{TARGET_US:.0f} ({'ok' if one <= TARGET_US else 'missed'})" if analytic else "-"
-        label = name if analytic or name.startswith("anchor") else f"{name} (agent every 10 steps, base every step)"
-        rows.append(f"| {label} | {one:.1f} | {many:.2f} | {target} |")
+        one, many = figures[name]
+        learned = not (row["analytic"] or name.startswith("anchor"))
+        label = f"{name} (agent every 10 steps, base every step)" if learned else name
+        rows.append(
+            f"| {label} | {one:.1f} | {ratio(one, sac and sac[0])} | {many:.2f} | {ratio(many, sac and sac[1])} |"
+        )
     lines = [
         f"`predict` on PumaCircle-v0 observations: one at a time, and {args['batch']} at a time in one call "
-        f"(time per observation); minimum of {args['repeat']} timings.",
+        f"(time per observation); minimum of {args['repeat']} timings. The anchor is an SB3 SAC MlpPolicy "
+        "predicting on the same observations in the same run: each time is also given as its ratio to the "
+        "anchor's (below 1x, faster than the learned policy).",
         "",
-        f"| policy | one observation (us) | batch of {args['batch']} (us per observation) | target, one (us) |",
-        "|---|---|---|---|",
+        f"| policy | one observation (us) | / SAC's, one | batch of {args['batch']} (us per observation) | "
+        "/ SAC's, batch |",
+        "|---|---|---|---|---|",
         *rows,
     ]
-    compare_text = ""
-    if records["compare"] is not None:
-        compare = records["compare"]
-        timings, printed = compare["seconds"], compare["printed"]
-        elapsed = statistics.median(timings)
-        verdict = "ok" if max(timings) <= COMPARE_TARGET_S else "missed"
-        compare_text = f"; the bare `puma-gym compare` takes {elapsed:.1f} s (median of {len(timings)})"
-        lines += [
-            "",
-            f"Bare `puma-gym compare` ({compare['episodes']} episodes, tables and figures, {compare['jobs']} "
-            f"processes), {len(timings)} runs, each a new process: {', '.join(f'{t:.1f}' for t in timings)} s, "
-            f"median {elapsed:.1f} s (target {COMPARE_TARGET_S:.0f} s for every run: {verdict})"
-            + (f"; the last run printed its own wall time as {printed} s." if printed else "."),
-        ]
-    osc, sac = figures.get("osc", (0, 0)), next((v for k, v in figures.items() if k.startswith("anchor")), None)
-    headline = (
-        f"OSC predicts in {osc[0]:.1f} us on one observation and {osc[1]:.2f} us per observation in a batch of "
-        f"{args['batch']}" + (f" (SB3 SAC: {sac[0]:.0f} and {sac[1]:.1f} us)" if sac else "") + compare_text
-    )
+    osc = figures.get("osc", (0, 0))
+    headline = f"OSC predicts in {osc[0]:.1f} us on one observation and {osc[1]:.2f} us per observation in a batch "
+    anchor = f", {osc[0] / sac[0]:.2f}x and {osc[1] / sac[1]:.2f}x the time of an SB3 SAC MlpPolicy" if sac else ""
+    headline += f"of {args['batch']}{anchor}" + (f" ({sac[0]:.0f} and {sac[1]:.1f} us)" if sac else "")
     return headline, "\n".join(lines)
 
 

@@ -1,10 +1,10 @@
 """Rendering speed: an env's rgb_array frame beside MuJoCo's bare renderer on the same scene.
 
-Target: at most 20 ms per 480x480 frame with ``render_quality="fast"``.
 The anchor is ``mujoco.Renderer`` (update_scene + render, nothing else) on the same scene,
 state and camera, with the scene's shadows (4096) and 4x multisampling (what the env's
-"pretty" uses) and with neither (what "fast" uses), measured in the same run; the gap between
-the env and its anchor is what the env adds (the reference path, the target, its bookkeeping).
+"pretty" uses) and with neither (what "fast" uses), measured in the same run. The page gives the
+env's frame as a ratio to its anchor's; the difference is what the env adds (the reference path,
+the marker of the point the tool tracks, its bookkeeping).
 
     python -m benchmarks.bench_render [--frames 30] [--repeat 5] [--size 480]
 """
@@ -23,8 +23,6 @@ import puma_gym  # noqa: F401  (registers the envs)
 from benchmarks import pages
 from puma_gym.config import parse
 from puma_gym.models import load_model
-
-TARGET_MS = 20.0
 
 
 @dataclass
@@ -92,19 +90,20 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         f"timings of {args['frames']} frames; MuJoCo's bare renderer on the same scene, state and camera in the "
         "same run.",
         "",
-        "| render_quality | scene settings | env (ms/frame) | MuJoCo bare renderer (ms/frame) | env adds (ms) "
-        "| target |",
+        "| render_quality | scene settings | env (ms/frame) | MuJoCo bare renderer (ms/frame) | env / bare "
+        "| env adds (ms) |",
         "|---|---|---|---|---|---|",
     ]
     for quality, env_ms, bare_ms in rows:
-        target = f"{TARGET_MS:g} ms ({'ok' if env_ms <= TARGET_MS else 'missed'})" if quality == "fast" else "-"
         lines.append(
-            f"| {quality} | {settings[quality]} | {env_ms:.1f} | {bare_ms:.1f} | {env_ms - bare_ms:+.1f} | {target} |"
+            f"| {quality} | {settings[quality]} | {env_ms:.1f} | {bare_ms:.1f} | {env_ms / bare_ms:.2f}x "
+            f"| {env_ms - bare_ms:+.1f} |"
         )
-    fast = rows[0][1]
+    (_, fast, fast_bare), (_, pretty, pretty_bare) = rows
     headline = (
-        f"a {args['size']}x{args['size']} rgb_array frame takes {fast:.1f} ms in fast mode (target {TARGET_MS:g} ms), "
-        f"{rows[1][1]:.1f} ms pretty (MuJoCo's bare renderer: {rows[0][2]:.1f} and {rows[1][2]:.1f} ms)"
+        f"a {args['size']}x{args['size']} rgb_array frame takes {fast:.1f} ms in fast mode, {fast / fast_bare:.2f}x "
+        f"MuJoCo's bare renderer on the same scene ({fast_bare:.1f} ms); {pretty:.1f} ms pretty, "
+        f"{pretty / pretty_bare:.2f}x ({pretty_bare:.1f} ms)"
     )
     return headline, "\n".join(lines)
 

@@ -1,9 +1,9 @@
 """Cost per call of Puma's analytic quantities beside MuJoCo's, measured in the same run.
 
-Targets: pose, jacobian and gravity at most 10 us per call, mass_matrix and bias at most
-25 us. The anchor is the same quantity from MuJoCo through its Python bindings: ``mj_forward``
-followed by reading the result (``site_xpos``, ``mj_jacSite``, ``qfrc_bias``, ``mj_fullM``), and the
-cheapest MuJoCo pipeline that still yields it (e.g. ``mj_kinematics`` only for the pose).
+The anchor is the same quantity from MuJoCo through its Python bindings: ``mj_forward`` followed by
+reading the result (``site_xpos``, ``mj_jacSite``, ``qfrc_bias``, ``mj_fullM``); the page gives Puma's
+time as a ratio to it, and beside it the cheapest MuJoCo pipeline that still yields the quantity
+(e.g. ``mj_kinematics`` only for the pose).
 
     python -m benchmarks.bench_robot [--number 20000] [--repeat 7]
 """
@@ -21,8 +21,6 @@ from benchmarks._common import timings_us
 from puma_gym import Puma
 from puma_gym.config import parse
 from puma_gym.models import load_model
-
-TARGETS_US = {"pose": 10.0, "jacobian": 10.0, "gravity": 10.0, "mass_matrix": 25.0, "bias": 25.0}
 
 
 @dataclass
@@ -122,14 +120,15 @@ def measure(args: Args) -> dict[str, Any]:
 
 
 def render(records: dict[str, Any]) -> tuple[str, str]:
-    """(headline, body) of the page: each quantity's least disturbed timing beside its target and MuJoCo's."""
+    """(headline, body) of the page: each quantity's least disturbed timing beside MuJoCo's, and their ratio."""
     args = records["args"]
     lines = [
         f"Per call, minimum of {args['repeat']} timings of {args['number']} calls; MuJoCo {records['mujoco']}'s "
-        "Python bindings in the same run: `mj_forward` plus reading the result, and the cheapest pipeline "
-        "that still yields it.",
+        "Python bindings in the same run: `mj_forward` plus reading the result (the anchor: Puma's time is "
+        "given as a ratio to it; below 1x Puma is the faster), and the cheapest pipeline that still yields it.",
         "",
-        "| quantity | Puma (us) | target (us) | MuJoCo mj_forward + read (us) | MuJoCo minimal pipeline (us) |",
+        "| quantity | Puma (us) | MuJoCo mj_forward + read (us) | Puma / mj_forward + read | "
+        "MuJoCo minimal pipeline (us) |",
         "|---|---|---|---|---|",
     ]
     measured = {}
@@ -137,14 +136,13 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         name, pipeline = row["quantity"], row["pipeline"]
         t_ours, t_forward, t_minimal = (min(row[k]) for k in ("puma_us", "forward_us", "minimal_us"))
         measured[name] = (t_ours, t_forward)
-        verdict = "ok" if t_ours <= TARGETS_US[name] else "missed"
         lines.append(
-            f"| {name} | {t_ours:.2f} | {TARGETS_US[name]:.0f} ({verdict}) | {t_forward:.2f} | "
-            f"{t_minimal:.2f} ({pipeline}) |"
+            f"| {name} | {t_ours:.2f} | {t_forward:.2f} | {t_ours / t_forward:.2f}x | {t_minimal:.2f} ({pipeline}) |"
         )
+    (gravity, gravity_mj), (mass, mass_mj) = measured["gravity"], measured["mass_matrix"]
     headline = (
-        f"gravity {measured['gravity'][0]:.1f} us, mass matrix {measured['mass_matrix'][0]:.1f} us per call "
-        f"(MuJoCo mj_forward + read: {measured['gravity'][1]:.1f}, {measured['mass_matrix'][1]:.1f} us)"
+        f"gravity {gravity:.1f} us per call, {gravity / gravity_mj:.2f}x MuJoCo's mj_forward + read "
+        f"({gravity_mj:.1f} us); mass matrix {mass:.1f} us, {mass / mass_mj:.2f}x MuJoCo's ({mass_mj:.1f} us)"
     )
     return headline, "\n".join(lines)
 

@@ -1,10 +1,10 @@
 """Sweep engines: cells per second with 1 and 2 local workers, and Ray beside the local engine.
 
-Targets: 2 local workers reach at least 1.8x the cells/s of 1 worker on
-this 2-core machine; the Ray engine on the same machine stays within 15 % of the local engine's
-cells/s for cells of about 1 s (its per-cell overhead is reported). Each figure is the wall time
-of a whole engine run into a fresh store, process start-up included; Ray's is measured on a local
-instance started before the timing (its start-up is reported on its own).
+Each run is given as a ratio to its anchor in the same run: 2 local workers' cells/s to 1
+worker's, and the Ray engine's on the same machine to the local engine's for cells of about 1 s
+(its per-cell overhead is reported). Each figure is the wall time of a whole engine run into a
+fresh store, process start-up included; Ray's is measured on a local instance started before the
+timing (its start-up is reported on its own).
 
     python -m benchmarks.bench_sweep [--scaling-cells 48] [--ray-cells 24]
 """
@@ -89,10 +89,9 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         ray = records["ray"]
         remote, startup = ray["cells"] / ray["seconds"], ray["startup"]
         overhead = (1 / remote - 1 / local) * 2  # per cell, on each of the 2 CPUs
-        verdict = "ok" if remote >= 0.85 * local else "missed"
         ray_line = (
             f"| Ray engine, local instance of 2 CPUs ({ray['version']}) | {long_cells} | {remote:.2f} | "
-            f"{remote / local:.2f}x of local (target >= 0.85: {verdict}) |"
+            f"{remote / local:.2f}x the local engine's |"
         )
         headline_ray = (
             f"; Ray on the same 2 cores {remote / local:.2f}x the local engine ({overhead * 1e3:+.0f} ms per cell)"
@@ -102,15 +101,15 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
             f"Ray's local instance started in {startup:.1f} s (not in the timing); its per-cell overhead "
             f"over the local engine is {overhead * 1e3:+.0f} ms on each CPU.",
         ]
-    verdict = "ok" if two >= 1.8 * one else "missed"
     lines = [
-        "Wall time of whole engine runs into fresh stores, worker start-up included.",
+        "Wall time of whole engine runs into fresh stores, worker start-up included. Each run's cells/s is "
+        "given as a ratio to its anchor's: 2 workers' to 1 worker's, Ray's to the local engine's on the same cells.",
         "",
-        "| engine | cells | cells/s | vs |",
+        "| engine | cells | cells/s | vs the anchor |",
         "|---|---|---|---|",
-        f"| local, 1 worker (cells of about 0.2 s: PumaCircle-v0) | {cells} | {one:.2f} | - |",
-        f"| local, 2 workers | {cells} | {two:.2f} | {two / one:.2f}x of 1 worker (target >= 1.8: {verdict}) |",
-        f"| local, 2 workers (cells of about 0.7 s: PumaCircleBlend-v0) | {long_cells} | {local:.2f} | - |",
+        f"| local, 1 worker (cells of about 0.2 s: PumaCircle-v0; anchor) | {cells} | {one:.2f} | - |",
+        f"| local, 2 workers | {cells} | {two:.2f} | {two / one:.2f}x 1 worker's |",
+        f"| local, 2 workers (cells of about 0.7 s: PumaCircleBlend-v0; anchor) | {long_cells} | {local:.2f} | - |",
         ray_line,
         *ray_notes,
     ]

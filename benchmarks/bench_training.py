@@ -1,13 +1,13 @@
-"""Training on the native vector env beside today's single-env training, on the same agent-step budget.
+"""Training on the native vector env beside single-env training, for the same number of agent steps.
 
 The residual SAC on ``osc`` with the joint friction (PumaCircle-v0, the learned-baselines study's
 run), trained three ways for ``--timesteps`` agent steps, one after the other in this process
-(torch on one thread): one env (``n_envs=1``, one gradient step per agent step: today's
-training); ``--n-envs`` arms in one ``PumaVectorEnv`` with as many gradient steps per batch step
+(torch on one thread): one env (``n_envs=1``, one gradient step per agent step: the default
+training, the anchor); ``--n-envs`` arms in one ``PumaVectorEnv`` with as many gradient steps per batch step
 (the same updates per agent step); and the same arms with one gradient step per batch step (a
 replay ratio of 1 / n_envs). Reported: wall time, agent steps per second, and the validation
 score (RMS after the start transient on the evaluation seeds) of the last and of the best
-checkpoint. Writes ``docs/results/training.md``.
+checkpoint, each wall time also as its ratio to the one env's. Writes ``docs/results/training.md``.
 
     python -m benchmarks.bench_training [--timesteps 10000] [--n-envs 16]
 """
@@ -43,7 +43,7 @@ def measure(args: Args) -> dict[str, Any]:
     from puma_gym.baselines.training import train
 
     setups = {
-        "one env (today)": (1, 1),
+        "one env (anchor)": (1, 1),
         f"native vector env, {args.n_envs} arms, {args.n_envs} gradient steps per batch step": (
             args.n_envs,
             args.n_envs,
@@ -68,30 +68,32 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     """(headline, body) of the page: each training's wall time, and its last and best checkpoint's RMS."""
     args = records["args"]
     rows, figures = [], {}
+    anchor = records["runs"][0]["seconds"]  # the one env's
     for run in records["runs"]:
         name, seconds = run["training"], run["seconds"]
         last = 1e3 * run["history"][-1]["rms_after_start"]
         best = 1e3 * run["best"]["rms_after_start"]
         figures[name] = (seconds, args["timesteps"] / seconds, last, best)
         rows.append(
-            f"| {name} | {seconds:.0f} | {args['timesteps'] / seconds:,.0f} | {last:.3f} | {best:.3f} "
-            f"(step {run['best']['steps']}) |"
+            f"| {name} | {seconds:.0f} | {seconds / anchor:.2f}x | {args['timesteps'] / seconds:,.0f} | {last:.3f} | "
+            f"{best:.3f} (step {run['best']['steps']}) |"
         )
     lines = [
         f"Residual SAC on osc, PumaCircle-v0 with the joint friction, {args['timesteps']:,} agent steps (agent at "
         f"50 Hz), seed {args['seed']}, validation every {args['eval_every']:,} agent steps on the evaluation seeds "
         "(its time is inside the wall time). Score: RMS tool position error after the first 0.2 s, mm.",
         "",
-        "| training | wall time (s) | agent steps/s | last checkpoint (mm) | best checkpoint (mm) |",
-        "|---|---|---|---|---|",
+        "| training | wall time (s) | / one env's | agent steps/s | last checkpoint (mm) | best checkpoint (mm) |",
+        "|---|---|---|---|---|---|",
         *rows,
     ]
     one, same, fewer = figures.values()
     n_envs = args["n_envs"]
     headline = (
         f"{args['timesteps']:,} agent steps of the residual on osc, seed {args['seed']}, best validation RMS after "
-        f"0.2 s: one env {one[0]:.0f} s, {one[3]:.3f} mm; {n_envs} arms {same[0]:.0f} s, {same[3]:.3f} mm; "
-        f"1/{n_envs} of the updates {fewer[0]:.0f} s, {fewer[3]:.3f} mm"
+        f"0.2 s: one env {one[0]:.0f} s, {one[3]:.3f} mm; {n_envs} arms {same[0]:.0f} s ({same[0] / one[0]:.2f}x one "
+        f"env's), {same[3]:.3f} mm; 1/{n_envs} of the updates {fewer[0]:.0f} s ({fewer[0] / one[0]:.2f}x), "
+        f"{fewer[3]:.3f} mm"
     )
     return headline, "\n".join(lines)
 

@@ -1,8 +1,8 @@
 """Cost of building references and of evaluating them at one time, beside SciPy's splines.
 
-Targets: building any reference under 1 ms, evaluating a Trajectory at one time under
-10 us (they are evaluated every 2 ms control step). The anchor is SciPy's CubicHermiteSpline for
-the same via-point spline, built and evaluated (position, velocity, acceleration) in the same run.
+A reference is evaluated at every 2 ms control step. The anchor is SciPy's CubicHermiteSpline for
+the same via-point spline, built and evaluated (position, velocity, acceleration) in the same run:
+the page gives each time as a ratio to SciPy's.
 
     python -m benchmarks.bench_trajectories [--number 2000] [--repeat 7]
 """
@@ -23,9 +23,6 @@ from puma_gym import trajectories as tr
 from puma_gym.config import parse
 from puma_gym.models import keyframes
 from puma_gym.trajectories import seed as tasks
-
-BUILD_TARGET_US = 1000.0
-EVALUATE_TARGET_US = 10.0
 
 
 @dataclass
@@ -105,25 +102,30 @@ def measure(args: Args) -> dict[str, Any]:
 
 
 def render(records: dict[str, Any]) -> tuple[str, str]:
-    """(headline, body) of the page: the least disturbed timing of each, beside its target and SciPy's."""
+    """(headline, body) of the page: the least disturbed timing of each, and its ratio to SciPy's."""
     args = records["args"]
-    lines = [f"Per call, minimum of {args['repeat']} timings; SciPy {records['scipy']}'s splines in the same run.", ""]
+    lines = [
+        f"Per call, minimum of {args['repeat']} timings; SciPy {records['scipy']}'s CubicHermiteSpline of the "
+        "same via-point spline in the same run is the anchor (below 1x, faster than SciPy).",
+        "",
+    ]
     emit = lines.append
-    emit("| build | time (us) | target (us) |")
+    scipy_build = min(records["scipy_build"])
+    emit("| build | time (us) | / SciPy's build |")
     emit("|---|---|---|")
     for row in records["builds"]:
         name, cost = row["name"], min(row["us"])
-        emit(f"| {name} | {cost:.1f} | {BUILD_TARGET_US:.0f} ({'ok' if cost <= BUILD_TARGET_US else 'missed'}) |")
-    emit(f"| anchor: SciPy CubicHermiteSpline (seed Table 2) | {min(records['scipy_build']):.1f} | - |")
+        emit(f"| {name} | {cost:.1f} | {cost / scipy_build:.2f}x |")
+    emit(f"| anchor: SciPy CubicHermiteSpline (seed Table 2) | {scipy_build:.1f} | 1x |")
 
     emit("")
-    emit("| evaluate q, qd, qdd at one time | time (us) | target (us) |")
+    scipy_us = min(records["scipy_evaluate"])
+    emit("| evaluate q, qd, qdd at one time | time (us) | / SciPy's evaluation |")
     emit("|---|---|---|")
     evaluated = {row["name"]: min(row["us"]) for row in records["evaluations"]}
     for name, cost in evaluated.items():
-        emit(f"| {name} | {cost:.2f} | {EVALUATE_TARGET_US:.0f} ({'ok' if cost <= EVALUATE_TARGET_US else 'missed'}) |")
-    scipy_us = min(records["scipy_evaluate"])
-    emit(f"| anchor: SciPy CubicHermiteSpline q, qd, qdd at one time | {scipy_us:.2f} | - |")
+        emit(f"| {name} | {cost:.2f} | {cost / scipy_us:.2f}x |")
+    emit(f"| anchor: SciPy CubicHermiteSpline q, qd, qdd at one time | {scipy_us:.2f} | 1x |")
 
     emit("")
     emit("| sample the whole reference every 2 ms | time (us) | samples |")
@@ -132,8 +134,9 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         emit(f"| {row['name']} | {min(row['us']):.0f} | {row['samples']} |")
     ik, spline_us = (evaluated[k] for k in ("joint-space circle (IK) at one time", "cubic_via at one time"))
     headline = (
-        f"evaluating the joint-space circle (through IK) at one time takes {ik:.1f} us, the via-point spline "
-        f"{spline_us:.1f} us (SciPy CubicHermiteSpline: {scipy_us:.1f} us)"
+        f"evaluating the joint-space circle (through IK) at one time takes {ik:.1f} us, {ik / scipy_us:.2f}x "
+        f"SciPy CubicHermiteSpline's {scipy_us:.1f} us; the via-point spline {spline_us:.1f} us, "
+        f"{spline_us / scipy_us:.2f}x SciPy's"
     )
     return headline, "\n".join(lines)
 

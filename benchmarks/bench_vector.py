@@ -1,13 +1,13 @@
 """Throughput of the native batched vector env beside one env, Gymnasium's generic vector envs and the physics.
 
-Targets: at N = 256 the native env reaches at least 3x the single env's steps/s and, on 2
-threads, at least 70 % of the bare ``mujoco.batch.Batch`` stepping the same model the same
-substeps with nothing else (the physics it cannot avoid: what is left is the env's own cost). Measured in one run on
-PumaCircle-v0 with random pre-drawn actions: one `gym.make` env (the anchor), `gym.make_vec` sync x 8
-and async x 2 workers, the native env at several N, and the ceiling, `mujoco.rollout` of the
-same N models with the same controls and nothing else (its thread pool on every core). Also the
-wall time of stable-baselines3's PPO for `--ppo-steps` env steps on the native env (N = 64), on
-SB3's SubprocVecEnv of 2 single envs and on its DummyVecEnv of 64.
+Measured in one run on PumaCircle-v0 with random pre-drawn actions: one `gym.make` env (the
+anchor: every rate is given as its ratio to this env's), `gym.make_vec` sync x 8 and async x 2
+workers, the native env at several N, and the ceiling, `mujoco.rollout` of the same N models with
+the same controls and nothing else (its thread pool on every core). On 2 threads at N = 256, the
+native env beside the bare ``mujoco.batch.Batch`` stepping the same model the same substeps with
+nothing else (the physics it cannot avoid: what is left is the env's own cost), as its share of
+the bare batch's steps/s. Also the wall time of stable-baselines3's PPO for `--ppo-steps` env steps
+on the native env (N = 64), on SB3's SubprocVecEnv of 2 single envs and on its DummyVecEnv of 64.
 
     python -m benchmarks.bench_vector [--steps 40000] [--sizes 1 16 64 256 1024] [--ppo-steps 100000]
 """
@@ -242,8 +242,10 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
             *(f"| {name} | {value:.1f} |" for name, value in seconds.items()),
         ]
         native_ppo = seconds["native PumaVectorEnv, N = 64"]
-        ppo_text = f"; SB3 PPO for {args['ppo_steps']:,} steps in {native_ppo:.0f} s (DummyVecEnv of 64: " + (
-            f"{seconds['SB3 DummyVecEnv of 64 single envs']:.0f} s)"
+        dummy_ppo = seconds["SB3 DummyVecEnv of 64 single envs"]
+        ppo_text = (
+            f"; SB3 PPO for {args['ppo_steps']:,} steps in {native_ppo:.0f} s, {dummy_ppo / native_ppo:.1f}x faster "
+            f"than on SB3's DummyVecEnv of 64 ({dummy_ppo:.0f} s)"
         )
     headline = (
         f"the native vector env steps {native[at]:,.0f} steps/s at N = {at}, {native[at] / single:.1f}x one env "

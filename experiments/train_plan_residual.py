@@ -35,8 +35,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from _common import (
     RESULTS_DIR,
     arrived_mean,
+    below_half,
     gap_cells,
-    meets_min_time_target,
     percent,
     read_curve,
     score_on_test_bank,
@@ -220,9 +220,9 @@ def main() -> None:
     write_curves(saved, folder, curves)
     plants = saved.get("friction_scales", [1.0])
     base = saved["references"]["time_optimal"]["friction"]
-    target = arrived_mean(base) / 2
+    half = arrived_mean(base) / 2
     learned = [run["test"]["friction"] for run in saved["runs"]]
-    met = sum(meets_min_time_target(t, target) for t in learned)
+    met = sum(below_half(t, half) for t in learned)
     friction_gaps = spread([arrived_mean(t) for t in learned])
     oracle = arrived_mean(saved["references"]["time_optimal_oracle"]["friction"])
     adaptive = arrived_mean(saved["references"]["time_optimal_adaptive"]["friction"])
@@ -243,7 +243,7 @@ def main() -> None:
         "",
         *table(saved),
         "",
-        f"With friction, a mean gap of at most half of time_optimal's ({percent(target)}) "
+        f"With friction, a mean gap of at most half of time_optimal's ({percent(half)}) "
         f"with at least 95 % of the test pairs arriving: met by {met} of {len(learned)} seeds.",
         "",
         f"![validation curves]({curves}.png) (data: [{curves}.csv]({curves}.csv))",
@@ -253,7 +253,7 @@ def main() -> None:
     headline = (
         f"test bank, plan residual SAC on time_optimal ({len(learned)} seeds x {saved['timesteps']:,} episodes"
         f"{', nominal and friction plants' if len(plants) > 1 else ''}, chosen on validation pairs): friction "
-        f"{friction_gaps} ({met}/{len(learned)} seeds within half of time_optimal's, {percent(target)}; time_optimal "
+        f"{friction_gaps} ({met}/{len(learned)} seeds within half of time_optimal's, {percent(half)}; time_optimal "
         f"{percent(arrived_mean(base))}, time_optimal_adaptive {percent(adaptive)}, oracle {percent(oracle)}); "
         f"nominal {nominal} (time_optimal {percent(base_nominal)})"
     )

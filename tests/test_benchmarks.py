@@ -61,7 +61,7 @@ def test_bench_envs(tmp_path):
 
 def test_bench_policies(tmp_path):
     pytest.importorskip("stable_baselines3")
-    run("bench_policies.py", "--number", "100", "--repeat", "1", "--skip-compare", "--out", str(tmp_path))
+    run("bench_policies.py", "--number", "100", "--repeat", "1", "--out", str(tmp_path))
     assert "| osc |" in page(tmp_path, "policies") and "batch of 256" in page(tmp_path, "policies")
 
 
@@ -95,7 +95,7 @@ def test_bench_min_time_headroom(tmp_path):
     text = page(tmp_path, "min_time_headroom")
     for row in ("| + friction feedforward | 0.2 |", "| + terminal stiffness | 1 |", "| + terminal PTOS | 0.2 |"):
         assert row in text
-    assert "| time_optimal_oracle |" in text and "The criterion with friction: a mean gap of at most half" in text
+    assert "| time_optimal_oracle |" in text and "What a design is compared with, with friction: half of" in text
 
 
 def test_bench_min_time_adaptive(tmp_path):
@@ -103,7 +103,8 @@ def test_bench_min_time_adaptive(tmp_path):
         "--jobs", "2", "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "min_time_adaptive")
     assert "| 20 | 40 |" in text and "| time_optimal_adaptive |" in text and "| 2 | +" in text
-    assert "With friction, half of" in text and "| a 2 kg payload |" in text and "| a 1-step action delay |" in text
+    assert "With friction, time_optimal_adaptive's mean gap" in text and "| a 2 kg payload |" in text
+    assert "| a 1-step action delay |" in text
 
 
 def test_bench_vector(tmp_path):
@@ -180,25 +181,25 @@ def test_min_time_learning_experiment(tmp_path):
     assert "| friction | residual SAC on time_optimal |" in page(tmp_path, "min_time_fade")
 
 
-def test_plan_residual_experiment(tmp_path):
+def test_plan_residual_study(tmp_path):
     pytest.importorskip("stable_baselines3")
     # Two seeds of 2 episodes on both of the bank's plants, chosen on one validation pair of each, scored
-    # on one test pair, in this process (--jobs 1: seconds, not minutes of spawning). Then the page again from
-    # the runs.
+    # on one test pair, in this process (--jobs 1: seconds, not minutes of spawning); then the page from the runs.
     args = ["--timesteps", "2", "--eval-every", "1", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0", "1",
-            "--friction-scales", "0", "1", "--jobs", "1", "--name", "plan_mixed"]  # fmt: skip
-    folders = ["--out", str(tmp_path / "runs"), "--docs", str(tmp_path)]
-    run("train_plan_residual.py", *args, *folders, folder="experiments")
-    text = page(tmp_path, "plan_mixed")
-    for row in ("| friction | time_optimal_adaptive (analytic) |", "| nominal | plan residual SAC on time_optimal |"):
-        assert row in text
-    assert "friction drawn from 0x, 1x" in text and "With friction, a mean gap of at most half" in text
-    assert (tmp_path / "plan_mixed_curves.csv").read_text().startswith("seed,steps,minutes,score,gap,success")
+            "--jobs", "1", "--out", str(tmp_path / "runs"), "--docs", str(tmp_path)]  # fmt: skip
+    run_module("studies.min_time_plan_residual", "train", *args)
     sidecar = json.loads((tmp_path / "runs" / "plan_residual_seed1" / "best_model.json").read_text())
     assert sidecar["friction_scales"] == [0.0, 1.0] and sidecar["acts_on"] == "plan"
-    (tmp_path / "plan_mixed.md").unlink()
-    run("train_plan_residual.py", "--report-only", "--name", "plan_mixed", *folders, folder="experiments")
-    assert "| friction | plan residual SAC on time_optimal |" in page(tmp_path, "plan_mixed")
+    run_module("studies.min_time_plan_residual", "report", *args)
+    text = page(tmp_path, "min_time_plan_residual")  # the render of its records
+    for row in ("| friction | time_optimal_adaptive |", "| nominal | plan residual SAC on time_optimal |"):
+        assert row in text
+    assert "drawn from 0x, 1x of the documented" in text and "seed 0: " in text and "seed 1: " in text
+    records = pages.read_document(tmp_path / "min_time_plan_residual.md")["records"]
+    # Every seed's gap on the one test pair under each condition, and the references'.
+    assert [len(run["test"]["friction"]) for run in records["runs"]] == [1, 1]
+    assert set(records["references"]) == {"time_optimal", "time_optimal_adaptive", "time_optimal_oracle"}
+    assert (tmp_path / "min_time_plan_residual_curves.png").stat().st_size > 10_000
 
 
 def test_bench_adaptive(tmp_path):
@@ -212,7 +213,7 @@ def test_bench_training(tmp_path):
     pytest.importorskip("stable_baselines3")
     run("bench_training.py", "--timesteps", "40", "--eval-every", "40", "--n-envs", "2", "--out", str(tmp_path))
     text = page(tmp_path, "training")
-    assert "| one env (today) |" in text and "| native vector env, 2 arms, 2 gradient steps per batch step |" in text
+    assert "| one env (anchor) |" in text and "| native vector env, 2 arms, 2 gradient steps per batch step |" in text
 
 
 def test_bench_planner(tmp_path):

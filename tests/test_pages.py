@@ -92,9 +92,7 @@ WITHOUT_RECORDS = {
     # Benchmarks that write records, their pages not yet rerun:
     "compare",
     "min_time_headroom",
-    "policies",
     "training",
-    "vector",
 }
 QUOTING = pages.documents()
 

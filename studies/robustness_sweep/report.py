@@ -22,6 +22,11 @@ from puma_gym.sweep.spec import AXES
 # The policies the headline names: the best analytic tracker, its adaptive form, the learned residual on it.
 HEADLINE_POLICIES = ("osc", "osc_adaptive", "residual_sac_osc")
 HEADLINE_TASK = "PumaCircle-v0"
+HEADLINE_AXES = ("friction_scale", "action_delay")
+AXIS_WORDS = {
+    "friction_scale": lambda v: f"{v:g}x the documented friction",
+    "action_delay": lambda v: f"an action delay of {v:g} control steps",
+}
 
 
 def _store_rows(cells: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -30,22 +35,15 @@ def _store_rows(cells: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _interval(values: list[float]) -> str:
+    """The mean over the seeds [95 % interval]; one figure where every seed's episode is the same."""
     finite = [v for v in values if v is not None and math.isfinite(v)]
-    if len(finite) < len(values):
-        return "diverged"
+    if len(finite) < len(values) or not values:
+        return "diverged" if values else "-"
+    if min(finite) == max(finite):
+        return f"{finite[0]:.3g} (one episode)"
     stats = aggregate([np.array(finite)])
     low, high = stats.mean_ci
     return f"{stats.mean:.3g} [{low:.3g}, {high:.3g}]"
-
-
-def survived(points: dict[float, list], tolerance: float, axis: str) -> float | None:
-    """The largest value of ``axis`` (away from nominal) up to which the median stays within ``tolerance``."""
-    last = None
-    for value in sorted(points, reverse=axis == "torque_limit_scale"):
-        if np.median(points[value]) > tolerance:
-            break
-        last = value
-    return last
 
 
 def render(records: dict[str, Any]) -> tuple[str, str]:
@@ -71,25 +69,32 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         survival_table(rows),
         "",
         "The RMS tracking error, mean over the seeds [95 % bootstrap interval], at each axis's nominal point and "
-        "its largest value:",
+        "its largest value; one figure where the seeds' episodes are the same (the course's circle starts "
+        "on its reference: its reset draws nothing):",
     ]
     for task in sorted(units):
-        header = " | ".join(f"{axis} {max(table[(task, axis, policies[0])]):g}" for axis in axes)
+        swept = sorted({p for (t, _, p) in table if t == task})  # the policies for this task
+        header = " | ".join(f"{axis} {max(table[(task, axis, swept[0])]):g}" for axis in axes)
         lines += ["", f"{task} ({units[task]}):", "", f"| policy | nominal | {header} |",
                   "|---" * (2 + len(axes)) + "|"]  # fmt: skip
-        for policy in policies:
+        for policy in swept:
             nominal = table[(task, axes[0], policy)][float(AXES[axes[0]])] if axes else []
             cells = [_interval(table[(task, axis, policy)][max(table[(task, axis, policy)])]) for axis in axes]
             lines.append(f"| {policy} | {_interval(nominal)} | " + " | ".join(cells) + " |")
     lines += ["", *(f"![{name[:-4]}]({name})" for name in records["figures"])]
-    tolerance = TOLERANCES[HEADLINE_TASK]
-    named = [p for p in HEADLINE_POLICIES if (HEADLINE_TASK, axes[0] if axes else "", p) in table]
-    reached = []
-    for policy in named:
-        values = [survived(table[(HEADLINE_TASK, axis, policy)], tolerance, axis) for axis in axes]
-        reached.append(f"{policy} " + ", ".join(f"{a} {'-' if v is None else f'{v:g}'}" for a, v in zip(axes, values)))
+    # The headline: the error at the ends of the two axes a learned correction meets first, the
+    # friction it was trained across and a delay it never saw.
+    ends = [axis for axis in HEADLINE_AXES if axis in axes]
+    named = [p for p in HEADLINE_POLICIES if any((HEADLINE_TASK, axis, p) in table for axis in ends)]
+    parts = []
+    for axis in ends:
+        value = max(table[(HEADLINE_TASK, axis, named[0])]) if named else None
+        cells = ", ".join(f"{p} {_interval(table[(HEADLINE_TASK, axis, p)][value])}" for p in named)
+        parts.append(f"at {AXIS_WORDS[axis](value)}: {cells}")
     headline = (
-        f"{HEADLINE_TASK}, the largest mismatch within {tolerance:g} mm (the median over {len(seeds)} seeds): "
-        + ("; ".join(reached) or "none of " + ", ".join(HEADLINE_POLICIES) + " swept")
+        f"{HEADLINE_TASK}, RMS tracking error in {units.get(HEADLINE_TASK, 'mm')} (the mean over {len(seeds)} "
+        "reset seeds [95 % CI], or one episode where every seed's is the same), " + "; ".join(parts)
+        if parts
+        else f"{len(rows)} cells of {', '.join(sorted(units))}"
     )
     return headline, "\n".join(lines)

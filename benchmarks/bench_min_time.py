@@ -39,6 +39,7 @@ from benchmarks import pages
 from benchmarks._common import gap_interval
 from puma_gym import Puma
 from puma_gym.baselines import POLICIES
+from puma_gym.baselines.registry import PRETRAINED
 from puma_gym.compare import default_policies
 from puma_gym.config import parse
 from puma_gym.planning import JointPath, PointToPointPlanner
@@ -277,6 +278,8 @@ def measure(args: Args) -> dict[str, Any]:
         "args": asdict(args), "casadi": casadi.__version__, "pairs": min(args.pairs, len(load_bank("test"))),
         "gaps": gap_runs(args), "resets": reset_times(args), "vector": vector_rates(args),
         "planner": planner_solves(args),
+        # The bundled learned policies among them, named beside the analytic ones in the headline.
+        "learned": sorted(name for name in PRETRAINED if POLICIES[name].objective == MIN_TIME),
     })  # fmt: skip
 
 
@@ -346,12 +349,10 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     adaptive = gaps.get(("time_optimal_adaptive", "friction"))
     if adaptive is not None:
         headline += f", time_optimal_adaptive (the friction measured, then replanned) {adaptive['mean_ci']}"
-    learned = gaps.get(("residual_sac_min_time", "friction"))
-    if learned is not None:  # the bundled residual, when this checkout has it
-        headline += (
-            f"; the bundled residual SAC (trained on the default goal with friction) {percent(learned['default'])} "
-            f"there (one episode), success {100 * learned['success']:.1f} % on the test bank"
-        )
+    for name in records.get("learned", []):
+        learned = gaps.get((name, "friction"))
+        if learned is not None:  # a bundled learned policy, when this checkout has it
+            headline += f"; the bundled {name} (learned on the train pairs) {learned['mean_ci']} with friction"
     headline += (
         f"; a bank reset takes {1e3 * resets['bank']:.2f} ms ({resets['bank'] / resets['reach']:.1f}x PumaReach-v0's)"
     )

@@ -220,7 +220,7 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         f"with {adaptive['success_rate']:.0%} of the pairs arriving, is {versus} half of time_optimal's, {half}, by "
         "their 95 % intervals (half of time_optimal's gap is what the minimum-time studies compare a design with, "
         f"when at least {ARRIVING:.0%} of its pairs arrive). It is a model-based controller, not a learned residual "
-        "(docs/results/min_time_learning.md).",
+        "(the learned one on the same plan is docs/results/min_time_plan_residual.md).",
         "",
         f"Across the friction axis, the first {args['axis_pairs']} test pairs (mean gap of the arrived with its 95 % "
         "interval, success; the pairs the adaptive policy replanned, and its fitted scale over them: mean [95 % "

@@ -1,9 +1,9 @@
 """What a correction added to time_optimal's torque can gain with friction: hand-built residuals.
 
-The learned minimum-time residual (``experiments/train_min_time.py``) has not beaten its base. This
-page measures what corrections a control engineer would build buy, added to ``time_optimal``'s
-torque at every control step, each bounded to +-``bound`` of the torque limits (0.2: the residual
-agent's range; 1: anything the motors give) before the sum is clipped to the limits:
+How much can a residual on ``time_optimal``'s torque gain at all? This page measures what the
+corrections a control engineer would build buy, added to ``time_optimal``'s torque at every
+control step, each bounded to +-``bound`` of the torque limits (0.2: the residual agent's range;
+1: anything the motors give) before the sum is clipped to the limits:
 
 - ``friction feedforward``: the documented friction at the measured speed, b qd + c tanh(qd / 0.01)
   (model knowledge, as the oracle has; the others know only the nominal model);

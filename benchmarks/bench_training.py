@@ -89,11 +89,15 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     ]
     one, same, fewer = figures.values()
     n_envs = args["n_envs"]
+    lines += [
+        "",
+        "The checkpoints' RMS is one seed's: it shows what each way of training reached in this run, it does not "
+        "rank them (that takes several seeds).",
+    ]
     headline = (
-        f"{args['timesteps']:,} agent steps of the residual on osc, seed {args['seed']}, best validation RMS after "
-        f"0.2 s: one env {one[0]:.0f} s, {one[3]:.3f} mm; {n_envs} arms {same[0]:.0f} s ({same[0] / one[0]:.2f}x one "
-        f"env's), {same[3]:.3f} mm; 1/{n_envs} of the updates {fewer[0]:.0f} s ({fewer[0] / one[0]:.2f}x), "
-        f"{fewer[3]:.3f} mm"
+        f"{args['timesteps']:,} agent steps of the residual on osc: one env {one[1]:,.0f} agent steps/s; {n_envs} arms "
+        f"of the native vector env {same[1]:,.0f} ({one[0] / same[0]:.2f}x one env's), with 1/{n_envs} of the "
+        f"updates {fewer[1]:,.0f} ({one[0] / fewer[0]:.2f}x)"
     )
     return headline, "\n".join(lines)
 

@@ -159,28 +159,6 @@ def test_robustness_sweep_study(tmp_path):
     assert all(c["status"] == "done" and c["rms_error"] > 0 for c in cells)
 
 
-def test_min_time_learning_experiment(tmp_path):
-    pytest.importorskip("stable_baselines3")
-    # Two residual runs of 20 agent steps, fading within 0.1 rad of the goal, chosen on one validation
-    # pair, scored on one test pair, on its own page; --jobs 2: trained and scored in spawned workers.
-    args = ["--timesteps", "20", "--eval-every", "10", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0", "1",
-            "--kinds", "time_optimal", "--jobs", "2", "--fade-radius", "0.1", "--name", "min_time_fade"]  # fmt: skip
-    run("train_min_time.py", *args, "--out", str(tmp_path / "runs"), "--docs", str(tmp_path), folder="experiments")
-    text = page(tmp_path, "min_time_fade")
-    assert (
-        "| friction | time_optimal_oracle (analytic) |" in text
-        and "| friction | residual SAC on time_optimal |" in text
-        and "min(1, |q - goal| / 0.1 rad)" in text
-    )
-    assert (tmp_path / "min_time_fade_curves.csv").read_text().startswith("kind,seed,steps,minutes,score")
-    sidecar = json.loads(next((tmp_path / "runs").glob("*_fade0.1_seed0/best_model.json")).read_text())
-    assert sidecar["fade_radius"] == 0.1
-    (tmp_path / "min_time_fade.md").unlink()
-    run("train_min_time.py", "--report-only", "--name", "min_time_fade", "--out", str(tmp_path / "runs"),
-        "--docs", str(tmp_path), folder="experiments")  # fmt: skip
-    assert "| friction | residual SAC on time_optimal |" in page(tmp_path, "min_time_fade")
-
-
 def test_plan_residual_study(tmp_path):
     pytest.importorskip("stable_baselines3")
     # Two seeds of 2 episodes on both of the bank's plants, chosen on one validation pair of each, scored

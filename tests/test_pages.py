@@ -84,11 +84,6 @@ def test_a_page_without_records_is_reported(tmp_path):
 # (write_results of the benchmarks' _common module). The set may only shrink: a page that gains records leaves it,
 # and a new page comes with its records.
 WITHOUT_RECORDS = {
-    "min_time_fade",  # experiments/train_min_time.py --fade-radius 0.1 --name min_time_fade
-    "min_time_learning",  # experiments/train_min_time.py
-    "min_time_plan_residual",  # experiments/train_plan_residual.py
-    "min_time_plan_residual_both_plants",  # experiments/train_plan_residual.py --friction-scales 0 1
-    "min_time_plan_residual_sb3_entropy",  # experiments/train_plan_residual.py, SB3's default entropy target
     # Benchmarks that write records, their pages not yet rerun:
     "compare",
     "min_time_headroom",

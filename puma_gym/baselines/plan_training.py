@@ -42,10 +42,10 @@ INITIAL_STD = 0.2
 # SAC's entropy target. SB3's default, -1 per action dimension, holds the policy at a pre-squash std
 # of about 0.09: a friction scale of +-0.36 around its mean, wide beside the reward's peak at the
 # plant's friction (an over-estimate overshoots the goal). With it the chosen scale drifted low after
-# a few hundred episodes (docs/results/min_time_plan_residual_sb3_entropy.md: seed 0's rose to 0.96
-# at 200 episodes, validation +4.6 %, and was 0.68 at 1,000, +16.8 %). -3.2 is a std of about 0.01 (a
-# scale of +-0.04), chosen on seed 0's validation curve before any test pair scored it
-# (docs/results/min_time_plan_residual.md has every seed's curve).
+# a few hundred episodes (on seed 0's validation pairs the scale rose to 0.96 at 200 episodes, +4.6 %,
+# and was 0.68 at 1,000, +16.8 %). -3.2 is a std of about 0.01 (a scale of +-0.04), chosen on seed 0's
+# validation curve before any test pair scored it (docs/results/min_time_plan_residual.md has every
+# seed's curve).
 TARGET_ENTROPY = -3.2
 CURVE_COLUMNS = ["steps", "minutes", "score", "gap", "success", "mean_scale"]
 

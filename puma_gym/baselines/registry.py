@@ -59,8 +59,8 @@ TASK_SPACE_TRACKING = tuple(
 )
 # residual_sac and residual_sac_osc: `python -m studies.tracking_residuals`, each the seed of three chosen
 # on the bank's validation references (docs/results/tracking_residuals.md has every seed on the test
-# references). residual_sac_min_time: `puma-gym train --env PumaReachMinTime-v0 --base time_optimal
-# --friction-scale 1 --timesteps 100000`, seed 0 (docs/residual_rl.md: where it fails).
+# references). residual_sac_plan: `python -m studies.min_time_plan_residual`, the seed of three chosen on
+# the goal bank's validation pairs (docs/results/min_time_plan_residual.md has every seed on the test pairs).
 PRETRAINED = {
     "residual_sac": Pretrained(
         PRETRAINED_DIR / "residual_sac_track_friction.zip",
@@ -76,10 +76,10 @@ PRETRAINED = {
         env_id="PumaTrack-v0",
         tasks=TASK_SPACE_TRACKING,
     ),
-    "residual_sac_min_time": Pretrained(
-        PRETRAINED_DIR / "residual_sac_min_time_friction.zip",
-        "SAC residual on time_optimal, trained on PumaReachMinTime-v0's default goal with joint friction "
-        "(for that goal and friction only), 100k agent steps, seed 0",
+    "residual_sac_plan": Pretrained(
+        PRETRAINED_DIR / "residual_sac_plan.zip",
+        "SAC choosing the friction time_optimal replans with from its first 5 control steps, trained on the goal "
+        "bank's train pairs of the nominal and the friction plant, the seed chosen on validation pairs",
         env_id="PumaReachMinTime-v0",
         objective=MIN_TIME,
     ),
@@ -313,7 +313,7 @@ POLICIES: dict[str, PolicySpec] = {
         "joint PD + gravity compensation (the course's gains) on the course's computeTf cubic",
         objective=MIN_TIME,
     ),
-    "residual_sac_min_time": _pretrained("residual_sac_min_time"),
+    "residual_sac_plan": _pretrained("residual_sac_plan"),
 }
 
 

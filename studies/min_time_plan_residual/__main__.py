@@ -17,13 +17,16 @@ same way in the same run.
 
 ``train`` writes the runs, their test scorecards and ``results.json`` under ``--out``; ``report``
 writes the page docs/results/min_time_plan_residual.md and its records (every seed's learning
-curve and every test pair's gap, per policy and condition), the curves' figure beside them.
+curve and every test pair's gap, per policy and condition), the curves' figure beside them, and
+with ``--bundle`` copies the seed chosen on validation (the best validation score) into the
+package's bundled models as ``residual_sac_plan``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,6 +37,8 @@ NAME = "min_time_plan_residual"
 TITLE = "A residual on time_optimal's plan, learned"
 RENDERER = "studies.min_time_plan_residual.report:render"
 REFERENCES = ("time_optimal", "time_optimal_adaptive", "time_optimal_oracle")
+# Where the bundled seed goes (puma_gym.baselines.registry.PRETRAINED names it).
+BUNDLED = "residual_sac_plan"
 
 
 @dataclass
@@ -47,6 +52,7 @@ class Args:
     friction_scales: list[float] = field(default_factory=lambda: [0.0, 1.0])  # the training plants
     out: str = f"runs/{NAME}"  # the runs' folder
     docs: str = ""  # folder for the page and its records (default docs/results)
+    bundle: bool = False  # report: copy the seed chosen on validation into the bundled models
 
 
 def test_scorecard(policy: str, folder: Path, pairs: int, jobs: int, algo: str | None = None) -> dict[str, Any]:
@@ -115,6 +121,7 @@ def collect(out: Path) -> dict[str, Any]:
         label = f"plan_residual_seed{run['seed']}"
         runs.append({
             "seed": run["seed"], "chosen_at": run["chosen_at"], "validation": run["validation"],
+            "bundled": run["seed"] == min(saved["runs"], key=lambda r: r["validation"])["seed"],
             "minutes": run["minutes"], "curve": curve, "test": gaps_of(card(label)),
             "settings": {k: sidecar.get(k) for k in ("gradient_steps", "learning_rate", "initial_std",
                                                       "target_entropy", "estimate_steps", "friction_scales")},
@@ -131,6 +138,13 @@ def report(args: Args) -> None:
     folder = Path(args.docs) if args.docs else pages.RESULTS_DIR
     folder.mkdir(parents=True, exist_ok=True)
     plot_curves(records, folder / f"{NAME}_curves.png")
+    if args.bundle:
+        from puma_gym.baselines.registry import PRETRAINED
+
+        chosen = next(run for run in records["runs"] if run["bundled"])
+        model = Path(args.out) / f"plan_residual_seed{chosen['seed']}" / "best_model.zip"
+        shutil.copyfile(model, PRETRAINED[BUNDLED].path)
+        shutil.copyfile(model.with_suffix(".json"), PRETRAINED[BUNDLED].path.with_suffix(".json"))
     print(pages.write_page(NAME, TITLE, records, RENDERER, args.docs or None).read_text())
 
 

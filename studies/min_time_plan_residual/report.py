@@ -93,7 +93,12 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         )
     lines += [
         "",
-        "A seed chosen at step 0 kept the untrained agent: no gain on the validation pairs.",
+        "A seed chosen at step 0 kept the untrained agent: no gain on the validation pairs. Bundled as "
+        "`residual_sac_plan`: seed "
+        + ", ".join(str(run["seed"]) for run in runs if run.get("bundled"))
+        + ", the best validation score ("
+        + ", ".join(f"seed {run['seed']} {percent(run['validation'])}" for run in runs)
+        + ").",
         "",
         "![validation curves](min_time_plan_residual_curves.png)",
     ]

@@ -72,3 +72,41 @@ def test_a_residual_trained_on_the_task_space_bank_runs_on_the_course_circles_an
     make_policy(name, gym.make("PumaCircle-v0"))
     with pytest.raises(ValueError, match="is for"):
         make_policy(name, gym.make("PumaTrackJoint-v0"))
+
+
+PLAN_RECORDS = RECORDS.with_name("min_time_plan_residual.json")
+
+
+def plan_study():
+    return json.loads(PLAN_RECORDS.read_text())["records"]
+
+
+def test_the_bundled_plan_residual_is_the_seed_chosen_on_validation():
+    runs = plan_study()["runs"]
+    assert len(runs) >= 3  # every learned figure has at least three seeds
+    chosen = min(runs, key=lambda r: r["validation"])
+    assert [r["seed"] for r in runs if r["bundled"]] == [chosen["seed"]]
+    sidecar = json.loads(PRETRAINED["residual_sac_plan"].path.with_suffix(".json").read_text())
+    assert sidecar["seed"] == chosen["seed"] and sidecar["acts_on"] == "plan"
+    assert sidecar["friction_scales"] == [0.0, 1.0]  # trained on both plants the protocol scores
+
+
+@pytest.mark.heavy
+@pytest.mark.parametrize("condition", ["nominal", "friction"])
+def test_the_bundled_plan_residual_reproduces_its_test_records(condition):
+    from puma_gym.evaluate.scorecard import read_number
+    from puma_gym.tasks.goal_bank import load_bank
+
+    records = plan_study()
+    run = next(r for r in records["runs"] if r["bundled"])
+    position = 5
+    pair = load_bank("test").pairs[position]
+    env = gym.make("PumaReachMinTime-v0", bank="test", friction_scale=1.0 if condition == "friction" else 0.0)
+    policy = make_policy("residual_sac_plan", env)
+    observation, info = env.reset(seed=0, options={"pair": pair.index})
+    while True:  # the README's plain loop
+        action, _ = policy.predict(observation, deterministic=True)
+        observation, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    assert info["optimality_gap"] == pytest.approx(read_number(run["test"][condition][position]), rel=1e-9)

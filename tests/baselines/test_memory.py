@@ -6,6 +6,9 @@ policy object gives a second episode what a fresh one would; a batch restarts on
 began an episode.
 """
 
+import json
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -22,7 +25,7 @@ from puma_gym.tasks.transient import after_start
 
 CIRCLE, MIN_TIME_ID = "PumaCircle-v0", "PumaReachMinTime-v0"
 # Run on the whole episode: the policies whose published figures the plain loop used to miss.
-FULL_LENGTH = ("osc_adaptive", "residual_sac_osc", "residual_sac_min_time", "time_optimal_adaptive")
+FULL_LENGTH = ("osc_adaptive", "residual_sac_osc", "residual_sac_plan", "time_optimal_adaptive")
 # The others track a fifth of the lap (500 steps, 0.8 s after the start transient): enough for
 # every memory (a residual decides every 10 steps, the estimate converges within a lap).
 SHORT = {"laps": 0.2}
@@ -32,8 +35,16 @@ SHORT = {"laps": 0.2}
 # default goal (docs/results/compare.md).
 PUBLISHED = {
     "osc_adaptive": (0.028, 3),
-    "residual_sac_min_time": (0.692, 3),
     "time_optimal_adaptive": (0.010, 3),
+}
+
+# Every minimum-time policy's gap on the default goal with friction, as docs/results/min_time.json recorded it.
+MIN_TIME_PAGE = {
+    run["policy"]: float(run["default"])  # "inf": never arrived
+    for run in json.loads((Path(__file__).resolve().parents[2] / "docs/results/min_time.json").read_text())["records"][
+        "gaps"
+    ]
+    if run["condition"] == "friction"
 }
 
 
@@ -109,10 +120,12 @@ def test_the_plain_loop_the_rollout_and_sb3s_loop_give_one_figure(name):
     if name in PUBLISHED:
         published, digits = PUBLISHED[name]
         assert round(plain, digits) == published
+    if name in MIN_TIME_PAGE:  # the minimum-time page's default goal with friction, from its records
+        assert plain == pytest.approx(MIN_TIME_PAGE[name], rel=1e-9)
 
 
 @pytest.mark.heavy
-@pytest.mark.parametrize("name", ["osc_adaptive", "residual_sac_min_time", "time_optimal_adaptive"])
+@pytest.mark.parametrize("name", ["osc_adaptive", "residual_sac_plan", "time_optimal_adaptive"])
 def test_sb3s_evaluate_policy_gives_the_plain_loops_figure(name):
     # SB3's own loop: a VecEnv of one, so a batch (1, size) each step (the batch path), the state and
     # episode_start passed back. The minimum-time episodes whole, the circle's first fifth.
@@ -145,7 +158,7 @@ def test_sb3s_evaluate_policy_gives_the_plain_loops_figure(name):
 
 # A policy of every kind of memory: an estimate, a held residual (on a controller, with a disturbance
 # observer, on a plan), a plan tracked by its feedforward or by a controller, a window and its replan.
-STATEFUL = ("osc_adaptive", "residual_sac", "residual_sac_osc", "residual_sac_min_time", "time_optimal",
+STATEFUL = ("osc_adaptive", "residual_sac", "residual_sac_osc", "residual_sac_plan", "time_optimal",
             "computed_torque_fastest_cubic", "time_optimal_adaptive")  # fmt: skip
 
 

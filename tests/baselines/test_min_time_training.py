@@ -81,27 +81,6 @@ def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tm
     assert episode.success and math.isfinite(episode.optimality_gap)
 
 
-def test_bundled_min_time_residual_is_held_to_its_published_figure_under_settled_arrival():
-    # The bundled agent was trained with the unmodelled friction under the one-step arrival rule, and
-    # its gain came from that rule: it enters the band at its edge and drifts out. Under settled
-    # arrival (0.1 s in the band) it arrives, but later than its base. docs/results/min_time.md
-    # publishes both figures (bench_min_time.py); they are held here within 2 points of the optimum.
-    from puma_gym.baselines import POLICIES
-    from puma_gym.baselines.registry import PRETRAINED
-
-    assert PRETRAINED["residual_sac_min_time"].present()
-    assert POLICIES["residual_sac_min_time"].available()
-    gaps = {}
-    for name in ("residual_sac_min_time", "time_optimal"):
-        episode = run_episode(ENV_ID, name, 0, condition="friction")
-        assert episode.success, name
-        gaps[name] = episode.optimality_gap
-    assert gaps["time_optimal"] == pytest.approx(0.505, abs=0.02)  # friction costs the base half its optimum
-    assert gaps["residual_sac_min_time"] == pytest.approx(0.689, abs=0.02)  # no gain once arrival means stopping
-    with pytest.raises(ValueError, match="is for"):
-        make_policy("residual_sac_min_time", gym.make("PumaCircle-v0"))
-
-
 def test_a_bank_run_trains_on_the_train_split_and_is_chosen_on_the_validation_pairs():
     config = TrainConfig(env_id=ENV_ID, base="time_optimal", bank=True, eval_episodes=3, friction_scale=1.0)
     assert config.run_name == f"{ENV_ID}_friction_bank_residual_time_optimal_seed0"

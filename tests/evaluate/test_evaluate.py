@@ -299,17 +299,17 @@ def test_the_reduced_protocol_keeps_the_first_episodes_of_each_group():
 
 @pytest.mark.heavy
 def test_a_residual_zip_of_puma_gym_train_is_scored_as_its_residual_policy(tmp_path):
-    # The bundled minimum-time model is such a zip (+ sidecar naming its base): given as a file it
-    # must score what the registered name scores, not a bare agent's actions on the env.
+    # The bundled minimum-time model is such a zip (+ sidecar naming its base and that it acts on the
+    # plan): given as a file it must score what the registered name scores, not a bare agent's actions.
     from puma_gym.baselines.registry import PRETRAINED
 
-    bundled = PRETRAINED["residual_sac_min_time"]
+    bundled = PRETRAINED["residual_sac_plan"]
     if not bundled.present():
         pytest.skip("no bundled model in this checkout")
     cards = [
         evaluate(EvaluateConfig(protocol="min_time", policy=spec, algo=algo, episodes=1, references=False,
                                 out=str(tmp_path / name), jobs=1)).card
-        for name, spec, algo in (("zip", str(bundled.path), "sac"), ("name", "residual_sac_min_time", None))
+        for name, spec, algo in (("zip", str(bundled.path), "sac"), ("name", "residual_sac_plan", None))
     ]  # fmt: skip
     assert cards[0]["policy"]["kind"] == "sb3_zip" and cards[1]["policy"]["kind"] == "registered"
     assert cards[0]["episodes"] == cards[1]["episodes"] and cards[0]["aggregates"] == cards[1]["aggregates"]

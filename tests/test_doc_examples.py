@@ -72,7 +72,7 @@ def test_environment_pages_are_generated_from_the_code():
 
 def test_no_doc_or_comment_cites_a_file_outside_the_repository():
     files = [*PAGES, *ROOT.glob("puma_gym/**/*.py"), *ROOT.glob("puma_gym/**/*.md"), *ROOT.glob("tests/**/*.py")]
-    files += [*ROOT.glob("benchmarks/*.py"), *ROOT.glob("experiments/*.py")]
+    files += [*ROOT.glob("benchmarks/*.py"), *ROOT.glob("studies/**/*.py")]
     pattern = re.compile("shared/" + "|DESIGN" + r"\.md|seed-report")
     offenders = [str(f.relative_to(ROOT)) for f in files if f != Path(__file__) and pattern.search(f.read_text())]
     assert offenders == []

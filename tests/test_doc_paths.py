@@ -22,7 +22,7 @@ import puma_gym
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "puma_gym"
 FILE_TYPES = (".py", ".md", ".xml", ".json", ".toml", ".csv", ".zip", ".png")
-TOP_FOLDERS = ("puma_gym", "tests", "docs", "benchmarks", "experiments", ".ci")
+TOP_FOLDERS = ("puma_gym", "tests", "docs", "benchmarks", "studies", ".ci")
 
 PAGES = [ROOT / "README.md", *sorted(p for f in TOP_FOLDERS for p in ROOT.glob(f"{f}/**/*.md"))]
 SOURCES = sorted(p for f in TOP_FOLDERS for p in ROOT.glob(f"{f}/**/*.py"))

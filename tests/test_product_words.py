@@ -15,7 +15,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 # What the user reads: the README, the docs, the scripts that write the pages, the package, the studies.
-FOLDERS = ("benchmarks", "experiments", "puma_gym", "studies")
+FOLDERS = ("benchmarks", "puma_gym", "studies")
 TEXT_SUFFIXES = {".py", ".md", ".txt", ".xml", ".json", ".toml", ".cfg", ".yaml", ".yml", ".sh"}
 LARGEST = 2_000_000  # bytes: larger files are data (the banks), not words
 TEAM_WORDS = re.compile(

@@ -11,7 +11,7 @@ from puma_gym.baselines.train_config import TRAINING_SPLITS
 from puma_gym.registration import REGISTRATIONS
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = sorted(p for folder in ("experiments", "studies") for p in (ROOT / folder).rglob("*.py"))
+SCRIPTS = sorted((ROOT / "studies").rglob("*.py"))
 SPLIT_ARGUMENTS = {r.split_argument for r in REGISTRATIONS.values() if r.has_bank}
 TRAINING_CALLS = {"TrainConfig", "PlanTrainConfig", "train", "train_plan_residual", "run_trainings"}
 

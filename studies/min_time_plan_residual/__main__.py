@@ -15,7 +15,7 @@ same way in the same run.
     python -m studies.min_time_plan_residual train [--timesteps 1000] [--seeds 0 1 2] [--jobs 3]
     python -m studies.min_time_plan_residual report
 
-``train`` writes the runs, their test scorecards and ``results.json`` under ``--out``; ``report``
+``train`` writes the runs, their test scorecards and their summary under ``--out``; ``report``
 writes the page docs/results/min_time_plan_residual.md and its records (every seed's learning
 curve and every test pair's gap, per policy and condition), the curves' figure beside them, and
 with ``--bundle`` copies the seed chosen on validation (the best validation score) into the

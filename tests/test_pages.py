@@ -86,7 +86,6 @@ def test_a_page_without_records_is_reported(tmp_path):
 WITHOUT_RECORDS = {
     # Benchmarks that write records, their pages not yet rerun:
     "compare",
-    "min_time_headroom",
     "training",
 }
 QUOTING = pages.documents()

@@ -1,28 +1,14 @@
-"""What the scripts share: per-call timing, scoring on the goal bank, the cells of the minimum-time
-tables, and, for the scripts that do not yet write records (the experiments), their results pages.
+"""What the benchmark scripts share: per-call timing, scoring on the goal bank, and the cells of the
+minimum-time tables (a mean gap with its 95 % interval, against half of time_optimal's).
 
-A benchmark writes its page through ``benchmarks.pages`` (its records, and the page they render).
-A script without records measures, then ``write_results`` writes its table to
-``docs/results/<name>.md`` under the date and this machine, and its one-line headline into
-README.md, and into every docs/ page that quotes it, between the markers ``<!-- results:<name> -->``
-and ``<!-- /results:<name> -->``: the figures are only ever written by the script that measured
-them (a test keeps every block equal to its page). ``python benchmarks/_common.py`` fills the
-blocks of a page just added to a document from the results pages as they stand.
+Every script writes its page through ``benchmarks.pages``: its records, and the page they render.
 """
 
 from __future__ import annotations
 
-import csv
 import math
-import os
-import platform
-import re
-import sys
-import time
 import timeit
 from collections.abc import Callable, Sequence
-from datetime import date
-from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -30,9 +16,6 @@ if TYPE_CHECKING:
     from puma_gym.evaluation.statistics import Statistics
 
 ROOT = Path(__file__).resolve().parents[1]
-RESULTS_DIR = ROOT / "docs" / "results"
-README = ROOT / "README.md"
-HEADLINE = "Headline: "
 
 
 def percent(value: float | None) -> str:
@@ -55,47 +38,6 @@ def timings_us(function: Callable[[], object], number: int, repeat: int) -> list
     """Microseconds per call in each of ``repeat`` timings of ``number`` calls (a page reports their
     minimum, the least disturbed by the machine's other load)."""
     return [total / number * 1e6 for total in timeit.repeat(function, number=number, repeat=repeat)]
-
-
-def machine() -> str:
-    """This machine, as a results page states it: CPU, cores, OS, Python and the key libraries."""
-    cpu = platform.processor() or "unknown CPU"
-    cpuinfo = Path("/proc/cpuinfo")
-    if cpuinfo.is_file():
-        names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines() if "model name" in line]
-        cpu = names[0] if names else cpu
-    installed = {d.metadata["Name"].lower() for d in metadata.distributions()}
-    versions = [f"{name} {metadata.version(name)}" for name in ("numpy", "mujoco", "gymnasium") if name in installed]
-    return (
-        f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}, "
-        f"Python {platform.python_version()}, " + ", ".join(versions)
-    )
-
-
-def read_curve(path: str | Path) -> list[dict[str, str]]:
-    """The rows of a learning curve CSV (``puma-gym train``'s learning_curve.csv), as strings."""
-    with open(path) as handle:
-        return list(csv.DictReader(handle))
-
-
-def write_results(name: str, title: str, body: str, headline: str, out: str | Path | None = None) -> Path:
-    """Write ``docs/results/<name>.md`` (or into ``out``) and, for docs/results, the headline blocks.
-
-    ``headline`` is one sentence with the figures a reader needs first, the anchor beside them.
-    """
-    folder = RESULTS_DIR if not out else Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name}.md"
-    stamp = f"Measured {date.today().isoformat()} on {machine()}."
-    page = f"## {title}\n\n{stamp}\n\n{HEADLINE}{headline}\n\n{body.rstrip()}\n"
-    path.write_text(page)  # first: a long run's figures are never lost to a missing block
-    if not out and not update_blocks(name, headline, date.today().isoformat()):
-        print(
-            f"warning: no document quotes results:{name} yet; add <!-- results:{name} --><!-- /results:{name} -->"
-            " where it belongs and run python benchmarks/_common.py",
-            file=sys.stderr,
-        )
-    return path
 
 
 def bank_score(
@@ -130,13 +72,6 @@ def bank_scorecard(
     config = EvaluateConfig(protocol="min_time", split="test", policy=name, algo=algo, episodes=pairs or None,
                             references=False, out=str(folder), jobs=jobs)  # fmt: skip
     return evaluate(config).card
-
-
-def score_on_test_bank(
-    name: str, out: str, scorecards: Path, pairs: int, jobs: int, algo: str | None = None, label: str | None = None
-) -> dict[str, dict]:
-    """``bank_scorecard``'s aggregates by condition ("nominal", "friction")."""
-    return {a["condition"]: a for a in bank_scorecard(name, out, scorecards, pairs, jobs, algo, label)["aggregates"]}
 
 
 def scorecard_records(card: dict) -> dict[str, dict]:
@@ -217,65 +152,3 @@ def gap_cells(aggregate: dict, gaps: Sequence[float | str | None] | None = None)
     gap = aggregate["gap"]
     mean = percent(gap["arrived_mean"]) if gaps is None else gap_interval(gaps)
     return f"{mean} | {percent(read_number(gap['median']))} | {aggregate['success_rate']:.1%}"
-
-
-def run_trainings(configs: list, jobs: int) -> tuple[list[dict], float]:
-    """``puma_gym.baselines.training.train`` of every config, ``jobs`` at a time (one: in this process,
-    no worker to start and import torch again): the results in the configs' order, and the hours."""
-    from puma_gym.baselines.policy_workers import policy_pool  # a base policy the script registered works too
-    from puma_gym.baselines.training import train  # the rl extra, only when training
-
-    start = time.perf_counter()
-    if jobs == 1:
-        results = [train(config) for config in configs]
-    else:
-        with policy_pool(jobs, {config.base for config in configs}) as pool:
-            results = list(pool.map(train, configs))
-    return results, (time.perf_counter() - start) / 3600
-
-
-def documents() -> list[Path]:
-    """The pages that may quote a results page's headline: README.md and docs/*.md."""
-    return [README, *sorted((ROOT / "docs").glob("*.md"))]
-
-
-def block_line(name: str, headline: str, day: str, document: Path = README) -> str:
-    """What ``document`` shows between the ``results:<name>`` markers: the headline, its date, a link."""
-    link = Path(os.path.relpath(RESULTS_DIR / f"{name}.md", document.parent)).as_posix()
-    return f"{headline} ({day}, [details]({link}))"
-
-
-def block_pattern(name: str) -> re.Pattern:
-    return re.compile(rf"(<!-- results:{name} -->)(.*?)(<!-- /results:{name} -->)", re.S)
-
-
-def update_blocks(name: str, headline: str, day: str) -> int:
-    """Every document's ``results:<name>`` block set to ``block_line`` of the headline and date; how
-    many documents had one."""
-    updated = 0
-    for document in documents():
-        text = document.read_text()
-        pattern = block_pattern(name)
-        if pattern.search(text):
-            line = block_line(name, headline, day, document)
-            document.write_text(pattern.sub(lambda m, line=line: f"{m.group(1)}{line}{m.group(3)}", text))
-            updated += 1
-    return updated
-
-
-def page_headline(name: str) -> tuple[str, str]:
-    """(headline, date) of ``docs/results/<name>.md`` as its script last wrote it."""
-    page = (RESULTS_DIR / f"{name}.md").read_text()
-    day = re.search(r"^Measured (\d{4}-\d{2}-\d{2}) on ", page, re.M).group(1)
-    return re.search(rf"^{HEADLINE}(.*)$", page, re.M).group(1), day
-
-
-def sync_blocks() -> None:
-    """Fill every document's blocks from the results pages (after a block is added to a document)."""
-    names = {n for document in documents() for n in re.findall(r"<!-- results:(\w+) -->", document.read_text())}
-    for name in sorted(names):
-        update_blocks(name, *page_headline(name))
-
-
-if __name__ == "__main__":
-    sync_blocks()

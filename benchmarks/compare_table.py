@@ -69,11 +69,15 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         ]
     )
     # After the start transient (the same for every policy): what the friction costs each of them.
-    circle = [(label, rows.get(("PumaCircle-v0", "friction", name))) for name, label in records["headline_policies"]]
-    parts = [f"{label} {s.rms_after_start:.3f} mm" for label, s in circle if s is not None]
+    # A bundled model (its label names its seed) is one seed on one episode here: the table has it, the
+    # headline does not; its seeds and their interval on held-out references are the tracking study's.
+    circle = [(name, rows.get(("PumaCircle-v0", "friction", name))) for name, label in records["headline_policies"]
+              if label == name]  # fmt: skip
+    parts = [f"{name} {s.rms_after_start:.3f} mm" for name, s in circle if s is not None]
     headline = (
-        "RMS tracking error on PumaCircle-v0 with the unmodelled joint friction, after the first "
-        f"{records['start_transient']:g} s: " + ", ".join(parts)
+        "RMS tracking error on the course's circle (PumaCircle-v0, one episode) with the unmodelled joint friction, "
+        f"after the first {records['start_transient']:g} s: " + ", ".join(parts) + "; the bundled learned "
+        "policies are in the table, their seeds on held-out references in tracking_residuals.md"
     )
     return headline, body
 

@@ -79,15 +79,6 @@ def test_a_page_without_records_is_reported(tmp_path):
     assert pages.page_problems(page) == ["lonely.md: no records file lonely.json beside it"]
 
 
-# The repository's own pages. Those below have no records yet: their scripts (the experiments' long
-# trainings and sweeps, and the benchmarks not yet migrated) still write the page alone
-# (write_results of the benchmarks' _common module). The set may only shrink: a page that gains records leaves it,
-# and a new page comes with its records.
-WITHOUT_RECORDS = {
-    # Benchmarks that write records, their pages not yet rerun:
-    "compare",
-    "training",
-}
 QUOTING = pages.documents()
 
 
@@ -109,21 +100,8 @@ def test_every_page_is_what_its_records_render_and_every_block_quotes_it(page):
     )
 
 
-def test_the_pages_without_records_are_exactly_the_listed_ones():
-    assert {page.stem for page in results_pages() if page not in RECORDED} == WITHOUT_RECORDS
-
-
-def test_the_blocks_quoting_a_page_without_records_are_its_headline():
-    from benchmarks._common import page_headline
-
-    checked = 0
-    for document in QUOTING:
-        text = document.read_text()
-        for name in sorted(WITHOUT_RECORDS & set(re.findall(r"<!-- results:(\w+) -->", text))):
-            line = pages.block_pattern(name).search(text).group(2)
-            assert line == pages.block_line(name, *page_headline(name), document), f"{document.name}: {name}"
-            checked += 1
-    assert checked  # the experiments' headlines are quoted
+def test_every_page_has_its_records():
+    assert [page.stem for page in results_pages() if page not in RECORDED] == []
 
 
 def test_every_block_quotes_a_page_and_the_readme_and_docs_quote_several():

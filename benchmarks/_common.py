@@ -43,13 +43,13 @@ def timings_us(function: Callable[[], object], number: int, repeat: int) -> list
 def bank_score(
     policy: object, pairs: int | Sequence[int], split: str = "validation", **env_kwargs: object
 ) -> dict[str, float]:
-    """``baselines.training.evaluate`` of ``policy`` on the goal bank's ``split`` of PumaReachMinTime-v0
+    """``rl.training.evaluate`` of ``policy`` on the goal bank's ``split`` of PumaReachMinTime-v0
     made with ``env_kwargs``: its first ``pairs`` pairs, or the pairs listed. ``score`` (the mean gap, a
     failure at its time limit: the training study's criterion), ``gap`` (over the arrived pairs),
     ``success``."""
     import gymnasium as gym
 
-    from puma_gym.baselines.training import evaluate  # the rl extra
+    from puma_gym.rl.training import evaluate  # the rl extra
 
     chosen = range(pairs) if isinstance(pairs, int) else pairs
     env = gym.make("PumaReachMinTime-v0", bank=split, **env_kwargs)

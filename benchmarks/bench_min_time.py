@@ -39,12 +39,12 @@ from benchmarks import pages
 from benchmarks._common import gap_interval
 from puma_gym import Puma
 from puma_gym.baselines import POLICIES
-from puma_gym.baselines.registry import PRETRAINED
 from puma_gym.compare import default_policies
 from puma_gym.config import parse
 from puma_gym.planning import JointPath, PointToPointPlanner
 from puma_gym.planning.point_to_point import PointToPointOptions
 from puma_gym.planning.toppra_reference import toppra_duration
+from puma_gym.rl.registry import PRETRAINED
 from puma_gym.rollout import run_episode
 from puma_gym.tasks import MIN_TIME
 from puma_gym.tasks.goal_bank import load_bank

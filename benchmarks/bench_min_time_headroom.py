@@ -128,7 +128,7 @@ class Corrected:
 
 def validation_score(policy: Any, pairs: int) -> tuple[float, float]:
     """(mean gap with friction over the first ``pairs`` validation pairs, a failure at its time limit;
-    the fraction that arrived): the training study's criterion (``baselines.training.evaluate``)."""
+    the fraction that arrived): the training study's criterion (``rl.training.evaluate``)."""
     result = bank_score(policy, pairs, friction_scale=FRICTION)
     return result["score"], result["success"]
 

@@ -20,8 +20,8 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from benchmarks import pages
-from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.config import parse
+from puma_gym.rl.train_config import TrainConfig
 
 
 @dataclass
@@ -40,7 +40,7 @@ def applicable(checkpoint: dict[str, float]) -> dict[str, float]:
 
 def measure(args: Args) -> dict[str, Any]:
     """Each training's wall time (s) and its validation curve (every checkpoint's scores, by agent step)."""
-    from puma_gym.baselines.training import train
+    from puma_gym.rl.training import train
 
     setups = {
         "one env (anchor)": (1, 1),

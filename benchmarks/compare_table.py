@@ -16,10 +16,10 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from benchmarks import pages
-from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.registry import PRETRAINED
 from puma_gym.compare import CompareConfig, compare, markdown_table, summarize
 from puma_gym.config import parse
+from puma_gym.rl.agent_files import sidecar_path
+from puma_gym.rl.registry import PRETRAINED
 from puma_gym.tasks.transient import START_TRANSIENT
 
 

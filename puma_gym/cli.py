@@ -51,8 +51,8 @@ COMMANDS = {
     ),
     "train": Command(
         "train a residual (or from-scratch) SAC agent (needs the rl extra)",
-        "puma_gym.baselines.train_config:TrainConfig",
-        "puma_gym.baselines.training:report",
+        "puma_gym.rl.train_config:TrainConfig",
+        "puma_gym.rl.training:report",
         "the rl extra: pip install torch==2.13.0 && pip install -e '.[rl]'",
     ),
     "sweep": Command(

@@ -123,7 +123,7 @@ class TaskPD(Controller):
     damping, max eig(M^-1 J^T Kv J), must stay below 2 / T = 1000 1/s; along the circle the
     course's gains put it at about 1120 1/s, and the wrist falls into a period-2 limit cycle
     between about +-20 N m (saturating over half the steps of PumaCircleBlend-v0). At 100 it is
-    about 800 1/s and the tracking is unchanged (tests/baselines/test_controllers.py shows both).
+    about 800 1/s and the tracking is unchanged (tests/test_controllers.py shows both).
     """
 
     kp: tuple[float, float, float] = SEED_TASK_KP

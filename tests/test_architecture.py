@@ -1,10 +1,12 @@
-"""The package's imports: no circle anywhere, no module importing a higher layer (docs/architecture.md).
+"""The package's imports: no circle anywhere, no module importing a higher layer, and the core
+importing nothing of the rl extra (docs/architecture.md).
 
 Read from the source with ``ast`` (every import, at module level or inside a function), so the
 test sees what the code says, not what happened to be imported first.
 """
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +14,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "puma_gym"
+RL = PACKAGE / "rl"
 
 # Data flows one way, low to high: a module may import its own layer and the ones below.
 LAYERS = [
@@ -24,6 +27,7 @@ LAYERS = [
     ["registration", "tasks"],
     ["envs", "vector"],
     ["baselines"],
+    ["rl"],  # the rl extra: it builds on the core, and the core never imports it (below)
     ["rollout", "video", "evaluation", "compare", "sweep", "evaluate"],
     ["cli"],
 ]
@@ -110,10 +114,79 @@ def test_no_module_imports_a_higher_layer(graph):
     assert upward == []
 
 
+def core_files() -> list[Path]:
+    """The core's source: everything of puma_gym but the rl extra."""
+    return sorted(path for path in PACKAGE.rglob("*.py") if RL not in path.parents)
+
+
+def imported_names(path: Path) -> set[str]:
+    """Every module ``path`` imports, of any package, anywhere in the file (``from a.b import c``
+    gives a.b and a.b.c: c may be a module)."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found |= {node.module} | {f"{node.module}.{alias.name}" for alias in node.names}
+    return found
+
+
+def test_the_core_imports_nothing_of_the_rl_extra():
+    imports = {
+        (str(path.relative_to(PACKAGE.parent)), name)
+        for path in core_files()
+        for name in imported_names(path)
+        if name == "puma_gym.rl" or name.startswith("puma_gym.rl.")
+    }
+    assert imports == set()
+    # and the check sees such an import where there is one
+    assert any(name.startswith("puma_gym.rl.") for name in imported_names(RL / "__init__.py"))
+
+
+def test_nothing_in_the_package_imports_the_studies_or_the_benchmarks():
+    imports = {
+        (str(path.relative_to(PACKAGE.parent)), name)
+        for path in PACKAGE.rglob("*.py")
+        for name in imported_names(path)
+        if name.split(".")[0] in ("studies", "benchmarks")
+    }
+    assert imports == set()
+
+
+LAZY = re.compile(r"(puma_gym\.rl(?:\.[A-Za-z_]\w*)*):([A-Za-z_]\w*)")
+
+
+def defined_names(path: Path) -> set[str]:
+    """The functions and classes defined at ``path``'s top level."""
+    tree = ast.parse(path.read_text())
+    return {node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))}
+
+
+def test_every_lazy_entry_into_the_rl_extra_names_a_function_that_exists():
+    # How the core reaches the extra: "puma_gym.rl.module:function" strings, imported on use.
+    entries = {
+        match.groups()
+        for path in core_files()
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.Constant) and isinstance(node.value, str)
+        for match in [LAZY.fullmatch(node.value)]
+        if match
+    }
+    assert ("puma_gym.rl.registry", "build_bundled") in entries  # the learned policies' builder
+    missing = []
+    for module, name in sorted(entries):
+        path = PACKAGE.parent / module.replace(".", "/")
+        source = path.with_suffix(".py") if path.with_suffix(".py").is_file() else path / "__init__.py"
+        if not source.is_file() or name not in defined_names(source):
+            missing.append(f"{module}:{name}")
+    assert missing == []
+
+
 @pytest.mark.parametrize(
     ("statement", "forbidden"),
     [
-        ("from puma_gym.baselines import make_policy", ("casadi", "scipy", "torch")),
+        ("from puma_gym.baselines import make_policy", ("casadi", "scipy", "torch", "puma_gym.rl")),
+        ("import puma_gym.rl", ("torch", "stable_baselines3")),
         ("import puma_gym", ("casadi", "scipy", "torch", "stable_baselines3")),
         ("import gymnasium as gym, puma_gym; gym.make('PumaCircle-v0')", ("casadi", "torch")),
     ],

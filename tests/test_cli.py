@@ -65,7 +65,7 @@ def test_plan_command_reports_bad_names(capsys):
 def test_a_command_whose_extra_is_missing_says_how_to_install_it(monkeypatch, capsys):
     # As if torch were not installed: the runner's module cannot be imported.
     monkeypatch.setitem(sys.modules, "torch", None)
-    monkeypatch.delitem(sys.modules, "puma_gym.baselines.training", raising=False)
+    monkeypatch.delitem(sys.modules, "puma_gym.rl.training", raising=False)
     assert main(["train", "--timesteps", "10", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "puma-gym train: error: train needs the rl extra: pip install torch==2.13.0" in err
@@ -76,5 +76,5 @@ def test_the_commands_run_their_packages_functions():
     from puma_gym.cli import COMMANDS
 
     assert COMMANDS["compare"].run == "puma_gym.compare:report"
-    assert COMMANDS["train"].run == "puma_gym.baselines.training:report"
+    assert COMMANDS["train"].run == "puma_gym.rl.training:report"
     assert all(not command.run.startswith("puma_gym.cli:") for command in COMMANDS.values())

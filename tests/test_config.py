@@ -60,7 +60,7 @@ def test_train_flags_keep_their_documented_names():
     ("friction_scale", "condition"), [(0.0, "nominal"), (1.0, "friction"), (2.0, "friction2x"), (0.5, "friction0.5x")]
 )
 def test_train_runs_are_named_by_their_friction(friction_scale, condition):
-    from puma_gym.baselines.train_config import TrainConfig
+    from puma_gym.rl.train_config import TrainConfig
 
     config = TrainConfig(friction_scale=friction_scale, seed=3)
     assert config.run_name == f"PumaCircle-v0_{condition}_residual_task_pd_seed3"
@@ -69,7 +69,7 @@ def test_train_runs_are_named_by_their_friction(friction_scale, condition):
 
 @pytest.mark.parametrize("bad", [-0.5, 10.5, True, "1"])
 def test_train_refuses_a_friction_scale_outside_its_range(bad):
-    from puma_gym.baselines.train_config import TrainConfig
+    from puma_gym.rl.train_config import TrainConfig
 
     with pytest.raises(ValueError, match=r"friction_scale must be a number in \[0, 10\]"):
         TrainConfig(friction_scale=bad)

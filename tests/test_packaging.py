@@ -45,6 +45,6 @@ def test_the_wheel_carries_the_spdx_licence_the_models_and_the_bundled_agent(whe
     assert "License-Expression: MIT" in metadata
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     assert "puma_gym/models/puma560_planar.xml" in names and "puma_gym/models/scene.xml" in names
-    assert any(n.startswith("puma_gym/baselines/pretrained/") and n.endswith(".zip") for n in names)
+    assert any(n.startswith("puma_gym/rl/pretrained/") and n.endswith(".zip") for n in names)
     assert "puma_gym/evaluate/scorecard.schema.json" in names  # evaluate validates every scorecard against it
     assert (ROOT / "LICENSE").read_text().startswith("MIT License")

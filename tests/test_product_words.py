@@ -89,7 +89,7 @@ def test_the_scan_finds_what_it_is_for(tmp_path):
         "ok_site.md": "frame = env.render()  # (480, 480, 3) with the reference path and the current target drawn",
         "ok_circle.md": "(at beta = pi/2 the target is at the top, (0.6, 0.55)); the blend decelerates",
         "ok_marker.py": '"""The frame, with the reference path (blue) and the current target (green)."""',
-        "ok_entropy.md": "The entropy target of -3.2 (`puma_gym.baselines.plan_training`) was chosen on seed 0",
+        "ok_entropy.md": "The entropy target of -3.2 (`puma_gym.rl.plan_training`) was chosen on seed 0",
         "ok_sb3.py": 'else "SB3\'s default entropy target, -1"',
         "ok_code.py": "    target: float,",
         "ok_constant.py": "TARGET_ENTROPY = -3.2",

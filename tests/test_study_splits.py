@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from puma_gym.baselines.train_config import TRAINING_SPLITS
 from puma_gym.registration import REGISTRATIONS
+from puma_gym.rl.train_config import TRAINING_SPLITS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted((ROOT / "studies").rglob("*.py"))

@@ -1,8 +1,9 @@
-"""Baselines: the registered policies (analytic controllers and bundled learned ones) by name.
+"""Baselines: the registered policies (analytic controllers, planning policies and bundled learned ones) by name.
 
 ``make_policy(name, env)`` builds one; ``POLICIES`` lists them; ``register_policy`` adds a user's
 own (``unregister_policy`` removes it). Importing this package imports neither CasADi, SciPy nor
-torch. The planners are ``puma_gym.planning``'s.
+torch. The planners are ``puma_gym.planning``'s; the learned policies' code and models are the rl
+extra's (``puma_gym.rl``), built through their entries here when the extra is installed.
 """
 
 from puma_gym.baselines.policies import ControllerPolicy
@@ -10,7 +11,6 @@ from puma_gym.baselines.protocol import Policy, TorquePolicy
 from puma_gym.baselines.registry import (
     POLICIES,
     POLICY_OBJECTIVES,
-    PRETRAINED,
     PolicySpec,
     make_policy,
     nominal_robot,
@@ -22,7 +22,6 @@ from puma_gym.controllers import ComputedTorque, Controller, JointPD, Operationa
 __all__ = [
     "POLICIES",
     "POLICY_OBJECTIVES",
-    "PRETRAINED",
     "ComputedTorque",
     "Controller",
     "ControllerPolicy",

@@ -1,19 +1,21 @@
-"""The registered policies by name (``POLICIES``, ``make_policy``) and the bundled trained models.
+"""The registered policies by name (``POLICIES``, ``make_policy``), the bundled learned ones among them.
 
 ``POLICIES`` is a table a user extends without editing the package, as Gymnasium's ``register``
 is for envs: ``register_policy(name, factory, ...)`` adds a policy that ``make_policy``, the
 comparison and the sweeps then run like the bundled ones; ``unregister_policy`` removes it.
-Importing this module imports neither CasADi, SciPy nor torch: a learned policy's libraries are
-imported when it is built.
+Importing this module imports neither CasADi, SciPy nor torch. The bundled learned policies are the
+rl extra's (``puma_gym.rl``): their entries here name what builds them as "module:function" strings
+(``LazyFunction``), imported when one is built, so the core never imports that package.
 """
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from importlib import import_module
 from importlib.util import find_spec
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -21,69 +23,41 @@ import gymnasium as gym
 from puma_gym.baselines import goal_policies
 from puma_gym.baselines.adaptive import AdaptiveFriction
 from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS, AdaptivePlanPolicy
-from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.error_view import ERROR_VIEW_BOUND, check_error_gain
 from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
 from puma_gym.controllers import ComputedTorque, Controller, JointPD, OperationalSpace, TaskPD
 from puma_gym.envs.env import PumaEnv
-from puma_gym.registration import MIN_TIME_IDS, REGISTRATIONS, Registration
+from puma_gym.registration import MIN_TIME_IDS, REGISTRATIONS
 from puma_gym.robot import Puma
 from puma_gym.tasks import MIN_TIME, TRACKING
 
-PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
-# A sidecar's ``acts_on`` for an agent whose action is the friction of its base's replan
-# (``baselines.plan_residual``), not a torque added to its base's.
-PLAN = "plan"
+# The package extras a policy can need beyond the core: (a module it brings, how to install it).
+EXTRAS = {"rl": ("stable_baselines3", 'pip install -e ".[rl]"')}
+
+
+def extra_installed(extra: str) -> bool:
+    """Whether the extra ``extra`` (a key of ``EXTRAS``) is installed here: its module can be found."""
+    return find_spec(EXTRAS[extra][0]) is not None
 
 
 @dataclass(frozen=True)
-class Pretrained:
-    """A bundled model: an SB3 zip with its sidecar JSON (sha256-checked when loaded), the id it
-    was trained on and that id's objective."""
+class LazyFunction:
+    """The function ``target`` ("package.module:function"), imported when first called, and called with
+    ``args`` before the caller's own: how the core names what a package above it (the rl extra) does."""
 
-    path: Path
-    description: str
-    env_id: str = "PumaCircle-v0"
-    objective: str = TRACKING
-    tasks: tuple[str, ...] | None = None  # the ids it runs on (None: only ``env_id``)
+    target: str
+    args: tuple[Any, ...] = ()
 
-    def present(self) -> bool:
-        return self.path.is_file() and sidecar_path(self.path).is_file()
+    def __call__(self, *more: Any) -> Any:
+        module, name = self.target.split(":")
+        return getattr(import_module(module), name)(*self.args, *more)
 
 
 # The tracking ids whose error is in task space: where a residual trained on the task-space bank runs.
 TASK_SPACE_TRACKING = tuple(
     env_id for env_id, r in REGISTRATIONS.items() if r.error_space == "task" and env_id not in MIN_TIME_IDS
 )
-# residual_sac and residual_sac_osc: `python -m studies.tracking_residuals`, each the seed of three chosen
-# on the bank's validation references (docs/results/tracking_residuals.md has every seed on the test
-# references). residual_sac_plan: `python -m studies.min_time_plan_residual`, the seed of three chosen on
-# the goal bank's validation pairs (docs/results/min_time_plan_residual.md has every seed on the test pairs).
-PRETRAINED = {
-    "residual_sac": Pretrained(
-        PRETRAINED_DIR / "residual_sac_track_friction.zip",
-        "SAC residual on task_pd, trained on PumaTrack-v0's train references with joint friction, the seed "
-        "chosen on validation references",
-        env_id="PumaTrack-v0",
-        tasks=TASK_SPACE_TRACKING,
-    ),
-    "residual_sac_osc": Pretrained(
-        PRETRAINED_DIR / "residual_sac_osc_track_friction_axis.zip",
-        "SAC residual on osc observing the unexplained torque and the error in mm, trained on PumaTrack-v0's "
-        "train references with friction drawn per episode from [0, 2]x, the seed chosen on validation references",
-        env_id="PumaTrack-v0",
-        tasks=TASK_SPACE_TRACKING,
-    ),
-    "residual_sac_plan": Pretrained(
-        PRETRAINED_DIR / "residual_sac_plan.zip",
-        "SAC choosing the friction time_optimal replans with from its first 5 control steps, trained on the goal "
-        "bank's train pairs of the nominal and the friction plant, the seed chosen on validation pairs",
-        env_id="PumaReachMinTime-v0",
-        objective=MIN_TIME,
-    ),
-}
 
 
 @dataclass(frozen=True)
@@ -93,7 +67,8 @@ class PolicySpec:
     ``objective``: the tasks' objective it acts on (``TRACKING``: the reference in the
     observation; ``MIN_TIME``: the goal). ``tasks`` narrows it to some env ids (None: every id of
     its objective); ``available`` says whether it can be built here (a learned policy needs the
-    ``rl`` extra and its model file).
+    ``rl`` extra and its model file); ``extra`` names the package extra it needs (a key of ``EXTRAS``;
+    None: the core alone).
     """
 
     build: Callable[[gym.Env], Policy]
@@ -101,6 +76,15 @@ class PolicySpec:
     tasks: tuple[str, ...] | None = None
     available: Callable[[], bool] = lambda: True
     objective: str = TRACKING
+    extra: str | None = None
+
+    def why_unavailable(self) -> str | None:
+        """Why it cannot be built here, in a few words (None: it can)."""
+        if self.available():
+            return None
+        if self.extra is not None and not extra_installed(self.extra):
+            return f"the {self.extra} extra is not installed ({EXTRAS[self.extra][1]})"
+        return "its model file is missing" if self.extra is not None else "its available() is false"
 
     def runs_on(self, env_id: str) -> bool:
         """Whether this policy is for the registered id ``env_id``."""
@@ -108,7 +92,8 @@ class PolicySpec:
         return objective == self.objective and (self.tasks is None or env_id in self.tasks)
 
 
-def _puma_env(env: gym.Env) -> PumaEnv:
+def unwrapped_puma(env: gym.Env) -> PumaEnv:
+    """The ``PumaEnv`` under ``env``'s wrappers; a ValueError for another env."""
     unwrapped = env.unwrapped
     if not isinstance(unwrapped, PumaEnv):
         raise ValueError(f"env must be a puma_gym env, got {type(unwrapped).__name__}")
@@ -117,7 +102,7 @@ def _puma_env(env: gym.Env) -> PumaEnv:
 
 def nominal_robot(env: gym.Env) -> Puma:
     """The analytic model a controller designer has: the env's model file without friction or payload."""
-    return _puma_env(env).nominal_robot
+    return unwrapped_puma(env).nominal_robot
 
 
 def _analytic(controller_type: type[Controller]) -> Callable[[gym.Env], ControllerPolicy]:
@@ -127,106 +112,16 @@ def _analytic(controller_type: type[Controller]) -> Callable[[gym.Env], Controll
     return build
 
 
-def residual_policy(path: str | Path, env: gym.Env) -> Any:
-    """The policy of a saved residual agent for ``env``: its base policy built by name for ``env``.
-
-    Raises:
-        ValueError: when the model was trained on another task than ``env``'s, or the rl extra is
-            missing (see ``residual_agent.load_agent`` for the file checks).
-    """
-    return residual_from(load_residual(path), env)
-
-
-def load_residual(path: str | Path) -> tuple[Any, dict[str, Any]]:
-    """(agent, sidecar) of a residual agent saved by ``puma-gym train`` (its sha256 checked): load it
-    once, then ``residual_from`` builds its policy for each env. A ValueError without the rl extra."""
-    try:
-        from puma_gym.baselines.residual_agent import load_agent
-    except ImportError as error:
-        raise ValueError(f"a residual agent needs the rl extra (pip install -e '.[rl]'): {error}") from None
-    return load_agent(path)
-
-
-def compatible(trained_on: Registration, env: PumaEnv) -> bool:
-    """Whether an agent trained on the id ``trained_on`` reads ``env``'s observation as it learned to:
-    the same objective, and its tracking error in the same space. A tracking agent trained on the
-    task-space bank (PumaTrack-v0) so runs on the course's circles too; the plan of a minimum-time
-    agent is the same task's."""
-    objective = env.objective.name
-    if objective == MIN_TIME:
-        return trained_on.task == env.task.name
-    minimum_time = any(trained_on == REGISTRATIONS[env_id] for env_id in MIN_TIME_IDS)
-    return not minimum_time and trained_on.error_space == env.task.error_space.name
-
-
-def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
-    """The ``ResidualPolicy`` of a loaded (agent, sidecar) for ``env``, its base built by name for ``env``;
-    a ValueError when the agent was trained on another task than ``env``'s."""
-    from puma_gym.baselines.residual_agent import ResidualPolicy
-    from puma_gym.baselines.residual_wrapper import view_size
-
-    agent, sidecar = loaded
-    puma_env = _puma_env(env)
-    trained_on = sidecar.get("env_id")
-    if trained_on in REGISTRATIONS and not compatible(REGISTRATIONS[trained_on], puma_env):
-        raise ValueError(
-            f"the model was trained on {trained_on} (its error in {REGISTRATIONS[trained_on].error_space} space), "
-            f"not for the {puma_env.task.name} task (its error in {puma_env.task.error_space.name} space)"
-        )
-    if sidecar.get("acts_on") == PLAN:
-        from puma_gym.baselines.plan_residual import plan_residual_from
-
-        return plan_residual_from(agent, sidecar, puma_env)
-    base_name = sidecar.get("base_policy")
-    base = None if base_name in (None, "none") else make_policy(base_name, env)
-    observer = _observer(sidecar, env)
-    error_gain = check_error_gain(sidecar.get("error_gain"), puma_env.observation_space.shape[0])
-    bound = sidecar.get("error_bound")
-    if error_gain is not None and bound is not None and float(bound) != ERROR_VIEW_BOUND:
-        raise ValueError(
-            f"the model saw its error view clipped to +-{bound}, this version clips to +-{ERROR_VIEW_BOUND}"
-        )
-    expected = puma_env.observation_space.shape[0] + view_size(observer is not None, error_gain)
-    if agent.observation_space.shape != (expected,):
-        raise ValueError(
-            f"the model observes {agent.observation_space.shape} entries, ({expected},) here: this env's observation"
-            + (" and the disturbance" if observer is not None else "")
-            + (" and the magnified error" if error_gain is not None else "")
-        )
-    return ResidualPolicy(
-        agent=agent,
-        base_policy=base,
-        scale=float(sidecar["scale"]),
-        action_repeat=int(sidecar["action_repeat"]),
-        torque_limits=puma_env.robot.torque_limits,
-        fade_radius=sidecar.get("fade_radius"),
-        observer=observer,
-        error_gain=error_gain,
-        clock=puma_env.objective.clock,
-    )
-
-
-def _observer(sidecar: dict[str, Any], env: gym.Env) -> Any:
-    """The disturbance observer a saved agent was trained with (None if it observed none), its feature in
-    the unit the sidecar records (``disturbance_scale``, times the torque limits; ``DISTURBANCE_UNIT`` if none)."""
-    from puma_gym.baselines.disturbance import DISTURBANCE_UNIT
-    from puma_gym.baselines.residual_wrapper import disturbance_observer
-
-    if not sidecar.get("observe_disturbance"):
-        return None
-    return disturbance_observer(env, float(sidecar.get("disturbance_scale") or DISTURBANCE_UNIT))
-
-
 def _adaptive(env: gym.Env) -> AdaptiveFriction:
     """``osc_adaptive``: ``osc`` on the nominal model and an online friction estimate from zero."""
-    robot, puma_env = nominal_robot(env), _puma_env(env)
+    robot, puma_env = nominal_robot(env), unwrapped_puma(env)
     base = ControllerPolicy(OperationalSpace(robot))
     return AdaptiveFriction(base, robot, puma_env.dt, clock=puma_env.objective.clock)
 
 
 def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) -> Callable[[gym.Env], GoalPolicy]:
     def build(env: gym.Env) -> GoalPolicy:
-        puma_env = _puma_env(env)
+        puma_env = unwrapped_puma(env)
         robot, clock = puma_env.nominal_robot, puma_env.objective.clock
         return GoalPolicy(robot, puma_env.dt, plan, None if controller_type is None else controller_type(robot), clock)
 
@@ -236,7 +131,7 @@ def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) 
 def _oracle_policy(env: gym.Env) -> GoalPolicy:
     """``time_optimal`` planned on the plant ``env`` runs: told its friction scale, its torque limit
     scale and its payload (the env's ``robot`` carries it), not its action delay."""
-    puma_env = _puma_env(env)
+    puma_env = unwrapped_puma(env)
     settings = puma_env.settings
     plan = goal_policies.plant_motion_builder(settings.friction_scale, settings.torque_limit_scale)
     return GoalPolicy(puma_env.robot, puma_env.dt, plan, clock=puma_env.objective.clock)
@@ -244,20 +139,26 @@ def _oracle_policy(env: gym.Env) -> GoalPolicy:
 
 def _adaptive_plan(env: gym.Env) -> AdaptivePlanPolicy:
     """``time_optimal_adaptive``: ``time_optimal`` on the nominal model, its friction measured and replanned."""
-    puma_env = _puma_env(env)
+    puma_env = unwrapped_puma(env)
     step = float(puma_env.model.opt.timestep)
     return AdaptivePlanPolicy(puma_env.nominal_robot, puma_env.dt, step, clock=puma_env.objective.clock)
 
 
-def _pretrained(name: str) -> PolicySpec:
-    model = PRETRAINED[name]
+def _learned(name: str, description: str, tasks: tuple[str, ...], objective: str = TRACKING) -> PolicySpec:
+    """A bundled learned policy: ``puma_gym.rl.registry`` builds it from its model file."""
     return PolicySpec(
-        build=lambda env: residual_policy(model.path, env),
-        description=model.description + " (bundled model)",
-        tasks=model.tasks or (model.env_id,),
-        available=lambda: find_spec("stable_baselines3") is not None and model.present(),
-        objective=model.objective,
+        build=LazyFunction("puma_gym.rl.registry:build_bundled", (name,)),
+        description=description + " (bundled model)",
+        tasks=tasks,
+        available=functools.partial(learned_available, name),
+        objective=objective,
+        extra="rl",
     )
+
+
+def learned_available(name: str) -> bool:
+    """Whether the bundled learned policy ``name`` can be built here: the rl extra and its model file."""
+    return extra_installed("rl") and LazyFunction("puma_gym.rl.registry:bundled_present", (name,))()
 
 
 POLICIES: dict[str, PolicySpec] = {
@@ -272,8 +173,21 @@ POLICIES: dict[str, PolicySpec] = {
         "osc + each joint's viscous and Coulomb friction estimated online (recursive least squares, "
         "forgetting 0.998), never told the friction",
     ),
-    "residual_sac": _pretrained("residual_sac"),
-    "residual_sac_osc": _pretrained("residual_sac_osc"),
+    # residual_sac and residual_sac_osc: `python -m studies.tracking_residuals`, each the seed of three chosen
+    # on the bank's validation references (docs/results/tracking_residuals.md has every seed on the test
+    # references); their files are puma_gym.rl.registry.PRETRAINED's.
+    "residual_sac": _learned(
+        "residual_sac",
+        "SAC residual on task_pd, trained on PumaTrack-v0's train references with joint friction, the seed "
+        "chosen on validation references",
+        TASK_SPACE_TRACKING,
+    ),
+    "residual_sac_osc": _learned(
+        "residual_sac_osc",
+        "SAC residual on osc observing the unexplained torque and the error in mm, trained on PumaTrack-v0's "
+        "train references with friction drawn per episode from [0, 2]x, the seed chosen on validation references",
+        TASK_SPACE_TRACKING,
+    ),
     # The minimum-time task: a motion planned at the episode's start, tracked (goal_policies).
     "time_optimal": PolicySpec(
         _goal_policy(goal_policies.time_optimal_motion, None),
@@ -313,7 +227,15 @@ POLICIES: dict[str, PolicySpec] = {
         "joint PD + gravity compensation (the course's gains) on the course's computeTf cubic",
         objective=MIN_TIME,
     ),
-    "residual_sac_plan": _pretrained("residual_sac_plan"),
+    # `python -m studies.min_time_plan_residual`, the seed of three chosen on the goal bank's validation pairs
+    # (docs/results/min_time_plan_residual.md has every seed on the test pairs).
+    "residual_sac_plan": _learned(
+        "residual_sac_plan",
+        "SAC choosing the friction time_optimal replans with from its first 5 control steps, trained on the goal "
+        "bank's train pairs of the nominal and the friction plant, the seed chosen on validation pairs",
+        ("PumaReachMinTime-v0",),
+        MIN_TIME,
+    ),
 }
 
 

@@ -84,7 +84,7 @@ def _min_time_sections(dt: float) -> tuple[list[str], list[str]]:
         "included: an episode's return is minus its time to the goal (or minus its time limit). "
         "`tracking_weight`, `velocity_weight`, `control_weight`, `tracking_scale` and `velocity_scale` "
         "do not enter it. For learning, a potential-based shaping on the distance to the goal "
-        "(which leaves the optimal policy unchanged) is `puma_gym.baselines.training`'s to add, not the "
+        "(which leaves the optimal policy unchanged) is `puma_gym.rl.training`'s to add, not the "
         "env's.",
         "",
         "Info: `optimal_time` (s) and `plan_status` at every step (and `plan_message` at reset); when "

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import json
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,12 +21,13 @@ from typing import Any
 import gymnasium as gym
 
 from puma_gym.baselines import POLICIES
-from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.registry import BUNDLED_NAMES, PRETRAINED, load_residual, policy_changes, residual_from
+from puma_gym.baselines.registry import BUNDLED_NAMES, EXTRAS, LazyFunction, extra_installed, policy_changes
 
 # The stable-baselines3 algorithms whose models act on a Box action space, by their --algo name.
 SB3_ALGORITHMS = {"a2c": "A2C", "ddpg": "DDPG", "ppo": "PPO", "sac": "SAC", "td3": "TD3"}
 REGISTERED, SB3_ZIP, FACTORY = "registered", "sb3_zip", "factory"
+# What loads a zip (a residual agent of puma-gym train, or a bare SB3 model): the rl extra's.
+ZIP_BUILDER = LazyFunction("puma_gym.rl.registry:zip_builder")
 _FACTORY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
 
 
@@ -51,13 +51,13 @@ class PolicySource:
     @property
     def takes_batches(self) -> bool:
         """Whether the policy acts on a batch of observations in one call, each row as it would alone:
-        the bundled analytic and planning policies. A learned network's batch has other round-off
-        than its rows one at a time (a row's figures would depend on its batch), and a user's
-        policy may not take batches: those run episode by episode."""
+        the bundled analytic and planning policies (those that need no extra). A learned network's
+        batch has other round-off than its rows one at a time (a row's figures would depend on its
+        batch), and a user's policy may not take batches: those run episode by episode."""
         return (
             self.kind == REGISTERED
             and self.spec in BUNDLED_NAMES
-            and self.spec not in PRETRAINED
+            and POLICIES[self.spec].extra is None
             and self.spec not in policy_changes()[0]
         )
 
@@ -84,8 +84,9 @@ def parse_policy(spec: str | None, algo: str | None = None) -> PolicySource:
     if algo is not None:
         raise ValueError(f"algo is for an SB3 model zip only, not the policy {spec!r}")
     if spec in POLICIES:
-        if not POLICIES[spec].available():
-            raise ValueError(f"policy {spec!r} cannot run here (it needs the rl extra and its model file)")
+        reason = POLICIES[spec].why_unavailable()
+        if reason is not None:
+            raise ValueError(f"policy {spec!r} cannot run here: {reason}")
         return PolicySource(spec, REGISTERED)
     if _FACTORY.fullmatch(spec):
         return PolicySource(spec, FACTORY)
@@ -102,10 +103,9 @@ def load_builder(source: PolicySource) -> Callable[[gym.Env], Any] | None:
     if source.kind == REGISTERED:
         return None
     if source.kind == SB3_ZIP:
-        if is_residual_zip(source.spec):
-            return _residual_builder(source)
-        model = _load_model(source)
-        return lambda env: _fitting(model, env, source)
+        if not extra_installed("rl"):
+            raise ValueError(f"policy {source.spec!r} needs the rl extra: {EXTRAS['rl'][1]}")
+        return ZIP_BUILDER(source.spec, source.algo, SB3_ALGORITHMS[source.algo])
     module_name, name = source.spec.split(":")
     try:
         factory = getattr(import_module(module_name), name)
@@ -116,48 +116,6 @@ def load_builder(source: PolicySource) -> Callable[[gym.Env], Any] | None:
     return lambda env: _checked(factory(env), source)
 
 
-def is_residual_zip(spec: str) -> bool:
-    """Whether the zip ``spec`` is a residual agent saved by ``puma-gym train``: its sidecar JSON
-    beside it names the base policy its actions are added to."""
-    sidecar = sidecar_path(spec)
-    try:
-        return "base_policy" in json.loads(sidecar.read_text())
-    except (OSError, ValueError):
-        return False
-
-
-def _residual_builder(source: PolicySource) -> Callable[[gym.Env], Any]:
-    # Its actions are corrections to its base's, at its action repeat: scored as the trained
-    # policy, not as a bare agent acting on the env (which is what the zip alone would say).
-    if source.algo != "sac":
-        raise ValueError(
-            f"policy {source.spec!r} is a residual agent of puma-gym train: its algo is sac, not {source.algo}"
-        )
-    try:
-        loaded = load_residual(source.spec)
-    except ValueError as error:
-        raise ValueError(f"policy {source.spec!r} does not load: {error}") from None
-    return lambda env: residual_from(loaded, env)
-
-
-def _load_model(source: PolicySource) -> Any:
-    try:
-        import stable_baselines3
-    except ImportError as error:
-        raise ValueError(f"policy {source.spec!r} needs the rl extra (pip install -e '.[rl]'): {error}") from None
-    import torch
-
-    # One observation per call: a second thread only waits for the first (10x slower on a busy
-    # machine), and the rollouts already run one per process.
-    torch.set_num_threads(1)
-    algorithm = getattr(stable_baselines3, SB3_ALGORITHMS[source.algo])
-    try:
-        return algorithm.load(source.spec, device="cpu")
-    except Exception as error:  # any reason SB3 cannot read it: a clear error, not its traceback
-        reason = f"{type(error).__name__}: {error}"
-        raise ValueError(f"policy {source.spec!r} is not a {source.algo} model zip that loads ({reason})") from None
-
-
 def _checked(policy: Any, source: PolicySource) -> Any:
     if not callable(getattr(policy, "predict", None)):
         raise ValueError(
@@ -165,17 +123,3 @@ def _checked(policy: Any, source: PolicySource) -> Any:
             "episode_start, deterministic)"
         )
     return policy
-
-
-def _fitting(model: Any, env: gym.Env, source: PolicySource) -> Any:
-    """``model`` if it acts on ``env``'s observations and actions, else a ValueError saying why not."""
-    for what, theirs, ours in (
-        ("observations", model.observation_space, env.observation_space),
-        ("actions", model.action_space, env.action_space),
-    ):
-        if getattr(theirs, "shape", None) != ours.shape:
-            raise ValueError(
-                f"policy {source.spec!r} was trained on {what} of shape {getattr(theirs, 'shape', theirs)}, "
-                f"{env.spec.id} has {ours.shape}"
-            )
-    return model

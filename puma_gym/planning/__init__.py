@@ -1,7 +1,6 @@
 """Time-optimal trajectories on the full rigid-body dynamics (CasADi + IPOPT).
 
-They sit below the envs in the data flow (the envs can use their plans as references) and are
-re-exported by ``puma_gym.baselines``.
+They sit below the envs in the data flow (the envs can use their plans as references).
 """
 
 from puma_gym.planning.path_parameterization import (

@@ -2,7 +2,7 @@
 
 A bounded correction of ``time_optimal``'s torque cannot win back what friction costs it: the time
 is lost in the plan (docs/results/min_time_headroom.md). So this residual acts on the plan
-(``puma_gym.baselines.plan_residual``): after 5 control steps it chooses the friction scale of the
+(``puma_gym.rl.plan_residual``): after 5 control steps it chooses the friction scale of the
 replan from what the window measured. Three splits, never mixed: each seed trains on the goal
 bank's ``train`` pairs, each episode's plant drawn from the nominal one and the documented joint
 friction (the two plants the ``min_time`` protocol scores), its checkpoint is chosen on the first
@@ -37,7 +37,7 @@ NAME = "min_time_plan_residual"
 TITLE = "A residual on time_optimal's plan, learned"
 RENDERER = "studies.min_time_plan_residual.report:render"
 REFERENCES = ("time_optimal", "time_optimal_adaptive", "time_optimal_oracle")
-# Where the bundled seed goes (puma_gym.baselines.registry.PRETRAINED names it).
+# Where the bundled seed goes (puma_gym.rl.registry.PRETRAINED names it).
 BUNDLED = "residual_sac_plan"
 
 
@@ -75,7 +75,7 @@ def gaps_of(card: dict[str, Any]) -> dict[str, list]:
 
 def train(args: Args) -> None:
     """Train every seed, ``jobs`` at a time; score each chosen zip and the references on the test split."""
-    from puma_gym.baselines.plan_training import PlanTrainConfig, train_plan_residual
+    from puma_gym.rl.plan_training import PlanTrainConfig, train_plan_residual
     from puma_gym.workers import fresh_pool
 
     configs = [
@@ -139,7 +139,7 @@ def report(args: Args) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     plot_curves(records, folder / f"{NAME}_curves.png")
     if args.bundle:
-        from puma_gym.baselines.registry import PRETRAINED
+        from puma_gym.rl.registry import PRETRAINED
 
         chosen = next(run for run in records["runs"] if run["bundled"])
         model = Path(args.out) / f"plan_residual_seed{chosen['seed']}" / "best_model.zip"

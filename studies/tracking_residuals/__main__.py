@@ -25,14 +25,14 @@ from studies.tracking_residuals.training import LEARNED, TrainingArgs, policy_of
 RENDERER = "studies.tracking_residuals.report:render"
 PAGE = "tracking_residuals"
 TITLE = "Residual RL on held-out tracking references"
-# Where each learned policy's bundled model goes (puma_gym.baselines.registry.PRETRAINED names them).
+# Where each learned policy's bundled model goes (puma_gym.rl.registry.PRETRAINED names them).
 BUNDLED = {"residual_sac": "residual_sac_track_friction", "residual_sac_osc": "residual_sac_osc_track_friction_axis"}
 
 
 def collect_runs(out: Path) -> list[dict[str, Any]]:
     """Every run folder under ``out`` with a chosen model: its policy, seed, budget and choice, from
     its sidecar and its learning curve (as written so far, for a run stopped before its budget)."""
-    from puma_gym.baselines.train_config import TrainConfig
+    from puma_gym.rl.train_config import TrainConfig
 
     runs = []
     for model in sorted(out.glob("*/best_model.zip")):
@@ -64,7 +64,7 @@ def collect_runs(out: Path) -> list[dict[str, Any]]:
 
 def bundle(runs: list[dict[str, Any]]) -> None:
     """Copy each learned policy's seed chosen on validation (zip and sidecar) into the bundled models."""
-    from puma_gym.baselines.registry import PRETRAINED_DIR
+    from puma_gym.rl.registry import PRETRAINED_DIR
 
     for r in runs:
         if r["bundled"]:

@@ -39,8 +39,8 @@ def test_specs(references: int | None = None) -> list:
 
 def _unit(policy: str, model: str | None, condition: str, references: int | None) -> list[dict[str, Any]]:
     """One (policy, condition)'s test episodes as one batch of the native vector env, as records."""
-    from puma_gym.baselines.registry import load_residual, residual_from
     from puma_gym.evaluation.summaries import episode_record
+    from puma_gym.rl.registry import load_residual, residual_from
     from puma_gym.rollout import run_specs
 
     specs = [spec for spec in test_specs(references) if spec.condition == condition]

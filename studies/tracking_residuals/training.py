@@ -1,7 +1,7 @@
 """The trainings of the study: each learned tracking policy's settings, over its seeds, on the bank's train split.
 
 The settings are those of the bundled models trained before the reference bank existed (the sidecars
-in ``puma_gym/baselines/pretrained`` record them), with the episodes drawn from PumaTrack-v0's train
+in ``puma_gym/rl/pretrained`` record them), with the episodes drawn from PumaTrack-v0's train
 references instead of the course's one circle, and the checkpoint chosen on validation references
 (``TrainConfig(bank=True)``): no test reference plays any part in a choice.
 """
@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from puma_gym.baselines.train_config import TrainConfig
+from puma_gym.rl.train_config import TrainConfig
 
 ENV_ID = "PumaTrack-v0"
 # What each learned policy is, as TrainConfig arguments beyond the episodes and the seed.
@@ -74,7 +74,7 @@ def policy_of(config: TrainConfig) -> str:
 def train_all(args: TrainingArgs) -> dict[str, Any]:
     """Run every training, ``args.jobs`` at a time; write and return what each run chose."""
     from puma_gym.baselines.policy_workers import policy_pool
-    from puma_gym.baselines.training import train  # the rl extra
+    from puma_gym.rl.training import train  # the rl extra
 
     configs = training_configs(args)
     start = time.perf_counter()

@@ -16,7 +16,7 @@ import pytest
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import POLICIES, make_policy
 from puma_gym.baselines.protocol import RowMemory, episode_starts, observation_clock
-from puma_gym.baselines.registry import PRETRAINED, load_residual, residual_from
+from puma_gym.rl.registry import PRETRAINED, load_residual, residual_from
 from puma_gym.rollout import run_episode
 from puma_gym.tasks import MIN_TIME
 from puma_gym.tasks.objectives import MinTime, Tracking
@@ -31,7 +31,7 @@ FULL_LENGTH = ("osc_adaptive", "residual_sac_osc", "residual_sac_plan", "time_op
 SHORT = {"laps": 0.2}
 # The published figures on the default episode with the documented friction, to their precision: mm
 # after the start transient (docs/results/adaptive.md; the bundled tracking residuals' figures are their
-# study's records, tests/baselines/test_bundled_models.py) or the gap to the plant's optimum on the
+# study's records, tests/rl/test_bundled_models.py) or the gap to the plant's optimum on the
 # default goal (docs/results/compare.md).
 PUBLISHED = {
     "osc_adaptive": (0.028, 3),

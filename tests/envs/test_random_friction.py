@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import puma_gym  # noqa: F401
-from puma_gym.baselines.train_config import TrainConfig
 from puma_gym.envs.random_friction import RandomFriction
+from puma_gym.rl.train_config import TrainConfig
 
 
 @pytest.mark.parametrize("scale", [0.5, 2.0])

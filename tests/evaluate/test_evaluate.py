@@ -235,6 +235,42 @@ def test_a_zip_that_does_not_load_or_does_not_fit_is_refused_before_anything_run
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 
+def test_without_stable_baselines3_a_zip_or_a_learned_name_is_refused_naming_the_rl_extra(
+    tmp_path, monkeypatch, capsys
+):
+    import importlib.util
+
+    from puma_gym.baselines import registry
+    from puma_gym.cli import main
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(registry, "find_spec", lambda name: None if name == "stable_baselines3" else real(name))
+    model = tmp_path / "agent.zip"
+    model.write_bytes(b"never read")
+    assert (
+        main(
+            [
+                "evaluate",
+                "--protocol",
+                "tracking",
+                "--policy",
+                str(model),
+                "--algo",
+                "sac",
+                "--out",
+                str(tmp_path / "a"),
+            ]
+        )
+        == 2
+    )
+    assert f"policy '{model}' needs the rl extra: pip install -e \".[rl]\"" in capsys.readouterr().err
+    assert (
+        main(["evaluate", "--protocol", "tracking", "--policy", "residual_sac_osc", "--out", str(tmp_path / "b")]) == 2
+    )
+    assert "policy 'residual_sac_osc' cannot run here: the rl extra is not installed" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
 def test_a_policy_that_fails_mid_run_leaves_nothing_written(tmp_path):
     out = tmp_path / "out"
     with pytest.raises(RuntimeError, match="the policy broke"):
@@ -301,7 +337,7 @@ def test_the_reduced_protocol_keeps_the_first_episodes_of_each_group():
 def test_a_residual_zip_of_puma_gym_train_is_scored_as_its_residual_policy(tmp_path):
     # The bundled minimum-time model is such a zip (+ sidecar naming its base and that it acts on the
     # plan): given as a file it must score what the registered name scores, not a bare agent's actions.
-    from puma_gym.baselines.registry import PRETRAINED
+    from puma_gym.rl.registry import PRETRAINED
 
     bundled = PRETRAINED["residual_sac_plan"]
     if not bundled.present():
@@ -321,7 +357,7 @@ def test_a_residual_zip_of_puma_gym_train_is_scored_as_its_residual_policy(tmp_p
 def test_a_zip_of_puma_gym_train_on_the_track_task_is_scored_on_the_tracking_protocol(tmp_path):
     # A tiny residual on osc, trained on the bank's train references and chosen on validation ones,
     # scored as its residual policy (its sidecar's base and scale), not as a bare agent.
-    from puma_gym.baselines.registry import residual_policy
+    from puma_gym.rl.registry import residual_policy
 
     argv = ["train", "--env", "PumaTrack-v0", "--base", "osc", "--bank", "--eval-episodes", "1", "--timesteps", "60",
             "--eval-every", "30", "--no-progress", "--out", str(tmp_path / "runs")]  # fmt: skip

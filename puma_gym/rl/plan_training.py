@@ -1,10 +1,10 @@
-"""Training the plan residual (``baselines.plan_residual``): SAC on ``PlanResidualEnv``, one seed per call.
+"""Training the plan residual (``rl.plan_residual``): SAC on ``PlanResidualEnv``, one seed per call.
 
 A run trains on the goal bank's ``train`` pairs of PumaReachMinTime-v0 with the documented joint
 friction (or, with several ``friction_scales``, each episode on one of those plants), evaluates the
 deterministic agent on the first ``eval_pairs`` ``validation`` pairs (of each plant) every
 ``eval_every`` agent steps (the untrained agent, which is ``time_optimal``, included), scored as
-``baselines.training.evaluate`` scores the minimum-time task (the mean gap, a failure at its time
+``rl.training.evaluate`` scores the minimum-time task (the mean gap, a failure at its time
 limit; over several plants the mean of theirs), keeps the best as an SB3 zip with its sidecar and
 writes the learning curve as CSV as it goes. The test pairs are never seen: ``puma-gym evaluate``
 scores the chosen zip on them.
@@ -23,15 +23,15 @@ import gymnasium as gym
 import numpy as np
 
 from puma_gym.baselines.adaptive_planning import ESTIMATE_STEPS
-from puma_gym.baselines.plan_residual import PLAN_SCALE_MAX, PlanResidualEnv, plan_friction_scale
-from puma_gym.baselines.registry import PLAN
-from puma_gym.baselines.residual_agent import make_agent, save_agent
-from puma_gym.baselines.training import evaluate
+from puma_gym.rl.plan_residual import PLAN_SCALE_MAX, PlanResidualEnv, plan_friction_scale
+from puma_gym.rl.registry import PLAN
+from puma_gym.rl.residual_agent import make_agent, save_agent
+from puma_gym.rl.training import evaluate
 from puma_gym.validation import check_count, check_number
 
 ENV_ID = "PumaReachMinTime-v0"
 BASE = "time_optimal"
-# The agent's settings beside residual_agent.HYPERPARAMETERS. An agent step is a whole episode (about
+# The agent's settings beside hyperparameters.HYPERPARAMETERS. An agent step is a whole episode (about
 # 0.3 s of planning and simulation), so 8 gradient steps per agent step at 1e-3 cost little beside it
 # and learn from each costly sample; the wider initial noise (0.2 of the action range, a friction
 # scale of +-0.8) explores the scales in tens of episodes. A scratch comparison on 10 validation

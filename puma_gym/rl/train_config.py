@@ -1,6 +1,6 @@
 """One training run's options (``puma-gym train``) and its env: no torch needed to build either.
 
-``TrainConfig`` is the run; ``puma_gym.baselines.training.train`` runs it (that module needs the
+``TrainConfig`` is the run; ``puma_gym.rl.training.train`` runs it (that module needs the
 ``rl`` extra).
 """
 
@@ -12,21 +12,20 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from puma_gym.baselines.error_view import check_error_gain
 from puma_gym.baselines.registry import make_policy
-from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
 from puma_gym.envs.random_friction import RandomFriction
 from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
+from puma_gym.rl.error_view import check_error_gain
+from puma_gym.rl.hyperparameters import HYPERPARAMETERS
+from puma_gym.rl.residual_wrapper import MinTimeShaping, ResidualWrapper
 from puma_gym.validation import check_count
 
 # Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
 TRAIN_RESET_NOISE = 0.01
 # The minimum-time task's shaping weight, per rad of distance to the goal (-1 per agent step of time).
 SHAPING_WEIGHT = 10.0
-# The agent's discount (residual_agent.HYPERPARAMETERS["gamma"], here without importing torch).
-AGENT_GAMMA = 0.98
 # The env's own range for friction_scale, so that a bad value is refused before training starts.
 FRICTION_SCALE = RANGES["friction_scale"]
 # With a friction range: the scales each validation seed runs at (its ends and middle, equally spaced).
@@ -71,12 +70,12 @@ class TrainConfig:
     observe_disturbance: bool = option(
         False,
         "the agent also observes the torque the nominal model did not explain over its last agent step "
-        "(baselines.disturbance; one env)",
+        "(rl.disturbance; one env)",
     )
     error_gain: float | None = option(
         None,
         "the agent also observes the error and its rate times this (tracking: 1000 = mm; minimum time: q - goal "
-        "and qd; baselines.error_view; one env)",
+        "and qd; rl.error_view; one env)",
     )
     eval_every: int = option(5_000, "agent steps between evaluations")
     eval_seeds: tuple[int, ...] = option((1000, 1001, 1002), "reset seeds of the evaluation episodes")
@@ -233,7 +232,7 @@ class TrainConfig:
             self.error_gain,
         )
         if self.min_time:
-            return MinTimeShaping(wrapped, gamma=AGENT_GAMMA, weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
+            return MinTimeShaping(wrapped, gamma=HYPERPARAMETERS["gamma"], weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
         return wrapped
 
     def _randomised(self, env: gym.Env) -> gym.Env:
@@ -243,7 +242,7 @@ class TrainConfig:
     def make_vec_env(self) -> Any:
         """The training env of ``n_envs`` arms: a ``PumaVectorEnv`` of the train episodes, its SB3 face,
         in a ``ResidualVecEnv`` around ``base`` (needs the rl extra)."""
-        from puma_gym.baselines.residual_vec_env import ResidualVecEnv
+        from puma_gym.rl.residual_vec_env import ResidualVecEnv
         from puma_gym.vector import as_sb3_vec_env, make_vector_env
 
         if self.observe_disturbance:  # refused at construction; a config changed since is refused here

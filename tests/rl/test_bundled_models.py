@@ -12,7 +12,7 @@ import pytest
 
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym.baselines import POLICIES, make_policy
-from puma_gym.baselines.registry import PRETRAINED
+from puma_gym.rl.registry import PRETRAINED
 
 pytest.importorskip("stable_baselines3")
 

@@ -9,17 +9,17 @@ import pytest
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import Puma
 from puma_gym.baselines import make_policy
-from puma_gym.baselines.residual_wrapper import ResidualWrapper
+from puma_gym.rl.residual_wrapper import ResidualWrapper
 
 pytest.importorskip("stable_baselines3")  # the rl extra; the rest of the suite runs without it
 
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.registry import PRETRAINED, residual_policy
-from puma_gym.baselines.residual_agent import ResidualPolicy, load_agent, make_agent, save_agent
-from puma_gym.baselines.train_config import TrainConfig, wrap
 from puma_gym.cli import main
+from puma_gym.rl.agent_files import sidecar_path
+from puma_gym.rl.registry import PRETRAINED, residual_policy
+from puma_gym.rl.residual_agent import ResidualPolicy, load_agent, make_agent, save_agent
+from puma_gym.rl.train_config import TrainConfig, wrap
 from puma_gym.rollout import run_episode
 
 
@@ -320,14 +320,20 @@ def test_bundled_sidecars_name_the_plant_they_were_trained_on_in_the_envs_words(
     if sidecar.get("friction_range"):  # drawn per episode from the range: the env's own scale stays 0
         assert sidecar["friction_range"] == [0.0, 2.0] and sidecar["env_kwargs"]["friction_scale"] == 0.0
         env = gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], "friction_scale": 1.0})
+    elif sidecar.get("friction_scales"):  # a plan residual: each episode on one of these plants
+        assert sidecar["friction_scales"] == [0.0, 1.0] and "friction_scale" not in sidecar["env_kwargs"]
+        env = gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], "friction_scale": 1.0})
+    elif sidecar.get("friction_scales"):  # each episode's plant drawn from these (the plan residual)
+        assert sidecar["friction_scales"] == [0.0, 1.0] and sidecar["env_kwargs"] == {"bank": "train"}
+        env = gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], "friction_scale": 1.0})
     else:
         assert sidecar["env_kwargs"] == {"friction_scale": 1.0}
     np.testing.assert_array_equal(env.unwrapped.model.dof_damping, [10, 5, 0.5])
 
 
 def test_a_tracking_checkpoint_is_scored_by_its_rms_after_the_start_transient():
-    from puma_gym.baselines.train_config import TRAIN_RESET_NOISE, TrainConfig
-    from puma_gym.baselines.training import evaluate
+    from puma_gym.rl.train_config import TRAIN_RESET_NOISE, TrainConfig
+    from puma_gym.rl.training import evaluate
     from puma_gym.tasks.transient import START_TRANSIENT
 
     class Untrained:  # a residual of zero: the base alone
@@ -358,8 +364,8 @@ def test_a_tracking_checkpoint_is_scored_by_its_rms_after_the_start_transient():
 def test_a_tracking_checkpoint_whose_validation_episode_diverges_is_never_the_best():
     # A diverged step reports MuJoCo's reset clock (t = 0.002 s) and an infinite error: the score must
     # not leave it out as "before the start", it must be inf.
-    from puma_gym.baselines.train_config import TrainConfig
-    from puma_gym.baselines.training import evaluate
+    from puma_gym.rl.train_config import TrainConfig
+    from puma_gym.rl.training import evaluate
 
     config = TrainConfig(friction_scale=1.0)
     env = config.evaluation_env()
@@ -379,7 +385,7 @@ def test_a_tracking_checkpoint_whose_validation_episode_diverges_is_never_the_be
 
 
 def test_a_stateful_base_is_refused_rather_than_run_without_its_state():
-    from puma_gym.baselines.train_config import TrainConfig
+    from puma_gym.rl.train_config import TrainConfig
 
     with pytest.raises(ValueError, match="carries a state between control steps"):
         TrainConfig(base="osc_adaptive", friction_scale=1.0).make_env()
@@ -397,7 +403,7 @@ def goal_observation(q, goal):
 
 
 def test_the_fade_weighs_the_residual_by_the_distance_to_the_goal():
-    from puma_gym.baselines.residual_wrapper import fade
+    from puma_gym.rl.residual_wrapper import fade
 
     goal = np.array([0.1, 0.9, -1.0])
     rows = np.array([goal_observation(goal + offset, goal) for offset in ([0, 0, 0], [0.03, 0.04, 0], [0.3, 0, 0])])
@@ -508,7 +514,7 @@ def test_an_error_viewing_policy_sees_what_the_agent_saw_in_training(tmp_path):
 
 
 def test_an_error_gain_is_refused_out_of_range_and_on_a_foreign_observation():
-    from puma_gym.baselines.error_view import check_error_gain
+    from puma_gym.rl.error_view import check_error_gain
 
     with pytest.raises(ValueError, match=r"error_gain must be a number in \[1, 1e\+06\]"):
         wrap(circle_env(), "osc", 0.2, 10, error_gain=0.5)

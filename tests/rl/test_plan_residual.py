@@ -11,7 +11,7 @@ from conftest import measured_motion, plant_optimum
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym.baselines import make_policy
 from puma_gym.baselines.goal_policies import time_optimal_motion
-from puma_gym.baselines.plan_residual import (
+from puma_gym.rl.plan_residual import (
     FEATURE_SIZE,
     PLAN_SCALE_MAX,
     PlanResidualEnv,
@@ -23,10 +23,10 @@ from puma_gym.baselines.plan_residual import (
 from puma_gym.tasks.goal_bank import load_bank
 
 pytest.importorskip("stable_baselines3")
-from puma_gym.baselines.plan_training import PlanTrainConfig, train_plan_residual
-from puma_gym.baselines.registry import residual_policy
-from puma_gym.baselines.residual_agent import load_agent, make_agent
-from puma_gym.baselines.training import evaluate
+from puma_gym.rl.plan_training import PlanTrainConfig, train_plan_residual
+from puma_gym.rl.registry import residual_policy
+from puma_gym.rl.residual_agent import load_agent, make_agent
+from puma_gym.rl.training import evaluate
 
 ENV_ID = "PumaReachMinTime-v0"
 HOME, READY = np.zeros(3), np.array([0.096, 0.967, -1.061])

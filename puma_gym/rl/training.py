@@ -23,11 +23,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecMonitor
 
-from puma_gym.baselines.disturbance import DISTURBANCE_UNIT
-from puma_gym.baselines.error_view import ERROR_VIEW_BOUND
-from puma_gym.baselines.residual_agent import HYPERPARAMETERS, INITIAL_STD, make_agent, save_agent
-from puma_gym.baselines.train_config import (
-    AGENT_GAMMA,
+from puma_gym.rl.disturbance import DISTURBANCE_UNIT
+from puma_gym.rl.error_view import ERROR_VIEW_BOUND
+from puma_gym.rl.hyperparameters import HYPERPARAMETERS, INITIAL_STD
+from puma_gym.rl.residual_agent import make_agent, save_agent
+from puma_gym.rl.train_config import (
     SHAPING_WEIGHT,
     TRAIN_RESET_NOISE,
     TRAINING_SPLITS,
@@ -188,7 +188,11 @@ def train(config: TrainConfig) -> dict[str, Any]:
         )
         del info["eval_seeds"], info["train_reset_noise"]
     if config.min_time:
-        info["reward_shaping"] = {"weight": SHAPING_WEIGHT, "gamma": AGENT_GAMMA, "potential": "-|q - goal|"}
+        info["reward_shaping"] = {
+            "weight": SHAPING_WEIGHT,
+            "gamma": HYPERPARAMETERS["gamma"],
+            "potential": "-|q - goal|",
+        }
     callback = TrackingEvalCallback(config, config.evaluation_env(), out / "best_model.zip", info)
     start = time.perf_counter()
     model.learn(total_timesteps=config.timesteps, callback=callback, progress_bar=config.progress)

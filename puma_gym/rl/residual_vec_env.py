@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from puma_gym.baselines.residual_wrapper import base_action, check_scale, check_stateless, combine
+from puma_gym.rl.residual_wrapper import base_action, check_scale, check_stateless, combine
 from puma_gym.validation import check_count
 
 

@@ -23,27 +23,13 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
-from puma_gym.baselines.agent_files import sidecar_path
-from puma_gym.baselines.disturbance import DisturbanceObserver, DisturbanceState
 from puma_gym.baselines.protocol import PredictsTorque, RowMemory, clock_readings, observation_clock
-from puma_gym.baselines.residual_wrapper import agent_view, base_action, combine, fade, view_size
+from puma_gym.rl.agent_files import sidecar_path
+from puma_gym.rl.disturbance import DisturbanceObserver, DisturbanceState
+from puma_gym.rl.hyperparameters import HYPERPARAMETERS, INITIAL_STD
+from puma_gym.rl.residual_wrapper import agent_view, base_action, combine, fade, view_size
 from puma_gym.tasks.objectives import Clock
 from puma_gym.validation import check_rows
-
-# One set of hyperparameters for the residual agent and for SAC from scratch: the two differ in the base alone.
-HYPERPARAMETERS: dict[str, Any] = {
-    "learning_rate": 3e-4,
-    "buffer_size": 100_000,
-    "batch_size": 256,
-    "gamma": 0.98,  # at 50 Hz agent steps: a horizon of about a second
-    "tau": 0.005,
-    "train_freq": 1,
-    "gradient_steps": 1,
-    "learning_starts": 0,  # SB3 would act uniformly at random before: not calm
-    "ent_coef": "auto_0.01",  # a small initial entropy weight: calm exploration
-    "policy_kwargs": {"net_arch": [128, 128]},
-}
-INITIAL_STD = 0.05  # of the pre-squash Gaussian: exploration noise = scale * 0.05 of the torque limits
 
 
 def make_agent(env: gym.Env, seed: int, *, initial_std: float = INITIAL_STD, **overrides: Any) -> SAC:

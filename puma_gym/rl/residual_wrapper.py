@@ -16,8 +16,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.spaces import Box
 
-from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, DISTURBANCE_UNIT, DisturbanceObserver
-from puma_gym.baselines.error_view import ERROR_VIEW_SIZE, check_error_gain, magnified_error
+from puma_gym.rl.disturbance import DISTURBANCE_SIZE, DISTURBANCE_UNIT, DisturbanceObserver
+from puma_gym.rl.error_view import ERROR_VIEW_SIZE, check_error_gain, magnified_error
 from puma_gym.validation import check_count, check_positive, check_vector, is_real
 
 # Per-step info entries the wrapper aggregates over a repeat: averaged, and as RMS.

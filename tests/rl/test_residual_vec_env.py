@@ -8,8 +8,8 @@ pytest.importorskip("stable_baselines3")
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
-from puma_gym.baselines.residual_vec_env import ResidualVecEnv
-from puma_gym.baselines.train_config import TrainConfig, wrap
+from puma_gym.rl.residual_vec_env import ResidualVecEnv
+from puma_gym.rl.train_config import TrainConfig, wrap
 from puma_gym.vector import as_sb3_vec_env, make_vector_env
 
 KWARGS = {"friction_scale": 1.0, "reset_noise_scale": 0.01, "laps": 0.2}  # 500-step episodes
@@ -65,7 +65,7 @@ def test_an_episode_that_ends_inside_a_repeat_ends_at_that_agent_step():
 
 
 def test_training_on_the_vector_env_runs_and_is_refused_for_min_time(tmp_path):
-    from puma_gym.baselines.training import train
+    from puma_gym.rl.training import train
 
     config = TrainConfig(base="osc", friction_scale=1.0, n_envs=4, gradient_steps=4, timesteps=80, eval_every=40,
                          eval_seeds=(1000,), out=str(tmp_path), progress=False)  # fmt: skip

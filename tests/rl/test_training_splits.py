@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from puma_gym.baselines.train_config import TRAINING_SPLITS, TrainConfig, refuse_test_split
 from puma_gym.registration import REGISTRATIONS
+from puma_gym.rl.train_config import TRAINING_SPLITS, TrainConfig, refuse_test_split
 
 BANKED = [env_id for env_id, registration in REGISTRATIONS.items() if registration.has_bank]
 
@@ -39,7 +39,7 @@ def test_the_refusal_reads_only_the_split_argument():
 
 def test_training_refuses_the_test_split_at_run_time_even_when_the_config_was_changed_after_it_was_checked(tmp_path):
     pytest.importorskip("stable_baselines3")
-    from puma_gym.baselines.training import train
+    from puma_gym.rl.training import train
 
     config = TrainConfig(
         env_id="PumaReachMinTime-v0", base="none", timesteps=1, eval_every=1, out=str(tmp_path), progress=False

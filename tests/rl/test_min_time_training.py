@@ -10,8 +10,9 @@ import pytest
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
-from puma_gym.baselines.residual_wrapper import MinTimeShaping, ResidualWrapper
-from puma_gym.baselines.train_config import AGENT_GAMMA, SHAPING_WEIGHT, TrainConfig, wrap
+from puma_gym.rl.hyperparameters import HYPERPARAMETERS
+from puma_gym.rl.residual_wrapper import MinTimeShaping, ResidualWrapper
+from puma_gym.rl.train_config import SHAPING_WEIGHT, TrainConfig, wrap
 from puma_gym.rollout import run_episode
 from puma_gym.tasks.goal_bank import load_bank
 
@@ -41,7 +42,7 @@ def test_the_training_env_is_shaped_and_the_evaluation_env_is_not():
     assert config.min_time and config.run_name == f"{ENV_ID}_nominal_residual_time_optimal_seed0"
     train_env, eval_env = config.make_env(), config.evaluation_env()
     assert isinstance(train_env, MinTimeShaping) and isinstance(eval_env, ResidualWrapper)
-    assert (train_env.gamma, train_env.weight) == (AGENT_GAMMA, SHAPING_WEIGHT)
+    assert (train_env.gamma, train_env.weight) == (HYPERPARAMETERS["gamma"], SHAPING_WEIGHT)
     train_env.reset(seed=3)
     eval_env.reset(seed=3)
     _, shaped, *_ = train_env.step(np.zeros(3, dtype=np.float32))
@@ -53,8 +54,8 @@ def test_the_training_env_is_shaped_and_the_evaluation_env_is_not():
 
 def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
-    from puma_gym.baselines.registry import residual_policy
     from puma_gym.cli import main
+    from puma_gym.rl.registry import residual_policy
 
     argv = ["train", "--env", ENV_ID, "--base", "time_optimal", "--timesteps", "60", "--eval-every", "30",
             "--eval-seeds", "1000", "--out", str(tmp_path), "--no-progress"]  # fmt: skip
@@ -62,7 +63,11 @@ def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tm
     assert "optimality gap" in capsys.readouterr().out
     run = tmp_path / f"{ENV_ID}_nominal_residual_time_optimal_seed0"
     sidecar = json.loads((run / "best_model.json").read_text())
-    assert sidecar["reward_shaping"] == {"weight": SHAPING_WEIGHT, "gamma": AGENT_GAMMA, "potential": "-|q - goal|"}
+    assert sidecar["reward_shaping"] == {
+        "weight": SHAPING_WEIGHT,
+        "gamma": HYPERPARAMETERS["gamma"],
+        "potential": "-|q - goal|",
+    }
     with (run / "learning_curve.csv").open() as handle:
         curve = list(csv.DictReader(handle))
     assert [int(row["steps"]) for row in curve] == [0, 30, 60]
@@ -116,7 +121,7 @@ class _Constant:
 
 
 def test_a_failed_or_diverged_episode_scores_at_its_time_limit_whenever_it_ended():
-    from puma_gym.baselines.training import evaluate
+    from puma_gym.rl.training import evaluate
 
     limit = gym.make(ENV_ID).unwrapped
     optimum = limit.reset(seed=0)[1]["optimal_time"]

@@ -7,8 +7,8 @@ import pytest
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import Puma
 from puma_gym.baselines import make_policy
-from puma_gym.baselines.disturbance import DISTURBANCE_SIZE, FEATURE_BOUND, DisturbanceObserver
-from puma_gym.baselines.train_config import TrainConfig, wrap
+from puma_gym.rl.disturbance import DISTURBANCE_SIZE, FEATURE_BOUND, DisturbanceObserver
+from puma_gym.rl.train_config import TrainConfig, wrap
 
 
 def _features_beside_the_documented_friction(friction_scale: float, agent_steps: int = 100, repeat: int = 10):

@@ -40,6 +40,23 @@ def default_policies() -> list[str]:
     return [name for name, spec in POLICIES.items() if spec.available()]
 
 
+def unavailable_policies() -> dict[str, str]:
+    """The registered policies that cannot run here, each with why (a learned one without the rl extra)."""
+    reasons = {name: spec.why_unavailable() for name, spec in POLICIES.items()}
+    return {name: reason for name, reason in reasons.items() if reason is not None}
+
+
+def left_out_note() -> str | None:
+    """One line naming the registered policies left out here and why, those of one reason together
+    (None: every one can run)."""
+    by_reason: dict[str, list[str]] = {}
+    for name, reason in unavailable_policies().items():
+        by_reason.setdefault(reason, []).append(name)
+    if not by_reason:
+        return None
+    return "left out " + "; ".join(f"{', '.join(names)}: {reason}" for reason, names in by_reason.items())
+
+
 def runs_for(tasks: Sequence[str], conditions: Sequence[str], policies: Sequence[str], seeds: Sequence[int]):
     """Every (task, condition, policy, seed), skipping policies that are not for a task."""
     return [
@@ -89,6 +106,10 @@ class CompareConfig:
     def __post_init__(self) -> None:
         if self.tasks is not None:
             self.tasks = check_names(self.tasks, TASK_NAMES, "tasks")
+        unavailable = unavailable_policies()
+        asked = [name for name in self.policies or () if name in unavailable]
+        if asked:
+            raise ValueError(f"policies {asked} cannot run here: {unavailable[asked[0]]}")
         self.policies = check_names(self.policies or default_policies(), default_policies(), "policies")
         self.conditions = check_names(self.conditions, CONDITIONS, "conditions")
         self.episodes = check_count(self.episodes, "episodes")
@@ -203,9 +224,11 @@ def report(config: CompareConfig) -> str:
     elapsed = time.perf_counter() - start
     count = sum(map(len, result.records.values()))
     what = "the quick overview (evaluate scores the full test splits)" if config.overview else "episodes"
+    left_out = left_out_note()
     return (
         result.table()
         + f"\n\ntables and figures written to {result.out}/"
         + f"\n{count} episodes, their tables and figures in {elapsed:.1f} s"
         + (f"; {what}" if config.overview else "")
+        + (f"\n{left_out}" if left_out else "")
     )

@@ -157,7 +157,7 @@ def test_the_redesign_left_the_comparison_unchanged_to_round_off(tmp_path):
     # Its tasks and policies, and its columns: the ones added since (the minimum-time task, its
     # policies and columns, the circle at the torque limits) are compared in their own tests. The
     # fixture's residual_sac rows were the model bundled then, since retrained on the reference bank
-    # (tests/baselines/test_bundled_models.py holds the new one to its study's records).
+    # (tests/rl/test_bundled_models.py holds the new one to its study's records).
     fixture = Path(__file__).parents[1] / "fixtures" / "compare_before_redesign.csv"
     tasks = ["PumaReach-v0", "PumaCircle-v0", "PumaCircleBlend-v0"]
     policies = ["joint_pd", "task_pd", "osc", "computed_torque"]
@@ -272,3 +272,28 @@ def test_the_rms_after_the_start_transient_is_the_episodes_own_and_ranks_the_fri
         assert stats.mean == stats.iqm == stats.mean_ci[0] == stats.iqm_ci[1]
         assert stats.mean == pytest.approx(summary.rms_error, rel=1e-12)
         assert stats.std is None and stats.count == 1
+
+
+def test_without_stable_baselines3_compare_runs_the_rest_and_says_once_what_it_left_out(tmp_path, monkeypatch):
+    import importlib.util
+
+    from puma_gym.baselines import POLICIES, registry
+    from puma_gym.compare import default_policies, report
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(registry, "find_spec", lambda name: None if name == "stable_baselines3" else real(name))
+    learned = ["residual_sac", "residual_sac_osc", "residual_sac_plan"]
+    assert [name for name in POLICIES if name not in default_policies()] == learned
+    assert [name for name, spec in POLICIES.items() if spec.extra is None] == default_policies()
+    with pytest.raises(ValueError, match=r"cannot run here: the rl extra is not installed \(pip install -e"):
+        CompareConfig(policies=["osc", "residual_sac_osc"])
+    config = CompareConfig(
+        tasks=["PumaReach-v0", "PumaReachMinTime-v0"], conditions=["nominal"], seeds=[0], max_steps=20,
+        out=str(tmp_path), plots=False, jobs=1,
+    )  # fmt: skip
+    printed = report(config)
+    note = "left out residual_sac, residual_sac_osc, residual_sac_plan: the rl extra is not installed"
+    assert printed.count("left out") == 1 and printed.endswith(f'{note} (pip install -e ".[rl]")')
+    with (tmp_path / "comparison.csv").open() as handle:
+        ran = {row["policy"] for row in csv.DictReader(handle)}
+    assert ran == set(default_policies())  # every analytic and planning policy, on the tasks each is for

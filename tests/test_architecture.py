@@ -242,3 +242,35 @@ def test_baselines_hands_on_no_planner_name():
 
     assert not hasattr(baselines, "__getattr__")
     assert [name for name in planning.__all__ if hasattr(baselines, name)] == []
+
+
+CORE_WITHOUT_RL = """
+import sys, tempfile
+sys.modules["stable_baselines3"] = None  # as if neither were installed: importing either fails
+sys.modules["torch"] = None
+import gymnasium as gym
+import puma_gym, puma_gym.baselines, puma_gym.compare
+from puma_gym.baselines import POLICIES, make_policy
+from puma_gym.compare import CompareConfig, default_policies, report
+env = gym.make("PumaCircle-v0")
+observation, _ = env.reset(seed=0)
+print(make_policy("osc", env).predict(observation, deterministic=True)[0].shape)
+print([name for name in POLICIES if name not in default_policies()])
+with tempfile.TemporaryDirectory() as out:
+    tasks = ["PumaCircle-v0", "PumaReachMinTime-v0"]
+    config = CompareConfig(tasks=tasks, conditions=["nominal"], seeds=[0], max_steps=20, out=out, plots=False, jobs=1)
+    print(report(config).splitlines()[-1])
+print(sorted(name for name in sys.modules if name.startswith("puma_gym.rl")))
+"""
+
+
+@pytest.mark.heavy
+def test_the_core_runs_a_policy_and_a_short_compare_without_torch_and_stable_baselines3():
+    result = subprocess.run([sys.executable, "-c", CORE_WITHOUT_RL], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    shape, left_out, note, rl_modules = result.stdout.strip().splitlines()[-4:]
+    assert shape == "(3,)"
+    assert left_out == "['residual_sac', 'residual_sac_osc', 'residual_sac_plan']"
+    learned = "residual_sac, residual_sac_osc, residual_sac_plan"
+    assert note == f'left out {learned}: the rl extra is not installed (pip install -e ".[rl]")'
+    assert rl_modules == "[]"  # the core never reached into the extra

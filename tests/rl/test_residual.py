@@ -323,9 +323,6 @@ def test_bundled_sidecars_name_the_plant_they_were_trained_on_in_the_envs_words(
     elif sidecar.get("friction_scales"):  # a plan residual: each episode on one of these plants
         assert sidecar["friction_scales"] == [0.0, 1.0] and "friction_scale" not in sidecar["env_kwargs"]
         env = gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], "friction_scale": 1.0})
-    elif sidecar.get("friction_scales"):  # each episode's plant drawn from these (the plan residual)
-        assert sidecar["friction_scales"] == [0.0, 1.0] and sidecar["env_kwargs"] == {"bank": "train"}
-        env = gym.make(sidecar["env_id"], **{**sidecar["env_kwargs"], "friction_scale": 1.0})
     else:
         assert sidecar["env_kwargs"] == {"friction_scale": 1.0}
     np.testing.assert_array_equal(env.unwrapped.model.dof_damping, [10, 5, 0.5])

@@ -18,11 +18,11 @@ from typing import ClassVar
 import numpy as np
 
 from puma_gym import formulas
+from puma_gym.formulas import Triple
 from puma_gym.robot import Puma
 from puma_gym.trajectories import JOINT, TASK, Space
 from puma_gym.validation import check_number, check_rows, check_vector
 
-Values = list  # three scalars: floats (one state) or (n,) arrays (a batch), per formulas' backends
 Ops = formulas.Backend
 
 
@@ -30,7 +30,7 @@ def _gains(values: Sequence[float], name: str) -> tuple[float, float, float]:
     return tuple(check_vector(values, name, 3, low=0.0).tolist())
 
 
-def _task_state(robot: Puma, q: Values, qd: Values, ops: Ops):
+def _task_state(robot: Puma, q: Triple, qd: Triple, ops: Ops):
     """Kinematics, pose Jacobian, tool pose x and tool velocity xd = J qd at (q, qd)."""
     kin = formulas.kinematics(robot.params, q, ops)
     jacobian = formulas.jacobian_at(kin)
@@ -81,8 +81,8 @@ class Controller:
         return np.stack(np.broadcast_arrays(*tau), axis=1)
 
     def torque_values(
-        self, q: Values, qd: Values, position: Values, velocity: Values, acceleration: Values, ops: Ops = formulas.MATH
-    ) -> Values:
+        self, q: Triple, qd: Triple, position: Triple, velocity: Triple, acceleration: Triple, ops: Ops = formulas.MATH
+    ) -> Triple:
         """``torque`` on three scalars per argument, unchecked: floats with ``MATH`` (one state, the
         fast path), (n,) arrays with ``NUMPY`` (a batch)."""
         raise NotImplementedError

@@ -23,7 +23,10 @@ import numpy as np
 
 from puma_gym.parameters import PumaParameters
 
-Scalar = Any  # float for the numeric backend, casadi.SX for the symbolic one
+# One number of a formula: a float (the float backend), an (n,) array (numpy: a batch of arms) or casadi.SX
+# (the symbolic backend).
+Scalar = Any
+Triple = list[Scalar]  # three numbers, one per joint or per axis
 Point = tuple[Scalar, Scalar]
 
 

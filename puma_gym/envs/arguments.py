@@ -81,7 +81,7 @@ COMMON_ARGUMENTS = (
 )
 
 
-Triple = tuple[float, float, float]
+ScaleTriple = tuple[float, float, float]  # a per-axis scale, frozen in the settings
 
 
 @dataclass(frozen=True)
@@ -113,8 +113,8 @@ class EnvSettings:
     tracking_weight: float = 1.0
     velocity_weight: float = 0.1
     control_weight: float = 0.05
-    tracking_scale: Triple | None = None
-    velocity_scale: Triple | None = None
+    tracking_scale: ScaleTriple | None = None
+    velocity_scale: ScaleTriple | None = None
 
     @classmethod
     def checked(cls, **kwargs: object) -> EnvSettings:
@@ -133,7 +133,7 @@ class EnvSettings:
         return {name: getattr(self, name) for name in self.__dataclass_fields__}
 
 
-def _scale(value: object, name: str) -> Triple:
+def _scale(value: object, name: str) -> ScaleTriple:
     scale = check_vector(value, name, 3)
     if not all(SCALE_RANGE.contains(s) for s in scale):
         raise ValueError(f"{name} must be 3 finite numbers in {SCALE_RANGE}, got {value!r}")

@@ -25,6 +25,7 @@ from puma_gym.formulas import MATH
 from puma_gym.models import SCENE_XML, load_model
 from puma_gym.robot import Puma
 from puma_gym.tasks import TASKS, EpisodeReferences, Progress, RewardSettings, Task, TaskContext
+from puma_gym.tasks.episode import Values
 from puma_gym.tasks.measurement import Measurement, measure, tool_state, with_noise
 from puma_gym.tasks.objectives import Objective, common_info, diverged_info
 from puma_gym.tasks.reference_tables import control_times, reference_table
@@ -32,7 +33,6 @@ from puma_gym.trajectories import Trajectory
 from puma_gym.validation import check_triple
 
 DEFAULT_SIZE = 480
-Values = list[float]
 _ONE_ARM = np.ones(1, dtype=bool)
 
 

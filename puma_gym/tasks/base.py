@@ -18,7 +18,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 
 from puma_gym.robot import Puma
-from puma_gym.tasks.episode import EpisodeReferences
+from puma_gym.tasks.episode import EpisodeReferences, Values
 from puma_gym.tasks.objectives import MinTime, Objective, Tracking, objective_named
 from puma_gym.trajectories import JOINT, TASK, Space
 from puma_gym.validation import Interval, is_real
@@ -28,9 +28,6 @@ MAX_EPISODE_TIME = 600.0
 # The built-in objectives' names (puma_gym.tasks.objectives has what each one is).
 TRACKING = Tracking.name
 MIN_TIME = MinTime.name
-
-Values = list[float]
-ReferenceValues = tuple[Values, Values, Values]  # position, velocity, acceleration
 
 
 class SuccessRule(Protocol):

@@ -8,14 +8,13 @@ backend ``ops`` and serve both, so ``PumaEnv`` and ``PumaVectorEnv`` share every
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 from puma_gym import formulas
+from puma_gym.formulas import Scalar, Triple
 from puma_gym.parameters import PumaParameters
 from puma_gym.trajectories import JOINT, Space
 
-Scalar = Any  # float (one arm) or an (n,) array (a batch)
-Triple = list  # three Scalars
 Reference = tuple[Triple, Triple, Triple]  # position, velocity, acceleration
 
 

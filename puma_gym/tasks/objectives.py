@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 import numpy as np
 
 from puma_gym import formulas
+from puma_gym.formulas import Scalar
 from puma_gym.tasks.measurement import Measurement
 from puma_gym.tasks.observation import (
     GOAL_OBSERVATION_SIZE,
@@ -37,8 +38,8 @@ if TYPE_CHECKING:
     from puma_gym.robot import Puma
     from puma_gym.tasks.episode import EpisodeReferences
 
-Scalar = Any  # float (one arm) or an (n,) array (a batch)
-Values = Mapping[str, Any]  # the episode's constants, see Objective.episode_values
+# The episode's constants (Objective.episode_values), by name.
+EpisodeConstants = Mapping[str, Any]
 
 
 @dataclass(frozen=True)
@@ -134,18 +135,24 @@ class Objective:
         return dict(episode.info)
 
     # ------------------------------------------------------------ one step
-    def observe(self, state: Measurement, progress: Progress, values: Values, ops) -> list[Scalar]:
+    def observe(self, state: Measurement, progress: Progress, values: EpisodeConstants, ops) -> list[Scalar]:
         """The observation's entries, in ``observation_rows`` order."""
         raise NotImplementedError
 
     def reward(
-        self, state: Measurement, action: list[Scalar], progress: Progress, success: Scalar, values: Values, ops
+        self,
+        state: Measurement,
+        action: list[Scalar],
+        progress: Progress,
+        success: Scalar,
+        values: EpisodeConstants,
+        ops,
     ) -> dict[str, Scalar]:
         """The reward's terms by name; ``action`` is what reached the motors, in [-1, 1]; ``success``
         the success rule's verdict on this step."""
         raise NotImplementedError
 
-    def diverged_reward(self, progress: Progress, values: Values, ops) -> dict[str, Scalar]:
+    def diverged_reward(self, progress: Progress, values: EpisodeConstants, ops) -> dict[str, Scalar]:
         """The terms on the step the simulation diverged on (the episode ends there): the worst
         the episode could still get, so that diverging never pays."""
         raise NotImplementedError
@@ -159,11 +166,11 @@ class Objective:
         terminated = self.terminated(success, ops)
         return terminated, ops.both(ops.neither(terminated), progress.steps >= progress.episode_steps)
 
-    def step_info(self, values: Values, ops) -> dict[str, Any]:
+    def step_info(self, values: EpisodeConstants, ops) -> dict[str, Any]:
         """Entries of every step's info beyond the common ones (``common_info``)."""
         return {}
 
-    def final_info(self, progress: Progress, values: Values, success: Scalar, ops) -> dict[str, Any]:
+    def final_info(self, progress: Progress, values: EpisodeConstants, success: Scalar, ops) -> dict[str, Any]:
         """Entries of the info of an episode's last step (terminated, truncated or diverged)."""
         return {}
 
@@ -183,7 +190,7 @@ class Tracking(Objective):
     def observation_rows(self, error_space: Space) -> list[tuple[str, str, str]]:
         return observation_rows(error_space)
 
-    def observe(self, state: Measurement, progress: Progress, values: Values, ops) -> list[Scalar]:
+    def observe(self, state: Measurement, progress: Progress, values: EpisodeConstants, ops) -> list[Scalar]:
         (jq, jqd, jqdd), (tq, tqd, tqdd) = state.joint_reference, state.task_reference
         remaining = (progress.episode_steps - progress.steps) * self.settings.dt
         return [
@@ -192,7 +199,13 @@ class Tracking(Objective):
         ]  # fmt: skip
 
     def reward(
-        self, state: Measurement, action: list[Scalar], progress: Progress, success: Scalar, values: Values, ops
+        self,
+        state: Measurement,
+        action: list[Scalar],
+        progress: Progress,
+        success: Scalar,
+        values: EpisodeConstants,
+        ops,
     ) -> dict[str, Scalar]:
         s = self.settings
         (e0, e1, e2), (s0, s1, s2) = state.error, s.tracking_scale
@@ -206,7 +219,7 @@ class Tracking(Objective):
             "control": -s.control_weight * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0),
         }
 
-    def diverged_reward(self, progress: Progress, values: Values, ops) -> dict[str, Scalar]:
+    def diverged_reward(self, progress: Progress, values: EpisodeConstants, ops) -> dict[str, Scalar]:
         s, like = self.settings, progress.steps
         return {
             "tracking": ops.full(-s.tracking_weight, like),
@@ -254,18 +267,24 @@ class MinTime(Objective):
             "plan_status": str(episode.info["plan_status"]),
         }
 
-    def observe(self, state: Measurement, progress: Progress, values: Values, ops) -> list[Scalar]:
+    def observe(self, state: Measurement, progress: Progress, values: EpisodeConstants, ops) -> list[Scalar]:
         elapsed = progress.steps * self.settings.dt
         return [*state.q, *state.qd, *values["goal"], *state.x, *values["goal_pose"], elapsed]
 
     def reward(
-        self, state: Measurement, action: list[Scalar], progress: Progress, success: Scalar, values: Values, ops
+        self,
+        state: Measurement,
+        action: list[Scalar],
+        progress: Progress,
+        success: Scalar,
+        values: EpisodeConstants,
+        ops,
     ) -> dict[str, Scalar]:
         dt = self.settings.dt
         settled = self._time_to_goal(progress, success, ops)
         return {"time": ops.full(-dt, state.time), "settle": ops.where(success, progress.steps * dt - settled, 0.0)}
 
-    def diverged_reward(self, progress: Progress, values: Values, ops) -> dict[str, Scalar]:
+    def diverged_reward(self, progress: Progress, values: EpisodeConstants, ops) -> dict[str, Scalar]:
         # The rest of the clock: ending the episode by diverging never pays.
         like = progress.steps
         return {"time": -self.settings.dt * (progress.episode_steps - progress.steps), "settle": ops.full(0.0, like)}
@@ -277,14 +296,14 @@ class MinTime(Objective):
     def terminated(self, success: Scalar, ops) -> Scalar:
         return success
 
-    def step_info(self, values: Values, ops) -> dict[str, Any]:
+    def step_info(self, values: EpisodeConstants, ops) -> dict[str, Any]:
         return {
             "optimal_time": values["optimal_time"],
             "nominal_optimal_time": values["nominal_optimal_time"],
             "plan_status": values["plan_status"],
         }
 
-    def final_info(self, progress: Progress, values: Values, success: Scalar, ops) -> dict[str, Any]:
+    def final_info(self, progress: Progress, values: EpisodeConstants, success: Scalar, ops) -> dict[str, Any]:
         dt = self.settings.dt
         time_to_goal = self._time_to_goal(progress, success, ops)
         return {

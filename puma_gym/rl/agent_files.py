@@ -1,6 +1,6 @@
 """A saved agent's files: the SB3 zip and its sidecar JSON beside it (its sha256, env, base policy,
-scale, ...). Free of torch and of the rest of the package, so that the registry and the scorecard can find a
-sidecar without importing torch."""
+scale, ...). Free of torch and of the rest of the package, so that the rl registry can find a sidecar without
+importing torch."""
 
 from __future__ import annotations
 

@@ -29,7 +29,7 @@ from puma_gym.planning import JointPath, PointToPointPlanner, time_optimal_path
 from puma_gym.planning.circle import circle_joint_path
 from puma_gym.planning.references import min_time_motion
 from puma_gym.planning.toppra_reference import toppra_duration
-from puma_gym.trajectories import seed as tasks
+from puma_gym.trajectories import course as tasks
 
 READY = list(keyframes()["ready"])
 COLD = """

@@ -22,7 +22,7 @@ from puma_gym import Puma
 from puma_gym import trajectories as tr
 from puma_gym.config import parse
 from puma_gym.models import keyframes
-from puma_gym.trajectories import seed as tasks
+from puma_gym.trajectories import course as tasks
 
 
 @dataclass
@@ -46,17 +46,17 @@ def measure(args: Args) -> dict[str, Any]:
     def reach():
         return tr.min_duration_cubic(np.zeros(3), ready, robot.velocity_limits, robot.acceleration_limits)
 
-    constant_circle, blend_circle = tasks.seed_circle, tasks.seed_blend_circle
+    constant_circle, blend_circle = tasks.course_circle, tasks.course_blend_circle
     blended = blend_circle()
     builds = {
         "cubic (home -> ready, 0.85 s)": lambda: tr.cubic(np.zeros(3), ready, 1.0),
         "min_duration_cubic (home -> ready)": reach,
-        "cubic_via (seed Table 2)": via,
-        "parabolic_blend (seed proj3 profile)": tasks.seed_blend_law,
-        "circle (seed C1, 1 lap)": constant_circle,
-        "circle (seed C3, 3 laps, blend)": blend_circle,
-        "circle (seed C3) + reachability check": lambda: blend_circle(robot),
-        "to_joint_space (seed C3, 20 s)": lambda: tr.to_joint_space(blended, robot),
+        "cubic_via (course Table 2)": via,
+        "parabolic_blend (course proj3 profile)": tasks.course_blend_law,
+        "circle (course C1, 1 lap)": constant_circle,
+        "circle (course C3, 3 laps, blend)": blend_circle,
+        "circle (course C3) + reachability check": lambda: blend_circle(robot),
+        "to_joint_space (course C3, 20 s)": lambda: tr.to_joint_space(blended, robot),
     }
     spline, circle_one, joint = via(), constant_circle(), tr.to_joint_space(blended, robot)
     evaluations = {
@@ -116,7 +116,7 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     for row in records["builds"]:
         name, cost = row["name"], min(row["us"])
         emit(f"| {name} | {cost:.1f} | {cost / scipy_build:.2f}x |")
-    emit(f"| anchor: SciPy CubicHermiteSpline (seed Table 2) | {scipy_build:.1f} | 1x |")
+    emit(f"| anchor: SciPy CubicHermiteSpline (course Table 2) | {scipy_build:.1f} | 1x |")
 
     emit("")
     scipy_us = min(records["scipy_evaluate"])

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import gymnasium
 
-from puma_gym.trajectories.seed import BLEND_LAPS
+from puma_gym.trajectories.course import BLEND_LAPS
 
 ENTRY_POINT = "puma_gym.envs.env:PumaEnv"
 VECTOR_ENTRY_POINT = "puma_gym.envs.vector_env:PumaVectorEnv"

@@ -197,7 +197,7 @@ def test_task_pd_stays_within_the_torque_limits_on_the_blended_circle():
 
 
 def seed_task_pd_peak(frame_skip):
-    """Peak demanded |tau| / limit of TaskPD with the seed's exact gains on PumaCircleBlend-v0."""
+    """Peak demanded |tau| / limit of TaskPD with the course's exact gains on PumaCircleBlend-v0."""
     env = gym.make("PumaCircleBlend-v0", frame_skip=frame_skip)
     policy = ControllerPolicy(TaskPD(Puma(), kp=SEED_TASK_KP, kv=SEED_TASK_KV))
     observation, _ = env.reset(seed=0)
@@ -209,7 +209,7 @@ def seed_task_pd_peak(frame_skip):
 
 
 def test_the_seed_task_pd_gains_need_one_kilohertz():
-    # At the simulator's 500 Hz the seed's wrist damping oscillates between the torque limits;
+    # At the simulator's 500 Hz the course's wrist damping oscillates between the torque limits;
     # controlled at 1 kHz the same gains stay far inside them.
     assert seed_task_pd_peak(frame_skip=2)[2] > 1.0
     assert np.all(seed_task_pd_peak(frame_skip=1) < 0.5)

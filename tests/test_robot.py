@@ -290,11 +290,11 @@ def test_seed_singularity_configurations_for_this_geometry(robot):
     # q_a: far from singular by both measures.
     assert abs(reports["q_a"].det_jacobian) > 0.99 * max_det
     assert reports["q_a"].condition_position < 3
-    # q_b: the seed's "close to singular" holds only for the 2x3 position Jacobian (errata item 8);
+    # q_b: the course's "close to singular" holds only for the 2x3 position Jacobian (errata item 8);
     # the full J keeps about half the maximum |det|.
     assert 0.45 * max_det < abs(reports["q_b"].det_jacobian) < 0.6 * max_det
     assert 8 < reports["q_b"].condition_position < 12
-    # q_c: singular in the seed's offset-free geometry, only NEAR-singular here: the forearm offset
+    # q_c: singular in the course's offset-free geometry, only NEAR-singular here: the forearm offset
     # leaves det J = L1 * 0.0203 (5 % of the maximum) and the position Jacobian a condition ~ 144.
     assert reports["q_c"].det_jacobian == pytest.approx(L1 * OFFSET, abs=MUJOCO_TOL)
     assert 0.005 < reports["q_c"].sigma_min_position < 0.01

@@ -16,7 +16,7 @@ from puma_gym.tasks.base import (
 )
 from puma_gym.tasks.documentation import Argument, TaskDoc
 from puma_gym.trajectories import TASK, CircleTrajectory, circle, to_joint_space
-from puma_gym.trajectories.seed import BLEND_ACCELERATION, CIRCLE_CENTER, CIRCLE_PERIOD, CIRCLE_RADIUS
+from puma_gym.trajectories.course import BLEND_ACCELERATION, CIRCLE_CENTER, CIRCLE_PERIOD, CIRCLE_RADIUS
 from puma_gym.validation import Interval
 
 PROFILES = ("constant", "blend", "time_optimal")

@@ -38,8 +38,8 @@ def min_duration_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> 
     return min_duration_cubic(start, goal, robot.velocity_limits, robot.acceleration_limits)
 
 
-def time_optimal_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> Trajectory:
-    """The minimum-time motion at 95 % of the torque limits (``puma_gym.planning.references``)."""
+def planned_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> Trajectory:
+    """The minimum-time motion at 95 % of the torque limits (``planning.references.time_optimal_reference``)."""
     # Imported here: the planners pull in CasADi and SciPy, which the other references do not need.
     from puma_gym.planning.references import time_optimal_reference as plan
 
@@ -48,7 +48,7 @@ def time_optimal_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> 
 
 REFERENCES: dict[str, ReferenceBuilder] = {
     "min_duration_cubic": min_duration_reference,
-    "time_optimal": time_optimal_reference,
+    "time_optimal": planned_reference,
 }
 
 

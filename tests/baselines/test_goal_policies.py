@@ -87,7 +87,7 @@ def test_the_cubics_are_the_seeds_and_the_fastest_within_the_headroom():
     assert np.max(cubic_peak_torque(robot, HOME, READY, 0.999 * fastest.duration)) > TRACKING_HEADROOM
     grid = np.arange(len(fastest.q)) * DT
     np.testing.assert_allclose(fastest.q, cubic(HOME, READY, fastest.duration).at(grid).q, rtol=0, atol=1e-15)
-    # The optimum is faster than the fastest cubic, which is faster than the seed's.
+    # The optimum is faster than the fastest cubic, which is faster than the course's.
     assert time_optimal_motion(robot, HOME, READY, DT).duration < fastest.duration < seed.duration
 
 

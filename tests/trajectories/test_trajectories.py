@@ -11,6 +11,7 @@ from puma_gym.trajectories import (
     PATH,
     TASK,
     circle,
+    course,
     cubic,
     cubic_via,
     heuristic_via_velocities,
@@ -18,7 +19,6 @@ from puma_gym.trajectories import (
     min_duration,
     min_duration_cubic,
     parabolic_blend,
-    seed,
     to_joint_space,
 )
 from puma_gym.trajectories.polynomial import horner
@@ -52,7 +52,7 @@ def around(knots, offset=1e-4):
     return np.concatenate([knots[knots > offset] - offset, knots + offset])
 
 
-# ---------------------------------------------------------------- the via spline (seed Table 2)
+# ---------------------------------------------------------------- the via spline (course Table 2)
 @pytest.fixture
 def via_spline():
     return cubic_via([[0, 0, 0], [-PI / 4, PI / 2, 0], [-PI / 2, PI / 4, 0]], [0, 2.5, 5])
@@ -107,7 +107,7 @@ def test_via_spline_passes_its_points_at_rest_at_the_ends(via_spline):
 
 
 def test_via_heuristic_divides_each_slope_by_its_own_duration():
-    # errata item 1: slopes 1/1 and 1/3 average to 2/3 (the seed's formula would give 1).
+    # errata item 1: slopes 1/1 and 1/3 average to 2/3 (the course report's formula would give 1).
     velocity = heuristic_via_velocities(np.array([[0.0], [1.0], [2.0]]), np.array([0.0, 1.0, 4.0]))
     assert velocity[0, 0] == pytest.approx(2 / 3, abs=EXACT)
 
@@ -201,21 +201,21 @@ def test_cubic_with_boundary_velocities_matches_them():
     assert_derivatives_consistent(trajectory, np.linspace(0.01, 1.99, 50))
 
 
-# ---------------------------------------------------------------- the circle (seed C1)
+# ---------------------------------------------------------------- the circle (course C1)
 @pytest.fixture
-def seed_circle():
+def course_circle():
     return circle((0.6, 0.35), 0.2, period=5.0)
 
 
-def test_seed_circle_start_and_quarter_point(seed_circle):
-    np.testing.assert_allclose(seed_circle.at(0.0).q, [0.8, 0.35, 0.0], atol=EXACT)
-    np.testing.assert_allclose(seed_circle.at(1.25).q, [0.6, 0.55, 0.0], atol=EXACT)  # the TOP (errata item 2)
-    assert seed_circle.duration == pytest.approx(5.0, abs=EXACT)
+def test_seed_circle_start_and_quarter_point(course_circle):
+    np.testing.assert_allclose(course_circle.at(0.0).q, [0.8, 0.35, 0.0], atol=EXACT)
+    np.testing.assert_allclose(course_circle.at(1.25).q, [0.6, 0.55, 0.0], atol=EXACT)  # the TOP (errata item 2)
+    assert course_circle.duration == pytest.approx(5.0, abs=EXACT)
 
 
-def test_circle_radius_speed_and_direction(seed_circle):
+def test_circle_radius_speed_and_direction(course_circle):
     times = np.linspace(0, 5, 1001)
-    point = seed_circle.at(times)
+    point = course_circle.at(times)
     offset = point.q[:, :2] - [0.6, 0.35]
     np.testing.assert_allclose(np.hypot(*offset.T), 0.2, atol=EXACT)
     np.testing.assert_allclose(np.hypot(*point.qd[:, :2].T), 0.2 * 2 * PI / 5, atol=EXACT)
@@ -227,8 +227,8 @@ def test_circle_radius_speed_and_direction(seed_circle):
     np.testing.assert_allclose(clockwise.at(1.25).q, [0.6, 0.15, 0.0], atol=EXACT)
 
 
-def test_circle_derivatives_match_finite_differences(seed_circle):
-    assert_derivatives_consistent(seed_circle, np.linspace(0.001, 4.999, 300))
+def test_circle_derivatives_match_finite_differences(course_circle):
+    assert_derivatives_consistent(course_circle, np.linspace(0.001, 4.999, 300))
 
 
 def test_circle_options():
@@ -238,46 +238,46 @@ def test_circle_options():
     np.testing.assert_allclose(arc.end, [-1.0, 0.0, 0.3], atol=EXACT)
 
 
-def test_constant_speed_circle_holds_its_end_at_rest(seed_circle):
-    point = seed_circle.at(7.0)
+def test_constant_speed_circle_holds_its_end_at_rest(course_circle):
+    point = course_circle.at(7.0)
     np.testing.assert_allclose(point.q, [0.8, 0.35, 0.0], atol=EXACT)
     np.testing.assert_array_equal(point.qd, 0.0)
     np.testing.assert_array_equal(point.qdd, 0.0)
 
 
-# ---------------------------------------------------------------- the parabolic blend (seed C3)
+# ---------------------------------------------------------------- the parabolic blend (course C3)
 @pytest.fixture
-def seed_blend():
+def course_blend():
     return parabolic_blend(6 * PI, 2 * PI / 5, 2 * PI / 25)
 
 
-def test_seed_blend_values(seed_blend):
+def test_seed_blend_values(course_blend):
     expected = {2.5: PI / 4, 5.0: PI, 10.0: 3 * PI, 15.0: 5 * PI, 17.5: 5.75 * PI, 20.0: 6 * PI}
     for t, beta in expected.items():
-        assert seed_blend.at(t).q[0] == pytest.approx(beta, abs=EXACT), t
-    assert seed_blend.duration == pytest.approx(20.0, abs=EXACT)
-    assert seed_blend.at(20.0).qd[0] == pytest.approx(0.0, abs=EXACT)
-    assert seed_blend.at(10.0).qd[0] == pytest.approx(2 * PI / 5, abs=EXACT)
-    np.testing.assert_allclose(seed_blend.knots, [0, 5, 15, 20], atol=EXACT)
+        assert course_blend.at(t).q[0] == pytest.approx(beta, abs=EXACT), t
+    assert course_blend.duration == pytest.approx(20.0, abs=EXACT)
+    assert course_blend.at(20.0).qd[0] == pytest.approx(0.0, abs=EXACT)
+    assert course_blend.at(10.0).qd[0] == pytest.approx(2 * PI / 5, abs=EXACT)
+    np.testing.assert_allclose(course_blend.knots, [0, 5, 15, 20], atol=EXACT)
     # errata item 3: the correct deceleration law.
     for t in (15.0, 16.3, 18.0, 19.9):
-        assert seed_blend.at(t).q[0] == pytest.approx(6 * PI - 0.5 * (2 * PI / 25) * (20 - t) ** 2, abs=EXACT)
-        assert seed_blend.at(t).qd[0] == pytest.approx((2 * PI / 25) * (20 - t), abs=EXACT)
+        assert course_blend.at(t).q[0] == pytest.approx(6 * PI - 0.5 * (2 * PI / 25) * (20 - t) ** 2, abs=EXACT)
+        assert course_blend.at(t).qd[0] == pytest.approx((2 * PI / 25) * (20 - t), abs=EXACT)
 
 
-def test_seed_blend_never_exceeds_its_acceleration_bound(seed_blend):
-    _, point = seed_blend.sample(0.001)
+def test_seed_blend_never_exceeds_its_acceleration_bound(course_blend):
+    _, point = course_blend.sample(0.001)
     assert np.max(np.abs(point.qdd)) <= 2 * PI / 25 * (1 + 1e-12)
     assert np.max(point.qd) <= 2 * PI / 5 * (1 + 1e-12)
     assert np.all(np.diff(point.q[:, 0]) >= 0)  # monotone: never runs backwards or overshoots
-    assert seed_blend.at(25.0).q[0] == pytest.approx(6 * PI, abs=EXACT)
+    assert course_blend.at(25.0).q[0] == pytest.approx(6 * PI, abs=EXACT)
 
 
-def test_blend_derivatives_match_finite_differences(seed_blend):
-    times = np.concatenate([away_from(np.linspace(0, 22, 441), seed_blend.knots), around(seed_blend.knots)])
-    assert_derivatives_consistent(seed_blend, times)
-    for knot in seed_blend.knots[1:-1]:  # continuous position and speed across the inner knots
-        left, right = seed_blend.at(np.array([knot - 1e-9])), seed_blend.at(np.array([knot + 1e-9]))
+def test_blend_derivatives_match_finite_differences(course_blend):
+    times = np.concatenate([away_from(np.linspace(0, 22, 441), course_blend.knots), around(course_blend.knots)])
+    assert_derivatives_consistent(course_blend, times)
+    for knot in course_blend.knots[1:-1]:  # continuous position and speed across the inner knots
+        left, right = course_blend.at(np.array([knot - 1e-9])), course_blend.at(np.array([knot + 1e-9]))
         np.testing.assert_allclose(left.q, right.q, atol=1e-8)
         np.testing.assert_allclose(left.qd, right.qd, atol=1e-8)
 
@@ -304,14 +304,14 @@ def test_blended_circle_starts_and_ends_at_rest():
 
 
 def test_task_factories_build_the_seed_references():
-    # seed.seed_circle / seed_blend_circle must equal the seed's C1 and C3 written out here.
+    # course.course_circle / course_blend_circle must equal the course's C1 and C3 written out here.
     written_out = {
-        seed.seed_circle: circle((0.6, 0.35), 0.2, period=5.0),
-        seed.seed_blend_circle: circle((0.6, 0.35), 0.2, period=5.0, laps=3, acceleration=2 * PI / 25),
-        seed.seed_blend_law: parabolic_blend(6 * PI, 2 * PI / 5, 2 * PI / 25),
+        course.course_circle: circle((0.6, 0.35), 0.2, period=5.0),
+        course.course_blend_circle: circle((0.6, 0.35), 0.2, period=5.0, laps=3, acceleration=2 * PI / 25),
+        course.course_blend_law: parabolic_blend(6 * PI, 2 * PI / 5, 2 * PI / 25),
     }
     for factory, expected in written_out.items():
-        built = factory() if factory is seed.seed_blend_law else factory(Puma())
+        built = factory() if factory is course.course_blend_law else factory(Puma())
         assert built.duration == pytest.approx(expected.duration, abs=EXACT)
         for t in np.linspace(0.0, expected.duration, 41):
             for ours, theirs in zip(built.at(t), expected.at(t), strict=True):
@@ -349,10 +349,10 @@ def test_joint_circle_is_continuous_elbow_down_and_differentiable(joint_circle):
     assert_derivatives_consistent(joint, np.concatenate([np.linspace(0.01, 19.99, 150), around([5.0, 15.0])]))
 
 
-def test_scalar_and_array_evaluation_agree(joint_circle, via_spline, seed_blend):
+def test_scalar_and_array_evaluation_agree(joint_circle, via_spline, course_blend):
     _, task, joint = joint_circle
     times = np.array([0.0, 0.3, 2.5, 4.999, 5.0, 12.0, 20.0, 30.0])
-    for trajectory in (task, joint, via_spline, seed_blend):
+    for trajectory in (task, joint, via_spline, course_blend):
         many = trajectory.at(times)
         for k, t in enumerate(times):
             one = trajectory.at(float(t))
@@ -369,8 +369,8 @@ def test_horner_evaluates_each_row_at_its_own_time():
     np.testing.assert_allclose(horner(coefficients, tau), expected, rtol=1e-14, atol=0)
 
 
-def test_container_shapes_and_rows(via_spline, seed_circle, seed_blend):
-    for trajectory, space in ((via_spline, JOINT), (seed_circle, TASK), (seed_blend, PATH)):
+def test_container_shapes_and_rows(via_spline, course_circle, course_blend):
+    for trajectory, space in ((via_spline, JOINT), (course_circle, TASK), (course_blend, PATH)):
         assert trajectory.space is space
         n = len(trajectory.t)
         assert trajectory.t[0] == 0.0 and trajectory.t[-1] == pytest.approx(trajectory.duration)
@@ -448,7 +448,7 @@ def test_circle_out_of_reach_names_the_point(robot):
         circle((0.6, 0.35), 0.5, period=5.0, robot=robot)
     with pytest.raises(ValueError, match="outside its joint limits"):
         circle((0.2, -0.5), 0.1, period=5.0, robot=robot)  # within reach, but not within the shoulder's range
-    circle((0.6, 0.35), 0.2, period=5.0, robot=robot)  # the seed's circle is fine
+    circle((0.6, 0.35), 0.2, period=5.0, robot=robot)  # the course's circle is fine
 
 
 def test_joint_space_refuses_what_it_cannot_map(robot, via_spline):

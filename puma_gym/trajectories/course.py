@@ -1,8 +1,8 @@
 """The course report's references: the one place their numbers live.
 
 The tasks, the reports and the benchmarks read them from here; the tests write the course's
-numbers out themselves, so that a wrong value here fails them. ``seed_circle``,
-``seed_blend_circle`` and ``seed_blend_law`` build the course's circle references from these numbers.
+numbers out themselves, so that a wrong value here fails them. ``course_circle``,
+``course_blend_circle`` and ``course_blend_law`` build the course's circle references from these numbers.
 """
 
 from __future__ import annotations
@@ -25,12 +25,12 @@ BLEND_LAPS = 3
 BLEND_ACCELERATION = 2 * math.pi / 25  # rad/s^2, the bound on the path angle's acceleration
 
 
-def seed_blend_law() -> PiecewisePolynomial:
+def course_blend_law() -> PiecewisePolynomial:
     """The path angle beta(t) of part C3 (rad): ``BLEND_LAPS`` laps, cruise 2 pi / ``CIRCLE_PERIOD``."""
     return parabolic_blend(2 * math.pi * BLEND_LAPS, 2 * math.pi / CIRCLE_PERIOD, BLEND_ACCELERATION)
 
 
-def seed_circle(robot: Puma | None = None) -> CircleTrajectory:
+def course_circle(robot: Puma | None = None) -> CircleTrajectory:
     """The circle of part C1: one lap in ``CIRCLE_PERIOD`` s at constant speed (task space, m, rad).
 
     Args:
@@ -39,7 +39,7 @@ def seed_circle(robot: Puma | None = None) -> CircleTrajectory:
     return circle(CIRCLE_CENTER, CIRCLE_RADIUS, period=CIRCLE_PERIOD, robot=robot)
 
 
-def seed_blend_circle(robot: Puma | None = None) -> CircleTrajectory:
+def course_blend_circle(robot: Puma | None = None) -> CircleTrajectory:
     """The circle of part C3: ``BLEND_LAPS`` laps under the parabolic blend, from rest to rest.
 
     Args:

@@ -23,26 +23,23 @@ import numpy as np
 
 from puma_gym.baselines import TorquePolicy, make_policy
 from puma_gym.evaluation.protocols import CONDITIONS, EpisodeSpec, condition_episode
-from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
-from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES, OBSERVATION_SLICES
+from puma_gym.registration import ENV_IDS, REGISTRATIONS, Registration
+from puma_gym.tasks.objectives import Objective
 
 # Tasks beyond the registered ids: an id with keyword arguments. The circle with its reference at
 # the torque limits shows what each controller does when the reference uses the whole budget.
 TASK_VARIANTS = {"PumaCircle-v0/time_optimal": ("PumaCircle-v0", {"profile": "time_optimal", "laps": 3})}
-TASK_NAMES = (*ENV_IDS, *TASK_VARIANTS)
-# Per id: the info entry that measures its tracking error, and the unit the table uses for it
-# (the minimum-time task's is the distance to the goal in joint space).
-ERROR_METRIC = {
-    "PumaReach-v0": ("joint_error", "mrad"),
-    "PumaTrackJoint-v0": ("joint_error", "mrad"),
-    **{i: ("joint_error", "mrad") for i in MIN_TIME_IDS},
-}
-DEFAULT_ERROR_METRIC = ("position_error", "mm")
+TASK_NAMES = (*ENV_IDS, *TASK_VARIANTS)  # the built-in ones; task_names() adds the tasks registered since
 ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
 # A demanded torque counts as saturated beyond its limit by more than this fraction (round-off);
 # a joint is at its limit within this many rad of it (MuJoCo's limit constraint acts there).
 SATURATION_TOLERANCE = 1e-9
 JOINT_LIMIT_BAND = 1e-3
+
+
+def task_names() -> tuple[str, ...]:
+    """Every task name: the registered ids (with those of ``register_task``) and ``TASK_VARIANTS``."""
+    return (*REGISTRATIONS, *TASK_VARIANTS)
 
 
 def resolve_task(task: str) -> tuple[str, dict[str, Any]]:
@@ -52,12 +49,24 @@ def resolve_task(task: str) -> tuple[str, dict[str, Any]]:
         return env_id, dict(kwargs)
     if task in REGISTRATIONS:
         return task, {}
-    raise ValueError(f"task must be one of {list(TASK_NAMES)}, got {task!r}")
+    raise ValueError(f"task must be one of {list(task_names())}, got {task!r}")
+
+
+def registration(task: str) -> Registration:
+    """The registration of a task name (a variant's is its id's)."""
+    return REGISTRATIONS[resolve_task(task)[0]]
+
+
+def task_objective(task: str) -> Objective:
+    """The objective of a task name: what its episodes record and its tables show."""
+    return registration(task).objective
 
 
 def error_metric(task: str) -> tuple[str, str]:
-    """(info key, display unit) of the tracking error of a task name."""
-    return ERROR_METRIC.get(resolve_task(task)[0], DEFAULT_ERROR_METRIC)
+    """(info key, display unit) of the tracking error of a task name (the minimum-time task's is the
+    distance to the goal in joint space)."""
+    entry = registration(task)
+    return entry.error_key, entry.error_unit
 
 
 @dataclass
@@ -75,7 +84,7 @@ class Episode:
     x_reference: np.ndarray  # (N, 3)
     demanded_torque: np.ndarray  # (N, 3) N m, the policy's torque before the motors clip it
     applied_torque: np.ndarray  # (N, 3) N m
-    error: np.ndarray  # (N,) the task's tracking error (m or rad, see ERROR_METRIC)
+    error: np.ndarray  # (N,) the task's tracking error (m or rad, its registration's error_key)
     torque_limits: np.ndarray  # (3,) N m
     success: bool
     diverged: bool
@@ -134,17 +143,10 @@ def make_env(task: str, condition: str = "nominal", **kwargs: Any) -> gym.Env:
     return gym.make(env_id, **arguments)
 
 
-def _slices(task: str) -> dict[str, slice]:
-    """The observation layout of ``task``: the minimum-time task observes the goal, not a reference."""
-    return GOAL_OBSERVATION_SLICES if resolve_task(task)[0] in MIN_TIME_IDS else OBSERVATION_SLICES
-
-
-def _references(task: str, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The joint and tool references of observations ``states`` (steps, size): the goal and its
-    tool pose for the minimum-time task."""
-    if resolve_task(task)[0] in MIN_TIME_IDS:
-        return states[:, GOAL_OBSERVATION_SLICES["goal"]], states[:, GOAL_OBSERVATION_SLICES["goal_pose"]]
-    joint, tool = OBSERVATION_SLICES["joint_reference"], OBSERVATION_SLICES["task_reference"]
+def _references(objective: Objective, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The joint and tool references of observations ``states`` (steps, size), where the objective
+    keeps them (the minimum-time one: the goal and its tool pose); the positions of each."""
+    joint, tool = (objective.observation_slices[name] for name in objective.reference_slices)
     return states[:, joint][:, :3], states[:, tool][:, :3]
 
 
@@ -267,12 +269,13 @@ def _episodes(
     nominal model's (NaN for a tracking task); ``first_observations`` (arms, size) the reset's
     observations; ``indices`` each arm's bank episode (None: off a bank)."""
     episodes = []
-    layout = _slices(task)
+    objective = task_objective(task)
+    layout = objective.observation_slices
     indices = [None] * len(seeds) if indices is None else list(indices)
     for arm, seed in enumerate(seeds):
         last = int(recording.lengths[arm])
         states = recording.observations[:last, arm]
-        q_reference, x_reference = _references(task, states)
+        q_reference, x_reference = _references(objective, states)
         optimal = float(optimal_times[arm])
         # The minimum-time task's: an episode cut by max_steps before it arrived has not arrived (inf).
         arrival = float(recording.time_to_goal[arm])

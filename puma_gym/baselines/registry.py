@@ -28,9 +28,10 @@ from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
 from puma_gym.controllers import ComputedTorque, Controller, JointPD, OperationalSpace, TaskPD
 from puma_gym.envs.env import PumaEnv
-from puma_gym.registration import MIN_TIME_IDS, REGISTRATIONS
+from puma_gym.registration import REGISTRATIONS
 from puma_gym.robot import Puma
 from puma_gym.tasks import MIN_TIME, TRACKING
+from puma_gym.tasks.objectives import OBJECTIVES, Objective
 
 # The package extras a policy can need beyond the core: (a module it brings, how to install it).
 EXTRAS = {"rl": ("stable_baselines3", 'pip install -e ".[rl]"')}
@@ -56,8 +57,16 @@ class LazyFunction:
 
 # The tracking ids whose error is in task space: where a residual trained on the task-space bank runs.
 TASK_SPACE_TRACKING = tuple(
-    env_id for env_id, r in REGISTRATIONS.items() if r.error_space == "task" and env_id not in MIN_TIME_IDS
+    env_id for env_id, r in REGISTRATIONS.items() if r.error_space == "task" and not r.objective.arrives
 )
+
+
+def acts_on(objective: str, task: str | Objective) -> bool:
+    """Whether a policy of ``objective`` (a name of ``POLICY_OBJECTIVES``) reads the observation of
+    ``task`` (a registered id, or its objective): its objective is that one, or one of your own built
+    on it (a subclass)."""
+    task_objective = REGISTRATIONS[task].objective if isinstance(task, str) else task
+    return isinstance(task_objective, type(OBJECTIVES[objective]))
 
 
 @dataclass(frozen=True)
@@ -88,8 +97,7 @@ class PolicySpec:
 
     def runs_on(self, env_id: str) -> bool:
         """Whether this policy is for the registered id ``env_id``."""
-        objective = MIN_TIME if env_id in MIN_TIME_IDS else TRACKING
-        return objective == self.objective and (self.tasks is None or env_id in self.tasks)
+        return acts_on(self.objective, env_id) and (self.tasks is None or env_id in self.tasks)
 
 
 def unwrapped_puma(env: gym.Env) -> PumaEnv:
@@ -310,7 +318,7 @@ def register_policy(
         tasks = tuple(tasks) if not isinstance(tasks, str) else (tasks,)
         if not tasks or not all(isinstance(task, str) and task for task in tasks):
             raise ValueError(f"tasks must be None or a non-empty sequence of env ids, got {tasks!r}")
-        other = [t for t in tasks if t in REGISTRATIONS and (t in MIN_TIME_IDS) != (objective == MIN_TIME)]
+        other = [t for t in tasks if t in REGISTRATIONS and not acts_on(objective, t)]
         if other:
             raise ValueError(f"tasks {other} are not {objective} tasks: a policy's tasks share its objective")
     spec = PolicySpec(factory, description, tasks, available or (lambda: True), objective)
@@ -332,11 +340,11 @@ def make_policy(name: str, env: gym.Env) -> Policy:
         raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
     spec = POLICIES[name]
     unwrapped = env.unwrapped
-    objective = unwrapped.task.objective.name if isinstance(unwrapped, PumaEnv) else None
-    if objective is not None and objective != spec.objective:
-        fitting = sorted(n for n, s in POLICIES.items() if s.objective == objective)
+    objective = unwrapped.task.objective if isinstance(unwrapped, PumaEnv) else None
+    if objective is not None and not acts_on(spec.objective, objective):
+        fitting = sorted(n for n, s in POLICIES.items() if acts_on(s.objective, objective))
         raise ValueError(
-            f"policy {name!r} is for the {spec.objective} tasks, not a {objective} one: use one of {fitting}"
+            f"policy {name!r} is for the {spec.objective} tasks, not a {objective.name} one: use one of {fitting}"
         )
     task = getattr(getattr(unwrapped, "spec", None), "id", None)
     if spec.tasks is not None and task is not None and task not in spec.tasks:

@@ -17,7 +17,7 @@ from puma_gym.evaluation.engine import Request, run
 from puma_gym.evaluation.policies import REGISTERED, PolicySource
 from puma_gym.evaluation.protocols import CONDITIONS, OVERVIEW, OVERVIEW_REFERENCES, EpisodeSpec, condition_episode
 from puma_gym.evaluation.summaries import Summary, summarize
-from puma_gym.rollout import TASK_NAMES, Episode, make_env, resolve_task
+from puma_gym.rollout import Episode, make_env, resolve_task, task_names
 from puma_gym.validation import check_count
 
 
@@ -105,7 +105,7 @@ class CompareConfig:
 
     def __post_init__(self) -> None:
         if self.tasks is not None:
-            self.tasks = check_names(self.tasks, TASK_NAMES, "tasks")
+            self.tasks = check_names(self.tasks, task_names(), "tasks")
         unavailable = unavailable_policies()
         asked = [name for name in self.policies or () if name in unavailable]
         if asked:

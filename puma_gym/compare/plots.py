@@ -20,9 +20,8 @@ from matplotlib.patches import Patch
 
 from puma_gym.evaluation.protocols import CONDITIONS
 from puma_gym.models import JOINT_NAMES
-from puma_gym.registration import MIN_TIME_IDS
 from puma_gym.robot import Puma
-from puma_gym.rollout import ERROR_SCALE, Episode, error_metric, resolve_task
+from puma_gym.rollout import ERROR_SCALE, Episode, error_metric, task_objective
 from puma_gym.tasks.min_time import POSITION_TOLERANCE
 from puma_gym.trajectories.plots import save_figure
 
@@ -39,7 +38,7 @@ DISTANCE_FLOOR = 0.05
 
 def is_min_time(task: str) -> bool:
     """Whether ``task`` (an id or a variant) is scored by its time to the goal, not a tracking error."""
-    return resolve_task(task)[0] in MIN_TIME_IDS
+    return task_objective(task).arrives
 
 
 def _error_axis_label(task: str) -> tuple[float, str]:

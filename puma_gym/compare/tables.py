@@ -38,14 +38,12 @@ COLUMNS = (
 
 
 def headline(summary: Summary) -> str:
-    """The row's headline metric over its episodes: the RMS error's (or the gap's) mean [95 % CI], IQM."""
-    if summary.objective == "min_time":
-        stats = summary.statistics["gap"]
-        low, high = stats.mean_ci
-        return f"gap {_percent(stats.mean)} [{_percent(low)}, {_percent(high)}], IQM {_percent(stats.iqm)}"
-    stats = summary.statistics["rms_error"]
-    low, high = stats.mean_ci
-    return f"RMS {stats.mean:.3f} [{low:.3f}, {high:.3f}], IQM {stats.iqm:.3f}"
+    """The row's headline metric over its episodes (its objective's: a tracking task's RMS error, the
+    minimum-time task's gap): mean [95 % CI], IQM."""
+    metric = summary.objective.metric
+    stats = summary.statistics[metric.name]
+    mean, low, high, iqm = (metric.show(v) for v in (stats.mean, *stats.mean_ci, stats.iqm))
+    return f"{metric.label} {mean} [{low}, {high}], IQM {iqm}"
 
 
 def _cell(name: str, value: object, summary: Summary) -> str:
@@ -100,7 +98,7 @@ STATISTICS_COLUMNS = ("headline_metric", "mean", "mean_low", "mean_high", "iqm",
 
 
 def _statistics_cells(summary: Summary) -> list[object]:
-    name = "gap" if summary.objective == "min_time" else "rms_error"
+    name = summary.objective.metric.name
     stats = summary.statistics[name]
     return [name, stats.mean, *stats.mean_ci, stats.iqm, *stats.iqm_ci, "" if stats.std is None else stats.std]
 

@@ -17,8 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from puma_gym.evaluate.scorecard import check_comparable, read_number
-from puma_gym.tasks import MIN_TIME
+from puma_gym.evaluate.scorecard import check_comparable, protocol_objective, read_number
 
 DPI = 110
 
@@ -29,7 +28,7 @@ def scorecard_figure(card: dict[str, Any], others: Sequence[dict[str, Any]] = ()
     check_comparable(card, *others)
     series = {c["policy"]["label"]: c["episodes"] for c in (card, *others)}
     protocol = card["protocol"]
-    min_time = protocol["objective"] == MIN_TIME
+    min_time = protocol_objective(protocol).arrives
     panels = list(protocol["conditions"] if min_time else protocol["tasks"])
     figure = Figure(figsize=(5.5 * len(panels) + 3, 4.5), layout="constrained")
     axes = figure.subplots(1, len(panels), squeeze=False)[0]

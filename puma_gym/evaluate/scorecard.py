@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,8 @@ import puma_gym
 from puma_gym.evaluate.schema import SCHEMA_VERSION, validate
 from puma_gym.evaluation.protocols import Protocol
 from puma_gym.evaluation.summaries import Summary, summarize
-from puma_gym.tasks import MIN_TIME
+from puma_gym.rollout import task_objective
+from puma_gym.tasks.objectives import Objective
 
 INFINITE = "inf"
 
@@ -42,8 +43,14 @@ def read_number(value: float | str) -> float:
     return math.inf if value == INFINITE else float(value)
 
 
-def episode_row(record: dict[str, Any], objective: str) -> dict[str, Any]:
-    """An episode's scorecard row from its record."""
+def protocol_objective(protocol: Protocol | dict[str, Any]) -> Objective:
+    """The objective of a protocol's tasks (or a scorecard's ``protocol`` entry's): they share one."""
+    tasks = protocol["tasks"] if isinstance(protocol, dict) else protocol.tasks
+    return task_objective(tasks[0])
+
+
+def episode_row(record: dict[str, Any], objective: Objective) -> dict[str, Any]:
+    """An episode's scorecard row from its record: the common fields and the objective's ``record_fields``."""
     row = {
         "task": record["task"],
         "condition": record["condition"],
@@ -56,23 +63,11 @@ def episode_row(record: dict[str, Any], objective: str) -> dict[str, Any]:
         "saturated_steps": int(record["saturated_steps"]),
         "joint_limit_steps": int(record["joint_limit_steps"]),
     }
-    if objective == MIN_TIME:
-        return row | {
-            "time_to_goal": number(record["time_to_goal"]),
-            "optimal_time": float(record["optimal_time"]),
-            "nominal_optimal_time": float(record["nominal_optimal_time"]),
-            "gap": number(record["gap"]),
-            "nominal_gap": number(record["nominal_gap"]),
-            "score": float(record["score"]),
-        }
-    return (
-        row
-        | {"unit": record["unit"]}
-        | {name: number(record[name]) for name in ("rms_error", "rms_after_start", "max_error", "final_error")}
-    )
+    own = {name: record[name] for name in objective.record_fields}
+    return row | {name: value if isinstance(value, str) else number(value) for name, value in own.items()}
 
 
-def aggregate_rows(records: Sequence[dict[str, Any]], objective: str) -> list[dict[str, Any]]:
+def aggregate_rows(records: Sequence[dict[str, Any]], objective: Objective) -> list[dict[str, Any]]:
     """One row per (task, condition), in the protocol's order: ``summarize`` of its records."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for record in records:
@@ -80,7 +75,7 @@ def aggregate_rows(records: Sequence[dict[str, Any]], objective: str) -> list[di
     return [_aggregate(summarize(group), group, objective) for group in groups.values()]
 
 
-def _aggregate(summary: Summary, group: Sequence[dict[str, Any]], objective: str) -> dict[str, Any]:
+def _aggregate(summary: Summary, group: Sequence[dict[str, Any]], objective: Objective) -> dict[str, Any]:
     row = {
         "task": summary.task,
         "condition": summary.condition,
@@ -88,21 +83,7 @@ def _aggregate(summary: Summary, group: Sequence[dict[str, Any]], objective: str
         "success_rate": summary.success_rate,
         "diverged": int(summary.diverged),
     }
-    if objective == MIN_TIME:
-        row |= {
-            "mean_time_to_goal": summary.time_to_goal if math.isfinite(summary.time_to_goal) else None,
-            "gap": _gap(summary.optimality_gap, summary.median_gap, summary.worst_gap, [r["gap"] for r in group]),
-            "nominal_gap": _gap(summary.nominal_gap, summary.nominal_median_gap, summary.nominal_worst_gap,
-                                [r["nominal_gap"] for r in group]),
-        }  # fmt: skip
-    else:
-        row |= {
-            "unit": summary.unit,
-            "rms_error": number(summary.rms_error),
-            "max_error": number(summary.max_error),
-            "final_error": number(summary.final_error),
-            "rms_after_start": number(summary.rms_after_start),
-        }
+    row |= {name: AGGREGATES[name](summary, group) for name in objective.aggregates}
     return row | {"statistics": {name: stats.describe(number) for name, stats in summary.statistics.items()}}
 
 
@@ -116,6 +97,21 @@ def _gap(mean: float, median: float, worst: float, gaps: Sequence[float]) -> dic
         "worst": number(worst),
         "arrived_mean": float(np.mean(arrived)) if arrived else None,
     }
+
+
+# The fields an objective's aggregate row may name (its ``aggregates``), from a group's summary and records.
+AGGREGATES: dict[str, Callable[[Summary, Sequence[dict[str, Any]]], Any]] = {
+    "unit": lambda s, group: s.unit,
+    "rms_error": lambda s, group: number(s.rms_error),
+    "max_error": lambda s, group: number(s.max_error),
+    "final_error": lambda s, group: number(s.final_error),
+    "rms_after_start": lambda s, group: number(s.rms_after_start),
+    "mean_time_to_goal": lambda s, group: s.time_to_goal if math.isfinite(s.time_to_goal) else None,
+    "gap": lambda s, group: _gap(s.optimality_gap, s.median_gap, s.worst_gap, [r["gap"] for r in group]),
+    "nominal_gap": lambda s, group: _gap(
+        s.nominal_gap, s.nominal_median_gap, s.nominal_worst_gap, [r["nominal_gap"] for r in group]
+    ),
+}
 
 
 def protocol_entry(protocol: Protocol, split: str, episodes_per_group: int | None, complete: bool) -> dict[str, Any]:
@@ -145,7 +141,7 @@ def scorecard(
 ) -> dict[str, Any]:
     """The scorecard of ``policy`` (its entry) from its ``records`` (every seed's, in the protocol's
     order), with the references' (entry, records) aggregated beside it."""
-    objective = protocol.objective
+    objective = protocol_objective(protocol)
     entry = protocol_entry(protocol, split, episodes_per_group, complete)
     scored = {record["task"] for record in records}
     entry["tasks"] = [task for task in entry["tasks"] if task in scored]  # a reduced protocol's own
@@ -240,7 +236,7 @@ def markdown(card: dict[str, Any], beside: Sequence[dict[str, Any]] = ()) -> str
     rows = [(policy["label"], card["aggregates"])]
     rows += [(r["policy"]["label"] + " (reference)", r["aggregates"]) for r in card["references"]]
     rows += [(other["policy"]["label"], other["aggregates"]) for other in beside]
-    if protocol["objective"] == MIN_TIME:
+    if protocol_objective(protocol).arrives:
         header = ["policy", "task", "condition", "episodes", "success", "gap mean [95 % CI]", "gap IQM [95 % CI]",
                   "gap sample std", "median / worst (arrivals' mean)", "score T*/T mean [95 % CI]",
                   "nominal gap mean", "seeds' mean gaps"]  # fmt: skip

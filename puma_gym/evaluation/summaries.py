@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 
 from puma_gym.evaluation.statistics import Statistics, aggregate
-from puma_gym.rollout import ERROR_SCALE, Episode, error_metric
+from puma_gym.rollout import ERROR_SCALE, Episode, error_metric, task_objective
+from puma_gym.tasks.objectives import Objective
 from puma_gym.tasks.transient import after_start
 
 # The per-episode figures a record holds, in the task's display unit (errors) or as counts.
@@ -37,11 +38,6 @@ METRICS = (
     *COUNTS,
     *MIN_TIME_METRICS,
 )
-# The metrics each objective's aggregates carry statistics of.
-STATISTICS = {
-    "tracking": (*TRACKING_METRICS, "success", "saturated_steps", "joint_limit_steps"),
-    "min_time": ("gap", "nominal_gap", "score", "success", "saturated_steps", "joint_limit_steps"),
-}
 
 
 def _rms(values: np.ndarray) -> float:
@@ -141,12 +137,13 @@ class Summary:
     nominal_gap: float | None = None
     nominal_median_gap: float | None = None
     nominal_worst_gap: float | None = None
-    # Per metric of ``STATISTICS``: mean and IQM over the episodes with their intervals, the sample std.
+    # Per metric of the objective's ``statistics``: mean and IQM over the episodes with their intervals, the sample std.
     statistics: dict[str, Statistics] = field(default_factory=dict)
 
     @property
-    def objective(self) -> str:
-        return "tracking" if self.optimality_gap is None else "min_time"
+    def objective(self) -> Objective:
+        """The task's objective: its headline metric, its columns, what its statistics are of."""
+        return task_objective(self.task)
 
 
 def _column(records: Sequence[dict[str, Any]], name: str) -> np.ndarray:
@@ -191,7 +188,7 @@ def summarize(episodes: Sequence[Episode | dict[str, Any]]) -> Summary:
         diverged=sum(int(r["diverged"]) for r in records),
         **_objective_columns(records, finite),
     )
-    summary.statistics = {name: aggregate(*_table(records, name)) for name in STATISTICS[summary.objective]}
+    summary.statistics = {name: aggregate(*_table(records, name)) for name in summary.objective.statistics}
     return summary
 
 

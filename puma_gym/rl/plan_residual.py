@@ -38,7 +38,6 @@ from puma_gym.baselines.adaptive_planning import (
     friction_window,
 )
 from puma_gym.robot import Puma
-from puma_gym.tasks import MIN_TIME
 from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
 from puma_gym.validation import check_count
 
@@ -144,7 +143,7 @@ def plan_residual_from(agent: Any, sidecar: dict[str, Any], env: gym.Env) -> Pla
     Raises:
         ValueError: for an env of another task, or an agent trained with another window or range.
     """
-    if env.task.objective.name != MIN_TIME:
+    if not env.task.objective.arrives:
         raise ValueError(f"a plan residual acts on the minimum-time task, not the {env.task.name} task")
     steps = check_count(sidecar.get("estimate_steps", ESTIMATE_STEPS), "the sidecar's estimate_steps")
     if float(sidecar.get("plan_scale_max", PLAN_SCALE_MAX)) != PLAN_SCALE_MAX:

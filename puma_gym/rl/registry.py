@@ -18,10 +18,9 @@ import gymnasium as gym
 
 from puma_gym.baselines.registry import make_policy, unwrapped_puma
 from puma_gym.envs.env import PumaEnv
-from puma_gym.registration import MIN_TIME_IDS, REGISTRATIONS, Registration
+from puma_gym.registration import REGISTRATIONS, Registration
 from puma_gym.rl.agent_files import sidecar_path
 from puma_gym.rl.error_view import ERROR_VIEW_BOUND, check_error_gain
-from puma_gym.tasks import MIN_TIME
 
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 # A sidecar's ``acts_on`` for an agent whose action is the friction of its base's replan
@@ -87,11 +86,11 @@ def compatible(trained_on: Registration, env: PumaEnv) -> bool:
     the same objective, and its tracking error in the same space. A tracking agent trained on the
     task-space bank (PumaTrack-v0) so runs on the course's circles too; the plan of a minimum-time
     agent is the same task's."""
-    objective = env.objective.name
-    if objective == MIN_TIME:
+    if not isinstance(env.objective, type(trained_on.objective)):
+        return False
+    if env.objective.arrives:
         return trained_on.task == env.task.name
-    minimum_time = any(trained_on == REGISTRATIONS[env_id] for env_id in MIN_TIME_IDS)
-    return not minimum_time and trained_on.error_space == env.task.error_space.name
+    return trained_on.error_space == env.task.error_space.name
 
 
 def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:

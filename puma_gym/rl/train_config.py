@@ -16,7 +16,7 @@ from puma_gym.baselines.registry import make_policy
 from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
 from puma_gym.envs.random_friction import RandomFriction
-from puma_gym.registration import ENV_IDS, MIN_TIME_IDS, REGISTRATIONS
+from puma_gym.registration import ENV_IDS, REGISTRATIONS
 from puma_gym.rl.error_view import check_error_gain
 from puma_gym.rl.hyperparameters import HYPERPARAMETERS
 from puma_gym.rl.residual_wrapper import MinTimeShaping, ResidualWrapper
@@ -120,7 +120,8 @@ class TrainConfig:
                 raise ValueError("error_gain trains on one env (n_envs=1): ResidualVecEnv has no error view")
             self.error_gain = check_error_gain(self.error_gain)  # its env's observation is checked by the wrapper
         if self.fade_radius is not None and not self.min_time:
-            raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(MIN_TIME_IDS)}), not {self.env_id}")
+            arriving = [env_id for env_id, entry in REGISTRATIONS.items() if entry.objective.arrives]
+            raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(arriving)}), not {self.env_id}")
         if self.scale is None:
             # A residual corrects the base; from scratch the agent needs the whole torque range.
             self.scale = 1.0 if self.base == "none" else 0.2
@@ -153,7 +154,7 @@ class TrainConfig:
     @property
     def min_time(self) -> bool:
         """Whether the run is on the minimum-time task (scored by the optimality gap, shaped reward)."""
-        return self.env_id in MIN_TIME_IDS
+        return REGISTRATIONS[self.env_id].objective.arrives
 
     @property
     def condition(self) -> str:

@@ -16,12 +16,9 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from puma_gym.rollout import registration
 from puma_gym.sweep.spec import AXES
 
-# The tolerance a policy must keep to "survive" a mismatch, in the table's units (mm, mrad).
-# The bank ids' are the course ids' of the same space.
-TOLERANCES = {"PumaCircle-v0": 5.0, "PumaCircleBlend-v0": 5.0, "PumaReach-v0": 20.0, "PumaTrack-v0": 5.0,
-              "PumaTrackJoint-v0": 20.0}  # fmt: skip
 AXIS_LABELS = {
     "payload": "payload [kg]",
     "friction_scale": "joint friction [x documented]",
@@ -29,6 +26,12 @@ AXIS_LABELS = {
     "action_delay": "action delay [control steps of 2 ms]",
     "torque_limit_scale": "torque limits [x nominal]",
 }
+
+
+def tolerance(task: str) -> float | None:
+    """The error a policy must keep to "survive" a mismatch on ``task``, in the table's unit (mm, mrad):
+    its registration's ``survival_tolerance`` (None: it has none)."""
+    return registration(task).survival_tolerance
 
 
 def curves(rows: list[dict[str, Any]], metric: str = "rms_error") -> dict[tuple[str, str, str], dict[float, list]]:
@@ -76,7 +79,8 @@ def plot_sweep(rows: list[dict[str, Any]], folder: str | Path) -> list[Path]:
             finite = [x for x in spread if np.isfinite(x) and x > 0]
             if finite and max(finite) / min(finite) > 10:
                 panel.set_yscale("log")
-            panel.axhline(TOLERANCES.get(task, np.nan), color="k", linestyle=":", linewidth=1)
+            limit = tolerance(task)
+            panel.axhline(np.nan if limit is None else limit, color="k", linestyle=":", linewidth=1)
             panel.set(xlabel=AXIS_LABELS[axis])
             panel.grid(True, alpha=0.3)
         panels[0].set_ylabel(f"RMS tracking error [{units.get(task, '')}]")
@@ -100,16 +104,17 @@ def survival_table(rows: list[dict[str, Any]]) -> str:
         "|---" * (3 + len(axes)) + "|",
     ]
     for task, policy in sorted({(t, p) for (t, _, p) in table}):
-        tolerance = TOLERANCES.get(task, np.inf)
+        limit = tolerance(task)
+        limit = np.inf if limit is None else limit
         cells = []
         for axis in axes:
             points = table.get((task, axis, policy), {})
             survived = None
             # Along the axis away from nominal (torque limits get weaker as the value drops).
             for value in sorted(points, reverse=axis == "torque_limit_scale"):
-                if np.median(points[value]) > tolerance:
+                if np.median(points[value]) > limit:
                     break
                 survived = value
             cells.append("-" if survived is None else f"{survived:g}")
-        lines.append(f"| {task} | {tolerance:g} {units.get(task, '')} | {policy} | " + " | ".join(cells) + " |")
+        lines.append(f"| {task} | {limit:g} {units.get(task, '')} | {policy} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

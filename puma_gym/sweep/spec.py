@@ -26,8 +26,8 @@ from typing import Any
 from puma_gym.baselines import POLICIES
 from puma_gym.envs.arguments import RANGES
 from puma_gym.evaluation.protocols import EpisodeSpec, check_protocol
-from puma_gym.registration import TRACKING_IDS
-from puma_gym.tasks import TRACKING
+from puma_gym.registration import REGISTRATIONS
+from puma_gym.rollout import task_objective
 from puma_gym.validation import is_real
 
 if sys.version_info >= (3, 11):
@@ -158,7 +158,7 @@ def build_spec(data: dict[str, Any]) -> SweepSpec:
     available = [name for name, spec in POLICIES.items() if spec.available()]
     episodes = _protocol_episodes(data) if "protocol" in data else None
     default_tasks = list(DEFAULT_TASKS) if episodes is None else list(dict.fromkeys(e.task for e in episodes))
-    tasks = _names(data.get("tasks", default_tasks), TRACKING_IDS, "tasks")  # its metrics are the tracking ones
+    tasks = _names(data.get("tasks", default_tasks), sweep_tasks(), "tasks")
     policies = _names(data.get("policies", available), available, "policies")
     seeds = data.get("seeds", list(DEFAULT_SEEDS))
     if (
@@ -195,12 +195,18 @@ def build_spec(data: dict[str, Any]) -> SweepSpec:
     return spec
 
 
+def sweep_tasks() -> tuple[str, ...]:
+    """The ids a sweep runs: those whose objective is scored by a tracking error (its figures' metric),
+    the ids of ``register_task`` too."""
+    return tuple(env_id for env_id, entry in REGISTRATIONS.items() if not entry.objective.arrives)
+
+
 def _protocol_episodes(data: dict[str, Any]) -> tuple[EpisodeSpec, ...]:
     """The nominal episodes of the config's protocol and split (the first ``episodes`` of each task)."""
     if "tasks" in data or "seeds" in data:
         raise ValueError("give tasks and seeds, or a protocol (with split and episodes), not both")
     protocol = check_protocol(data["protocol"])
-    if protocol.objective != TRACKING:
+    if any(task_objective(task).arrives for task in protocol.tasks):
         raise ValueError(f"protocol must be a tracking protocol for a sweep (its figures are the tracking error), "
                          f"got {protocol.name!r}")  # fmt: skip
     split = protocol.check_split(data.get("split", protocol.splits[0]))

@@ -94,6 +94,27 @@ class Clock(NamedTuple):
         return began | (now == self.start) if self.start is not None else began
 
 
+class Metric(NamedTuple):
+    """An objective's headline metric: the record field a row of a table is read by, and how it is shown.
+
+    ``name``: the field of an episode's record (``puma_gym.evaluation.summaries``) and of a summary's
+    ``statistics``; ``label``: what a table calls it; ``unit``: its display unit, None for the task's
+    error unit (its registration's ``error_unit``, mm or mrad, in which the record already is);
+    ``scale``: the record's value to the display unit (a gap is a fraction, shown in %).
+    """
+
+    name: str
+    label: str
+    unit: str | None = None
+    scale: float = 1.0
+
+    def show(self, value: float) -> str:
+        """``value`` (the record's) in the display unit: a signed percentage, or three decimals."""
+        if self.unit == "%":
+            return f"{self.scale * value:+.1f} %" if math.isfinite(value) else "inf"
+        return f"{self.scale * value:.3f}"
+
+
 class Objective:
     """The face every objective has. Subclass it, set the class attributes, override the methods.
 
@@ -107,12 +128,30 @@ class Objective:
     (n,) array, each list three (n,) arrays, each string an (n,) object array.
 
     ``settings`` (a ``RewardSettings``) is set by the env through ``configured``.
+
+    What the layers above ask of it (they never ask its name): ``metric`` (its headline ``Metric``),
+    ``columns`` (the ``Summary`` fields of its own, beside the common ones), ``record_fields`` (the
+    fields of an episode's record it produces, which a scorecard row copies), ``statistics`` (the
+    record fields a summary and a scorecard aggregate carry statistics of), ``aggregates`` (the
+    fields of a scorecard's aggregate row of its own), ``observation_slices`` (where its
+    observation keeps the arm's state) and ``reference_slices`` (the entries an episode's joint and
+    tool references are read from: the references, or the goal and its pose), ``arrives`` (its
+    episodes end on arriving at a goal and are scored by the time to it against an optimum, which
+    the figures then show; otherwise by the tracking error along the reference).
     """
 
     name: ClassVar[str] = "objective"
     observation_size: ClassVar[int] = OBSERVATION_SIZE
     reward_terms: ClassVar[tuple[str, ...]] = ()
     clock: ClassVar[Clock | None] = None
+    metric: ClassVar[Metric] = Metric("rms_error", "RMS")
+    columns: ClassVar[tuple[str, ...]] = ()
+    record_fields: ClassVar[tuple[str, ...]] = ()
+    statistics: ClassVar[tuple[str, ...]] = ("success", "saturated_steps", "joint_limit_steps")
+    aggregates: ClassVar[tuple[str, ...]] = ()
+    observation_slices: ClassVar[Mapping[str, slice]] = OBSERVATION_SLICES
+    reference_slices: ClassVar[tuple[str, str]] = ("joint_reference", "task_reference")
+    arrives: ClassVar[bool] = False
     settings: RewardSettings | None = None
 
     def configured(self, settings: RewardSettings) -> Objective:
@@ -186,6 +225,11 @@ class Tracking(Objective):
     observation_size = OBSERVATION_SIZE
     reward_terms = ("tracking", "velocity", "control")
     clock = Clock(OBSERVATION_SLICES["time_remaining"].start, -1)
+    metric = Metric("rms_error", "RMS")
+    columns = ("rms_after_start",)
+    record_fields = ("unit", "rms_error", "rms_after_start", "max_error", "final_error")
+    statistics = ("rms_error", "rms_after_start", "max_error", "final_error", *Objective.statistics)
+    aggregates = ("unit", "rms_error", "max_error", "final_error", "rms_after_start")
 
     def observation_rows(self, error_space: Space) -> list[tuple[str, str, str]]:
         return observation_rows(error_space)
@@ -246,6 +290,15 @@ class MinTime(Objective):
     observation_size = GOAL_OBSERVATION_SIZE
     reward_terms = ("time", "settle")
     clock = Clock(GOAL_OBSERVATION_SLICES["time_elapsed"].start, 1, 0.0)
+    metric = Metric("gap", "gap", "%", 100.0)
+    columns = ("optimal_time", "time_to_goal", "optimality_gap", "worst_gap", "median_gap",
+               "nominal_gap", "nominal_median_gap", "nominal_worst_gap")  # fmt: skip
+    record_fields = ("time_to_goal", "optimal_time", "nominal_optimal_time", "gap", "nominal_gap", "score")
+    statistics = ("gap", "nominal_gap", "score", *Objective.statistics)
+    aggregates = ("mean_time_to_goal", "gap", "nominal_gap")
+    observation_slices = GOAL_OBSERVATION_SLICES
+    reference_slices = ("goal", "goal_pose")
+    arrives = True
 
     def observation_rows(self, error_space: Space) -> list[tuple[str, str, str]]:
         return goal_observation_rows()
@@ -361,6 +414,7 @@ def objective_named(objective: str | Objective) -> Objective:
 __all__ = [
     "OBJECTIVES",
     "Clock",
+    "Metric",
     "MinTime",
     "Objective",
     "Progress",

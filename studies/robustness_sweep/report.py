@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from puma_gym.evaluation.statistics import aggregate
-from puma_gym.sweep.figures import TOLERANCES, curves, survival_table
+from puma_gym.sweep.figures import curves, survival_table, tolerance
 from puma_gym.sweep.spec import AXES
 
 # The policies the headline names: the best analytic tracker, its adaptive form, the learned residual on it.
@@ -63,7 +63,7 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         "",
         "The largest mismatch each policy survives: the largest value of each axis up to which the median RMS "
         "tracking error over the seeds stays within the tolerance ("
-        + ", ".join(f"{task} {TOLERANCES[task]:g} {units[task]}" for task in sorted(units))
+        + ", ".join(f"{task} {tolerance(task):g} {units[task]}" for task in sorted(units))
         + "), every smaller value included; '-': not even the nominal model.",
         "",
         survival_table(rows),

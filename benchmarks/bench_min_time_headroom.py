@@ -71,6 +71,7 @@ _Q, _QD, _GOAL = (GOAL_OBSERVATION_SLICES[k] for k in ("q", "qd", "goal"))
 class Args:
     pairs: int = 25  # validation pairs the parameters are chosen on
     test_pairs: int = 0  # test pairs scored (0: all of the split)
+    grid_values: int = 0  # the first this many values of each parameter's grid (0: all; a smoke test takes 1)
     jobs: int = 2
     out: str = ""  # folder for the results page (default docs/results, and its headline blocks)
 
@@ -133,9 +134,10 @@ def validation_score(policy: Any, pairs: int) -> tuple[float, float]:
     return result["score"], result["success"]
 
 
-def grid_scores(design: str, bound: float, pairs: int) -> list[dict[str, Any]]:
-    """Every grid point of ``design``: its parameters, validation score and arrivals."""
-    grid = GRIDS[design]
+def grid_scores(design: str, bound: float, pairs: int, values: int = 0) -> list[dict[str, Any]]:
+    """Every grid point of ``design`` (from the first ``values`` of each parameter's; 0: all): its
+    parameters, validation score and arrivals."""
+    grid = {name: options[: values or None] for name, options in GRIDS[design].items()}
     points = []
     for values in itertools.product(*grid.values()):
         parameters = dict(zip(grid, values))
@@ -160,7 +162,7 @@ def measure(args: Args) -> dict[str, Any]:
     base_env.close()
     designs = []
     for design, bound in itertools.product(GRIDS, BOUNDS):
-        points = grid_scores(design, bound, args.pairs)
+        points = grid_scores(design, bound, args.pairs, args.grid_values)
         name = f"headroom_{design.replace(' ', '_')}_{bound:g}"
         factory = functools.partial(
             Corrected, design=design, bound=bound, parameters=dict(best_point(points)["parameters"])

@@ -91,7 +91,8 @@ def test_bench_min_time(tmp_path):
 
 def test_bench_min_time_headroom(tmp_path):
     # --jobs 2: the script's corrections, registered in its __main__, are sent to spawned workers.
-    run("bench_min_time_headroom.py", "--pairs", "1", "--test-pairs", "1", "--jobs", "2", "--out", str(tmp_path))
+    run("bench_min_time_headroom.py", "--pairs", "1", "--test-pairs", "1", "--grid-values", "1", "--jobs", "2",
+        "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "min_time_headroom")
     for row in ("| + friction feedforward | 0.2 |", "| + terminal stiffness | 1 |", "| + terminal PTOS | 0.2 |"):
         assert row in text

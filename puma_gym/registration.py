@@ -123,6 +123,12 @@ MIN_TIME_IDS = tuple(env_id for env_id, registration in REGISTRATIONS.items() if
 TRACKING_IDS = tuple(env_id for env_id in ENV_IDS if env_id not in MIN_TIME_IDS)
 
 
+def task_changes() -> dict[str, Registration]:
+    """The ids this process registered or replaced since importing the package (``register_task``):
+    what a worker process, which knows only the built-in ids, must be given."""
+    return {env_id: r for env_id, r in REGISTRATIONS.items() if _BUILT_IN.get(env_id) is not r}
+
+
 def register_task(env_id: str, registration: Registration, *, overwrite: bool = False) -> Registration:
     """Add a task of your own: ``REGISTRATIONS[env_id]`` and its Gymnasium id, after which
     ``gymnasium.make(env_id)``, compare, evaluate and sweep run it like a built-in id, asking its
@@ -157,6 +163,10 @@ def _register(env_id: str, registration: Registration) -> None:
         max_episode_steps=None,
         disable_env_checker=True,
     )
+
+
+# The ids as the package defines them: ``task_changes`` is what a process added or replaced since.
+_BUILT_IN: dict[str, Registration] = dict(REGISTRATIONS)
 
 
 def register_all() -> None:

@@ -1,8 +1,8 @@
 """A task of your own, as docs/environments.md shows it: an objective built on ``Tracking``, a task
 builder and ``register_task``; compare, a scorecard and a sweep then run it without an edit to the package.
 
-The run is in this process (``jobs=1``, one sweep worker reads its registration too: see the docs
-for workers of another process).
+Spawned worker processes are handed the task's registration as they are handed the policies
+registered here (``baselines.policy_workers``).
 """
 
 import dataclasses
@@ -68,6 +68,17 @@ def test_compare_runs_the_task_with_the_tracking_policies(registered, tmp_path):
     assert summary.task == registered and summary.unit == "mm" and summary.objective is OBJECTIVE
     assert summary.rms_error < 5.0 and summary.optimality_gap is None
     assert (tmp_path / "comparison.md").read_text().count(registered) >= 1
+
+
+def test_worker_processes_are_given_the_task_and_score_it_as_this_process_does(registered, tmp_path):
+    # Two spawned workers know only the built-in ids until the payload hands them this one.
+    kwargs = {"tasks": [registered], "policies": ["osc", "joint_pd"], "seeds": [0], "max_steps": 50, "plots": False}
+    alone = compare(CompareConfig(**kwargs, out=str(tmp_path / "alone"), jobs=1)).records
+    spawned = compare(CompareConfig(**kwargs, out=str(tmp_path / "spawned"), jobs=2)).records
+    assert set(spawned) == set(alone) and len(alone) == 4
+    for key, rows in alone.items():
+        assert [r["rms_error"] for r in spawned[key]] == [r["rms_error"] for r in rows]
+        assert {r["worker"] for r in spawned[key]} != {r["worker"] for r in rows}  # run elsewhere
 
 
 def test_a_scorecard_of_a_protocol_of_the_task_aggregates_what_its_objective_says(registered):

@@ -66,8 +66,8 @@ def test_a_registration_that_cannot_be_pickled_is_refused_when_required_and_left
         with pytest.raises(ValueError, match=refused), policy_pool(2, required=["locked", "osc"]):
             pass
         with pytest.warns(UserWarning, match="'locked' registered here cannot be sent.*the workers run without it"):
-            payload, removed = policy_payload(required=["osc"])
-        assert cloudpickle.loads(payload) == {} and removed == ()
+            payload, removed, tasks = policy_payload(required=["osc"])
+        assert cloudpickle.loads(payload) == {} and removed == () and cloudpickle.loads(tasks) == {}
     finally:
         unregister_policy("locked")
     bundled = POLICIES["joint_pd"]

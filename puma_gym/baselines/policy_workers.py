@@ -2,8 +2,9 @@
 the sweeps (local or on Ray).
 
 A spawned worker (``puma_gym.workers``) imports the package and so knows only the bundled
-policies. Each worker of ``policy_pool``, and each Ray task of a sweep, is handed the policies this
-process registered, replaced or removed since it imported the package (``register_policy``),
+policies and the built-in ids. Each worker of ``policy_pool``, and each Ray task of a sweep, is
+handed the policies this process registered, replaced or removed since it imported the package
+(``register_policy``) and the tasks it registered (``puma_gym.registration.register_task``),
 pickled with cloudpickle: a lambda or a class defined in a script by value, so that it travels
 too; one imported from a module by reference (the workers import that module).
 """
@@ -20,12 +21,13 @@ from typing import Any
 import cloudpickle
 
 from puma_gym.baselines.registry import BUNDLED_NAMES, POLICIES, policy_changes
+from puma_gym.registration import register_task, task_changes
 from puma_gym.workers import fresh_pool
 
 
-def policy_payload(required: Iterable[str] = ()) -> tuple[bytes, tuple[str, ...]]:
-    """What a worker needs to make its ``POLICIES`` this process's: (the policies added or replaced,
-    pickled; the bundled names removed).
+def policy_payload(required: Iterable[str] = ()) -> tuple[bytes, tuple[str, ...], bytes]:
+    """What a worker needs to make its ``POLICIES`` and its ids this process's: (the policies added or
+    replaced, pickled; the bundled names removed; the tasks registered here, pickled).
 
     A policy added here that cannot be pickled is left out with a warning, unless its name is in
     ``required`` (the policies the work runs by name): one script-local registration that the
@@ -53,11 +55,20 @@ def policy_payload(required: Iterable[str] = ()) -> tuple[bytes, tuple[str, ...]
                 "the workers run without it",
                 stacklevel=2,
             )
-    return cloudpickle.dumps(sent), removed
+    try:
+        tasks = cloudpickle.dumps(task_changes())
+    except Exception as error:  # a task builder or objective that does not pickle
+        raise ValueError(
+            f"a task registered here cannot be sent to worker processes ({error}): run with jobs=1 (one "
+            "worker), or define its builder and objective in a module the workers can import"
+        ) from None
+    return cloudpickle.dumps(sent), removed, tasks
 
 
-def install_policies(payload: bytes, removed: tuple[str, ...]) -> None:
-    """In a worker: make its ``POLICIES`` the parent's (``policy_payload``'s)."""
+def install_policies(payload: bytes, removed: tuple[str, ...], tasks: bytes | None = None) -> None:
+    """In a worker: make its ``POLICIES`` and its ids the parent's (``policy_payload``'s)."""
+    for env_id, registration in (cloudpickle.loads(tasks) if tasks else {}).items():
+        register_task(env_id, registration, overwrite=True)
     try:
         changed = {name: cloudpickle.loads(spec) for name, spec in cloudpickle.loads(payload).items()}
     except Exception as error:  # e.g. a factory's module that this worker cannot import
@@ -70,9 +81,11 @@ def install_policies(payload: bytes, removed: tuple[str, ...]) -> None:
         POLICIES.pop(name, None)
 
 
-def run_with_policies(payload: bytes, removed: tuple[str, ...], function: Callable[..., Any], *args: Any) -> Any:
+def run_with_policies(
+    payload: bytes, removed: tuple[str, ...], tasks: bytes, function: Callable[..., Any], *args: Any
+) -> Any:
     """``function(*args)`` after ``install_policies``: a Ray task's form of ``policy_pool``'s initializer."""
-    install_policies(payload, removed)
+    install_policies(payload, removed, tasks)
     return function(*args)
 
 

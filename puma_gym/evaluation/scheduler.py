@@ -197,7 +197,7 @@ def _ray(
     except ImportError as error:
         raise ValueError(f"--engine ray needs the ray extra (pip install -e '.[ray]'): {error}") from None
     # Before Ray starts: a policy the work needs that cannot be pickled is refused first.
-    payload, removed = policy_payload(required)
+    payload, removed, tasks = policy_payload(required)
     started_here = not ray.is_initialized()
     if started_here:
         try:
@@ -211,7 +211,7 @@ def _ray(
     remote = ray.remote(max_retries=3)(run_with_policies)
     try:
         shared = ray.put(payload)
-        pending = {remote.remote(shared, removed, run_work, unit, catch): unit for unit in work}
+        pending = {remote.remote(shared, removed, tasks, run_work, unit, catch): unit for unit in work}
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
             for reference in done:

@@ -12,8 +12,8 @@ import gymnasium as gym
 import pytest
 
 from puma_gym.compare import CompareConfig, compare
-from puma_gym.evaluate.scorecard import scorecard
-from puma_gym.evaluation.protocols import Protocol, condition_episode
+from puma_gym.evaluate import EvaluateConfig, evaluate
+from puma_gym.evaluation.protocols import PROTOCOLS, Protocol, condition_episode, register_protocol
 from puma_gym.evaluation.summaries import episode_record
 from puma_gym.registration import REGISTRATIONS, Registration, register_task
 from puma_gym.rollout import run_spec, task_objective
@@ -81,8 +81,7 @@ def test_worker_processes_are_given_the_task_and_score_it_as_this_process_does(r
         assert {r["worker"] for r in spawned[key]} != {r["worker"] for r in rows}  # run elsewhere
 
 
-def test_a_scorecard_of_a_protocol_of_the_task_aggregates_what_its_objective_says(registered):
-    # puma-gym evaluate refuses the protocol: the shipped scorecard schema names the protocols it holds.
+def test_evaluate_scores_a_protocol_of_the_task_as_its_objective_says(registered, tmp_path):
     protocol = Protocol(
         name="my_circle",
         version=1,
@@ -94,14 +93,28 @@ def test_a_scorecard_of_a_protocol_of_the_task_aggregates_what_its_objective_say
         episodes=lambda split: [condition_episode(registered, c, s) for c in ("nominal", "friction") for s in (0, 1)],
         held_out=False,
     )
-    records = [episode_record(run_spec(spec, "osc")) for spec in protocol.episodes("test")]
-    card = scorecard(protocol, "test", None, True, {"label": "osc"}, records)
+    register_protocol(protocol)
+    try:
+        with pytest.raises(ValueError, match="the protocol 'my_circle' exists"):
+            register_protocol(protocol)
+        # puma-gym evaluate by name, on two spawned workers: the card is validated against the shipped schema.
+        card = evaluate(EvaluateConfig(protocol="my_circle", policy="osc", out=str(tmp_path), jobs=2)).card
+    finally:
+        PROTOCOLS.pop("my_circle")
+    assert card["protocol"]["name"] == "my_circle" and card["protocol"]["objective"] == "squared_tracking"
     assert [a["condition"] for a in card["aggregates"]] == ["nominal", "friction"]
     assert all(a["unit"] == "mm" and list(a["statistics"]) == list(Tracking.statistics) for a in card["aggregates"])
     assert [set(row) - {"task", "condition", "seed", "index", "policy_seed", "success", "diverged", "steps",
                         "saturated_steps", "joint_limit_steps"} for row in card["episodes"]] == [
         set(Tracking.record_fields)
     ] * 4  # fmt: skip
+    # Each episode's figure is the one this process rolls out.
+    records = [episode_record(run_spec(spec, "osc")) for spec in protocol.episodes("test")]
+    assert [row["rms_error"] for row in card["episodes"]] == [pytest.approx(r["rms_error"], rel=1e-12) for r in records]
+    with pytest.raises(ValueError, match="lower-case"):
+        register_protocol(dataclasses.replace(protocol, name="My Circle"))
+    with pytest.raises(ValueError, match="registered ids"):
+        register_protocol(dataclasses.replace(protocol, name="other", tasks=("Nowhere-v0",)))
 
 
 def test_a_sweep_runs_the_task_against_its_survival_tolerance(registered, tmp_path):

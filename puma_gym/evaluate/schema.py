@@ -176,9 +176,8 @@ def _all_of(value, schema, root, path):
 
 
 def _if(value, schema, root, path):
-    if "then" in schema and _error(value, schema["if"], root, path) is None:
-        return _error(value, schema["then"], root, path)
-    return None
+    branch = "then" if _error(value, schema["if"], root, path) is None else "else"
+    return _error(value, schema[branch], root, path) if branch in schema else None
 
 
 def _ref(value, schema, root, path):
@@ -201,6 +200,7 @@ _KEYWORDS = {
     "allOf": _all_of,
     "if": _if,
     "then": lambda v, s, r, p: None,  # read by "if"
+    "else": lambda v, s, r, p: None,  # read by "if"
     "$ref": _ref,
 }
 _ORDER = tuple(_KEYWORDS)

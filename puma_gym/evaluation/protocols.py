@@ -22,6 +22,7 @@ protocol name and version scored the same episodes.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -255,6 +256,27 @@ OVERVIEW = Protocol(
     source=_overview_source,
     held_out=False,
 )
+
+
+def register_protocol(protocol: Protocol, *, overwrite: bool = False) -> Protocol:
+    """Add a protocol of your own (its episodes on any registered id, a task of your own too), after
+    which ``puma-gym evaluate`` scores it by name like the built-in ones.
+
+    Raises:
+        ValueError: for a name that is taken (unless ``overwrite``) or not lower-case letters, digits
+            and underscores, a split it does not list, or a task that is not a registered id.
+    """
+    if not isinstance(protocol, Protocol):
+        raise ValueError(f"protocol must be a Protocol, got {type(protocol).__name__}")
+    if not re.fullmatch(r"[a-z][a-z0-9_]*", protocol.name):
+        raise ValueError(f"a protocol's name must be lower-case letters, digits and _, got {protocol.name!r}")
+    if protocol.name in PROTOCOLS and not overwrite:
+        raise ValueError(f"the protocol {protocol.name!r} exists: pass overwrite=True to replace it")
+    unknown = [task for task in protocol.tasks if task not in REGISTRATIONS]
+    if unknown:
+        raise ValueError(f"a protocol's tasks must be registered ids, got {unknown}")
+    PROTOCOLS[protocol.name] = protocol
+    return protocol
 
 
 def check_protocol(name: str | None) -> Protocol:

@@ -119,7 +119,8 @@ def _delete(path):
 
 TRACKING_BREAKS = [
     _set(["scorecard_version"], 1),
-    _set(["protocol", "name"], "golf"),
+    _set(["protocol", "name"], "Golf course"),  # a name is lower-case letters, digits and _
+    _set(["protocol", "objective"], "min_time"),  # then its rows must be gaps
     _set(["protocol", "split"], "train"),
     _set(["protocol", "version"], 0),
     _set(["protocol", "complete"], "yes"),

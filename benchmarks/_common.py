@@ -95,12 +95,6 @@ def arrived_mean(aggregate: dict) -> float:
 ARRIVING = 0.95
 
 
-def below_half(aggregate: dict, half: float) -> bool:
-    """Whether a scorecard aggregate's mean gap is at most ``half`` (half of time_optimal's) with at least
-    ``ARRIVING`` of its pairs arriving."""
-    return arrived_mean(aggregate) <= half and aggregate["success_rate"] >= ARRIVING
-
-
 def arrived_statistics(gaps: Sequence[float | str | None]) -> Statistics | None:
     """``puma_gym.evaluation.statistics.aggregate`` of the gaps of the episodes that arrived (a failure's
     gap is inf, or "inf" as records hold it): their mean and its 95 % stratified-bootstrap interval; None

@@ -81,7 +81,7 @@ def as_sb3_vec_env(venv: PumaVectorEnv):
             raise AttributeError(f"the arms of a PumaVectorEnv share their attributes; cannot set {attr_name!r}")
 
         def env_method(self, method_name: str, *args, indices=None, **kwargs) -> list[Any]:
-            return [getattr(self.venv.env, method_name)(*args, **kwargs) for _ in self._get_indices(indices)]
+            return [getattr(self.venv, method_name)(*args, **kwargs) for _ in self._get_indices(indices)]
 
         def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
             return [False for _ in self._get_indices(indices)]

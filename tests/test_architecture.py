@@ -235,6 +235,23 @@ def test_the_single_and_the_batched_env_repeat_no_step_logic():
     assert code_windows(single) & code_windows(single)
 
 
+def test_the_batched_env_builds_no_single_env_and_both_are_configured_alike():
+    """PumaVectorEnv imports nothing of PumaEnv's module; both envs hold an ArmConfig of the same settings."""
+    import ast
+
+    from puma_gym.envs import PumaEnv, PumaVectorEnv
+    from puma_gym.envs.arm_config import ArmConfig
+
+    tree = ast.parse((PACKAGE / "envs" / "vector_env.py").read_text())
+    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert "puma_gym.envs.env" not in imported
+    single, batched = PumaEnv("circle", friction_scale=0.5), PumaVectorEnv(2, "circle", friction_scale=0.5)
+    assert isinstance(single.config, ArmConfig) and isinstance(batched.config, ArmConfig)
+    assert single.config.settings == batched.config.settings
+    assert not any(isinstance(value, PumaEnv) for value in vars(batched).values())
+    single.close(), batched.close()
+
+
 def test_baselines_hands_on_no_planner_name():
     # The planners are imported from puma_gym.planning; the baselines package re-exports none of them.
     import puma_gym.baselines as baselines

@@ -27,6 +27,7 @@ from puma_gym.baselines.goal_policies import GoalPolicy, MotionBuilder
 from puma_gym.baselines.policies import ControllerPolicy
 from puma_gym.baselines.protocol import Policy
 from puma_gym.controllers import ComputedTorque, Controller, JointPD, OperationalSpace, TaskPD
+from puma_gym.envs.arm_config import ArmConfig
 from puma_gym.envs.env import PumaEnv
 from puma_gym.registration import REGISTRATIONS
 from puma_gym.robot import Puma
@@ -108,9 +109,18 @@ def unwrapped_puma(env: gym.Env) -> PumaEnv:
     return unwrapped
 
 
-def nominal_robot(env: gym.Env) -> Puma:
+def arm_config(env: gym.Env | gym.vector.VectorEnv) -> ArmConfig:
+    """The ``ArmConfig`` of a puma_gym env or vector env under any wrappers (what a policy is built
+    for: its model file, control period, task and objective); a ValueError for another env."""
+    config = getattr(env.unwrapped, "config", None)
+    if not isinstance(config, ArmConfig):
+        raise ValueError(f"env must be a puma_gym env or vector env, got {type(env.unwrapped).__name__}")
+    return config
+
+
+def nominal_robot(env: gym.Env | gym.vector.VectorEnv) -> Puma:
     """The analytic model a controller designer has: the env's model file without friction or payload."""
-    return unwrapped_puma(env).nominal_robot
+    return arm_config(env).nominal_robot
 
 
 def _analytic(controller_type: type[Controller]) -> Callable[[gym.Env], ControllerPolicy]:
@@ -122,16 +132,16 @@ def _analytic(controller_type: type[Controller]) -> Callable[[gym.Env], Controll
 
 def _adaptive(env: gym.Env) -> AdaptiveFriction:
     """``osc_adaptive``: ``osc`` on the nominal model and an online friction estimate from zero."""
-    robot, puma_env = nominal_robot(env), unwrapped_puma(env)
-    base = ControllerPolicy(OperationalSpace(robot))
-    return AdaptiveFriction(base, robot, puma_env.dt, clock=puma_env.objective.clock)
+    config = arm_config(env)
+    base = ControllerPolicy(OperationalSpace(config.nominal_robot))
+    return AdaptiveFriction(base, config.nominal_robot, config.dt, clock=config.objective.clock)
 
 
 def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) -> Callable[[gym.Env], GoalPolicy]:
     def build(env: gym.Env) -> GoalPolicy:
-        puma_env = unwrapped_puma(env)
-        robot, clock = puma_env.nominal_robot, puma_env.objective.clock
-        return GoalPolicy(robot, puma_env.dt, plan, None if controller_type is None else controller_type(robot), clock)
+        config = arm_config(env)
+        robot, clock = config.nominal_robot, config.objective.clock
+        return GoalPolicy(robot, config.dt, plan, None if controller_type is None else controller_type(robot), clock)
 
     return build
 
@@ -139,17 +149,17 @@ def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) 
 def _oracle_policy(env: gym.Env) -> GoalPolicy:
     """``time_optimal`` planned on the plant ``env`` runs: told its friction scale, its torque limit
     scale and its payload (the env's ``robot`` carries it), not its action delay."""
-    puma_env = unwrapped_puma(env)
-    settings = puma_env.settings
+    config = arm_config(env)
+    settings = config.settings
     plan = goal_policies.plant_motion_builder(settings.friction_scale, settings.torque_limit_scale)
-    return GoalPolicy(puma_env.robot, puma_env.dt, plan, clock=puma_env.objective.clock)
+    return GoalPolicy(config.robot, config.dt, plan, clock=config.objective.clock)
 
 
 def _adaptive_plan(env: gym.Env) -> AdaptivePlanPolicy:
     """``time_optimal_adaptive``: ``time_optimal`` on the nominal model, its friction measured and replanned."""
-    puma_env = unwrapped_puma(env)
-    step = float(puma_env.model.opt.timestep)
-    return AdaptivePlanPolicy(puma_env.nominal_robot, puma_env.dt, step, clock=puma_env.objective.clock)
+    config = arm_config(env)
+    step = float(config.model.opt.timestep)
+    return AdaptivePlanPolicy(config.nominal_robot, config.dt, step, clock=config.objective.clock)
 
 
 def _learned(name: str, description: str, tasks: tuple[str, ...], objective: str = TRACKING) -> PolicySpec:
@@ -334,13 +344,15 @@ def unregister_policy(name: str) -> PolicySpec:
     return POLICIES.pop(name)
 
 
-def make_policy(name: str, env: gym.Env) -> Policy:
-    """A ready policy ``name`` (a key of ``POLICIES``) for ``env``; its ``predict`` follows SB3."""
+def make_policy(name: str, env: gym.Env | gym.vector.VectorEnv) -> Policy:
+    """A ready policy ``name`` (a key of ``POLICIES``) for ``env``, a puma_gym env or vector env (its
+    ``predict`` then takes the batch of observations); its ``predict`` follows SB3."""
     if name not in POLICIES:
         raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
     spec = POLICIES[name]
     unwrapped = env.unwrapped
-    objective = unwrapped.task.objective if isinstance(unwrapped, PumaEnv) else None
+    config = getattr(unwrapped, "config", None)
+    objective = config.task.objective if isinstance(config, ArmConfig) else None
     if objective is not None and not acts_on(spec.objective, objective):
         fitting = sorted(n for n, s in POLICIES.items() if acts_on(s.objective, objective))
         raise ValueError(

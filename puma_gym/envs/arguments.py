@@ -11,6 +11,7 @@ task (``puma_gym.tasks.TASK_DOCS``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from puma_gym.models import FRICTION_SCALE_RANGE, PAYLOAD_RANGE
 from puma_gym.tasks import Argument
@@ -138,3 +139,18 @@ def _scale(value: object, name: str) -> ScaleTriple:
     if not all(SCALE_RANGE.contains(s) for s in scale):
         raise ValueError(f"{name} must be 3 finite numbers in {SCALE_RANGE}, got {value!r}")
     return tuple(scale.tolist())
+
+
+def resolved_model_file(xml_file: str | None) -> str | None:
+    """``xml_file`` as an absolute path (None: the bundled scene). Resolved at once: Gymnasium
+    would look a relative path up in its own assets."""
+    return None if xml_file is None else str(Path(xml_file).expanduser().resolve())
+
+
+def settings_and_task_kwargs(kwargs: dict[str, object]) -> tuple[EnvSettings, dict[str, object]]:
+    """``PumaEnv``-style kwargs split into the checked ``EnvSettings`` and the task's own kwargs."""
+    fields = EnvSettings.__dataclass_fields__
+    own = {name: value for name, value in kwargs.items() if name in fields}
+    if "xml_file" in own:
+        own["xml_file"] = resolved_model_file(own["xml_file"])
+    return EnvSettings.checked(**own), {name: value for name, value in kwargs.items() if name not in fields}

@@ -7,8 +7,6 @@ each id's page, with its generated tables, is ``puma_gym.envs.docs.environment_p
 from __future__ import annotations
 
 import math
-from functools import cached_property
-from pathlib import Path
 from typing import Any, ClassVar
 
 import mujoco
@@ -19,20 +17,27 @@ from gymnasium.spaces import Box
 from gymnasium.utils import EzPickle
 
 from puma_gym.envs.actuation import MotorQueue
-from puma_gym.envs.arguments import RANGES, EnvSettings
-from puma_gym.envs.rendering import RENDER_QUALITIES, FrameRenderer, camera_index, human_markers
+from puma_gym.envs.arguments import RANGES, EnvSettings, resolved_model_file
+from puma_gym.envs.arm_config import ArmConfig
+from puma_gym.envs.rendering import (
+    DEFAULT_SIZE,
+    PUMA_METADATA,
+    FrameRenderer,
+    camera_index,
+    check_rendering,
+    human_markers,
+)
+from puma_gym.envs.step import checked_action, diverged_step, judge, step_info
 from puma_gym.formulas import MATH
-from puma_gym.models import SCENE_XML, load_model
+from puma_gym.models import SCENE_XML
 from puma_gym.robot import Puma
-from puma_gym.tasks import TASKS, EpisodeReferences, Progress, RewardSettings, Task, TaskContext
+from puma_gym.tasks import EpisodeReferences, Progress, Task
 from puma_gym.tasks.episode import Values
 from puma_gym.tasks.measurement import Measurement, measure, tool_state, with_noise
-from puma_gym.tasks.objectives import Objective, common_info, diverged_info
+from puma_gym.tasks.objectives import common_info
 from puma_gym.tasks.reference_tables import control_times, reference_table
 from puma_gym.trajectories import Trajectory
-from puma_gym.validation import check_triple
 
-DEFAULT_SIZE = 480
 _ONE_ARM = np.ones(1, dtype=bool)
 
 
@@ -98,7 +103,7 @@ class PumaEnv(MujocoEnv, EzPickle):
     `optimality_gap`; its reset info has `optimal_time`, `plan_status` and `plan_message`.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array", "depth_array"]}
+    metadata: ClassVar[dict[str, Any]] = PUMA_METADATA
 
     def __init__(
         self,
@@ -127,19 +132,20 @@ class PumaEnv(MujocoEnv, EzPickle):
         # Everything but the task's own kwargs, for pickling (EzPickle rebuilds the env from them).
         arguments = {name: value for name, value in locals().items() if name not in ("self", "task", "task_kwargs")}
         EzPickle.__init__(self, task, **arguments, **task_kwargs)
-        self._check_rendering(render_mode, render_quality)
-        # None: the bundled scene. Resolved now: Gymnasium would look a relative path up in its own assets.
-        resolved = None if xml_file is None else str(Path(xml_file).expanduser().resolve())
-        self.settings = EnvSettings.checked(
+        check_rendering(render_mode, render_quality)
+        resolved = resolved_model_file(xml_file)
+        settings = EnvSettings.checked(
             **{name: arguments[name] for name in EnvSettings.__dataclass_fields__ if name != "xml_file"},
             xml_file=resolved,
         )
-        self.xml_file = resolved
+        # The model, the task and its objective: built before MujocoEnv, which takes the model from it.
+        self.config = ArmConfig.build(task, settings, task_kwargs)
+        self.settings, self.xml_file = settings, resolved
         width, height = (RANGES[name].check(arguments[name], name) for name in ("width", "height"))
         MujocoEnv.__init__(
             self,
             str(SCENE_XML if self.xml_file is None else self.xml_file),
-            self.settings.frame_skip,
+            settings.frame_skip,
             observation_space=Box(-np.inf, np.inf, (1,), np.float64),  # the objective's, below
             render_mode=render_mode,
             width=width,
@@ -156,9 +162,7 @@ class PumaEnv(MujocoEnv, EzPickle):
         self.metadata = {**self.metadata, "render_fps": int(np.round(1.0 / self.dt))}
         self._dt = self.dt  # the property reads model.opt through the bindings each time
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
-        self.robot = Puma.from_model(self.model)
-        self.task = self._build_task(task, task_kwargs)
-        self.objective = self._configured_objective(self.task)
+        self.robot, self.task, self.objective = self.config.robot, self.config.task, self.config.objective
         size = self.objective.observation_size
         self.observation_space = Box(-np.inf, np.inf, (size,), np.float64)
         self._torque_limit_list = self.robot.torque_limits.tolist()
@@ -168,7 +172,6 @@ class PumaEnv(MujocoEnv, EzPickle):
         # Views into MjData, looked up once: the bindings' attribute access costs per call.
         self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
         self._warning_stats = self.data.warning
-        self._reward_keys = [(term, f"reward_{term}") for term in self.objective.reward_terms]
         self._steps = 0
         self._episode_steps = self.task.steps
         self._warnings = 0
@@ -181,53 +184,9 @@ class PumaEnv(MujocoEnv, EzPickle):
         self._reset_state: Measurement | None = None
         self._reset_options: dict[str, Any] | None = None
 
-    def _check_rendering(self, render_mode: str | None, render_quality: str) -> None:
-        modes = self.metadata["render_modes"]
-        if render_mode is not None and render_mode not in modes:
-            raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
-        if render_quality not in RENDER_QUALITIES:
-            raise ValueError(f"render_quality must be one of {RENDER_QUALITIES}, got {render_quality!r}")
-
-    def _build_task(self, task: str | Task | Any, kwargs: dict[str, Any]) -> Task:
-        if isinstance(task, Task):
-            if kwargs:
-                raise ValueError(f"a ready Task takes no task arguments, got {sorted(kwargs)}")
-            return task
-        if isinstance(task, str):
-            if task not in TASKS:
-                raise ValueError(f"task must be one of {sorted(TASKS)}, a task builder or a Task, got {task!r}")
-            task = TASKS[task]
-        if not callable(task):
-            raise ValueError(f"task must be one of {sorted(TASKS)}, a task builder or a Task, got {task!r}")
-        keyframes = {self.model.key(k).name: tuple(self.model.key(k).qpos.tolist()) for k in range(self.model.nkey)}
-        # Without a payload the model is the nominal one (friction is not in the rigid-body model).
-        nominal = self.robot if self.settings.payload == 0.0 else self.nominal_robot
-        s = self.settings
-        context = TaskContext(
-            self.robot, self._dt, keyframes, nominal, s.torque_limit_scale, s.friction_scale, s.action_delay, s.payload
-        )
-        built = task(context, **kwargs)
-        if not isinstance(built, Task):
-            raise ValueError(f"a task builder must return a Task, got {type(built).__name__}")
-        return built
-
-    def _configured_objective(self, task: Task) -> Objective:
-        """The task's objective with this env's reward settings (the task's normalisers unless overridden)."""
-        s = self.settings
-        return task.objective.configured(
-            RewardSettings(
-                dt=self._dt,
-                tracking_weight=s.tracking_weight,
-                velocity_weight=s.velocity_weight,
-                control_weight=s.control_weight,
-                tracking_scale=tuple(task.tracking_scale if s.tracking_scale is None else s.tracking_scale),
-                velocity_scale=tuple(task.velocity_scale if s.velocity_scale is None else s.velocity_scale),
-            )
-        )
-
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
-        # The variants (friction, payload) are applied to the model file, never to a copy of it.
-        model = load_model(self.xml_file, friction_scale=self.settings.friction_scale, payload=self.settings.payload)
+        # The configuration's model: the variants (friction, payload) applied to the model file.
+        model = self.config.model
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
@@ -244,10 +203,10 @@ class PumaEnv(MujocoEnv, EzPickle):
         """Whether every reset gives the same episode (no start noise, no random goal)."""
         return self.task.seed_independent
 
-    @cached_property
+    @property
     def nominal_robot(self) -> Puma:
         """The analytic model a controller designer has: this env's model file without friction or payload."""
-        return Puma(self.xml_file)
+        return self.config.nominal_robot
 
     @property
     def episode(self) -> EpisodeReferences:
@@ -276,8 +235,8 @@ class PumaEnv(MujocoEnv, EzPickle):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._episode is None:
             raise ResetNeeded("call reset() before step(): the episode (start, references, goal) is drawn at reset")
-        action = self._motor_command(self._validated_action(action))
-        self._ctrl[:] = [a * scale for a, scale in zip(action, self._ctrl_per_action)]
+        command = self._motor_command(checked_action(action))
+        self._ctrl[:] = [a * scale for a, scale in zip(command, self._ctrl_per_action)]
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         # Site poses refreshed for whoever reads data (the renderer, a user); the env measures analytically.
         mujoco.mj_kinematics(self.model, self.data)
@@ -285,30 +244,18 @@ class PumaEnv(MujocoEnv, EzPickle):
         if self._diverged(q, qd):
             return self._diverged_step()
         self._steps += 1
-        objective, values = self.objective, self._values
         state = self._measure(q, qd)
-        success, self._success_memory = self.task.success.update(
-            self._success_memory, state.time, state.error, q, qd, self._goal, MATH
-        )
         progress = Progress(self._steps, self._episode_steps, self._success_memory)
-        observation = self._get_obs(state, progress)
-        terms = objective.reward(state, action, progress, success, values, MATH)
-        terminated, truncated = objective.ended(success, progress, MATH)
-        info = {key: terms[term] for term, key in self._reward_keys}
-        info.update(common_info(state, success, MATH))
-        info["torque"] = np.array([a * limit for a, limit in zip(action, self._torque_limit_list)])
-        info.update(objective.step_info(values, MATH))
-        if terminated or truncated:
-            info.update(objective.final_info(progress, values, success, MATH))
+        judged = judge(self.config, state, command, progress, self._goal, self._values, MATH)
+        self._success_memory = judged.progress.memory
+        observation = self._get_obs(state, judged.progress)
+        torque = np.array([a * limit for a, limit in zip(command, self._torque_limit_list)])
+        info = step_info(self.config, state, judged, torque, self._values, MATH)
+        if judged.terminated or judged.truncated:
+            info.update(self.objective.final_info(judged.progress, self._values, judged.success, MATH))
         if self.render_mode == "human":
             self.render()
-        return observation, sum(terms.values()), terminated, truncated, info
-
-    def _validated_action(self, action: np.ndarray) -> Values:
-        """The action as 3 floats clipped to [-1, 1]; ValueError for a wrong shape or NaN/inf."""
-        a0, a1, a2 = check_triple(action, "action")
-        # Finite out-of-range actions saturate, as the motors would (documented).
-        return [min(1.0, max(-1.0, a0)), min(1.0, max(-1.0, a1)), min(1.0, max(-1.0, a2))]
+        return observation, judged.reward, judged.terminated, judged.truncated, info
 
     def _motor_command(self, action: Values) -> Values:
         """What reaches the motors: the action of ``action_delay`` steps ago, clipped to the weaker limits."""
@@ -350,15 +297,12 @@ class PumaEnv(MujocoEnv, EzPickle):
 
     def _diverged_step(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Terminate with the last finite observation and the worst reward; never NaN."""
-        objective, values = self.objective, self._values
         progress = Progress(self._steps, self._episode_steps, self._success_memory)
-        terms = objective.diverged_reward(progress, values, MATH)
-        info = {key: terms[term] for term, key in self._reward_keys}
-        info.update(diverged_info(float(self.data.time) if math.isfinite(self.data.time) else 0.0, MATH))
-        info["torque"] = np.nan_to_num(self._ctrl * self.model.actuator_gear[:, 0])
-        info.update(objective.step_info(values, MATH))
-        info.update(objective.final_info(progress, values, False, MATH))
-        return self._last_observation.copy(), float(sum(terms.values())), True, False, info
+        time = float(self.data.time) if math.isfinite(self.data.time) else 0.0
+        torque = np.nan_to_num(self._ctrl * self.model.actuator_gear[:, 0])
+        info, reward = diverged_step(self.config, progress, self._values, time, torque, MATH)
+        info.update(self.objective.final_info(progress, self._values, False, MATH))
+        return self._last_observation.copy(), float(reward), True, False, info
 
     # ---------------------------------------------------------------- reset
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -404,14 +348,6 @@ class PumaEnv(MujocoEnv, EzPickle):
     def _get_reset_info(self) -> dict[str, Any]:
         info = common_info(self._reset_state, False, MATH)
         return {**info, **self.objective.reset_info(self._episode)}
-
-    def set_episode_state(self, episode: EpisodeReferences, qpos: np.ndarray, qvel: np.ndarray, time: float) -> None:
-        """Put the simulation into ``episode`` at state (qpos, qvel) rad, rad/s, and ``time`` s, for
-        drawing it (``render``); what ``PumaVectorEnv`` renders its first arm with. The episode's
-        bookkeeping (steps taken, success so far) is not changed: ``reset()`` before stepping on."""
-        self._episode = episode
-        self.data.qpos[:], self.data.qvel[:], self.data.time = qpos, qvel, time
-        mujoco.mj_forward(self.model, self.data)
 
     # ---------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:

@@ -123,3 +123,26 @@ class FrameRenderer:
 
     def close(self) -> None:
         self._renderer.close()
+
+
+DEFAULT_SIZE = 480  # px, a frame's width and height unless given
+# The render modes of PumaEnv and PumaVectorEnv (the vector env draws its first arm, off-screen only).
+PUMA_METADATA = {"render_modes": ["human", "rgb_array", "depth_array"]}
+
+
+def check_rendering(render_mode: str | None, render_quality: str) -> None:
+    """ValueError for a render mode or quality the envs do not have, naming the accepted ones."""
+    modes = PUMA_METADATA["render_modes"]
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
+    if render_quality not in RENDER_QUALITIES:
+        raise ValueError(f"render_quality must be one of {RENDER_QUALITIES}, got {render_quality!r}")
+
+
+RENDER_OPTIONS = ("width", "height", "camera_name", "camera_id", "render_quality")
+
+
+def pop_render_options(kwargs: dict) -> dict:
+    """Take ``PumaEnv``'s frame options (``RENDER_OPTIONS``) out of ``kwargs``, with its defaults."""
+    defaults = {"width": DEFAULT_SIZE, "height": DEFAULT_SIZE, "camera_name": None, "camera_id": None}
+    return {**defaults, "render_quality": "fast", **{k: kwargs.pop(k) for k in RENDER_OPTIONS if k in kwargs}}

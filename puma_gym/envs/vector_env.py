@@ -20,17 +20,21 @@ from typing import Any
 import mujoco
 import numpy as np
 from gymnasium.error import ResetNeeded
+from gymnasium.spaces import Box
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco.batch import Batch, SimulationError
 
+from puma_gym.envs import rendering
 from puma_gym.envs.actuation import MotorQueue
-from puma_gym.envs.env import PumaEnv
+from puma_gym.envs.arguments import RANGES, settings_and_task_kwargs
+from puma_gym.envs.arm_config import ArmConfig
+from puma_gym.envs.step import checked_actions, diverged_step, judge, step_info
 from puma_gym.formulas import NUMPY
 from puma_gym.tasks import EpisodeReferences, Progress
 from puma_gym.tasks.measurement import Measurement, measure, tool_state, with_noise
-from puma_gym.tasks.objectives import common_info, diverged_info
+from puma_gym.tasks.objectives import common_info
 from puma_gym.tasks.reference_tables import ReferenceBatch, control_times
 from puma_gym.validation import Interval
 
@@ -40,7 +44,7 @@ AUTORESET_MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetM
 
 
 class PumaVectorEnv(VectorEnv):
-    """``num_envs`` copies of ``PumaEnv(task, **kwargs)`` stepped as one batch.
+    """``num_envs`` arms of ``PumaEnv(task, **kwargs)`` stepped as one batch.
 
     Args:
         num_envs: how many arms, in [1, 65536].
@@ -54,10 +58,11 @@ class PumaVectorEnv(VectorEnv):
             observation and info are in ``info["final_obs"]`` and ``info["final_info"]``).
         num_threads: threads of the batch's pool, in [1, 1024] (default: the machine's cores).
             For one process per core (several trainings side by side), pass 1.
-        render_mode: as for ``PumaEnv``; ``render()`` returns the first arm's frame.
+        render_mode, width, height, camera_name, camera_id, render_quality: as for ``PumaEnv``
+            ("rgb_array" or "depth_array"); ``render()`` returns the first arm's frame.
 
-    Attributes: ``env`` (the configured ``PumaEnv`` whose public ``settings``, ``task``,
-    ``objective``, ``model`` and ``robot`` every arm shares), ``num_threads``.
+    Attributes: ``config`` (the ``ArmConfig`` every arm shares: its ``settings``, ``model``,
+    ``robot``, ``task`` and ``objective``, also attributes of their own), ``num_threads``.
     """
 
     def __init__(
@@ -78,21 +83,33 @@ class PumaVectorEnv(VectorEnv):
                 f"autoreset_mode must be one of {sorted(AUTORESET_MODES)} (or an AutoresetMode), got {autoreset_mode!r}"
             )
         threads = THREADS_RANGE.check((os.cpu_count() or 1) if num_threads is None else num_threads, "num_threads")
-        # One PumaEnv holds what every arm shares: the checked settings, the model, the task, the renderer.
-        self.env = env = PumaEnv(task, render_mode=render_mode, **kwargs)
-        self.task, self.objective, self.settings, self.robot = env.task, env.objective, env.settings, env.robot
-        self.dt, self.render_mode = env.dt, render_mode
-        self.metadata = {**env.metadata, "autoreset_mode": modes[mode]}
-        self.single_observation_space, self.single_action_space = env.observation_space, env.action_space
+        frames = rendering.pop_render_options(kwargs)
+        rendering.check_rendering(render_mode, frames["render_quality"])
+        self.config = config = ArmConfig.build(task, *settings_and_task_kwargs(kwargs))
+        self.task, self.objective, self.settings = config.task, config.objective, config.settings
+        self.robot, self.model, self.dt, self.render_mode = config.robot, config.model, config.dt, render_mode
+        fps = int(np.round(1.0 / self.dt))
+        self.metadata = {**rendering.PUMA_METADATA, "render_fps": fps, "autoreset_mode": modes[mode]}
+        size = self.objective.observation_size
+        self.single_observation_space = Box(-np.inf, np.inf, (size,), np.float64)
+        self.single_action_space = Box(-1.0, 1.0, (3,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self._batch = Batch(env.model, n, nthread=threads)
+        camera_id = frames["camera_id"]
+        self._render = (
+            RANGES["width"].check(frames["width"], "width"),
+            RANGES["height"].check(frames["height"], "height"),
+            rendering.camera_index(self.model, frames["camera_name"] if camera_id is None else None, camera_id),
+            frames["render_quality"],
+        )
+        self._frame_renderer: rendering.FrameRenderer | None = None
+        self._batch = Batch(self.model, n, nthread=threads)
         self.num_threads = self._batch.nthread
         self._bind()
-        self._ctrl_per_action = self.robot.torque_limits / env.model.actuator_gear[:, 0]
+        self._ctrl_per_action = self.robot.torque_limits / self.model.actuator_gear[:, 0]
         self._motors = MotorQueue(n, self.settings.action_delay, self.settings.torque_limit_scale)
         self._rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
-        grid = control_times(float(env.model.opt.timestep), env.frame_skip, env.episode_steps)
+        grid = control_times(float(self.model.opt.timestep), config.frame_skip, config.longest_episode)
         self._references = ReferenceBatch(n, grid)
         self._values = EpisodeValues(n)
         self._steps = np.zeros(n, dtype=np.int64)
@@ -100,7 +117,7 @@ class PumaVectorEnv(VectorEnv):
         self._memory = np.zeros(n)
         self._goals = np.zeros((n, 3))
         self._warnings = np.zeros(n)
-        self._observations = np.zeros((n, self.single_observation_space.shape[0]))
+        self._observations = np.zeros((n, size))
         self._reset_infos: list[dict[str, Any]] = [{} for _ in range(n)]
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = False
@@ -148,8 +165,10 @@ class PumaVectorEnv(VectorEnv):
         if episode.goal is None and self.task.success.needs_goal:
             raise ValueError(f"the success rule {type(self.task.success).__name__} needs the episode's goal")
         steps = episode.steps or self.task.steps
-        if steps > self.env.episode_steps:
-            raise ValueError(f"an episode of {steps} steps is longer than the task's longest, {self.env.episode_steps}")
+        if steps > self.config.longest_episode:
+            raise ValueError(
+                f"an episode of {steps} steps is longer than the task's longest, {self.config.longest_episode}"
+            )
         self._references.set(i, episode)
         self._values.set(i, self.objective.episode_values(episode, self.robot))
         self._reset_infos[i] = self.objective.reset_info(episode)
@@ -164,83 +183,56 @@ class PumaVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray):
         if not self._started:
             raise ResetNeeded("call reset() before step(): each arm's episode is drawn at reset")
-        actions = self._checked(actions)
+        actions = checked_actions(actions, self.num_envs)
         n = self.num_envs
         same_step = self.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
         restarting = np.zeros(n, dtype=bool) if same_step else self._autoreset.copy()
         stepping = ~restarting
         if restarting.any():
             self._reset_envs(restarting)
-        actions = self._motors.command(actions, stepping)
-        diverged = self._advance(stepping, actions)
-        objective, values = self.objective, self._values.view()
+        commands = self._motors.command(actions, stepping)
+        diverged = self._advance(stepping, commands)
+        values = self._values.view()
         state = self._measure()
-        success, memory = self.task.success.update(
-            self._memory, state.time, state.error, state.q, state.qd, list(self._goals.T), NUMPY
-        )
         measured = stepping & ~diverged
-        success &= measured
-        self._memory = np.where(measured, memory, self._memory)
         progress = Progress(self._steps, self._episode_steps, self._memory)
+        judged = judge(self.config, state, list(commands.T), progress, list(self._goals.T), values, NUMPY, measured)
+        self._memory, success, progress = judged.progress.memory, judged.success, judged.progress
         observations = self._observe(state, keep=diverged)
-        terms = objective.reward(state, list(actions.T), progress, success, values, NUMPY)
-        terminated, truncated = objective.ended(success, progress, NUMPY)
-        terminated, truncated = (terminated & measured) | diverged, truncated & measured
-        step_info, rewards = self._step_info(state, terms, success, diverged, progress, values, actions)
+        info = step_info(self.config, state, judged, commands * self.robot.torque_limits, values, NUMPY)
+        step_infos = {key: np.asarray(value) for key, value in info.items()}
+        terminated, truncated, rewards = judged.terminated | diverged, judged.truncated, judged.reward
+        if diverged.any():  # the worst reward, infinite errors, the last ctrl: never NaN
+            time = np.where(np.isfinite(state.time), state.time, 0.0)
+            torque = np.nan_to_num(self._ctrl * self.model.actuator_gear[:, 0])
+            lost, worst = diverged_step(self.config, progress, values, time, torque, NUMPY)
+            for key, value in lost.items():
+                rows = diverged[:, None] if np.ndim(value) == 2 else diverged
+                step_infos[key] = np.where(rows, value, step_infos[key])
+            rewards = np.where(diverged, worst, rewards)
         rewards = np.where(stepping, rewards, 0.0)
         done = terminated | truncated
         ending = done.any()
-        final = objective.final_info(progress, values, success, NUMPY) if ending else {}
+        final = self.objective.final_info(progress, values, success, NUMPY) if ending else {}
         if not (ending or restarting.any()):  # the common step: every arm stepped, none ended
-            infos = _unmasked(step_info)
+            infos = _unmasked(step_infos)
         else:
-            infos = _merge(_masked(step_info, stepping), _masked(final, done))
+            infos = _merge(_masked(step_infos, stepping), _masked(final, done))
         if restarting.any():
             infos = _merge(infos, _masked(self._reset_info(state, restarting), restarting))
         if same_step and ending:
             final_observations = np.full(n, None, dtype=object)
             for i in np.flatnonzero(done):
                 final_observations[i] = observations[i].copy()
-            final_info = _merge(_masked(step_info, done), _masked(final, done))  # the arms' last step info
+            final_info = _merge(_masked(step_infos, done), _masked(final, done))  # the arms' last step info
             self._reset_envs(done)
             state = self._measure()
             observations = self._observe(state, keep=~done, previous=observations)
-            infos = _merge(_masked(step_info, stepping & ~done), _masked(self._reset_info(state, done), done))
+            infos = _merge(_masked(step_infos, stepping & ~done), _masked(self._reset_info(state, done), done))
             infos.update(final_obs=final_observations, _final_obs=done.copy(), final_info=final_info)
             infos["_final_info"] = done.copy()
         self._autoreset = done
         return observations.copy(), rewards, terminated, truncated, infos
-
-    def _step_info(self, state, terms, success, diverged, progress, values, actions):
-        """Every arm's step info (``PumaEnv.step``'s) and reward; a diverged arm's as ``PumaEnv`` has it."""
-        objective = self.objective
-        info = {f"reward_{term}": terms[term] for term in objective.reward_terms}
-        info.update(common_info(state, success, NUMPY))
-        info["torque"] = actions * self.robot.torque_limits
-        info.update({key: np.asarray(value) for key, value in objective.step_info(values, NUMPY).items()})
-        rewards = sum(terms[term] for term in objective.reward_terms)
-        if diverged.any():  # the worst reward, infinite errors, the last ctrl: never NaN
-            worst = objective.diverged_reward(progress, values, NUMPY)
-            time = np.where(np.isfinite(state.time), state.time, 0.0)
-            lost = {f"reward_{term}": worst[term] for term in objective.reward_terms}
-            lost.update(
-                diverged_info(time, NUMPY), torque=np.nan_to_num(self._ctrl * self.env.model.actuator_gear[:, 0])
-            )
-            for key, value in lost.items():
-                info[key] = np.where(diverged[:, None] if np.ndim(value) == 2 else diverged, value, info[key])
-            rewards = np.where(diverged, sum(worst[term] for term in objective.reward_terms), rewards)
-        return info, rewards
-
-    def _checked(self, actions: object) -> np.ndarray:
-        array = np.asarray(actions)
-        shape = (self.num_envs, 3)
-        if array.shape != shape or array.dtype.kind not in "iuf":
-            raise ValueError(f"actions must be a real array of shape {shape}, got {array.shape} {array.dtype}")
-        array = array.astype(np.float64)
-        bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
-        if bad.size:
-            raise ValueError(f"actions must be finite: envs {bad.tolist()} are not")
-        return np.clip(array, -1.0, 1.0)  # finite out-of-range actions saturate, as the motors would
 
     def _advance(self, mask: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """One control step of the arms in ``mask``; returns which diverged (they keep their last observation)."""
@@ -251,7 +243,7 @@ class PumaVectorEnv(VectorEnv):
         self._ctrl[ids] = actions[ids] * self._ctrl_per_action
         try:
             # No stage after the step: the measurement needs only qpos and qvel (the analytic kinematics).
-            self._batch.step(ids, nstep=self.env.frame_skip)
+            self._batch.step(ids, nstep=self.config.frame_skip)
         except SimulationError as error:  # MuJoCo failed on those arms: they kept their state
             diverged[error.ids] = True
         finite = np.isfinite(self._qpos).all(axis=1) & np.isfinite(self._qvel).all(axis=1)
@@ -299,18 +291,27 @@ class PumaVectorEnv(VectorEnv):
 
     # ---------------------------------------------------------------- rendering, closing
     def render(self) -> np.ndarray | None:
-        """The first arm's frame (``render_mode`` "rgb_array" or "depth_array")."""
+        """The first arm's frame (``render_mode`` "rgb_array" or "depth_array"), as its single env draws it."""
         if self.render_mode is None:
             return None
         if self.render_mode == "human":
             raise ValueError("render_mode 'human' is not supported by the vector env: use 'rgb_array'")
-        self.env.set_episode_state(
-            self._references.episodes[0], self._qpos[0].copy(), self._qvel[0].copy(), float(self._time[0])
-        )
-        return self.env.render()
+        if self._frame_renderer is None:
+            width, height, camera, quality = self._render
+            self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width)
+            self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, height)
+            self._frame_data = mujoco.MjData(self.model)
+            self._frame_renderer = rendering.FrameRenderer(self.model, width, height, camera, quality)
+        data, episode = self._frame_data, self._references.episodes[0]
+        data.qpos[:], data.qvel[:], data.time = self._qpos[0], self._qvel[0], float(self._time[0])
+        mujoco.mj_forward(self.model, data)
+        target = episode.values_at(data.time)[1][0]
+        return self._frame_renderer.render(data, episode.outline, target, depth=self.render_mode == "depth_array")
 
     def close_extras(self, **kwargs: Any) -> None:
-        self.env.close()
+        renderer, self._frame_renderer = self._frame_renderer, None
+        if renderer is not None:
+            renderer.close()
 
 
 class EpisodeValues:

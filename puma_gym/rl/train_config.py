@@ -252,7 +252,7 @@ class TrainConfig:
             raise ValueError("error_gain trains on one env (n_envs=1): ResidualVecEnv has no error view")
 
         venv = make_vector_env(self.env_id, self.n_envs, autoreset_mode="same_step", **self.env_arguments("train"))
-        base = None if self.base in (None, "none") else make_policy(self.base, venv.unwrapped.env)
+        base = None if self.base in (None, "none") else make_policy(self.base, venv)
         return ResidualVecEnv(as_sb3_vec_env(venv), base, scale=self.scale, action_repeat=self.action_repeat)
 
 

@@ -279,10 +279,10 @@ def test_min_time_arms_arrive_when_their_single_envs_do_bit_for_bit():
 
     kwargs, count, seed = {"reset_noise_scale": 0.02, "friction_scale": 1.0}, 3, 5
     venv = make_vector_env("PumaReachMinTime-v0", count, autoreset_mode="same_step", **kwargs)
-    policy = make_policy("time_optimal", venv.unwrapped.env)
+    policy = make_policy("time_optimal", venv)
     observations, _ = venv.reset(seed=seed)
     ended, finals = np.zeros(count, dtype=bool), [None] * count
-    for k in range(venv.unwrapped.env.task.steps):
+    for k in range(venv.unwrapped.task.steps):
         actions, _ = policy.predict(observations, episode_start=np.full(count, k == 0))
         observations, _, terminated, truncated, info = venv.step(actions)
         for i in np.flatnonzero((terminated | truncated) & ~ended):

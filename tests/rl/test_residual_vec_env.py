@@ -17,7 +17,7 @@ KWARGS = {"friction_scale": 1.0, "reset_noise_scale": 0.01, "laps": 0.2}  # 500-
 
 def arms(count, repeat):
     venv = make_vector_env("PumaCircle-v0", count, autoreset_mode="same_step", **KWARGS)
-    env = ResidualVecEnv(as_sb3_vec_env(venv), make_policy("osc", venv.unwrapped.env), 0.2, repeat)
+    env = ResidualVecEnv(as_sb3_vec_env(venv), make_policy("osc", venv), 0.2, repeat)
     env.seed(5)
     return env, env.reset()
 

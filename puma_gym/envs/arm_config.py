@@ -78,6 +78,11 @@ class ArmConfig:
         """The analytic model a controller designer has: the model file without friction or payload."""
         return Puma(self.settings.xml_file)
 
+    @cached_property
+    def reward_keys(self) -> tuple[tuple[str, str], ...]:
+        """(term, info key) of every reward term: ``info["reward_<term>"]``."""
+        return tuple((term, f"reward_{term}") for term in self.objective.reward_terms)
+
     @property
     def longest_episode(self) -> int:
         """Control steps of the task's longest episode (each episode may be shorter)."""

@@ -245,8 +245,8 @@ class PumaEnv(MujocoEnv, EzPickle):
             return self._diverged_step()
         self._steps += 1
         state = self._measure(q, qd)
-        progress = Progress(self._steps, self._episode_steps, self._success_memory)
-        judged = judge(self.config, state, command, progress, self._goal, self._values, MATH)
+        counts = (self._steps, self._episode_steps, self._success_memory)
+        judged = judge(self.config, state, command, *counts, self._goal, self._values, MATH)
         self._success_memory = judged.progress.memory
         observation = self._get_obs(state, judged.progress)
         torque = np.array([a * limit for a, limit in zip(command, self._torque_limit_list)])

@@ -35,11 +35,11 @@ def checked_actions(actions: object, count: int) -> np.ndarray:
     shape = (count, 3)
     if array.shape != shape or array.dtype.kind not in "iuf":
         raise ValueError(f"actions must be a real array of shape {shape}, got {array.shape} {array.dtype}")
-    array = array.astype(np.float64)
-    bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
-    if bad.size:
+    array = array.astype(np.float64)  # a copy: the caller's actions are left as they are
+    if not np.isfinite(array).all():
+        bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
         raise ValueError(f"actions must be finite: envs {bad.tolist()} are not")
-    return np.clip(array, -1.0, 1.0)  # the same saturation as checked_action's
+    return np.clip(array, -1.0, 1.0, out=array)  # the same saturation as checked_action's
 
 
 class Judgement(NamedTuple):
@@ -64,7 +64,9 @@ def judge(
     config: ArmConfig,
     state: Measurement,
     command: Any,
-    progress: Progress,
+    steps: Any,
+    episode_steps: Any,
+    memory: Any,
     goal: Any,
     values: EpisodeConstants,
     ops,
@@ -74,19 +76,19 @@ def judge(
 
     Args:
         command: what reached the motors, 3 normalised torques (floats, or (n,) columns).
-        progress: the steps taken (this one included), the episode's length and the success
-            rule's memory before the step.
+        steps, episode_steps: the steps taken (this one included) and the episode's length.
+        memory: the success rule's memory before the step.
         goal: the episode's joint goal (3 components; zeros for a tracking task).
         values: the objective's constants of the episode.
         measured: which arms stepped and stayed finite (for N arms; one arm is judged only then):
             the others keep their memory, neither succeed nor end here.
     """
     task, objective = config.task, config.objective
-    success, memory = task.success.update(progress.memory, state.time, state.error, state.q, state.qd, goal, ops)
+    success, updated = task.success.update(memory, state.time, state.error, state.q, state.qd, goal, ops)
     if measured is not True:
         success = ops.both(success, measured)
-        memory = ops.where(measured, memory, progress.memory)
-    progress = Progress(progress.steps, progress.episode_steps, memory)
+        updated = ops.where(measured, updated, memory)
+    progress = Progress(steps, episode_steps, updated)
     terms = objective.reward(state, command, progress, success, values, ops)
     terminated, truncated = objective.ended(success, progress, ops)
     if measured is not True:
@@ -99,11 +101,11 @@ def step_info(
 ) -> dict[str, Any]:
     """The step's info: every reward term as ``reward_<name>``, the errors, ``is_success``,
     ``diverged`` (False), ``time``, the applied ``torque`` (N m) and the objective's own entries."""
-    objective = config.objective
-    info: dict[str, Any] = {f"reward_{term}": judgement.terms[term] for term in objective.reward_terms}
+    terms = judgement.terms
+    info: dict[str, Any] = {key: terms[term] for term, key in config.reward_keys}
     info.update(common_info(state, judgement.success, ops))
     info["torque"] = torque
-    info.update(objective.step_info(values, ops))
+    info.update(config.objective.step_info(values, ops))
     return info
 
 
@@ -114,7 +116,7 @@ def diverged_step(
     infinite errors, ``diverged`` True, the last finite ``time`` and the last commanded ``torque``."""
     objective = config.objective
     worst = objective.diverged_reward(progress, values, ops)
-    info: dict[str, Any] = {f"reward_{term}": worst[term] for term in objective.reward_terms}
+    info: dict[str, Any] = {key: worst[term] for term, key in config.reward_keys}
     info.update(diverged_info(time, ops), torque=torque)
     info.update(objective.step_info(values, ops))
     return info, sum(worst[term] for term in objective.reward_terms)

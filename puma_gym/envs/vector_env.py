@@ -195,12 +195,13 @@ class PumaVectorEnv(VectorEnv):
         values = self._values.view()
         state = self._measure()
         measured = stepping & ~diverged
-        progress = Progress(self._steps, self._episode_steps, self._memory)
-        judged = judge(self.config, state, list(commands.T), progress, list(self._goals.T), values, NUMPY, measured)
+        measured = True if measured.all() else measured  # True: the common step, nothing to mask
+        goals, steps = list(self._goals.T), (self._steps, self._episode_steps)
+        judged = judge(self.config, state, list(commands.T), *steps, self._memory, goals, values, NUMPY, measured)
         self._memory, success, progress = judged.progress.memory, judged.success, judged.progress
         observations = self._observe(state, keep=diverged)
         info = step_info(self.config, state, judged, commands * self.robot.torque_limits, values, NUMPY)
-        step_infos = {key: np.asarray(value) for key, value in info.items()}
+        step_infos = {key: value if type(value) is np.ndarray else np.asarray(value) for key, value in info.items()}
         terminated, truncated, rewards = judged.terminated | diverged, judged.truncated, judged.reward
         if diverged.any():  # the worst reward, infinite errors, the last ctrl: never NaN
             time = np.where(np.isfinite(state.time), state.time, 0.0)
@@ -236,17 +237,22 @@ class PumaVectorEnv(VectorEnv):
 
     def _advance(self, mask: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """One control step of the arms in ``mask``; returns which diverged (they keep their last observation)."""
-        ids = np.flatnonzero(mask).astype(np.int32)
         diverged = np.zeros(self.num_envs, dtype=bool)
-        if not ids.size:
-            return diverged
-        self._ctrl[ids] = actions[ids] * self._ctrl_per_action
+        if mask.all():  # the common step: every arm, no index arrays
+            ids = None
+            self._ctrl[:] = actions * self._ctrl_per_action
+        else:
+            ids = np.flatnonzero(mask).astype(np.int32)
+            if not ids.size:
+                return diverged
+            self._ctrl[ids] = actions[ids] * self._ctrl_per_action
         try:
             # No stage after the step: the measurement needs only qpos and qvel (the analytic kinematics).
             self._batch.step(ids, nstep=self.config.frame_skip)
         except SimulationError as error:  # MuJoCo failed on those arms: they kept their state
             diverged[error.ids] = True
-        finite = np.isfinite(self._qpos).all(axis=1) & np.isfinite(self._qvel).all(axis=1)
+        # One sum per arm is non-finite iff an entry is (or the state is astronomically large: diverged too).
+        finite = np.isfinite(self._qpos.sum(axis=1) + self._qvel.sum(axis=1))
         # A non-finite state or a new MuJoCo warning (MuJoCo resets a state it cannot integrate).
         diverged |= mask & (~finite | (self._warning_counts() != self._warnings))
         self._steps[mask & ~diverged] += 1
@@ -255,7 +261,8 @@ class PumaVectorEnv(VectorEnv):
     # ---------------------------------------------------------------- what every arm measures
     def _measure(self) -> Measurement:
         """Every arm's state after its last call and its references at its time (``PumaEnv._measure``'s)."""
-        q, qd, time = list(self._qpos.copy().T), list(self._qvel.copy().T), np.array(self._time)
+        # Each joint's column as its own contiguous array: every formula below runs on whole rows.
+        q, qd, time = list(self._qpos.T.copy()), list(self._qvel.T.copy()), np.array(self._time)
         x, xd = tool_state(self.robot.params, q, qd, NUMPY)
         rows = self._references.values_at(time, self._steps).T
         references = (
@@ -278,9 +285,11 @@ class PumaVectorEnv(VectorEnv):
             state = with_noise(state, list(draws.T), self.robot.params, self.task.error_space, NUMPY)
         progress = Progress(self._steps, self._episode_steps, self._memory)
         fresh = NUMPY.pack(self.objective.observe(state, progress, self._values.view(), NUMPY))
-        previous = self._observations if previous is None else previous
-        self._observations = np.where(keep[:, None], previous, fresh)
-        return self._observations
+        if keep.any():
+            previous = self._observations if previous is None else previous
+            fresh = np.where(keep[:, None], previous, fresh)
+        self._observations = fresh
+        return fresh
 
     def _reset_info(self, state: Measurement, arms: np.ndarray) -> dict[str, np.ndarray]:
         """What a reset arm's info holds (``PumaEnv``'s reset info), for every arm (meaningful in ``arms``)."""

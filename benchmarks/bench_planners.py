@@ -2,7 +2,7 @@
 
 Timed: point-to-point home -> ready with 100 intervals from a cold start (a fresh process:
 building the NLP and solving it, imports excluded) and warm (the NLP built, a new solve); the
-time-optimal parameterisation of the straight joint line and of 3 laps of the circle. The anchor
+minimum-time parameterisation of the straight joint line and of 3 laps of the circle. The anchor
 is toppra, solving the path problems on the same path, grid and limits in the same run: the page
 gives each solve time as its ratio to toppra's (toppra has no free-path point-to-point problem; its
 figure for home -> ready is the straight joint line).
@@ -25,7 +25,7 @@ from benchmarks import pages
 from puma_gym import Puma
 from puma_gym.config import parse
 from puma_gym.models import keyframes
-from puma_gym.planning import JointPath, PointToPointPlanner, time_optimal_path
+from puma_gym.planning import JointPath, PointToPointPlanner, min_time_path
 from puma_gym.planning.circle import circle_joint_path
 from puma_gym.planning.references import min_time_motion
 from puma_gym.planning.toppra_reference import toppra_duration
@@ -78,7 +78,7 @@ def measure(args: Args) -> dict[str, Any]:
                  "duration": plan.duration})  # fmt: skip
 
     line = np.linspace(np.zeros(3), READY, 5)
-    topp_line, line_plan = timed(args.repeat, lambda: time_optimal_path(robot, line, gridpoints=401))
+    topp_line, line_plan = timed(args.repeat, lambda: min_time_path(robot, line, gridpoints=401))
     rows.append({"problem": "straight joint line home -> ready, 401 grid points", "seconds": topp_line,
                  "duration": line_plan.duration})  # fmt: skip
     line_grid = np.linspace(0.0, 1.0, 401)
@@ -88,7 +88,7 @@ def measure(args: Args) -> dict[str, Any]:
     path = circle_joint_path(robot, tasks.CIRCLE_CENTER, tasks.CIRCLE_RADIUS, tasks.BLEND_LAPS)
     waypoints, knots = path.waypoints, path.knots
     laps, laps_plan = timed(
-        args.repeat, lambda: time_optimal_path(robot, waypoints, knots=knots, gridpoints=path.gridpoints)
+        args.repeat, lambda: min_time_path(robot, waypoints, knots=knots, gridpoints=path.gridpoints)
     )
     rows.append({"problem": f"circle, 3 laps through IK, {path.gridpoints} grid points", "seconds": laps,
                  "duration": laps_plan.duration})  # fmt: skip

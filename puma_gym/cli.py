@@ -61,7 +61,7 @@ COMMANDS = {
         "puma_gym.sweep:report",
     ),
     "plan": Command(
-        "time-optimal home -> ready: cubic vs CasADi vs toppra, and plots",
+        "minimum-time home -> ready: cubic vs CasADi vs toppra, and plots",
         "puma_gym.planning.report:PlanConfig",
         "puma_gym.planning.report:plan_report",
     ),

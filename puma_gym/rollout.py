@@ -28,7 +28,7 @@ from puma_gym.tasks.objectives import Objective
 
 # Tasks beyond the registered ids: an id with keyword arguments. The circle with its reference at
 # the torque limits shows what each controller does when the reference uses the whole budget.
-TASK_VARIANTS = {"PumaCircle-v0/time_optimal": ("PumaCircle-v0", {"profile": "time_optimal", "laps": 3})}
+TASK_VARIANTS = {"PumaCircle-v0/min_time": ("PumaCircle-v0", {"profile": "min_time", "laps": 3})}
 TASK_NAMES = (*ENV_IDS, *TASK_VARIANTS)  # the built-in ones; task_names() adds the tasks registered since
 ERROR_SCALE = {"mm": 1e3, "mrad": 1e3}  # SI (m, rad) to the reported unit
 # A demanded torque counts as saturated beyond its limit by more than this fraction (round-off);

@@ -5,7 +5,7 @@ A page's backticked token is a path when it holds a ``/`` or ends in a file type
 keeps; it may be relative to the repository, to the package or to the page's own folder. A source
 file's paths are its mentions of a file or folder under a top-level folder of the repository,
 quoted or not, and the backticked paths of its module docstring. Not paths: a task variant
-(``PumaCircle-v0/time_optimal``), a template's placeholder (only its literal folder is checked),
+(``PumaCircle-v0/min_time``), a template's placeholder (only its literal folder is checked),
 the commands' output folders that .gitignore keeps out of the repository (``out/compare/``), and
 the bare names of the files those commands write, which the package must spell as they are spelled
 on the page (``comparison.csv``).
@@ -101,7 +101,7 @@ def test_the_check_finds_made_up_paths_and_passes_real_ones():
     page = (
         "See `puma_gym/robot.py`, `docs/robot.md`, `scene.xml` (beside the model), "
         "`puma_gym/models/` and `docs/results/<name>.md`; the run writes `comparison.csv` into "
-        "`out/compare/`, and `PumaCircle-v0/time_optimal` is a variant. Stale: "
+        "`out/compare/`, and `PumaCircle-v0/min_time` is a variant. Stale: "
         "`tests/test_made_up.py`, `docs/made_up/`, `made_up.csv`, `made_up/<name>.md`."
     )
     assert missing(page_paths(page), PACKAGE / "models") == [

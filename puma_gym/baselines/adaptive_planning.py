@@ -38,7 +38,7 @@ from typing import NamedTuple
 import numpy as np
 
 from puma_gym.baselines.adaptive import COULOMB_WIDTH, model_torque
-from puma_gym.baselines.goal_policies import TRACKING_HEADROOM, GoalPolicy, held_motion, time_optimal_motion
+from puma_gym.baselines.goal_policies import TRACKING_HEADROOM, GoalPolicy, held_motion, min_time_goal_motion
 from puma_gym.models import FRICTION_SCALE_RANGE
 from puma_gym.robot import Puma
 from puma_gym.tasks.objectives import Clock
@@ -163,7 +163,7 @@ class AdaptivePlanPolicy(GoalPolicy):
     ) -> None:
         from puma_gym.planning.references import min_time_planner  # CasADi, when built
 
-        super().__init__(robot, dt, time_optimal_motion, clock=clock)
+        super().__init__(robot, dt, min_time_goal_motion, clock=clock)
         self.physics_step = check_positive(physics_step, "physics_step")
         self.estimate_steps = check_count(estimate_steps, "estimate_steps", 1)
         self._planner = min_time_planner(robot, TRACKING_HEADROOM)  # time_optimal's, shared

@@ -32,7 +32,7 @@ from puma_gym.validation import check_rows
 TRACKING_HEADROOM = 0.98
 # Points per control interval at which the feedforward torque is averaged (the zero-order hold).
 HOLD_SAMPLES = 8
-# The time-optimal tracker's feedback: e'' + KV e' + KP e = 0 through the mass matrix (30 rad/s, critical).
+# The minimum-time tracker's feedback: e'' + KV e' + KP e = 0 through the mass matrix (30 rad/s, critical).
 FEEDBACK_KP, FEEDBACK_KV = 900.0, 60.0
 
 _Q, _QD, _GOAL = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["qd"], GOAL_OBSERVATION_SLICES["goal"]
@@ -91,7 +91,7 @@ def fastest_cubic(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -
     return cubic_motion(robot, start, goal, _fastest_cubic_duration(robot.params, _key(start), _key(goal)), dt)
 
 
-def time_optimal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
+def min_time_goal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
     """The CasADi minimum-time motion at ``TRACKING_HEADROOM`` of the torque limits, with its
     zero-order-hold feedforward.
 
@@ -108,7 +108,7 @@ def time_optimal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: fl
     return held_motion(robot, start, goal, min_time_motion(robot, start, goal, TRACKING_HEADROOM), dt, 0.0)
 
 
-def plant_time_optimal_motion(
+def plant_min_time_goal_motion(
     robot: Puma,
     start: np.ndarray,
     goal: np.ndarray,
@@ -117,11 +117,11 @@ def plant_time_optimal_motion(
     friction_scale: float = 0.0,
     torque_limit_scale: float = 1.0,
 ) -> Motion:
-    """``time_optimal_motion`` of the plant: the minimum-time motion of ``robot`` (its payload
+    """``min_time_goal_motion`` of the plant: the minimum-time motion of ``robot`` (its payload
     included) with the joint friction times ``friction_scale``, at ``TRACKING_HEADROOM`` of the
     motors' torque limits times ``torque_limit_scale``
     (``puma_gym.planning.references.plant_min_time_motion``); the held torque is the mean of the
-    plan's inverse dynamics plus its friction. With neither, it is ``time_optimal_motion``.
+    plan's inverse dynamics plus its friction. With neither, it is ``min_time_goal_motion``.
 
     Raises:
         ValueError: if the planner finds no motion (status and message in the error).
@@ -135,21 +135,21 @@ def plant_time_optimal_motion(
 
 
 def plant_motion_builder(friction_scale: float, torque_limit_scale: float) -> MotionBuilder:
-    """A ``MotionBuilder`` of ``plant_time_optimal_motion`` for one plant's friction and motors."""
+    """A ``MotionBuilder`` of ``plant_min_time_goal_motion`` for one plant's friction and motors."""
 
-    def time_optimal_plant_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
-        return plant_time_optimal_motion(
+    def plant_goal_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, dt: float) -> Motion:
+        return plant_min_time_goal_motion(
             robot, start, goal, dt, friction_scale=friction_scale, torque_limit_scale=torque_limit_scale
         )
 
-    return time_optimal_plant_motion
+    return plant_goal_motion
 
 
 def held_motion(robot: Puma, start: np.ndarray, goal: np.ndarray, plan: Any, dt: float, friction: float) -> Motion:
     """A solved plan on the control grid, with the zero-order-hold mean of its torque (inverse
     dynamics, plus its joint friction times ``friction``) as the feedforward."""
     if not plan.success:
-        raise ValueError(f"no time-optimal motion from {start.tolist()} to {goal.tolist()}: {plan.message}")
+        raise ValueError(f"no minimum-time motion from {start.tolist()} to {goal.tolist()}: {plan.message}")
     trajectory = plan.trajectory()
     grid = _grid(plan.duration, dt)
     point = trajectory.at(grid)

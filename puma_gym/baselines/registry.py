@@ -208,7 +208,7 @@ POLICIES: dict[str, PolicySpec] = {
     ),
     # The minimum-time task: a motion planned at the episode's start, tracked (goal_policies).
     "time_optimal": PolicySpec(
-        _goal_policy(goal_policies.time_optimal_motion, None),
+        _goal_policy(goal_policies.min_time_goal_motion, None),
         "the CasADi minimum-time motion at 98 % of the torque limits, zero-order-hold feedforward "
         "+ computed-torque feedback, clipped to the limits",
         objective=MIN_TIME,

@@ -1,4 +1,4 @@
-"""Time-optimal trajectories on the full rigid-body dynamics (CasADi + IPOPT).
+"""Minimum-time trajectories on the full rigid-body dynamics (CasADi + IPOPT).
 
 They sit below the envs in the data flow (the envs can use their plans as references).
 """
@@ -8,7 +8,7 @@ from puma_gym.planning.path_parameterization import (
     ParameterizedPath,
     PathOptions,
     PathPlanResult,
-    time_optimal_path,
+    min_time_path,
 )
 from puma_gym.planning.point_to_point import PointToPointOptions, PointToPointPlanner, min_time_point_to_point
 from puma_gym.planning.results import PlanResult, PlanStatus, cubic_peak_torque, fastest_feasible_cubic
@@ -24,6 +24,6 @@ __all__ = [
     "PointToPointPlanner",
     "cubic_peak_torque",
     "fastest_feasible_cubic",
+    "min_time_path",
     "min_time_point_to_point",
-    "time_optimal_path",
 ]

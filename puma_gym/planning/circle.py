@@ -1,6 +1,6 @@
-"""The time-optimal time law along a task-space circle: its joint path, grid and the planned law.
+"""The minimum-time time law along a task-space circle: its joint path, grid and the planned law.
 
-Shared by ``PumaCircle-v0(profile="time_optimal")`` and ``benchmarks/bench_planners.py``, so that
+Shared by ``PumaCircle-v0(profile="min_time")`` and ``benchmarks/bench_planners.py``, so that
 the env runs exactly the problem the benchmark times.
 """
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from puma_gym.parameters import PumaParameters
-from puma_gym.planning.path_parameterization import time_optimal_path
+from puma_gym.planning.path_parameterization import min_time_path
 from puma_gym.robot import Puma
 from puma_gym.trajectories import PATH, PiecewisePolynomial, Trajectory, circle, to_joint_space
 
@@ -55,12 +55,12 @@ def circle_joint_path(
 
 
 @functools.lru_cache(maxsize=32)
-def time_optimal_circle_law(
+def min_time_circle_law(
     params: PumaParameters, center: tuple[float, float], radius: float, laps: float, direction: str
 ) -> Trajectory:
     """The fastest time law beta(t) for the circle under the torque and velocity limits, rad.
 
-    The joint path of ``circle_joint_path`` is parameterised by ``time_optimal_path`` at 95 % of
+    The joint path of ``circle_joint_path`` is parameterised by ``min_time_path`` at 95 % of
     the torque limits and the resulting s(t) scaled to beta(t). Cached per circle and robot.
 
     Raises:
@@ -68,8 +68,8 @@ def time_optimal_circle_law(
     """
     robot = Puma.from_parameters(params)
     path = circle_joint_path(robot, center, radius, laps, direction)
-    plan = time_optimal_path(robot, path.waypoints, knots=path.knots, gridpoints=path.gridpoints)
+    plan = min_time_path(robot, path.waypoints, knots=path.knots, gridpoints=path.gridpoints)
     if not plan.success:
-        raise ValueError(f"no time-optimal profile for this circle: {plan.status.name} ({plan.message})")
+        raise ValueError(f"no minimum-time profile for this circle: {plan.status.name} ({plan.message})")
     law = plan.path_parameter()
     return PiecewisePolynomial(law.knots, law.coefficients * path.sweep, PATH)

@@ -1,4 +1,4 @@
-"""Time-optimal parameterisation of a given joint-space path (CasADi + IPOPT).
+"""Minimum-time parameterisation of a given joint-space path (CasADi + IPOPT).
 
 The convex formulation of Verscheure et al. (2009): along a path q(s), s in [0, 1], the torque is
 tau = m(s) s_ddot + c(s) s_dot^2 + g(s) with m = M(q) q', c = M(q) q'' + C(q, q') q' and g = G(q),
@@ -28,7 +28,7 @@ from puma_gym.validation import check_count, check_rows, is_real
 
 @dataclass(frozen=True)
 class PathOptions:
-    """Options of the time-optimal path parameterisation.
+    """Options of the minimum-time path parameterisation.
 
     Attributes:
         gridpoints: number of grid points G + 1 along s (default: max(101, 2 x waypoints)).
@@ -161,7 +161,7 @@ def _path_solver(count: int, max_iterations: int, tolerance: float):
     torque = [(m[:, j] * a_stage + c[:, j] * b + g[:, j]) * inverse_allowed[j] for j in range(3)]
     parameters = casadi.vertcat(ds, casadi.vec(m), casadi.vec(c), casadi.vec(g), inverse_allowed)
     return casadi.nlpsol(
-        "time_optimal_path",
+        "min_time_path",
         "ipopt",
         {
             "x": casadi.vertcat(b_inner, a),
@@ -173,7 +173,7 @@ def _path_solver(count: int, max_iterations: int, tolerance: float):
     )
 
 
-def time_optimal_path(
+def min_time_path(
     robot: Puma, path_q: np.ndarray, knots: np.ndarray | None = None, **options: object
 ) -> PathPlanResult:
     """The fastest rest-to-rest traversal of the joint path through ``path_q`` (N, 3) rad.
@@ -259,4 +259,4 @@ def time_optimal_path(
     )
 
 
-__all__ = ["JointPath", "ParameterizedPath", "PathOptions", "PathPlanResult", "time_optimal_path"]
+__all__ = ["JointPath", "ParameterizedPath", "PathOptions", "PathPlanResult", "min_time_path"]

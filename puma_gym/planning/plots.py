@@ -55,5 +55,5 @@ def plot_plan(
     for ax in axes:
         ax.grid(True, alpha=0.3)
     note = " (thin: the comparison trajectory)" if compare is not None else ""
-    figure.suptitle((title or "time-optimal plan") + f"; limits dotted, plan margin dashed{note}")
+    figure.suptitle((title or "minimum-time plan") + f"; limits dotted, plan margin dashed{note}")
     return save_figure(figure, path, DPI)

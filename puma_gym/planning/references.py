@@ -1,4 +1,4 @@
-"""Time-optimal motions for the tasks: the reach task's reference and the minimum-time task's optimum,
+"""Minimum-time motions for the tasks: the reach task's reference and the minimum-time task's optimum,
 of the nominal model (``min_time_motion``) and of the plant an episode runs (``plant_min_time_motion``).
 
 The circle's time law lives beside it in ``puma_gym.planning.circle``.
@@ -29,11 +29,11 @@ TORQUE_LIMIT_SCALE_RANGE = Interval(0, 1, open_low=True)
 
 
 @functools.lru_cache(maxsize=256)
-def _time_optimal_plan(params: PumaParameters, start: tuple[float, ...], goal: tuple[float, ...]) -> PlanResult:
+def _min_time_reference_plan(params: PumaParameters, start: tuple[float, ...], goal: tuple[float, ...]) -> PlanResult:
     return min_time_point_to_point(Puma.from_parameters(params), np.array(start), np.array(goal))
 
 
-def time_optimal_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> Trajectory:
+def min_time_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> Trajectory:
     """The minimum-time motion from ``start`` to ``goal`` (3,) rad at 95 % of the torque limits.
 
     The NLP is built once per robot; plans are cached per (robot, start, goal), so resets to the
@@ -43,10 +43,10 @@ def time_optimal_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> 
     Raises:
         ValueError: if the planner finds no motion (its status and message are in the error).
     """
-    plan = _time_optimal_plan(robot.params, tuple(start.tolist()), tuple(goal.tolist()))
+    plan = _min_time_reference_plan(robot.params, tuple(start.tolist()), tuple(goal.tolist()))
     if not plan.success:
         raise ValueError(
-            f"no time-optimal reference from {start.tolist()} to {goal.tolist()}: {plan.status.name} ({plan.message})"
+            f"no minimum-time reference from {start.tolist()} to {goal.tolist()}: {plan.status.name} ({plan.message})"
         )
     return plan.trajectory()
 

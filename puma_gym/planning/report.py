@@ -10,7 +10,7 @@ import numpy as np
 
 from puma_gym.config import option
 from puma_gym.models import keyframes
-from puma_gym.planning.path_parameterization import JointPath, time_optimal_path
+from puma_gym.planning.path_parameterization import JointPath, min_time_path
 from puma_gym.planning.plots import plot_plan
 from puma_gym.planning.point_to_point import min_time_point_to_point
 from puma_gym.planning.references import min_time_motion
@@ -59,7 +59,7 @@ def plan_report(config: PlanConfig) -> str:
     line = np.linspace(start, goal, 5)
     grid = 4 * config.intervals + 1
     began = time.perf_counter()
-    topp = time_optimal_path(robot, line, gridpoints=grid, torque_margin=margin)
+    topp = min_time_path(robot, line, gridpoints=grid, torque_margin=margin)
     topp_wall = time.perf_counter() - began
     # Wall time of each whole call (the first CasADi call of a session also builds its NLP).
     rows = [

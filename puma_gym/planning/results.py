@@ -1,4 +1,4 @@
-"""What the time-optimal planners return, and the cubic they are measured against.
+"""What the minimum-time planners return, and the cubic they are measured against.
 
 A plan is a typed result with a status, never a bare bool: ``PlanResult`` holds the nodes of the
 optimised trajectory (rows = time), the duration, the solver's status and effort, and converts

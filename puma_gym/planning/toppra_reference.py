@@ -1,4 +1,4 @@
-"""toppra (Pham and Pham 2018) on the same problem as ``time_optimal_path``: the reference to check it by.
+"""toppra (Pham and Pham 2018) on the same problem as ``min_time_path``: the reference to check it by.
 
 toppra is a test and benchmark dependency (the ``dev`` extra), not needed to plan.
 """
@@ -25,9 +25,9 @@ def toppra_duration(
 
     Same spline (not-a-knot through the path's waypoints at its knots), velocity limits (unless
     ``velocity_limits`` is False) and torque limits times ``torque_margin`` (collocation) as
-    ``time_optimal_path``; the duration
+    ``min_time_path``; the duration
     is read off toppra's constant-acceleration parameterisation. The time covers the same work as
-    a call of ``time_optimal_path``: the spline, the constraints' parameters and the solve.
+    a call of ``min_time_path``: the spline, the constraints' parameters and the solve.
 
     Raises:
         ImportError: when toppra is not installed.

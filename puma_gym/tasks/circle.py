@@ -19,7 +19,7 @@ from puma_gym.trajectories import TASK, CircleTrajectory, circle, to_joint_space
 from puma_gym.trajectories.course import BLEND_ACCELERATION, CIRCLE_CENTER, CIRCLE_PERIOD, CIRCLE_RADIUS
 from puma_gym.validation import Interval
 
-PROFILES = ("constant", "blend", "time_optimal")
+PROFILES = ("constant", "blend", "min_time")
 RANGES = {
     "period": Interval(0, 600, "s", open_low=True),
     "laps": Interval(0, 100, open_low=True),
@@ -84,13 +84,13 @@ def _circle(robot, center, radius, period, laps, direction, profile, acceleratio
         raise ValueError("acceleration applies to profile='blend' only")
     if profile == "blend" and acceleration is None:
         acceleration = BLEND_ACCELERATION
-    if profile == "time_optimal":
+    if profile == "min_time":
         # Checks the arguments and the workspace before planning.
         geometry = circle(center, radius, period=period, laps=laps, direction=direction, robot=robot)
         # Imported here: the planners pull in CasADi and SciPy, which the other profiles do not need.
-        from puma_gym.planning.circle import time_optimal_circle_law
+        from puma_gym.planning.circle import min_time_circle_law
 
-        law = time_optimal_circle_law(robot.params, geometry.center, geometry.radius, float(laps), direction)
+        law = min_time_circle_law(robot.params, geometry.center, geometry.radius, float(laps), direction)
         return circle(geometry.center, geometry.radius, laps=laps, direction=direction, path=law)
     return circle(center, radius, period=period, laps=laps, direction=direction, acceleration=acceleration, robot=robot)
 
@@ -114,11 +114,11 @@ DOC = TaskDoc(
         f"`success_tolerance` since {SETTLE_TIME:g} s into the episode; its value at the last step is the "
         "episode's success."
     ),
-    length="When the reference ends: laps x period at cruise speed, or the blend's or the time-optimal law's duration.",
+    length="When the reference ends: laps x period at cruise speed, or the blend's or the minimum-time law's duration.",
     arguments=(
         Argument("center", "2 floats", "inside the workspace", "m, (x, z)"),
         Argument("radius", "float", "> 0, inside the workspace", "m"),
-        Argument("period", "float", str(RANGES["period"]), "s per lap at cruise speed (`time_optimal` ignores it)"),
+        Argument("period", "float", str(RANGES["period"]), "s per lap at cruise speed (`min_time` ignores it)"),
         Argument("laps", "float", str(RANGES["laps"]), "laps in an episode"),
         Argument("direction", "str", '`"counterclockwise"`, `"clockwise"`', "z up, seen from the `side` camera"),
         Argument("profile", "str", ", ".join(f'`"{p}"`' for p in PROFILES), "the time law of the path angle"),

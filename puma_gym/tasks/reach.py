@@ -39,16 +39,16 @@ def min_duration_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> 
 
 
 def planned_reference(robot: Puma, start: np.ndarray, goal: np.ndarray) -> Trajectory:
-    """The minimum-time motion at 95 % of the torque limits (``planning.references.time_optimal_reference``)."""
+    """The minimum-time motion at 95 % of the torque limits (``planning.references.min_time_reference``)."""
     # Imported here: the planners pull in CasADi and SciPy, which the other references do not need.
-    from puma_gym.planning.references import time_optimal_reference as plan
+    from puma_gym.planning.references import min_time_reference as plan
 
     return plan(robot, start, goal)
 
 
 REFERENCES: dict[str, ReferenceBuilder] = {
     "min_duration_cubic": min_duration_reference,
-    "time_optimal": planned_reference,
+    "min_time": planned_reference,
 }
 
 

@@ -117,7 +117,7 @@ def circle(
     """A circle in the x-z plane traversed ``laps`` times, with the hand angle held at ``alpha``.
 
     The time law is, in order of precedence:
-    - ``path``: any path-parameter trajectory beta(t) (rad) starting at 0, e.g. a time-optimal one;
+    - ``path``: any path-parameter trajectory beta(t) (rad) starting at 0, e.g. a minimum-time one;
     - ``acceleration`` (rad/s^2): a parabolic blend that accelerates to the cruise speed, cruises and
       decelerates to rest at the end (course part C3);
     - otherwise constant speed from t = 0 (course part C1: the speed steps from 0 at the start).

@@ -12,7 +12,7 @@ from puma_gym.baselines.goal_policies import (
     TRACKING_HEADROOM,
     computetf_cubic,
     fastest_cubic,
-    time_optimal_motion,
+    min_time_goal_motion,
 )
 from puma_gym.planning import cubic_peak_torque, min_time_point_to_point
 from puma_gym.trajectories import cubic, min_duration
@@ -59,7 +59,7 @@ def test_time_optimal_gap_is_within_three_percent_and_it_never_asks_for_more_tha
 def test_the_zero_order_hold_feedforward_alone_lands_on_the_goal():
     # Open loop, on MuJoCo: the interval means reach the goal to about a mrad, the plan's torque at
     # the start of each interval (what ignoring the hold gives) misses it by tens of mrad.
-    motion = time_optimal_motion(Puma(), HOME, READY, DT)
+    motion = min_time_goal_motion(Puma(), HOME, READY, DT)
     assert np.max(np.abs(motion.feedforward) / Puma().torque_limits) <= 1.0
     q, qd = open_loop(motion.feedforward)
     assert np.max(np.abs(q - READY)) < 3e-3 and np.max(np.abs(qd)) < 0.05
@@ -70,7 +70,7 @@ def test_the_zero_order_hold_feedforward_alone_lands_on_the_goal():
 
 
 def test_the_time_optimal_motion_is_the_planners_at_the_headroom():
-    motion = time_optimal_motion(Puma(), HOME, READY, DT)
+    motion = min_time_goal_motion(Puma(), HOME, READY, DT)
     plan = min_time_point_to_point(Puma(), HOME, READY, torque_margin=TRACKING_HEADROOM, velocity_limits=False)
     assert motion.duration == plan.duration
     grid = np.arange(len(motion.q)) * DT
@@ -88,7 +88,7 @@ def test_the_cubics_are_the_seeds_and_the_fastest_within_the_headroom():
     grid = np.arange(len(fastest.q)) * DT
     np.testing.assert_allclose(fastest.q, cubic(HOME, READY, fastest.duration).at(grid).q, rtol=0, atol=1e-15)
     # The optimum is faster than the fastest cubic, which is faster than the course's.
-    assert time_optimal_motion(robot, HOME, READY, DT).duration < fastest.duration < seed.duration
+    assert min_time_goal_motion(robot, HOME, READY, DT).duration < fastest.duration < seed.duration
 
 
 def test_policies_plan_from_the_start_they_observe():
@@ -137,7 +137,7 @@ def test_a_failed_plan_falls_back_to_the_computetf_cubic_without_a_traceback():
     from puma_gym.baselines.goal_policies import GoalPolicy
 
     def no_plan(robot, start, goal, dt):
-        raise ValueError("no time-optimal motion: INFEASIBLE")
+        raise ValueError("no minimum-time motion: INFEASIBLE")
 
     env = gym.make(ENV_ID)
     policy = GoalPolicy(Puma(), DT, no_plan)
@@ -149,7 +149,7 @@ def test_a_failed_plan_falls_back_to_the_computetf_cubic_without_a_traceback():
         observation, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             break
-    assert policy.plan_failure == "no time-optimal motion: INFEASIBLE"
+    assert policy.plan_failure == "no minimum-time motion: INFEASIBLE"
     motion = policy._motions[0][0]
     assert motion.feedforward is None and motion.duration == computetf_cubic(Puma(), HOME, READY, DT).duration
     assert np.all(np.abs(demanded) <= Puma().torque_limits)  # still clipped to the limits

@@ -217,12 +217,12 @@ def test_min_time_rows_report_the_time_to_goal_and_the_gap_the_env_reports(tmp_p
 
     from puma_gym.baselines import make_policy
 
-    argv = ["compare", "--tasks", "PumaReachMinTime-v0", "PumaCircle-v0/time_optimal", "--policies", "time_optimal",
+    argv = ["compare", "--tasks", "PumaReachMinTime-v0", "PumaCircle-v0/min_time", "--policies", "time_optimal",
             "osc", "--seeds", "0", "--conditions", "nominal", "--no-plots", "--out", str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
     with (tmp_path / "comparison.csv").open() as handle:
         rows = {(r["task"], r["policy"]): r for r in csv.DictReader(handle)}
-    assert set(rows) == {("PumaReachMinTime-v0", "time_optimal"), ("PumaCircle-v0/time_optimal", "osc")}
+    assert set(rows) == {("PumaReachMinTime-v0", "time_optimal"), ("PumaCircle-v0/min_time", "osc")}
     # The env's own figures, from an episode rolled out here by hand.
     env = gym.make("PumaReachMinTime-v0")
     policy = make_policy("time_optimal", env)
@@ -235,7 +235,7 @@ def test_min_time_rows_report_the_time_to_goal_and_the_gap_the_env_reports(tmp_p
     assert float(row["time_to_goal_s"]) == info["time_to_goal"] and float(row["success_rate"]) == 1.0
     assert float(row["optimality_gap"]) == pytest.approx(info["optimality_gap"], rel=1e-12)
     assert float(row["optimal_time_s"]) == info["optimal_time"]
-    circle = rows[("PumaCircle-v0/time_optimal", "osc")]
+    circle = rows[("PumaCircle-v0/min_time", "osc")]
     assert circle["optimality_gap"] == "" and math.isfinite(float(circle["rms_error"]))
     markdown = (tmp_path / "comparison.md").read_text()
     assert "| PumaReachMinTime-v0 | nominal | time_optimal |" in markdown and "+1.7 % / +1.7 %" in markdown

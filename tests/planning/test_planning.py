@@ -1,4 +1,4 @@
-"""The CasADi time-optimal planners: dynamics, limits, execution in MuJoCo, agreement with toppra."""
+"""The CasADi minimum-time planners: dynamics, limits, execution in MuJoCo, agreement with toppra."""
 
 import gymnasium as gym
 import mujoco
@@ -14,8 +14,8 @@ from puma_gym.planning import (
     PointToPointOptions,
     PointToPointPlanner,
     fastest_feasible_cubic,
+    min_time_path,
     min_time_point_to_point,
-    time_optimal_path,
 )
 from puma_gym.trajectories import circle, min_duration, to_joint_space
 
@@ -141,7 +141,7 @@ def test_torque_rate_penalty_smooths_without_slowing_much(robot, plan):
 
 # ---------------------------------------------------------------- executed in MuJoCo
 def test_time_optimal_reach_executes_in_mujoco_within_the_limits(robot):
-    env = gym.make("PumaReach-v0", reference="time_optimal", reset_noise_scale=0.0)
+    env = gym.make("PumaReach-v0", reference="min_time", reset_noise_scale=0.0)
     observation, _ = env.reset(seed=0)
     plan, dt = env.unwrapped.joint_reference, env.unwrapped.dt
     kp, kv = np.array([750.0, 450.0, 250.0]), np.array([300.0, 150.0, 50.0])  # JointPD's seed gains
@@ -163,13 +163,13 @@ def test_time_optimal_reach_executes_in_mujoco_within_the_limits(robot):
 
 
 def test_reach_plans_are_cached_per_start_and_goal():
-    from puma_gym.planning.references import _time_optimal_plan
+    from puma_gym.planning.references import _min_time_reference_plan
 
-    env = gym.make("PumaReach-v0", reference="time_optimal", reset_noise_scale=0.0)
+    env = gym.make("PumaReach-v0", reference="min_time", reset_noise_scale=0.0)
     env.reset(seed=0)
-    hits = _time_optimal_plan.cache_info().hits
+    hits = _min_time_reference_plan.cache_info().hits
     env.reset(seed=1)
-    assert _time_optimal_plan.cache_info().hits == hits + 1
+    assert _min_time_reference_plan.cache_info().hits == hits + 1
 
 
 # ---------------------------------------------------------------- path parameterisation
@@ -189,7 +189,7 @@ def circle_waypoints(robot, laps=3):
 def test_path_parameterisation_equals_toppra(robot, which):
     waypoints = np.linspace(HOME, READY, 5) if which == "straight line" else circle_waypoints(robot)
     grid = np.linspace(0.0, 1.0, 601)
-    result = time_optimal_path(robot, waypoints, gridpoints=len(grid))
+    result = min_time_path(robot, waypoints, gridpoints=len(grid))
     assert result.success
     reference = toppra_duration(robot, JointPath(waypoints), grid)
     assert abs(result.duration - reference) / reference < 0.005
@@ -199,12 +199,12 @@ def test_free_path_optimum_is_no_longer_than_the_straight_joint_line(robot, plan
     grid = np.linspace(0.0, 1.0, 401)
     line = toppra_duration(robot, JointPath(np.linspace(HOME, READY, 5)), grid)
     assert plan.duration <= line
-    ours = time_optimal_path(robot, np.linspace(HOME, READY, 5), gridpoints=len(grid))
+    ours = min_time_path(robot, np.linspace(HOME, READY, 5), gridpoints=len(grid))
     assert plan.duration <= ours.duration
 
 
 def test_path_plan_respects_the_limits_and_follows_the_path(robot):
-    result = time_optimal_path(robot, circle_waypoints(robot, laps=1), gridpoints=301)
+    result = min_time_path(robot, circle_waypoints(robot, laps=1), gridpoints=301)
     assert np.all(np.abs(result.tau) <= MARGIN * robot.torque_limits * (1 + 1e-6))
     assert np.all(np.abs(result.qd) <= robot.velocity_limits * (1 + 1e-6))
     model = load_model(scene=False)
@@ -219,17 +219,17 @@ def test_path_plan_respects_the_limits_and_follows_the_path(robot):
 def test_path_requests_that_cannot_be_planned(robot):
     outside = np.array([[0.0, 0.0, 0.0], [0.0, 4.5, 0.0]])
     with pytest.raises(ValueError, match=r"path_q\[1\] = .* lies outside the joint limits"):
-        time_optimal_path(robot, outside)
+        min_time_path(robot, outside)
     with pytest.raises(ValueError, match=r"path_q must be \(N >= 2, 3\)"):
-        time_optimal_path(robot, np.zeros((1, 3)))
+        min_time_path(robot, np.zeros((1, 3)))
     with pytest.raises(ValueError, match="must not repeat a waypoint"):
-        time_optimal_path(robot, np.zeros((3, 3)))
-    weak = time_optimal_path(robot, np.linspace(HOME, READY, 4), torque_margin=0.2)
+        min_time_path(robot, np.zeros((3, 3)))
+    weak = min_time_path(robot, np.linspace(HOME, READY, 4), torque_margin=0.2)
     assert weak.status is PlanStatus.INFEASIBLE and "against gravity" in weak.message
 
 
 def test_time_optimal_circle_env_runs_faster_than_the_blend_within_the_limits():
-    env = gym.make("PumaCircle-v0", profile="time_optimal", laps=3)
+    env = gym.make("PumaCircle-v0", profile="min_time", laps=3)
     env.reset(seed=0)
     ring = env.unwrapped.task_reference
     assert ring.duration < 10.0  # the blend takes 20 s, the constant-speed laps 15 s

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from puma_gym import Puma
-from puma_gym.baselines.goal_policies import FEEDBACK_KP, FEEDBACK_KV, plant_time_optimal_motion, time_optimal_motion
+from puma_gym.baselines.goal_policies import FEEDBACK_KP, FEEDBACK_KV, min_time_goal_motion, plant_min_time_goal_motion
 from puma_gym.models import load_model
 from puma_gym.planning import PlanStatus, PointToPointOptions, PointToPointPlanner
 from puma_gym.planning.point_to_point import FRICTION_SMOOTHING
@@ -128,7 +128,7 @@ def test_friction_slows_a_lifting_move_but_hardly_changes_home_to_ready():
 
 def run_on_the_friction_plant(motion, steps, feedback=True):
     """MuJoCo's friction plant from home at rest under ``motion``'s zero-order-hold feedforward,
-    plus (``feedback``) the time-optimal tracker's M(q) (KP e + KV e') on the motion, then
+    plus (``feedback``) the minimum-time tracker's M(q) (KP e + KV e') on the motion, then
     computed torque holding its end; torques clipped to the limits. Written here against MuJoCo's
     mass matrix and bias, not the policy's code. Returns q and qd after each step, (steps, 3)."""
     model = load_model(scene=False, friction_scale=1.0)
@@ -165,12 +165,12 @@ def settling_time(q, qd, goal):
 
 def test_the_friction_plan_executed_on_mujocos_friction_plant_arrives_and_settles_within_2_percent():
     optimum = friction_plan().duration
-    motion = plant_time_optimal_motion(Puma(), HOME, READY, DT, friction_scale=1.0)  # at 98 % of the limits
+    motion = plant_min_time_goal_motion(Puma(), HOME, READY, DT, friction_scale=1.0)  # at 98 % of the limits
     # Open loop, the plan's feedforward lands on the goal in MuJoCo's friction plant (frictionloss, not
     # tanh) to a mrad; the nominal plan's misses it by 0.4 rad.
     q, qd = run_on_the_friction_plant(motion, len(motion.feedforward), feedback=False)
     assert np.max(np.abs(q[-1] - READY)) < 2e-3 and np.max(np.abs(qd[-1])) < 0.1
-    nominal = time_optimal_motion(Puma(), HOME, READY, DT)
+    nominal = min_time_goal_motion(Puma(), HOME, READY, DT)
     q_nominal, _ = run_on_the_friction_plant(nominal, len(nominal.feedforward), feedback=False)
     assert np.max(np.abs(q_nominal[-1] - READY)) > 0.1
     # With the tracker's feedback it stays within 3 mrad of the plan and settles 1 % after the optimum.

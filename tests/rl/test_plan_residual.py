@@ -10,7 +10,7 @@ from conftest import measured_motion, plant_optimum
 
 import puma_gym  # noqa: F401  (registers the ids)
 from puma_gym.baselines import make_policy
-from puma_gym.baselines.goal_policies import time_optimal_motion
+from puma_gym.baselines.goal_policies import min_time_goal_motion
 from puma_gym.rl.plan_residual import (
     FEATURE_SIZE,
     PLAN_SCALE_MAX,
@@ -110,7 +110,7 @@ def test_the_env_shows_the_agent_what_the_policy_decides_on_and_rewards_the_time
     assert terminated and not truncated and info["inner_terminated"] and info["friction_scale"] == 1.0
     # minus the time to the goal over the first plan's duration, that plan solved here for the pair
     pair = load_bank("validation")[3]
-    first = time_optimal_motion(env.policy.robot, pair.start, pair.goal, inner.unwrapped.dt)
+    first = min_time_goal_motion(env.policy.robot, pair.start, pair.goal, inner.unwrapped.dt)
     assert info["is_success"] and reward == pytest.approx(-info["time_to_goal"] / first.duration, rel=1e-9)
 
 
@@ -121,7 +121,7 @@ def test_an_episode_that_never_arrives_is_rewarded_at_its_time_limit():
     _, reward, terminated, _, info = env.step(np.array([1.0]))  # 4x the friction: it overshoots
     assert terminated and info["inner_truncated"] and not info["is_success"]
     limit = inner.unwrapped.episode_steps * inner.unwrapped.dt
-    first = time_optimal_motion(env.policy.robot, HOME, READY, inner.unwrapped.dt)  # the default move
+    first = min_time_goal_motion(env.policy.robot, HOME, READY, inner.unwrapped.dt)  # the default move
     assert reward == pytest.approx(-limit / first.duration, rel=1e-9)
 
 

@@ -83,9 +83,7 @@ def _min_time_sections(dt: float) -> tuple[list[str], list[str]]:
         f'reward = -dt = -{dt:g} s per control step (`info["reward_time"]`), the step that reaches the goal '
         "included: an episode's return is minus its time to the goal (or minus its time limit). "
         "`tracking_weight`, `velocity_weight`, `control_weight`, `tracking_scale` and `velocity_scale` "
-        "do not enter it. For learning, a potential-based shaping on the distance to the goal "
-        "(which leaves the optimal policy unchanged) is `puma_gym.rl.training`'s to add, not the "
-        "env's.",
+        "do not enter it. `puma_gym.rl`'s torque residual learns on this reward as it is.",
         "",
         "Info: `optimal_time` (s) and `plan_status` at every step (and `plan_message` at reset); when "
         "the episode ends, `time_to_goal` (s, inf without success) and `optimality_gap` = time_to_goal "

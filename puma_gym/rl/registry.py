@@ -95,7 +95,7 @@ def compatible(trained_on: Registration, env: PumaEnv) -> bool:
 
 def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
     """The ``ResidualPolicy`` of a loaded (agent, sidecar) for ``env``, its base built by name for ``env``;
-    a ValueError when the agent was trained on another task than ``env``'s."""
+    a ValueError when the agent was trained on another task than ``env``'s, or with a ``fade_radius``."""
     from puma_gym.rl.residual_agent import ResidualPolicy
     from puma_gym.rl.residual_wrapper import view_size
 
@@ -106,6 +106,11 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         raise ValueError(
             f"the model was trained on {trained_on} (its error in {REGISTRATIONS[trained_on].error_space} space), "
             f"not for the {unwrapped.task.name} task (its error in {unwrapped.task.error_space.name} space)"
+        )
+    if sidecar.get("fade_radius") is not None:  # written as null by the versions that had it
+        raise ValueError(
+            f"the model was trained with its residual faded near the goal (fade_radius {sidecar['fade_radius']!r}); "
+            "this version has no fade, so it cannot run the policy that was trained"
         )
     if sidecar.get("acts_on") == PLAN:
         from puma_gym.rl.plan_residual import plan_residual_from
@@ -133,7 +138,6 @@ def residual_from(loaded: tuple[Any, dict[str, Any]], env: gym.Env) -> Any:
         scale=float(sidecar["scale"]),
         action_repeat=int(sidecar["action_repeat"]),
         torque_limits=unwrapped.robot.torque_limits,
-        fade_radius=sidecar.get("fade_radius"),
         observer=observer,
         error_gain=error_gain,
         clock=unwrapped.objective.clock,

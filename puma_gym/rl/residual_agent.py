@@ -27,7 +27,7 @@ from puma_gym.baselines.protocol import PredictsTorque, RowMemory, clock_reading
 from puma_gym.rl.agent_files import sidecar_path
 from puma_gym.rl.disturbance import DisturbanceObserver, DisturbanceState
 from puma_gym.rl.hyperparameters import HYPERPARAMETERS, INITIAL_STD
-from puma_gym.rl.residual_wrapper import agent_view, base_action, combine, fade, view_size
+from puma_gym.rl.residual_wrapper import agent_view, base_action, combine, view_size
 from puma_gym.tasks.objectives import Clock
 from puma_gym.validation import check_rows
 
@@ -153,7 +153,6 @@ class ResidualPolicy(RowMemory, PredictsTorque):
     scale: float
     action_repeat: int
     torque_limits: np.ndarray
-    fade_radius: float | None = None  # the residual weighed by residual_wrapper.fade, as in training
     # With an observer (the wrapper's observe_disturbance) the agent also sees its feature, as in training.
     observer: DisturbanceObserver | None = None
     # With an error gain (the wrapper's error_gain) the agent also sees the magnified error, as in training.
@@ -202,8 +201,7 @@ class ResidualPolicy(RowMemory, PredictsTorque):
         # One observation takes the base's float path, a batch its vectorised one.
         base = base_action(self.base_policy, batch[0] if single else batch)
         held = residual[0] if single else residual
-        weight = fade(batch[0] if single else batch, self.fade_radius)
-        applied, requested, _ = combine(base, np.asarray(weight)[..., None] * held, self.scale)
+        applied, requested, _ = combine(base, held, self.scale)
         if self.observer is not None:
             torque = np.asarray(applied, dtype=np.float64).reshape(-1, 3) * self.observer.torque_limits
             observed = self.observer.act(observed, batch, torque)

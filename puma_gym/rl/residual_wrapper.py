@@ -18,7 +18,7 @@ from gymnasium.spaces import Box
 
 from puma_gym.rl.disturbance import DISTURBANCE_SIZE, DISTURBANCE_UNIT, DisturbanceObserver
 from puma_gym.rl.error_view import ERROR_VIEW_SIZE, check_error_gain, magnified_error
-from puma_gym.validation import check_count, check_positive, check_vector, is_real
+from puma_gym.validation import check_count, check_vector, is_real
 
 # Per-step info entries the wrapper aggregates over a repeat: averaged, and as RMS.
 _AVERAGED = ("reward_tracking", "reward_velocity", "reward_control")
@@ -48,31 +48,6 @@ def base_action(base_policy: Any | None, observation: np.ndarray) -> np.ndarray:
     if base_policy is None:
         return np.zeros((*np.shape(observation)[:-1], 3))
     return np.asarray(base_policy.predict(observation, deterministic=True)[0], dtype=np.float64)
-
-
-def check_fade_radius(fade_radius: object, observation_size: int) -> float | None:
-    """``fade_radius`` (rad, > 0) if the observation is the minimum-time task's, None if None; else a ValueError."""
-    if fade_radius is None:
-        return None
-    from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE
-
-    radius = check_positive(fade_radius, "fade_radius")
-    if observation_size != GOAL_OBSERVATION_SIZE:
-        raise ValueError("fade_radius is for the minimum-time task: the residual fades with the distance to its goal")
-    return radius
-
-
-def fade(observation: np.ndarray, radius: float | None) -> np.ndarray:
-    """The residual's weight min(1, |q - goal| / radius) of a minimum-time observation (16,) or (n, 16):
-    () or (n,), 1 without a radius. It vanishes at the goal, where a held residual keeps the arm
-    from settling, and is whole once the arm is ``radius`` rad (Euclidean, over the joints) away."""
-    if radius is None:
-        return np.ones(np.shape(observation)[:-1])
-    from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
-
-    q, goal = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["goal"]
-    distance = np.linalg.norm(np.asarray(observation)[..., q] - np.asarray(observation)[..., goal], axis=-1)
-    return np.minimum(1.0, distance / radius)
 
 
 def combine(base: np.ndarray, residual: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -116,8 +91,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     env rewards (so the reward keeps the env's per-step scale), and the last info with, over the
     control steps of the repeat, the ``reward_*`` terms averaged (so they still sum to the
     reward) and ``position_error``, ``orientation_error``, ``joint_error`` as RMS values, plus
-    ``base_action`` (the last control step's), ``residual`` (scale * a, the agent's contribution
-    before a ``fade_radius`` weighs it: ``fade``),
+    ``base_action`` (the last control step's), ``residual`` (scale * a, the agent's contribution),
     ``saturated`` (whether base + residual was clipped at any of the control steps) and
     ``control_steps`` (how many ran).
 
@@ -135,7 +109,6 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         base_policy: Any | None,
         scale: float = 0.2,
         action_repeat: int = 1,
-        fade_radius: float | None = None,
         observe_disturbance: bool = False,
         error_gain: float | None = None,
     ) -> None:
@@ -144,7 +117,6 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             base_policy=base_policy,
             scale=scale,
             action_repeat=action_repeat,
-            fade_radius=fade_radius,
             observe_disturbance=observe_disturbance,
             error_gain=error_gain,
         )
@@ -157,7 +129,6 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.base_policy = base_policy
         self.scale = check_scale(scale)
         self.action_repeat = check_count(action_repeat, "action_repeat")
-        self.fade_radius = check_fade_radius(fade_radius, env.observation_space.shape[0])
         self.action_space = Box(-1.0, 1.0, (3,), np.float32)
         self.observer = disturbance_observer(env, DISTURBANCE_UNIT) if observe_disturbance else None
         self.error_gain = check_error_gain(error_gain, env.observation_space.shape[0])
@@ -199,8 +170,7 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         base = np.zeros(3)
         while steps < self.action_repeat and not (terminated or truncated):
             base = self.base_action(self._observation)
-            weight = fade(self._observation, self.fade_radius)
-            applied, _, clipped = combine(base, weight * residual, self.scale)
+            applied, _, clipped = combine(base, residual, self.scale)
             saturated |= bool(clipped)
             if self.observer is not None:
                 torque = applied.astype(np.float64) * self.observer.torque_limits
@@ -233,42 +203,3 @@ class ResidualWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             feature = feature[0]
             info["disturbance"] = feature
         return self._agent_observation(feature), total / steps, terminated, truncated, info
-
-
-class MinTimeShaping(gym.Wrapper, gym.utils.RecordConstructorArgs):
-    """The minimum-time task's reward as a learner needs it: per control step in units of dt, plus a
-    potential-based shaping on the distance to the goal (Ng, Harada and Russell 1999).
-
-    reward' = reward / dt + weight (gamma Phi(s') - Phi(s)), Phi(s) = -|q - goal| (rad, the
-    Euclidean norm over the joints) and Phi = 0 at a successful end. Around a ``ResidualWrapper``
-    (whose reward is the mean over its repeat, -dt) the time term is -1 per agent step. A
-    potential-based term changes no optimal policy: it telescopes to weight Phi(start) over an
-    episode that succeeds, so the return still ranks policies by their time to the goal; it only
-    tells the agent, step by step, which way is closer. ``gamma`` must be the agent's discount.
-    """
-
-    def __init__(self, env: gym.Env, *, gamma: float, weight: float, dt: float) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self, gamma=gamma, weight=weight, dt=dt)
-        gym.Wrapper.__init__(self, env)
-        from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
-
-        if env.unwrapped.observation_space.shape != (GOAL_OBSERVATION_SIZE,):
-            raise ValueError("MinTimeShaping needs the minimum-time task's observation (16 entries)")
-        self._q, self._goal = GOAL_OBSERVATION_SLICES["q"], GOAL_OBSERVATION_SLICES["goal"]
-        self.gamma, self.weight, self.dt = float(gamma), float(weight), float(dt)
-        self._potential = 0.0
-
-    def _phi(self, observation: np.ndarray) -> float:
-        return -float(np.linalg.norm(observation[self._q] - observation[self._goal]))
-
-    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
-        observation, info = self.env.reset(**kwargs)
-        self._potential = self._phi(observation)
-        return observation, info
-
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        observation, reward, terminated, truncated, info = self.env.step(action)
-        potential = 0.0 if terminated and info.get("is_success") else self._phi(observation)
-        shaping = self.weight * (self.gamma * potential - self._potential)
-        self._potential = potential
-        return observation, float(reward) / self.dt + shaping, terminated, truncated, {**info, "shaping": shaping}

@@ -18,14 +18,11 @@ from puma_gym.envs.arguments import RANGES
 from puma_gym.envs.random_friction import RandomFriction
 from puma_gym.registration import ENV_IDS, REGISTRATIONS
 from puma_gym.rl.error_view import check_error_gain
-from puma_gym.rl.hyperparameters import HYPERPARAMETERS
-from puma_gym.rl.residual_wrapper import MinTimeShaping, ResidualWrapper
+from puma_gym.rl.residual_wrapper import ResidualWrapper
 from puma_gym.validation import check_count
 
 # Noise on the training and evaluation starts, rad: so that the agent does not learn one episode.
 TRAIN_RESET_NOISE = 0.01
-# The minimum-time task's shaping weight, per rad of distance to the goal (-1 per agent step of time).
-SHAPING_WEIGHT = 10.0
 # The env's own range for friction_scale, so that a bad value is refused before training starts.
 FRICTION_SCALE = RANGES["friction_scale"]
 # With a friction range: the scales each validation seed runs at (its ends and middle, equally spaced).
@@ -64,9 +61,6 @@ class TrainConfig:
     seed: int = option(0, "seed of SAC, the env resets and the action noise")
     scale: float | None = option(None, "action bound, fraction of the torque limits (0.2; 1 with --base none)")
     action_repeat: int = option(10, "control steps per agent step: 10 = the agent acts at 50 Hz")
-    fade_radius: float | None = option(
-        None, "minimum-time task: the residual weighed by min(1, |q - goal| / R), R in rad (none: whole)"
-    )
     observe_disturbance: bool = option(
         False,
         "the agent also observes the torque the nominal model did not explain over its last agent step "
@@ -107,7 +101,7 @@ class TrainConfig:
             raise ValueError(f"give bank=True or env_kwargs[{registration.split_argument!r}], not both")
         refuse_test_split(self.env_id, self.env_kwargs, "env_kwargs")
         if self.n_envs != 1 and self.min_time:
-            # Its episodes end between agent steps and its reward is shaped per env: not batched yet.
+            # Its episodes end between agent steps: not batched yet.
             raise ValueError(f"n_envs > 1 is for the tracking tasks; {self.env_id} trains on one env (n_envs=1)")
         for name in ("timesteps", "eval_every", "action_repeat", "eval_episodes", "n_envs", "gradient_steps"):
             setattr(self, name, check_count(getattr(self, name), name))
@@ -119,9 +113,6 @@ class TrainConfig:
             if self.n_envs != 1:
                 raise ValueError("error_gain trains on one env (n_envs=1): ResidualVecEnv has no error view")
             self.error_gain = check_error_gain(self.error_gain)  # its env's observation is checked by the wrapper
-        if self.fade_radius is not None and not self.min_time:
-            arriving = [env_id for env_id, entry in REGISTRATIONS.items() if entry.objective.arrives]
-            raise ValueError(f"fade_radius is for the minimum-time task ({', '.join(arriving)}), not {self.env_id}")
         if self.scale is None:
             # A residual corrects the base; from scratch the agent needs the whole torque range.
             self.scale = 1.0 if self.base == "none" else 0.2
@@ -153,7 +144,7 @@ class TrainConfig:
 
     @property
     def min_time(self) -> bool:
-        """Whether the run is on the minimum-time task (scored by the optimality gap, shaped reward)."""
+        """Whether the run is on the minimum-time task (scored by the optimality gap)."""
         return REGISTRATIONS[self.env_id].objective.arrives
 
     @property
@@ -171,10 +162,9 @@ class TrainConfig:
         episodes = "_bank" if self.bank else ""
         arms = f"_{self.n_envs}arms" if self.n_envs > 1 else ""
         updates = f"_{self.gradient_steps}gs" if self.gradient_steps != 1 else ""
-        fading = f"_fade{self.fade_radius:g}" if self.fade_radius is not None else ""
-        fading += "_disturbance" if self.observe_disturbance else ""
-        fading += f"_error{self.error_gain:g}" if self.error_gain is not None else ""
-        return f"{self.env_id}_{self.condition}{episodes}_{kind}{fading}{arms}{updates}_seed{self.seed}"
+        views = "_disturbance" if self.observe_disturbance else ""
+        views += f"_error{self.error_gain:g}" if self.error_gain is not None else ""
+        return f"{self.env_id}_{self.condition}{episodes}_{kind}{views}{arms}{updates}_seed{self.seed}"
 
     def env_arguments(self, split: str) -> dict[str, Any]:
         """The env kwargs of the ``split`` ("train" or "validation") episodes: with ``bank``, that
@@ -198,9 +188,7 @@ class TrainConfig:
     def evaluation_env(self) -> gym.Env:
         """The env the checkpoints are chosen on: the task's own reward, the validation episodes."""
         env = self._randomised(gym.make(self.env_id, **self.env_arguments("validation")))
-        return wrap(
-            env, self.base, self.scale, self.action_repeat, self.fade_radius, self.observe_disturbance, self.error_gain
-        )
+        return wrap(env, self.base, self.scale, self.action_repeat, self.observe_disturbance, self.error_gain)
 
     def evaluation_episodes(self) -> list[dict[str, Any]]:
         """The ``reset`` keyword arguments of each validation episode: the bank's validation episodes
@@ -221,20 +209,10 @@ class TrainConfig:
 
     def make_env(self) -> gym.Env:
         """The training env: the train episodes (``env_arguments("train")``) in a ``ResidualWrapper``
-        around ``base``; on the minimum-time task the reward shaped for learning (``MinTimeShaping``)."""
-        env = gym.make(self.env_id, **self.env_arguments("train"))
-        wrapped = wrap(
-            self._randomised(env),
-            self.base,
-            self.scale,
-            self.action_repeat,
-            self.fade_radius,
-            self.observe_disturbance,
-            self.error_gain,
-        )
-        if self.min_time:
-            return MinTimeShaping(wrapped, gamma=HYPERPARAMETERS["gamma"], weight=SHAPING_WEIGHT, dt=env.unwrapped.dt)
-        return wrapped
+        around ``base``, with the env's own reward: on the minimum-time task minus the time (-dt per
+        control step, so -dt per agent step, the mean over its repeat)."""
+        env = self._randomised(gym.make(self.env_id, **self.env_arguments("train")))
+        return wrap(env, self.base, self.scale, self.action_repeat, self.observe_disturbance, self.error_gain)
 
     def _randomised(self, env: gym.Env) -> gym.Env:
         """``env``, with ``friction_range`` its friction drawn per episode (``RandomFriction``)."""
@@ -261,7 +239,6 @@ def wrap(
     base: str | None,
     scale: float,
     action_repeat: int,
-    fade_radius: float | None = None,
     observe_disturbance: bool = False,
     error_gain: float | None = None,
 ) -> ResidualWrapper:
@@ -272,7 +249,6 @@ def wrap(
         base_policy,
         scale=scale,
         action_repeat=action_repeat,
-        fade_radius=fade_radius,
         observe_disturbance=observe_disturbance,
         error_gain=error_gain,
     )

@@ -28,7 +28,6 @@ from puma_gym.rl.error_view import ERROR_VIEW_BOUND
 from puma_gym.rl.hyperparameters import HYPERPARAMETERS, INITIAL_STD
 from puma_gym.rl.residual_agent import make_agent, save_agent
 from puma_gym.rl.train_config import (
-    SHAPING_WEIGHT,
     TRAIN_RESET_NOISE,
     TRAINING_SPLITS,
     TrainConfig,
@@ -166,7 +165,6 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "friction_range": None if config.friction_range is None else list(config.friction_range),
         "base_policy": config.base,
         "scale": config.scale,
-        "fade_radius": config.fade_radius,
         "observe_disturbance": config.observe_disturbance,
         # The feature's unit, times the torque limits (disturbance.DisturbanceObserver.scale).
         "disturbance_scale": DISTURBANCE_UNIT if config.observe_disturbance else None,
@@ -187,12 +185,6 @@ def train(config: TrainConfig) -> dict[str, Any]:
             bank={"trained_on": "train", "chosen_on": "validation", "validation_episodes": config.eval_episodes}
         )
         del info["eval_seeds"], info["train_reset_noise"]
-    if config.min_time:
-        info["reward_shaping"] = {
-            "weight": SHAPING_WEIGHT,
-            "gamma": HYPERPARAMETERS["gamma"],
-            "potential": "-|q - goal|",
-        }
     callback = TrackingEvalCallback(config, config.evaluation_env(), out / "best_model.zip", info)
     start = time.perf_counter()
     model.learn(total_timesteps=config.timesteps, callback=callback, progress_bar=config.progress)

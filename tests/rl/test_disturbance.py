@@ -8,6 +8,7 @@ import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym import Puma
 from puma_gym.baselines import make_policy
 from puma_gym.rl.disturbance import DISTURBANCE_SIZE, FEATURE_BOUND, DisturbanceObserver
+from puma_gym.rl.residual_wrapper import ResidualWrapper
 from puma_gym.rl.train_config import TrainConfig, wrap
 
 
@@ -110,15 +111,18 @@ def test_the_feature_is_in_the_agents_action_units():
         DisturbanceObserver(robot, 0.002, 0.0)
 
 
-def test_the_minimum_time_task_trains_with_it_through_its_shaping():
+def test_the_minimum_time_task_trains_with_it_on_the_plain_wrapper():
     config = TrainConfig(
         env_id="PumaReachMinTime-v0", base="time_optimal", friction_scale=1.0, observe_disturbance=True
     )
-    env = config.make_env()  # MinTimeShaping around the wrapper: the task's 16 entries, then the feature
+    env = config.make_env()  # the ResidualWrapper itself: the task's 16 entries, then the feature
+    assert type(env) is ResidualWrapper and env.observation_space.shape == (19,)
     observation, _ = env.reset(seed=0)
     assert observation.shape == (19,) and np.all(observation[16:] == 0.0)
     for _ in range(3):
         observation, reward, *_, info = env.step(np.zeros(3))
-    assert np.isfinite(reward) and "shaping" in info
+    # The env's own reward, its mean over the repeat: -dt per control step.
+    assert info["control_steps"] == config.action_repeat
+    assert np.isfinite(reward) and reward == pytest.approx(-env.unwrapped.dt, rel=1e-12)
     np.testing.assert_array_equal(observation[16:], info["disturbance"])
     assert np.abs(observation[16:]).max() > 0.0  # the arm moves against the friction

@@ -1,4 +1,4 @@
-"""Learning on the minimum-time task: the shaped reward, the training env, a training run, the residual on it."""
+"""Learning on the minimum-time task: the training env, a training run, the residual on it."""
 
 import csv
 import json
@@ -10,9 +10,8 @@ import pytest
 
 import puma_gym  # noqa: F401  (registers the envs)
 from puma_gym.baselines import make_policy
-from puma_gym.rl.hyperparameters import HYPERPARAMETERS
-from puma_gym.rl.residual_wrapper import MinTimeShaping, ResidualWrapper
-from puma_gym.rl.train_config import SHAPING_WEIGHT, TrainConfig, wrap
+from puma_gym.rl.residual_wrapper import ResidualWrapper
+from puma_gym.rl.train_config import TrainConfig, wrap
 from puma_gym.rollout import run_episode
 from puma_gym.tasks.goal_bank import load_bank
 
@@ -20,36 +19,17 @@ ENV_ID = "PumaReachMinTime-v0"
 DT = 0.002
 
 
-def test_the_shaping_is_potential_based_it_telescopes_to_the_starts_distance():
-    # Over an episode that succeeds, the discounted shaped return exceeds the discounted time term
-    # by exactly weight * |q0 - goal|: it ranks policies as the time to the goal does.
-    env = MinTimeShaping(wrap(gym.make(ENV_ID), "time_optimal", 0.2, 10), gamma=0.9, weight=7.0, dt=DT)
-    observation, _ = env.reset(seed=0)
-    distance = float(np.linalg.norm(observation[:3] - observation[6:9]))
-    shaped = plain = 0.0
-    for t in range(1000):
-        observation, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
-        shaped += 0.9**t * reward
-        plain += 0.9**t * (reward - info["shaping"])  # the env's own reward over dt (with the settle refund)
-        if terminated or truncated:
-            break
-    assert terminated and info["is_success"]
-    assert shaped - plain == pytest.approx(7.0 * distance, rel=1e-12)
-
-
-def test_the_training_env_is_shaped_and_the_evaluation_env_is_not():
+def test_the_training_env_and_the_evaluation_env_both_have_the_envs_own_reward():
     config = TrainConfig(env_id=ENV_ID, base="time_optimal", timesteps=10, progress=False)
     assert config.min_time and config.run_name == f"{ENV_ID}_nominal_residual_time_optimal_seed0"
     train_env, eval_env = config.make_env(), config.evaluation_env()
-    assert isinstance(train_env, MinTimeShaping) and isinstance(eval_env, ResidualWrapper)
-    assert (train_env.gamma, train_env.weight) == (HYPERPARAMETERS["gamma"], SHAPING_WEIGHT)
-    train_env.reset(seed=3)
-    eval_env.reset(seed=3)
-    _, shaped, *_ = train_env.step(np.zeros(3, dtype=np.float32))
-    _, reward, *_ = eval_env.step(np.zeros(3, dtype=np.float32))
-    assert reward == pytest.approx(-DT) and shaped != reward
-    with pytest.raises(ValueError, match="needs the minimum-time task's observation"):
-        MinTimeShaping(gym.make("PumaCircle-v0"), gamma=0.98, weight=1.0, dt=DT)
+    assert isinstance(train_env, ResidualWrapper) and isinstance(eval_env, ResidualWrapper)
+    for env in (train_env, eval_env):
+        env.reset(seed=3)
+        _, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        # Minus the time: -dt per control step, the mean over the agent step's 10.
+        assert not (terminated or truncated) and info["control_steps"] == 10
+        assert reward == pytest.approx(-DT, rel=1e-12)
 
 
 def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tmp_path, capsys):
@@ -63,11 +43,7 @@ def test_a_short_training_run_scores_by_the_gap_and_its_model_runs_on_the_env(tm
     assert "optimality gap" in capsys.readouterr().out
     run = tmp_path / f"{ENV_ID}_nominal_residual_time_optimal_seed0"
     sidecar = json.loads((run / "best_model.json").read_text())
-    assert sidecar["reward_shaping"] == {
-        "weight": SHAPING_WEIGHT,
-        "gamma": HYPERPARAMETERS["gamma"],
-        "potential": "-|q - goal|",
-    }
+    assert (sidecar["env_id"], sidecar["base_policy"], sidecar["action_repeat"]) == (ENV_ID, "time_optimal", 10)
     with (run / "learning_curve.csv").open() as handle:
         curve = list(csv.DictReader(handle))
     assert [int(row["steps"]) for row in curve] == [0, 30, 60]

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 import puma_gym  # noqa: F401  (registers the envs)
-from puma_gym import Puma
 from puma_gym.baselines import make_policy
 from puma_gym.rl.residual_wrapper import ResidualWrapper
 
@@ -390,55 +389,18 @@ def test_a_stateful_base_is_refused_rather_than_run_without_its_state():
         TrainConfig(base="osc_adaptive", friction_scale=1.0, n_envs=2).make_vec_env()
 
 
-# ---------------------------------------------------------------- a residual that fades near the goal
-def goal_observation(q, goal):
-    from puma_gym.tasks.observation import GOAL_OBSERVATION_SIZE, GOAL_OBSERVATION_SLICES
-
-    observation = np.zeros(GOAL_OBSERVATION_SIZE)
-    observation[GOAL_OBSERVATION_SLICES["q"]], observation[GOAL_OBSERVATION_SLICES["goal"]] = q, goal
-    return observation
-
-
-def test_the_fade_weighs_the_residual_by_the_distance_to_the_goal():
-    from puma_gym.rl.residual_wrapper import fade
-
-    goal = np.array([0.1, 0.9, -1.0])
-    rows = np.array([goal_observation(goal + offset, goal) for offset in ([0, 0, 0], [0.03, 0.04, 0], [0.3, 0, 0])])
-    np.testing.assert_allclose(fade(rows, 0.1), [0.0, 0.5, 1.0])  # |(0.03, 0.04, 0)| = 0.05 rad, half of 0.1
-    np.testing.assert_allclose(fade(rows[1], None), 1.0)
-
-
-def test_a_faded_residual_is_the_same_in_training_and_in_the_loaded_policy():
-    limits = Puma().torque_limits
-    env = wrap(gym.make("PumaReachMinTime-v0"), "time_optimal", 0.2, 1, fade_radius=10.0)
-    observation, _ = env.reset(seed=0)
-    base = env.base_action(observation)
-    distance = np.linalg.norm(observation[:3] - env.unwrapped.goal)
-    _, _, _, _, info = env.step(np.ones(3))
-    np.testing.assert_allclose(info["torque"], np.clip(base + 0.2 * distance / 10.0, -1, 1) * limits, rtol=1e-6)
-    agent = StubAgent([np.ones(3)])
-    agent.observation_space = env.observation_space
-    policy = ResidualPolicy(agent, make_policy("time_optimal", env), 0.2, 1, limits, fade_radius=10.0)
-    policy_env = gym.make("PumaReachMinTime-v0")
-    first, _ = policy_env.reset(seed=0)
-    action, _ = policy.predict(first)
-    np.testing.assert_allclose(action * limits, info["torque"], rtol=1e-6)
-
-
-def test_a_fade_is_refused_on_a_tracking_task():
-    with pytest.raises(ValueError, match="fade_radius is for the minimum-time task"):
-        wrap(circle_env(), "osc", 0.2, 10, fade_radius=0.1)
-    with pytest.raises(ValueError, match="fade_radius is for the minimum-time task"):
-        TrainConfig(base="osc", fade_radius=0.1)
-    with pytest.raises(ValueError, match="fade_radius must be"):
-        wrap(gym.make("PumaReachMinTime-v0"), "time_optimal", 0.2, 10, fade_radius=-1.0)
-
-
-def test_a_saved_fade_comes_back_with_the_model(tmp_path):
-    env = wrap(gym.make("PumaReachMinTime-v0"), "time_optimal", 0.2, 10, fade_radius=0.1)
-    sidecar = {"base_policy": "time_optimal", "scale": 0.2, "action_repeat": 10, "fade_radius": 0.1}
-    path = save_agent(make_agent(env, seed=0), tmp_path / "agent.zip", sidecar)
-    assert residual_policy(path, gym.make("PumaReachMinTime-v0")).fade_radius == 0.1
+# ---------------------------------------------------------------- a sidecar of an older version
+def test_a_sidecar_with_a_fade_radius_is_refused_and_a_null_one_loads(tmp_path):
+    # Older versions wrote "fade_radius" (null unless the residual was weighed down near the goal):
+    # a null one is a residual as this version runs it, a number one is a policy it cannot run.
+    env = wrap(gym.make("PumaReachMinTime-v0"), "time_optimal", 0.2, 10)
+    sidecar = {"env_id": "PumaReachMinTime-v0", "base_policy": "time_optimal", "scale": 0.2, "action_repeat": 10}
+    agent = make_agent(env, seed=0)
+    kept = save_agent(agent, tmp_path / "null" / "agent.zip", {**sidecar, "fade_radius": None})
+    assert isinstance(residual_policy(kept, gym.make("PumaReachMinTime-v0")), ResidualPolicy)
+    faded = save_agent(agent, tmp_path / "faded" / "agent.zip", {**sidecar, "fade_radius": 0.1})
+    with pytest.raises(ValueError, match=r"faded near the goal \(fade_radius 0.1\); this version has no fade"):
+        residual_policy(faded, gym.make("PumaReachMinTime-v0"))
 
 
 @pytest.mark.parametrize("error_gain", [None, 1000.0])

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from puma_gym.models import FRICTION_SCALE_RANGE, PAYLOAD_RANGE
+from puma_gym.models import FRICTION_SCALE_RANGE, FRICTION_SHAPE_RANGE, PAYLOAD_RANGE
 from puma_gym.tasks import Argument
 from puma_gym.validation import Interval, check_vector
 
@@ -21,6 +21,7 @@ RANGES = {
     "frame_skip": Interval(1, 20, "physics steps of 1 ms", integer=True),
     "payload": PAYLOAD_RANGE,
     "friction_scale": FRICTION_SCALE_RANGE,
+    "friction_shape": FRICTION_SHAPE_RANGE,
     "observation_noise": Interval(0, 0.1, "rad on q, rad/s on qd (a standard deviation)"),
     "action_delay": Interval(0, 50, "control steps", integer=True),
     "torque_limit_scale": Interval(0, 1, open_low=True),
@@ -46,6 +47,13 @@ COMMON_ARGUMENTS = (
         "float",
         str(RANGES["friction_scale"]),
         "the documented joint friction (model mismatch) times this: 0 none, 1 the documented one",
+    ),
+    Argument(
+        "friction_shape",
+        "float",
+        str(RANGES["friction_shape"]),
+        "the documented velocity-squared and cubic joint friction (outside every viscous + Coulomb "
+        "estimator's model) times this: 0 none",
     ),
     Argument(
         "observation_noise",
@@ -96,6 +104,7 @@ class EnvSettings:
         xml_file: the model file, resolved (None: the bundled scene).
         frame_skip: physics steps of 1 ms per control step.
         friction_scale: the documented joint friction times this (0: none).
+        friction_shape: the documented velocity-squared and cubic joint friction times this (0: none).
         payload: kg at the tool point.
         observation_noise: std of the Gaussian noise on the q (rad) and qd (rad/s) the policy sees.
         action_delay: control steps between an action and the motors.
@@ -107,6 +116,7 @@ class EnvSettings:
     xml_file: str | None = None
     frame_skip: int = 2
     friction_scale: float = 0.0
+    friction_shape: float = 0.0
     payload: float = 0.0
     observation_noise: float = 0.0
     action_delay: int = 0

@@ -48,14 +48,15 @@ class ArmConfig:
             ValueError: for an unknown task, task arguments given with a ready ``Task``, a builder
                 that returns no ``Task``, or a model variant outside its range.
         """
-        model = load_model(settings.xml_file, friction_scale=settings.friction_scale, payload=settings.payload)
+        s = settings
+        variants = {"friction_scale": s.friction_scale, "friction_shape": s.friction_shape, "payload": s.payload}
+        model = load_model(s.xml_file, **variants)
         robot = Puma.from_model(model)
         dt = float(model.opt.timestep) * settings.frame_skip
         keyframes = {model.key(k).name: tuple(model.key(k).qpos.tolist()) for k in range(model.nkey)}
         # Without a payload the plant's rigid-body model is the nominal one (friction is not in it).
         nominal = robot if settings.payload == 0.0 else Puma(settings.xml_file)
-        s = settings
-        plant = (s.torque_limit_scale, s.friction_scale, s.action_delay, s.payload)
+        plant = (s.torque_limit_scale, s.friction_scale, s.action_delay, s.payload, s.friction_shape)
         context = TaskContext(robot, dt, keyframes, nominal, *plant)
         built = _built_task(task, task_kwargs, context)
         config = cls(settings, model, robot, built, _configured_objective(built, settings, dt))

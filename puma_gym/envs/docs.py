@@ -153,7 +153,8 @@ def environment_page(env_id: str) -> str:
         "",
         "The env's, common to every id:",
         "",
-        arguments_table(COMMON_ARGUMENTS, defaults_of(PumaEnv.__init__)),
+        arguments_table([a for a in COMMON_ARGUMENTS if a.name not in doc.refused], defaults_of(PumaEnv.__init__)),
+        *(f"\n`{name}` is refused on this task: {why}." for name, why in doc.refused.items()),
     ]
     if doc.notes:
         sections += ["", doc.notes]

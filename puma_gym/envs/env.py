@@ -112,6 +112,7 @@ class PumaEnv(MujocoEnv, EzPickle):
         xml_file: str | None = None,
         frame_skip: int = 2,
         friction_scale: float = 0.0,
+        friction_shape: float = 0.0,
         payload: float = 0.0,
         observation_noise: float = 0.0,
         action_delay: int = 0,

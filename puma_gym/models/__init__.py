@@ -26,6 +26,7 @@ PAYLOAD_BODY = "payload"
 
 # The variants' ranges. Beyond 10 kg the shoulder cannot hold the stretched arm (about 157 N m of its 156.4).
 FRICTION_SCALE_RANGE = Interval(0, 10)
+FRICTION_SHAPE_RANGE = Interval(0, 10)
 PAYLOAD_RANGE = Interval(0, 10, "kg")
 
 # Radius of the sphere whose inertia the payload gets: a compact tool-mounted mass.
@@ -65,6 +66,23 @@ def apply_friction(spec: mujoco.MjSpec, scale: float = 1.0) -> None:
         joint.frictionloss = scale * frictionloss
 
 
+def apply_friction_shape(spec: mujoco.MjSpec, shape: float = 1.0) -> None:
+    """Turn on the joint friction outside the viscous + Coulomb model, times ``shape``: a
+    velocity-squared and a cubic term, as MuJoCo's polynomial joint damping.
+
+    The joint's passive torque gains -shape (b v |v| + c v^3), v its velocity in rad/s, b the
+    model file's ``friction_quadratic`` (N m s^2/rad^2) and c its ``friction_cubic`` (N m s^3/rad^3)
+    numerics: MuJoCo's ``damping="a b c"`` (entries 1 and 2; entry 0, the viscous one, is
+    ``apply_friction``'s). No linear-in-parameters estimator of viscous and Coulomb friction can
+    represent it; at 1 rad/s the documented values add 1.5 times the viscous torque.
+    """
+    quadratic = _numeric(spec, "friction_quadratic")
+    cubic = _numeric(spec, "friction_cubic")
+    for name, b, c in zip(JOINT_NAMES, quadratic, cubic):
+        joint = _joint(spec, name)
+        joint.damping[1], joint.damping[2] = shape * b, shape * c
+
+
 def add_payload(spec: mujoco.MjSpec, mass: float) -> None:
     """Attach a point-like payload of ``mass`` kg at the tool site (a sphere of 3 cm radius)."""
     mass = PAYLOAD_RANGE.check(mass, "payload")  # kg
@@ -99,6 +117,7 @@ def load_model(
     scene: bool = True,
     friction_scale: float = 0.0,
     payload: float = 0.0,
+    friction_shape: float = 0.0,
 ) -> mujoco.MjModel:
     """Compile the arm, optionally with joint friction and a tool payload.
 
@@ -108,14 +127,19 @@ def load_model(
         friction_scale: the documented viscous and Coulomb joint friction times this factor, in
             ``FRICTION_SCALE_RANGE`` (0: none, 1: the documented friction).
         payload: extra mass in kg rigidly attached at the tool point, in ``PAYLOAD_RANGE``.
+        friction_shape: the documented velocity-squared and cubic joint friction times this
+            factor, in ``FRICTION_SHAPE_RANGE`` (``apply_friction_shape``; 0: none).
 
     Raises:
         ValueError: for a variant outside its range (naming it and the range), or a model that does not compile.
     """
     scale = FRICTION_SCALE_RANGE.check(friction_scale, "friction_scale")
+    shape = FRICTION_SHAPE_RANGE.check(friction_shape, "friction_shape")
     spec = load_spec(xml_path, scene=scene)
     if scale:
         apply_friction(spec, scale)
+    if shape:
+        apply_friction_shape(spec, shape)
     add_payload(spec, payload)
     try:
         return spec.compile()

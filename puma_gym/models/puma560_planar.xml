@@ -20,6 +20,8 @@
     <numeric name="acceleration_limits" data="4.0 8.0 16.0"/>
     <numeric name="friction_viscous" data="10 5 0.5"/>
     <numeric name="friction_coulomb" data="2.5 1.2 0.1"/>
+    <numeric name="friction_quadratic" data="10 5 0.5"/>
+    <numeric name="friction_cubic" data="5 2.5 0.25"/>
   </custom>
 
   <default>

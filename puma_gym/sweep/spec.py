@@ -36,7 +36,14 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 # The axes a condition may set: env kwargs of model mismatch and sensing, and their nominal values.
-AXES = {"payload": 0.0, "friction_scale": 0.0, "observation_noise": 0.0, "action_delay": 0, "torque_limit_scale": 1.0}
+AXES = {
+    "payload": 0.0,
+    "friction_scale": 0.0,
+    "friction_shape": 0.0,
+    "observation_noise": 0.0,
+    "action_delay": 0,
+    "torque_limit_scale": 1.0,
+}
 DEFAULT_GRID = {
     "payload": [0.0, 1.0, 2.0, 3.0, 4.0, 5.0],  # kg at the tool
     "friction_scale": [0.0, 0.5, 1.0, 1.5, 2.0, 3.0],  # times the documented joint friction

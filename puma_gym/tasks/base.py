@@ -130,8 +130,8 @@ class TaskContext:
     payload), the control period in s, the model's named configurations (rad), the nominal model
     a controller designer has (the model file without payload; None: ``robot``), and what else
     makes the env's plant differ from it: the fraction of the torque limits its motors deliver,
-    the documented joint friction's scale, the action delay in control steps and the payload (kg,
-    already in ``robot``)."""
+    the documented joint friction's scale, the action delay in control steps, the payload (kg,
+    already in ``robot``) and the scale of the friction outside the viscous + Coulomb model."""
 
     robot: Puma
     dt: float
@@ -141,6 +141,7 @@ class TaskContext:
     friction_scale: float = 0.0
     action_delay: int = 0
     payload: float = 0.0
+    friction_shape: float = 0.0
 
     @property
     def nominal(self) -> Puma:

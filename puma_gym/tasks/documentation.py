@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
@@ -28,6 +28,8 @@ class TaskDoc:
     length: str
     arguments: tuple[Argument, ...]
     notes: str = ""
+    # The env's common arguments this task refuses away from their default: name -> why.
+    refused: dict[str, str] = field(default_factory=dict)
 
 
 def defaults_of(function: Callable) -> dict[str, object]:

@@ -85,6 +85,11 @@ def min_time_task(
     seed_independent = noise == 0.0 and not random_goal and pairs is None
     draw_goal = _goal_drawer(context)
     longest = episode_steps(LONGEST_EPISODE, dt, "the minimum-time episode")
+    if context.friction_shape:
+        raise ValueError(
+            f"friction_shape={context.friction_shape:g} is not available on the minimum-time task: "
+            + DOC.refused["friction_shape"]
+        )
     plant = plant_key(context.friction_scale, context.payload, context.torque_limit_scale, context.action_delay)
 
     def episode(start: np.ndarray, episode_goal: np.ndarray, info: dict) -> EpisodeReferences:
@@ -268,6 +273,11 @@ def _nominal_plan(context: TaskContext, start: np.ndarray, goal: np.ndarray):
 
 
 DOC = TaskDoc(
+    refused={
+        # An optimum without the shape would be no optimum of this plant.
+        "friction_shape": "its optimality gap is measured against the plant's own minimum time, which the "
+        "planner computes with the viscous and Coulomb friction only (use friction_shape on the tracking tasks)"
+    },
     summary="reach a joint-space goal and stop there in minimum time",
     description=(
         "The arm starts at rest at `home` and must reach a joint-space goal, by default `ready` = "

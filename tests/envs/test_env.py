@@ -553,13 +553,14 @@ def test_every_kwarg_is_documented_with_its_default(env_id):
     import inspect
 
     from puma_gym.registration import REGISTRATIONS
-    from puma_gym.tasks import TASKS
+    from puma_gym.tasks import TASK_DOCS, TASKS
 
     documented = documented_arguments(env_id)
     registration = REGISTRATIONS[env_id]
+    refused = TASK_DOCS[registration.task].refused  # stated as refused instead (the next test)
     for function in (TASKS[registration.task], puma_gym.envs.PumaEnv.__init__):
         for name, parameter in inspect.signature(function).parameters.items():
-            if parameter.kind is parameter.KEYWORD_ONLY:
+            if parameter.kind is parameter.KEYWORD_ONLY and name not in refused:
                 assert name in documented, f"{name} is not in the Arguments tables of {env_id}"
                 default = registration.kwargs.get(name, parameter.default)
                 assert documented[name][0] == repr(default), name
@@ -580,8 +581,16 @@ def test_documented_ranges_are_the_checked_ones(env_id):
         "min_time": {"time_limit_factor": TIME_LIMIT_FACTOR_RANGE},
         "track": TRACK_RANGES,
     }
+    from puma_gym.tasks import TASK_DOCS
+
+    refused = TASK_DOCS[REGISTRATIONS[env_id].task].refused
     ranges = {**RANGES, **task_ranges[REGISTRATIONS[env_id].task]}
     for name, interval in ranges.items():
+        if name in refused:  # a common argument the task refuses: not in its table, refused with the reason
+            assert name not in documented and f"`{name}` is refused on this task" in environment_page(env_id)
+            with pytest.raises(ValueError, match=re.escape(refused[name])):
+                gym.make(env_id, **{name: interval.high})
+            continue
         assert documented[name][1] == str(interval)
         outside = interval.high + (1 if interval.integer else 0.001 * max(1.0, interval.high))
         with warnings.catch_warnings():

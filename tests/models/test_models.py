@@ -91,6 +91,64 @@ def test_friction_slows_a_free_swing():
     assert speeds[1] < 0.8 * speeds[0]
 
 
+# The friction shape's documented coefficients, typed from the model README's table (not read by the code).
+QUADRATIC, CUBIC = np.array([10, 5, 0.5]), np.array([5, 2.5, 0.25])  # N m s^2/rad^2, N m s^3/rad^3
+VISCOUS = np.array([10, 5, 0.5])  # N m s/rad
+
+
+@pytest.mark.parametrize(("friction_scale", "friction_shape"), [(0.0, 1.0), (0.0, 2.5), (1.0, 1.0)])
+def test_the_friction_shape_is_the_documented_polynomial_of_the_joint_speed(friction_scale, friction_shape):
+    """MuJoCo's passive joint torque is -(s_v a v + s (b v |v| + c v^3)) at any state: computed
+    here from the documented numbers, against MuJoCo's qfrc_passive (Coulomb friction is a
+    constraint, not a passive force)."""
+    model = load_model(friction_scale=friction_scale, friction_shape=friction_shape)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        data.qpos[:], data.qvel[:] = rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3)
+        mujoco.mj_forward(model, data)
+        v = data.qvel.copy()
+        expected = -(friction_scale * VISCOUS * v + friction_shape * (QUADRATIC * v * np.abs(v) + CUBIC * v**3))
+        np.testing.assert_allclose(data.qfrc_passive, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_the_friction_shape_is_refused_out_of_its_range_and_on_the_minimum_time_task():
+    import gymnasium as gym
+
+    for bad in (-0.5, math.nan, 11.0):
+        with pytest.raises(ValueError, match="friction_shape must be"):
+            load_model(friction_shape=bad)
+    with pytest.raises(ValueError, match="friction_shape must be"):
+        gym.make("PumaCircle-v0", friction_shape=-1.0)
+    with pytest.raises(ValueError, match="friction_shape=1 is not available on the minimum-time task"):
+        gym.make("PumaReachMinTime-v0", friction_shape=1.0)
+
+
+def test_the_friction_shape_costs_osc_and_leaves_the_adaptive_estimate_a_residual():
+    """On the course circle with the shape only: osc, which models no friction, tracks worse than
+    nominally; osc_adaptive's viscous + Coulomb estimate cannot absorb the shape, so it stays worse
+    than on the documented friction it can represent."""
+    import gymnasium as gym
+
+    from puma_gym.baselines import make_policy
+
+    def rms(policy: str, **kwargs) -> float:
+        env = gym.make("PumaCircle-v0", **kwargs)
+        controller = make_policy(policy, env)
+        observation, _ = env.reset(seed=0)
+        errors, done, step = [], False, 0
+        while not done and step < 1500:
+            action, _ = controller.predict(observation, deterministic=True)
+            observation, _, terminated, truncated, info = env.step(action)
+            done, step = terminated or truncated, step + 1
+            if info["time"] > 1.0:  # after the estimate has converged on the documented friction
+                errors.append(info["position_error"])
+        return float(np.sqrt(np.mean(np.square(errors))))
+
+    assert rms("osc", friction_shape=1.0) > 5 * rms("osc")
+    assert rms("osc_adaptive", friction_shape=1.0) > 2 * rms("osc_adaptive", friction_scale=1.0)
+
+
 def test_payload_is_folded_into_the_hand(mj_data):
     model = load_model(scene=False, payload=1.5)
     robot = Puma.from_model(model)

@@ -1,4 +1,4 @@
-"""What the benchmark scripts share: per-call timing, scoring on the goal bank, and the cells of the
+"""What the benchmark and study scripts share: per-call timing, scoring on the goal bank, and the cells of the
 minimum-time tables (a mean gap with its 95 % interval, against half of time_optimal's).
 
 Every script writes its page through ``benchmarks.pages``: its records, and the page they render.

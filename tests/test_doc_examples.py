@@ -59,7 +59,7 @@ def test_local_links_exist(path):
             assert (path.parent / target).exists(), f"{path.name} links to a missing {target}"
 
 
-# The results blocks of README and docs/ against the pages and their records: tests/test_pages.py.
+# The results blocks of README and docs/ against the pages and their records: tests/benchmarks/test_pages.py.
 
 
 def test_environment_pages_are_generated_from_the_code():

@@ -46,7 +46,7 @@ from puma_gym.tasks.observation import GOAL_OBSERVATION_SLICES
 from puma_gym.validation import check_count, check_positive
 
 # Control steps the friction is measured over before the replan (10 ms at 500 Hz);
-# benchmarks/bench_min_time_adaptive.py measures the choice on the goal bank's validation pairs.
+# studies/min_time_adaptive measures the choice on the goal bank's validation pairs.
 ESTIMATE_STEPS = 5
 # The share of the unexplained torque's square the friction fit must explain for a replan. Over the
 # 5-step window on three bank pairs: the friction plants' fits explain 0.9996 or more; a 2 kg payload's

@@ -9,7 +9,7 @@ within 5 % of the plant's value, the estimate at the end of the lap, and the RMS
 after the start transient of ``osc`` and ``osc_adaptive`` at every scale. Writes
 ``docs/results/adaptive.md`` and the convergence figure ``docs/results/adaptive_convergence.png``.
 
-    python -m benchmarks.bench_adaptive [--scales 0 0.5 1 2 3] [--laps 1]
+    python -m studies.adaptive_friction [--scales 0 0.5 1 2 3] [--laps 1]
 """
 
 from __future__ import annotations
@@ -29,10 +29,7 @@ from puma_gym.baselines.adaptive import FORGETTING, estimates
 from puma_gym.config import parse
 from puma_gym.robot import Puma
 from puma_gym.tasks.transient import START_TRANSIENT, after_start
-
-ENV_ID = "PumaCircle-v0"
-TOLERANCE = 0.05  # an estimate has converged once it stays within 5 % of the plant's value
-JOINTS = ("shoulder", "elbow", "wrist")
+from studies.adaptive_friction.report import ENV_ID, JOINTS, TOLERANCE
 
 
 @dataclass
@@ -96,51 +93,6 @@ def records_of(args: Args, episodes: dict, documented: dict[str, np.ndarray]) ->
                            "scales": rows})  # fmt: skip
 
 
-def render(records: dict[str, Any]) -> tuple[str, str]:
-    """(headline, body) of the page: the estimates' convergence at every scale, and the two policies' errors."""
-    args, scales = records["args"], records["scales"]
-    lines = [
-        f"{ENV_ID}, {args['laps']:g} lap(s), the default episode (one deterministic episode per policy and scale: "
-        f"no figure below is a mean over episodes); `osc_adaptive` (forgetting {records['forgetting']}) "
-        "starts from no estimate and is never told the friction. Converged: the first time after which the estimate "
-        f"stays within {100 * TOLERANCE:.0f} % of the plant's value (the documented friction times the scale).",
-        "",
-        "| friction scale | joint | viscous: plant / at the end (N m s/rad) | converged at (s) | "
-        "Coulomb: plant / at the end (N m) | converged at (s) |",
-        "|---|---|---|---|---|---|",
-    ]
-    for row in scales:
-        if row["scale"] == 0.0:
-            continue  # nothing to converge to: the estimate's end values are in the figure
-        for joint, terms in zip(JOINTS, row["joints"]):
-            cells = [
-                f"{terms[kind]['plant']:.3f} / {terms[kind]['end']:.3f} | {pages.figure(terms[kind]['converged']):.2f}"
-                for kind in ("viscous", "coulomb")
-            ]
-            lines.append(f"| {row['scale']:g} | {joint} | {' | '.join(cells)} |")
-    lines += [
-        "",
-        f"RMS tool position error after the first {records['start_transient']:g} s (mm):",
-        "",
-        "| friction scale | osc | osc_adaptive |",
-        "|---|---|---|",
-        *(f"| {r['scale']:g} | {r['osc_rms_mm']:.3f} | {r['adaptive_rms_mm']:.3f} |" for r in scales),
-        "",
-        "![the estimates against the plant's friction](adaptive_convergence.png)",
-    ]
-    one = next((row for row in scales if row["scale"] == 1.0), None)
-    if one is None:
-        headline = "osc_adaptive's friction estimates against the plant's"
-    else:
-        converged = max(pages.figure(terms[kind]["converged"]) for terms in one["joints"] for kind in terms)
-        headline = (
-            f"with the documented friction osc_adaptive tracks PumaCircle-v0's default lap (one episode) at "
-            f"{one['adaptive_rms_mm']:.3f} mm after the start (osc {one['osc_rms_mm']:.3f} mm), its estimates within "
-            f"{100 * TOLERANCE:.0f} % of the plant's by {converged:.2f} s"
-        )
-    return headline, "\n".join(lines)
-
-
 def plot(episodes: dict, documented: dict[str, np.ndarray], folder: Path) -> None:
     """The page's figure: every scale's estimates over the lap against the plant's friction."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -164,7 +116,7 @@ def main() -> None:
     documented = {"viscous": np.array(params.friction_viscous), "coulomb": np.array(params.friction_coulomb)}
     episodes = {s: (run("osc", s, args.laps), run("osc_adaptive", s, args.laps)) for s in args.scales}
     plot(episodes, documented, Path(args.out) if args.out else pages.RESULTS_DIR)
-    title, renderer = "osc_adaptive: the online friction estimate", "benchmarks.bench_adaptive:render"
+    title, renderer = "osc_adaptive: the online friction estimate", "studies.adaptive_friction.report:render"
     print(
         pages.write_page(
             "adaptive", title, records_of(args, episodes, documented), renderer, args.out or None

@@ -10,7 +10,7 @@ import pytest
 from puma_gym.registration import REGISTRATIONS
 from puma_gym.rl.train_config import TRAINING_SPLITS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPTS = sorted((ROOT / "studies").rglob("*.py"))
 SPLIT_ARGUMENTS = {r.split_argument for r in REGISTRATIONS.values() if r.has_bank}
 TRAINING_CALLS = {"TrainConfig", "PlanTrainConfig", "train", "train_plan_residual", "run_trainings"}

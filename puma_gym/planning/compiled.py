@@ -216,6 +216,80 @@ def _compile(name: str, nlp: dict[str, casadi.MX], options: dict[str, Any], path
         shutil.rmtree(work, ignore_errors=True)
 
 
+def compiled_function(function: casadi.Function, key: dict[str, Any]) -> casadi.Function:
+    """``function`` (a CasADi Function, e.g. a controller's model) as compiled C, built once per
+    machine and cached like the planners' libraries; falls back to ``function`` itself (CasADi's
+    virtual machine: the same numbers, slower) with one ``RuntimeWarning`` per cause and process."""
+    if os.environ.get("PUMA_GYM_COMPILE", "1") == "0":
+        return function
+    name = function.name()
+    try:
+        identity = {**key, "function": hashlib.sha256(function.serialize().encode()).hexdigest(),
+                    "casadi": casadi.__version__, "flags": COMPILE_FLAGS,
+                    "platform": [sys.platform, platform.machine()]}  # fmt: skip
+        digest = hashlib.sha256(json.dumps(identity, sort_keys=True, default=repr).encode()).hexdigest()[:20]
+        path = cache_dir() / "casadi" / f"{name}-{digest}.so"
+    except RuntimeError as error:  # Path.home() without a home folder
+        _say(f"no cache folder ({error}); set PUMA_GYM_CACHE_DIR{_FUNCTION_FALLBACK}")
+        return function
+    if path in _FAILED:
+        return function
+    try:
+        if not path.exists():
+            with _locked(path):
+                if not path.exists():
+                    _build(name, [function], path)
+        try:
+            loaded = casadi.external(name, str(path))
+        except RuntimeError as error:
+            raise CompileError(str(error).strip().splitlines()[-1][:200]) from None
+        shapes = [(function.size_in(i), loaded.size_in(i)) for i in range(function.n_in())]
+        if loaded.n_in() != function.n_in() or any(mine != theirs for mine, theirs in shapes):
+            raise CompileError("its inputs are not the function's")
+        return loaded
+    except CompileError as why:
+        _say(f"{why}{_FUNCTION_FALLBACK}")
+    except OSError as error:
+        _say(f"the cache folder {path.parent} failed ({error}){_FUNCTION_FALLBACK}")
+    _FAILED.add(path)
+    return function
+
+
+_FUNCTION_FALLBACK = "; the function is evaluated in CasADi's virtual machine instead (slower)"
+
+
+def _build(name: str, functions: list[casadi.Function], path: Path) -> None:
+    """Generate ``functions``' C code and compile it into ``path`` (written whole or not at all)."""
+    command = compiler()
+    if command is None:
+        raise CompileError("no C compiler found (install gcc, or set CC)")
+    try:
+        work = Path(tempfile.mkdtemp(prefix="build-", dir=path.parent))
+    except OSError as error:
+        raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
+    try:
+        source = work / f"{name}.c"
+        code = casadi.CodeGenerator(source.name, {"with_header": False})
+        for function in functions:
+            code.add(function)
+        code.generate(f"{work}{os.sep}")
+        built = work / path.name
+        try:
+            result = subprocess.run(
+                [*command, *COMPILE_FLAGS, str(source), "-o", str(built)],
+                capture_output=True,
+                text=True,
+                timeout=COMPILE_TIMEOUT,
+            )
+        except (OSError, subprocess.TimeoutExpired) as error:
+            raise CompileError(f"the C compiler {command[0]} did not run ({error})") from None
+        if result.returncode != 0:
+            raise CompileError(f"the C compiler {command[0]} failed: {result.stderr.strip()[-300:]}")
+        os.replace(built, path)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def _say(message: str) -> None:
     """Warn once per message and process."""
     if message not in _SAID:

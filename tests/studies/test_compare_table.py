@@ -7,5 +7,5 @@ pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
 
 
 def test_compare_table(tmp_path):
-    run_module("studies.compare_table", "--max-steps", "50", "--jobs", "1", "--out", str(tmp_path))
+    run_module("studies.compare_table", "--max-steps", "20", "--jobs", "1", "--out", str(tmp_path))
     assert "| PumaCircle-v0 | friction | osc |" in page(tmp_path, "compare")

@@ -121,6 +121,7 @@ class PumaVectorEnv(VectorEnv):
         self._reset_infos: list[dict[str, Any]] = [{} for _ in range(n)]
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = False
+        self._state_copy: tuple[np.ndarray, np.ndarray] | None = None  # (q, qd) of the current state
 
     def _bind(self) -> None:
         batch = self._batch
@@ -154,6 +155,7 @@ class PumaVectorEnv(VectorEnv):
         each = options if isinstance(options, (list, tuple)) else [options] * self.num_envs
         episodes = [self.task.draw(self._rngs[i], each[i]) for i in ids]
         self._batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self._state_copy = None  # the arms' states are set below
         for i, episode in zip(ids, episodes):
             self._start_episode(int(i), episode)
         self._steps[mask] = 0
@@ -246,23 +248,33 @@ class PumaVectorEnv(VectorEnv):
             if not ids.size:
                 return diverged
             self._ctrl[ids] = actions[ids] * self._ctrl_per_action
+        self._state_copy = None  # the state changes now
         try:
             # No stage after the step: the measurement needs only qpos and qvel (the analytic kinematics).
             self._batch.step(ids, nstep=self.config.frame_skip)
         except SimulationError as error:  # MuJoCo failed on those arms: they kept their state
             diverged[error.ids] = True
         # One sum per arm is non-finite iff an entry is (or the state is astronomically large: diverged too).
-        finite = np.isfinite(self._qpos.sum(axis=1) + self._qvel.sum(axis=1))
+        q, qd = self._joint_state()
+        finite = np.isfinite(q.sum(axis=0) + qd.sum(axis=0))
         # A non-finite state or a new MuJoCo warning (MuJoCo resets a state it cannot integrate).
         diverged |= mask & (~finite | (self._warning_counts() != self._warnings))
         self._steps[mask & ~diverged] += 1
         return diverged
 
     # ---------------------------------------------------------------- what every arm measures
+    def _joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every arm's (q, qd) as two contiguous (3, n) copies, read once per state (the batch's own
+        arrays are strided views, slow for every formula below)."""
+        if self._state_copy is None:
+            self._state_copy = self._qpos.T.copy(), self._qvel.T.copy()
+        return self._state_copy
+
     def _measure(self) -> Measurement:
         """Every arm's state after its last call and its references at its time (``PumaEnv._measure``'s)."""
         # Each joint's column as its own contiguous array: every formula below runs on whole rows.
-        q, qd, time = list(self._qpos.T.copy()), list(self._qvel.T.copy()), np.array(self._time)
+        positions, velocities = self._joint_state()
+        q, qd, time = list(positions), list(velocities), np.array(self._time)
         x, xd = tool_state(self.robot.params, q, qd, NUMPY)
         rows = self._references.values_at(time, self._steps).T
         references = (

@@ -35,7 +35,7 @@ import scipy.linalg
 from puma_gym.baselines.declared_model import DeclaredModel
 from puma_gym.baselines.protocol import PredictsTorque, RowMemory, clock_readings, observation_clock
 from puma_gym.planning.compiled import compiled_function
-from puma_gym.planning.tracking_mpc import feedforward_function, model_vector, stage_function
+from puma_gym.planning.tracking_mpc import model_vector, preview_function, unpack_preview
 from puma_gym.robot import Puma
 from puma_gym.tasks.objectives import Clock
 from puma_gym.tasks.observation import OBSERVATION_SIZE, OBSERVATION_SLICES
@@ -112,8 +112,7 @@ class TrackingMpc(RowMemory, PredictsTorque):
         self.torque_limits = robot.torque_limits * self.declared.torque_limit_scale  # the declared motors'
         self._model = model_vector(believed.params, self.declared.friction_scale)
         key = {"controller": "tracking_mpc", "horizon": self.horizon, "dt": self.dt}
-        self._stage = compiled_function(stage_function(robot.params, self.dt, self.horizon), key)
-        self._feedforward = compiled_function(feedforward_function(robot.params, self.horizon), key)
+        self._preview = compiled_function(preview_function(robot.params, self.dt, self.horizon), key)
         self._times = self.dt * np.arange(self.horizon + 1)
         n = self.horizon
         self._state_weight = np.tile(self.weights.diagonal(), n)  # (6n,), the last block replaced by P
@@ -145,9 +144,8 @@ class TrackingMpc(RowMemory, PredictsTorque):
         velocities = qd_ref + qdd_ref * t
         states = np.hstack([positions, velocities])
         n = self.horizon
-        accelerations = np.repeat(qdd_ref[:, None], n, axis=1)
-        torque = np.array(self._feedforward(positions[:n].T, velocities[:n].T, accelerations, self._model))
-        following, jacobian_x, jacobian_tau = (np.array(v) for v in self._stage(states[:n].T, torque, self._model))
+        flat = self._preview(states[:n].T, qdd_ref, self._model).full().ravel()
+        torque, following, jacobian_x, jacobian_tau = unpack_preview(flat, n)
         defects = following - states[1:].T  # (6, n): the model's step from the reference, off the reference
         return states, torque - disturbance[:, None], jacobian_x, jacobian_tau, defects
 

@@ -87,6 +87,11 @@ class PolicySpec:
     available: Callable[[], bool] = lambda: True
     objective: str = TRACKING
     extra: str | None = None
+    # Whether ``build(env, model=...)`` takes a declared model (``declared_model.DeclaredModel``).
+    declares_model: bool = False
+    # Whether the quick overview of ``puma-gym compare`` runs it: False for a policy that solves an
+    # optimisation at every control step (its rows come with --policies, evaluate and the sweeps).
+    quick: bool = True
 
     def why_unavailable(self) -> str | None:
         """Why it cannot be built here, in a few words (None: it can)."""
@@ -162,6 +167,29 @@ def _adaptive_plan(env: gym.Env) -> AdaptivePlanPolicy:
     return AdaptivePlanPolicy(config.nominal_robot, config.dt, step, clock=config.objective.clock)
 
 
+def _mpc(offset_free: bool, oracle: bool = False) -> Callable[..., Policy]:
+    """``mpc`` (or its offset-free variant) on a declared model: the nominal one unless ``model`` says
+    otherwise; the oracle's is the plant the env runs."""
+
+    def build(env: gym.Env, model: Any = None) -> Policy:
+        # Imported here: the MPC pulls in CasADi and SciPy, which importing the registry does not.
+        from puma_gym.baselines.declared_model import PLANT, DeclaredModel
+        from puma_gym.baselines.mpc import TrackingMpc
+
+        config = arm_config(env)
+        declared = DeclaredModel.checked(PLANT if oracle else model, config.settings)
+        return TrackingMpc(
+            config.nominal_robot,
+            config.dt,
+            declared,
+            xml_file=config.settings.xml_file,
+            offset_free=offset_free,
+            clock=config.objective.clock,
+        )
+
+    return build
+
+
 def _learned(name: str, description: str, tasks: tuple[str, ...], objective: str = TRACKING) -> PolicySpec:
     """A bundled learned policy: ``puma_gym.rl.registry`` builds it from its model file."""
     return PolicySpec(
@@ -190,6 +218,26 @@ POLICIES: dict[str, PolicySpec] = {
         _adaptive,
         "osc + each joint's viscous and Coulomb friction estimated online (recursive least squares, "
         "forgetting 0.998), never told the friction",
+    ),
+    "mpc": PolicySpec(
+        _mpc(offset_free=False),
+        "model-predictive tracking: a 20 ms preview of the reference, the dynamics linearised along it, one QP "
+        "per control step within the torque limits, on the nominal model (or a declared one)",
+        declares_model=True,
+        quick=False,
+    ),
+    "mpc_offset_free": PolicySpec(
+        _mpc(offset_free=True),
+        "mpc + a disturbance observer: the joint torque its model misses, integrated from its one-step "
+        "prediction errors and added to the model; never told the friction",
+        declares_model=True,
+        quick=False,
+    ),
+    "mpc_oracle": PolicySpec(
+        _mpc(offset_free=False, oracle=True),
+        "mpc on the episode's plant: told its friction, payload and torque limit scale (not its action delay, "
+        "observation noise or friction shape)",
+        quick=False,
     ),
     # residual_sac and residual_sac_osc: `python -m studies.tracking_residuals`, each the seed of three chosen
     # on the bank's validation references (docs/results/tracking_residuals.md has every seed on the test
@@ -344,9 +392,11 @@ def unregister_policy(name: str) -> PolicySpec:
     return POLICIES.pop(name)
 
 
-def make_policy(name: str, env: gym.Env | gym.vector.VectorEnv) -> Policy:
+def make_policy(name: str, env: gym.Env | gym.vector.VectorEnv, model: Any = None) -> Policy:
     """A ready policy ``name`` (a key of ``POLICIES``) for ``env``, a puma_gym env or vector env (its
-    ``predict`` then takes the batch of observations); its ``predict`` follows SB3."""
+    ``predict`` then takes the batch of observations); its ``predict`` follows SB3. ``model``: the
+    declared model of a policy built on one (``PolicySpec.declares_model``; a dict of
+    ``declared_model.RANGES``' keys, or "plant"); None: its default (the nominal model)."""
     if name not in POLICIES:
         raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
     spec = POLICIES[name]
@@ -361,7 +411,10 @@ def make_policy(name: str, env: gym.Env | gym.vector.VectorEnv) -> Policy:
     task = getattr(getattr(unwrapped, "spec", None), "id", None)
     if spec.tasks is not None and task is not None and task not in spec.tasks:
         raise ValueError(f"policy {name!r} is for {spec.tasks}, not {task!r}")
-    policy = spec.build(env)
+    if model is not None and not spec.declares_model:
+        takes = sorted(n for n, s in POLICIES.items() if s.declares_model)
+        raise ValueError(f"policy {name!r} is not built on a declared model: model= is for {takes}")
+    policy = spec.build(env) if model is None else spec.build(env, model=model)
     if not isinstance(policy, Policy):
         raise ValueError(f"policy {name!r}'s factory returned {type(policy).__name__}, which has no predict")
     return policy

@@ -110,7 +110,9 @@ class CompareConfig:
         asked = [name for name in self.policies or () if name in unavailable]
         if asked:
             raise ValueError(f"policies {asked} cannot run here: {unavailable[asked[0]]}")
-        self.policies = check_names(self.policies or default_policies(), default_policies(), "policies")
+        # The quick overview leaves out the policies that solve an optimisation at every control step.
+        default = [name for name in default_policies() if POLICIES[name].quick or not self.overview]
+        self.policies = check_names(self.policies or default, default_policies(), "policies")
         self.conditions = check_names(self.conditions, CONDITIONS, "conditions")
         self.episodes = check_count(self.episodes, "episodes")
         self.jobs = check_count(self.jobs, "jobs")

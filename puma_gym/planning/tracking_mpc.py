@@ -94,6 +94,36 @@ def stage_function(params: PumaParameters, dt: float, horizon: int) -> casadi.Fu
 
 
 @functools.lru_cache(maxsize=8)
+def preview_function(params: PumaParameters, dt: float, horizon: int) -> casadi.Function:
+    """The preview of one MPC step in one call: inputs the reference states (6, horizon) = (q, qd),
+    the reference's joint acceleration (3,) and the declared model (``MODEL_SIZE``,); one output
+    (``preview_size(horizon)``,), the model's torque along the preview (3, horizon) N m, the next
+    states from the reference states under it (6, horizon) and the Jacobians (6, 6 horizon) and
+    (6, 3 horizon), each flattened column by column (``unpack_preview``): one conversion, not four."""
+    states, acceleration = casadi.SX.sym("states", 6, horizon), casadi.SX.sym("qdd", 3)
+    vector = casadi.SX.sym("model", MODEL_SIZE)
+    accelerations = casadi.repmat(acceleration, 1, horizon)
+    torque = feedforward_function(params, horizon)(states[0:3, :], states[3:6, :], accelerations, vector)
+    following, jacobian_x, jacobian_tau = stage_function(params, dt, horizon)(states, torque, vector)
+    flat = casadi.vertcat(*(casadi.vec(m) for m in (torque, following, jacobian_x, jacobian_tau)))
+    return casadi.Function("mpc_preview", [states, acceleration, vector], [flat], ["states", "qdd", "model"], ["flat"])
+
+
+def preview_size(horizon: int) -> int:
+    """Entries of ``preview_function``'s output."""
+    return (3 + 6 + 36 + 18) * horizon
+
+
+def unpack_preview(flat: np.ndarray, horizon: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``preview_function``'s output as (torque (3, n), next (6, n), A (6, 6n), B (6, 3n))."""
+    n, parts, start = horizon, [], 0
+    for rows, columns in ((3, horizon), (6, horizon), (6, 6 * n), (6, 3 * n)):
+        parts.append(flat[start : start + rows * columns].reshape((rows, columns), order="F"))
+        start += rows * columns
+    return tuple(parts)
+
+
+@functools.lru_cache(maxsize=8)
 def feedforward_function(params: PumaParameters, horizon: int) -> casadi.Function:
     """The joint torque (3, horizon) N m of the declared model along reference states: inputs q, qd,
     qdd (3, horizon each) and the declared model (``MODEL_SIZE``, 1)."""

@@ -146,3 +146,35 @@ def test_the_plant_as_declared_model_is_the_plants_settings():
     assert declared == DeclaredModel(friction_scale=0.7, payload=1.5, torque_limit_scale=0.9)
     # Its rigid body is the plant's (the payload folded into the hand), as MuJoCo compiled it.
     assert declared.robot(None).params == env.unwrapped.robot.params
+
+
+def test_a_declared_model_equal_to_the_plant_is_the_oracle_action_for_action():
+    from puma_gym.baselines import make_policy
+
+    plant = {"friction_scale": 0.8, "payload": 1.0}
+    env = gym.make("PumaCircle-v0", **plant)
+    policies = [
+        make_policy("mpc_oracle", env),
+        make_policy("mpc", env, model="plant"),
+        make_policy("mpc", env, model=plant),
+    ]
+    nominal = make_policy("mpc", env)
+    observation, _ = env.reset(seed=0)
+    differs = False
+    for _ in range(200):
+        actions = [policy.predict(observation)[0] for policy in policies]
+        for action in actions[1:]:
+            np.testing.assert_array_equal(action, actions[0])
+        differs |= not np.array_equal(nominal.predict(observation)[0], actions[0])
+        observation, *_ = env.step(actions[0])
+    assert differs  # the nominal model's MPC acts otherwise on this plant
+
+
+def test_make_policy_refuses_a_model_for_a_policy_not_built_on_one():
+    from puma_gym.baselines import make_policy
+
+    env = gym.make("PumaCircle-v0")
+    with pytest.raises(ValueError, match=r"policy 'osc' is not built on a declared model: model= is for \['mpc'"):
+        make_policy("osc", env, model={"friction_scale": 1.0})
+    with pytest.raises(ValueError, match=r"model\['payload'\] must be"):
+        make_policy("mpc", env, model={"payload": -1.0})

@@ -81,13 +81,19 @@ def test_compare_command_runs_end_to_end_on_a_tiny_budget(tmp_path, capsys):
 
 
 def test_the_bare_compare_is_the_quick_overview_of_every_bundled_policy():
+    from puma_gym.baselines import POLICIES
     from puma_gym.compare import default_policies
     from puma_gym.evaluation.protocols import OVERVIEW
 
     config = CompareConfig()
     assert config.overview and config.specs() == OVERVIEW.episodes("test")
     runs = config.runs
-    assert {policy for _, _, policy, _ in runs} == set(default_policies())  # every one runs somewhere
+    # Every quick policy runs somewhere; those that solve a QP at every step come when named.
+    slow = {name for name in default_policies() if not POLICIES[name].quick}
+    assert slow == {"mpc", "mpc_offset_free", "mpc_oracle"}
+    assert {policy for _, _, policy, _ in runs} == set(default_policies()) - slow
+    named = CompareConfig(policies=["mpc"], conditions=["nominal"], max_steps=5).runs
+    assert {task for task, *_ in named} == {"PumaReach-v0", "PumaCircle-v0", "PumaTrack-v0"}
     tasks = {task for task, _, _, _ in runs}
     assert tasks == {"PumaReach-v0", "PumaCircle-v0", "PumaReachMinTime-v0", "PumaTrack-v0"}
     track = [spec for task, condition, policy, spec in runs if task == "PumaTrack-v0" and policy == "osc"]

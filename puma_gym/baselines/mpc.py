@@ -48,15 +48,18 @@ _Q, _QD, _REFERENCE = OBSERVATION_SLICES["q"], OBSERVATION_SLICES["qd"], OBSERVA
 
 @dataclass(frozen=True)
 class MpcWeights:
-    """The QP's weights as the errors that cost as much as a full-range torque correction.
+    """The QP's weights as the errors that cost as much as a full-range torque correction; the
+    defaults are the design ``python -m studies.mpc_tracking`` chose on validation references (the
+    stiffest of its grid: stiffer weights track better on the nominal and the friction plant, and
+    amplify observation noise and suffer more under an unknown action delay).
 
     Attributes:
-        position: joint error, rad (1e-5: 10 um at a metre's reach).
+        position: joint error, rad (1e-6: 1 um at a metre's reach).
         velocity: joint velocity error, rad/s.
     """
 
-    position: float = 1e-5
-    velocity: float = 1e-3
+    position: float = 1e-6
+    velocity: float = 1e-2
 
     def diagonal(self) -> np.ndarray:
         """The state weight's diagonal (6,): 1 / error^2."""

@@ -82,3 +82,36 @@ class ControllerPolicy(PredictsTorque):
         batch, _ = check_rows(array, "observation", OBSERVATION_SIZE)  # raises: not one valid observation
         tau = self._many(batch)
         return np.clip(tau * self._inverse_limit_array, -1.0, 1.0).astype(np.float32), state, tau
+
+
+class FrictionCompensated(PredictsTorque):
+    """A controller's policy plus a known joint friction as feedforward: what a controller told the
+    friction does (``osc`` on a declared model). The friction torque is viscous qd + coulomb
+    tanh(qd / width) per joint, N m; the sum is clipped to the torque limits times ``limit_scale``
+    (the declared motors'). Stateless."""
+
+    def __init__(
+        self, base: ControllerPolicy, viscous: np.ndarray, coulomb: np.ndarray, width: float, limit_scale: float = 1.0
+    ) -> None:
+        self.base = base
+        self.viscous = check_vector(viscous, "viscous", 3, low=0.0, unit="N m s/rad")
+        self.coulomb = check_vector(coulomb, "coulomb", 3, low=0.0, unit="N m")
+        self.width, self.limit_scale = float(width), float(limit_scale)
+
+    def __repr__(self) -> str:
+        return f"FrictionCompensated({self.base!r}, viscous {self.viscous.tolist()}, coulomb {self.coulomb.tolist()})"
+
+    def predict_torque(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any, np.ndarray]:
+        """``predict``'s action and state, and the torque asked for before clipping, (3,) or (n, 3) N m."""
+        _, _, tau = self.base.predict_torque(observation)
+        qd = np.asarray(observation, dtype=np.float64)[..., _QD]
+        requested = tau + self.viscous * qd + self.coulomb * np.tanh(qd / self.width)
+        limits = self.base.torque_limits
+        action = np.clip(requested / limits, -self.limit_scale, self.limit_scale).astype(np.float32)
+        return action, state, requested

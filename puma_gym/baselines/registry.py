@@ -19,6 +19,7 @@ from importlib.util import find_spec
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from puma_gym.baselines import goal_policies
 from puma_gym.baselines.adaptive import AdaptiveFriction
@@ -89,6 +90,9 @@ class PolicySpec:
     extra: str | None = None
     # Whether ``build(env, model=...)`` takes a declared model (``declared_model.DeclaredModel``).
     declares_model: bool = False
+    # The model of the plant it is built on, as the scorecard records it: "nominal" (the model file
+    # without friction or payload), "plant" (the episode's own: an oracle), None (a learned policy).
+    model: str | None = "nominal"
     # Whether the quick overview of ``puma-gym compare`` runs it: False for a policy that solves an
     # optimisation at every control step (its rows come with --policies, evaluate and the sweeps).
     quick: bool = True
@@ -167,6 +171,27 @@ def _adaptive_plan(env: gym.Env) -> AdaptivePlanPolicy:
     return AdaptivePlanPolicy(config.nominal_robot, config.dt, step, clock=config.objective.clock)
 
 
+def _osc(oracle: bool = False) -> Callable[..., Policy]:
+    """``osc`` on the nominal model, or on a declared one (its payload in the model, its friction as a
+    feedforward, its motors' limit as the clip); the oracle's is the plant the env runs."""
+
+    def build(env: gym.Env, model: Any = None) -> Policy:
+        if model is None and not oracle:
+            return ControllerPolicy(OperationalSpace(nominal_robot(env)))
+        from puma_gym.baselines.adaptive import COULOMB_WIDTH
+        from puma_gym.baselines.declared_model import PLANT, DeclaredModel
+        from puma_gym.baselines.policies import FrictionCompensated
+
+        config = arm_config(env)
+        declared = DeclaredModel.checked(PLANT if oracle else model, config.settings)
+        base = ControllerPolicy(OperationalSpace(declared.robot(config.settings.xml_file)))
+        params, scale = config.nominal_robot.params, declared.friction_scale
+        viscous, coulomb = scale * np.array(params.friction_viscous), scale * np.array(params.friction_coulomb)
+        return FrictionCompensated(base, viscous, coulomb, COULOMB_WIDTH, declared.torque_limit_scale)
+
+    return build
+
+
 def _mpc(offset_free: bool, oracle: bool = False) -> Callable[..., Policy]:
     """``mpc`` (or its offset-free variant) on a declared model: the nominal one unless ``model`` says
     otherwise; the oracle's is the plant the env runs."""
@@ -199,6 +224,7 @@ def _learned(name: str, description: str, tasks: tuple[str, ...], objective: str
         available=functools.partial(learned_available, name),
         objective=objective,
         extra="rl",
+        model=None,
     )
 
 
@@ -212,7 +238,16 @@ POLICIES: dict[str, PolicySpec] = {
     "task_pd": PolicySpec(
         _analytic(TaskPD), "task-space J^T PD + gravity compensation (the course's gains, hand damping 100 for 500 Hz)"
     ),
-    "osc": PolicySpec(_analytic(OperationalSpace), "operational-space control (Khatib), damped near singularities"),
+    "osc": PolicySpec(
+        _osc(),
+        "operational-space control (Khatib), damped near singularities; on the nominal model or a declared one",
+        declares_model=True,
+    ),
+    "osc_oracle": PolicySpec(
+        _osc(oracle=True),
+        "osc on the episode's plant: its payload in the model, its friction as a feedforward",
+        model="plant",
+    ),
     "computed_torque": PolicySpec(_analytic(ComputedTorque), "joint-space computed torque"),
     "osc_adaptive": PolicySpec(
         _adaptive,
@@ -238,6 +273,7 @@ POLICIES: dict[str, PolicySpec] = {
         "mpc on the episode's plant: told its friction, payload and torque limit scale (not its action delay, "
         "observation noise or friction shape)",
         quick=False,
+        model="plant",
     ),
     # residual_sac and residual_sac_osc: `python -m studies.tracking_residuals`, each the seed of three chosen
     # on the bank's validation references (docs/results/tracking_residuals.md has every seed on the test
@@ -266,6 +302,7 @@ POLICIES: dict[str, PolicySpec] = {
         "time_optimal planned on the episode's plant: told its friction, payload and torque limit scale "
         "(not its action delay), the upper bound of what model knowledge gives",
         objective=MIN_TIME,
+        model="plant",
     ),
     "time_optimal_adaptive": PolicySpec(
         _adaptive_plan,

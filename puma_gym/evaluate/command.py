@@ -154,6 +154,9 @@ def check_policy(source: PolicySource, protocol: Protocol, tasks: Sequence[str])
 def policy_card_entry(sources: Sequence[tuple[PolicySource, int | None]], label: str | None) -> dict[str, Any]:
     """The scorecard's ``policy`` entry: the first file's, and each seed's file for several."""
     entry = dict(policy_entry(sources[0][0]))
+    source = sources[0][0]
+    # The model of the plant a registered policy is built on; a zip's or a factory's is not known.
+    entry["model"] = POLICIES[source.spec].model if source.kind == REGISTERED else None
     if len(sources) == 1:
         return entry | {"seeds": None}
     seeds = [{"seed": seed, "spec": s.spec, "sha256": policy_entry(s)["sha256"]} for s, seed in sources]

@@ -174,7 +174,7 @@ def test_make_policy_refuses_a_model_for_a_policy_not_built_on_one():
     from puma_gym.baselines import make_policy
 
     env = gym.make("PumaCircle-v0")
-    with pytest.raises(ValueError, match=r"policy 'osc' is not built on a declared model: model= is for \['mpc'"):
-        make_policy("osc", env, model={"friction_scale": 1.0})
+    with pytest.raises(ValueError, match=r"policy 'joint_pd' is not built on a declared model: model= is for \['mpc'"):
+        make_policy("joint_pd", env, model={"friction_scale": 1.0})
     with pytest.raises(ValueError, match=r"model\['payload'\] must be"):
         make_policy("mpc", env, model={"payload": -1.0})

@@ -69,6 +69,7 @@ def test_a_registered_policy_is_scored_on_the_reduced_protocol(joint_pd_card):
     assert card["package"] == {"name": "puma_gym", "version": puma_gym.__version__}
     assert card["policy"] == {
         "spec": "joint_pd", "kind": "registered", "algo": None, "label": "joint_pd", "sha256": None, "seeds": None,
+        "model": "nominal",  # the model of the plant it is built on
     }  # fmt: skip
     # The first 2 test references of each id, nominal and with friction.
     keys = [(r["task"], r["condition"], r["index"]) for r in card["episodes"]]
@@ -146,7 +147,7 @@ def test_a_factory_policy_is_scored_and_jobs_do_not_change_the_scorecard(tmp_pat
     assert cards[0] == cards[1]
     card = cards[0]
     assert card["policy"] == {"spec": spec, "kind": "factory", "algo": None, "label": spec, "sha256": None,
-                              "seeds": None}  # fmt: skip
+                              "model": None, "seeds": None}  # fmt: skip
     assert card["references"] == []
     from scorecard_policies import gravity_hold
 
@@ -204,7 +205,7 @@ def test_an_sb3_zip_is_scored_with_its_algorithm(tmp_path):
     )
     card = json.loads(result.files["json"].read_text())
     validate(card)
-    assert card["policy"] == {"spec": str(path), "kind": "sb3_zip", "algo": "sac", "label": "tiny_sac",
+    assert card["policy"] == {"spec": str(path), "kind": "sb3_zip", "algo": "sac", "label": "tiny_sac", "model": None,
                               "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "seeds": None}  # fmt: skip
     loaded = SAC.load(path, device="cpu")
     row = card["episodes"][1]  # the test bank's first pair, with friction

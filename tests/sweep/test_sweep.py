@@ -246,3 +246,27 @@ def test_a_protocol_swept_over_a_grid_runs_its_nominal_episodes_under_each_condi
         build_spec({**spec, "tasks": ["PumaTrack-v0"]})
     with pytest.raises(ValueError, match="protocol must be a tracking protocol for a sweep"):
         build_spec({**spec, "protocol": "min_time"})
+
+
+@pytest.mark.heavy
+def test_the_mpc_runs_in_a_sweep_along_the_friction_shape_axis(tmp_path):
+    """The model-predictive tracker is a sweep's policy like any other, and the friction shape an axis:
+    the cell's figure is the episode the env and the policy give one by one."""
+    import gymnasium as gym
+
+    from puma_gym.baselines import make_policy
+
+    spec = {"tasks": ["PumaReach-v0"], "policies": ["mpc"], "seeds": [0], "conditions": [{"friction_shape": 1.0}]}
+    result = sweep(tmp_path, spec, workers=1, plots=False)
+    assert result.cells == result.done == 1
+    with sqlite3.connect(tmp_path / "results.sqlite") as connection:
+        (rms,) = connection.execute("SELECT rms_error FROM episodes").fetchone()
+    env = gym.make("PumaReach-v0", friction_shape=1.0)
+    policy = make_policy("mpc", env)
+    observation, _ = env.reset(seed=0)
+    errors, done = [], False
+    while not done:
+        observation, _, terminated, truncated, info = env.step(policy.predict(observation)[0])
+        errors.append(info["joint_error"])
+        done = terminated or truncated
+    assert rms == pytest.approx(1e3 * np.sqrt(np.mean(np.square(errors))), rel=1e-9)

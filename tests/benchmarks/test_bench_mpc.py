@@ -1,0 +1,12 @@
+"""benchmarks/bench_mpc.py runs end to end on a tiny budget (its figures are not tested)."""
+
+import pytest
+from benchmark_runs import page, run
+
+pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
+
+
+def test_bench_mpc(tmp_path):
+    run("bench_mpc.py", "--laps", "0.05", "--out", str(tmp_path))
+    text = page(tmp_path, "mpc")
+    assert "| friction | mpc_offset_free |" in text and "| nominal | mpc told the friction |" in text

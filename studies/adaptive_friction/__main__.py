@@ -25,8 +25,9 @@ from matplotlib.figure import Figure
 import puma_gym  # noqa: F401  (registers the envs)
 from benchmarks import pages
 from puma_gym.baselines import make_policy
-from puma_gym.baselines.adaptive import FORGETTING, estimates
+from puma_gym.baselines.adaptive import COULOMB_WIDTH, FORGETTING, estimates
 from puma_gym.config import parse
+from puma_gym.models import load_model
 from puma_gym.robot import Puma
 from puma_gym.tasks.transient import START_TRANSIENT, after_start
 from studies.adaptive_friction.report import ENV_ID, JOINTS, TOLERANCE
@@ -39,17 +40,25 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def run(name: str, friction_scale: float, laps: float) -> dict[str, np.ndarray]:
-    """One episode of ``name``: time (s), position error (m) and, for osc_adaptive, the estimates per step."""
-    env = gym.make(ENV_ID, friction_scale=friction_scale, laps=laps)
+# The plants of the friction-shape section: the documented friction, a friction outside the
+# estimator's viscous + Coulomb model (the envs' friction_shape), and both.
+SHAPES = {"documented friction": {"friction_scale": 1.0}, "friction shape": {"friction_shape": 1.0},
+          "both": {"friction_scale": 1.0, "friction_shape": 1.0}}  # fmt: skip
+
+
+def run(name: str, plant: dict[str, float], laps: float) -> dict[str, np.ndarray]:
+    """One episode of ``name``: time (s), position error (m), joint velocities (rad/s) and, for
+    osc_adaptive, the estimates per step."""
+    env = gym.make(ENV_ID, laps=laps, **plant)
     policy = make_policy(name, env)
     observation, _ = env.reset(seed=0)
-    state, times, errors, viscous, coulomb = None, [], [], [], []
+    state, times, errors, viscous, coulomb, speeds = None, [], [], [], [], []
     while True:
         action, state = policy.predict(observation, state)
         observation, _, terminated, truncated, info = env.step(action)
         times.append(info["time"])
         errors.append(info["position_error"])
+        speeds.append(observation[3:6].copy())
         if state is not None:
             found = estimates(state)
             viscous.append(found["viscous"][0])
@@ -58,7 +67,27 @@ def run(name: str, friction_scale: float, laps: float) -> dict[str, np.ndarray]:
             break
     env.close()
     return {"time": np.array(times), "error": np.array(errors), "viscous": np.array(viscous),
-            "coulomb": np.array(coulomb)}  # fmt: skip
+            "coulomb": np.array(coulomb), "qd": np.array(speeds)}  # fmt: skip
+
+
+def plant_friction(qd: np.ndarray, plant: dict[str, float], numbers: dict[str, np.ndarray]) -> np.ndarray:
+    """The plant's joint friction torque at the velocities qd (n, 3), N m, from the model file's
+    documented numbers: viscous and Coulomb times friction_scale, velocity-squared and cubic times
+    friction_shape (MuJoCo's frictionloss taken as its bound, the sign of qd)."""
+    scale, shape = plant.get("friction_scale", 0.0), plant.get("friction_shape", 0.0)
+    return (scale * (numbers["viscous"] * qd + numbers["coulomb"] * np.sign(qd))
+            + shape * (numbers["quadratic"] * qd * np.abs(qd) + numbers["cubic"] * qd**3))  # fmt: skip
+
+
+def fit_residual(episode: dict[str, np.ndarray], plant: dict[str, float], numbers: dict[str, np.ndarray]) -> dict:
+    """Over the lap's second half (the estimate settled): per joint, the RMS of the plant's friction
+    torque and of what osc_adaptive's viscous + Coulomb estimate leaves of it unexplained, N m."""
+    late = episode["time"] > 0.5 * episode["time"][-1]
+    qd = episode["qd"][late]
+    plant_torque = plant_friction(qd, plant, numbers)
+    estimate = episode["viscous"][late] * qd + episode["coulomb"][late] * np.tanh(qd / COULOMB_WIDTH)
+    rms = lambda values: np.sqrt(np.mean(values**2, axis=0)).tolist()  # noqa: E731
+    return {"plant_rms": rms(plant_torque), "unexplained_rms": rms(plant_torque - estimate)}
 
 
 def settling_time(time: np.ndarray, estimate: np.ndarray, truth: float) -> float:
@@ -93,6 +122,17 @@ def records_of(args: Args, episodes: dict, documented: dict[str, np.ndarray]) ->
                            "scales": rows})  # fmt: skip
 
 
+def shape_records(args: Args, numbers: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    """The friction-shape section: per plant of ``SHAPES``, osc's and osc_adaptive's RMS after the
+    start and osc_adaptive's fit residual."""
+    rows = []
+    for label, plant in SHAPES.items():
+        osc, adaptive = run("osc", plant, args.laps), run("osc_adaptive", plant, args.laps)
+        figures = {"osc_rms_mm": rms_after_start(osc), "adaptive_rms_mm": rms_after_start(adaptive)}
+        rows.append({"plant": label, "kwargs": plant, **figures, **fit_residual(adaptive, plant, numbers)})
+    return rows
+
+
 def plot(episodes: dict, documented: dict[str, np.ndarray], folder: Path) -> None:
     """The page's figure: every scale's estimates over the lap against the plant's friction."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -114,14 +154,18 @@ def main() -> None:
     args = parse(Args, description=__doc__)
     params = Puma().params
     documented = {"viscous": np.array(params.friction_viscous), "coulomb": np.array(params.friction_coulomb)}
-    episodes = {s: (run("osc", s, args.laps), run("osc_adaptive", s, args.laps)) for s in args.scales}
+    episodes = {s: tuple(run(name, {"friction_scale": s}, args.laps) for name in ("osc", "osc_adaptive"))
+                for s in args.scales}  # fmt: skip
     plot(episodes, documented, Path(args.out) if args.out else pages.RESULTS_DIR)
+    records = records_of(args, episodes, documented)
+    model = load_model()  # the shape's documented numbers, read from the model file for this page only
+    numbers = {
+        **documented,
+        **{kind: np.array(model.numeric(f"friction_{kind}").data) for kind in ("quadratic", "cubic")},
+    }
+    records["shapes"] = pages.jsonable(shape_records(args, numbers))
     title, renderer = "osc_adaptive: the online friction estimate", "studies.adaptive_friction.report:render"
-    print(
-        pages.write_page(
-            "adaptive", title, records_of(args, episodes, documented), renderer, args.out or None
-        ).read_text()
-    )
+    print(pages.write_page("adaptive", title, records, renderer, args.out or None).read_text())
 
 
 if __name__ == "__main__":

@@ -48,6 +48,25 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         "",
         "![the estimates against the plant's friction](adaptive_convergence.png)",
     ]
+    if records.get("shapes"):  # older records have no friction-shape section
+        lines += [
+            "",
+            "### A friction outside the estimator's model",
+            "",
+            "The envs' `friction_shape` adds a velocity-squared and a cubic joint friction, which no viscous + "
+            "Coulomb fit can represent. Per plant: the RMS error after the start, and over the lap's second half "
+            "(the estimate settled) the RMS of the plant's joint friction torque and of what osc_adaptive's "
+            "estimate leaves of it unexplained (its fit residual), per joint (shoulder, elbow, wrist), N m.",
+            "",
+            "| plant | osc (mm) | osc_adaptive (mm) | plant friction RMS (N m) | unexplained by the estimate (N m) |",
+            "|---|---|---|---|---|",
+            *(
+                f"| {r['plant']} | {r['osc_rms_mm']:.3f} | {r['adaptive_rms_mm']:.3f} | "
+                f"{' / '.join(f'{v:.3f}' for v in r['plant_rms'])} | "
+                f"{' / '.join(f'{v:.3f}' for v in r['unexplained_rms'])} |"
+                for r in records["shapes"]
+            ),
+        ]
     one = next((row for row in scales if row["scale"] == 1.0), None)
     if one is None:
         headline = "osc_adaptive's friction estimates against the plant's"

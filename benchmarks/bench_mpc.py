@@ -87,7 +87,7 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         times = np.asarray(r["predict_us"])
         anchor = median[(r["plant"], "osc")]
         table.append(
-            f"| {r['plant']} | {r['policy']} | {r['rms_mm']:.4f} | {np.median(times):.0f} | "
+            f"| {r['plant']} | {r['policy']} | {r['rms_mm']:.3g} | {np.median(times):.0f} | "
             f"{np.percentile(times, 95):.0f} | {np.median(times) / anchor:.0f}x | {r['wall_s']:.2f} | "
             f"{r['fallbacks'] / r['steps']:.1%} |"
         )
@@ -107,10 +107,10 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
     rms = {(r["plant"], r["policy"]): r["rms_mm"] for r in rows}
     wall = {(r["plant"], r["policy"]): r["wall_s"] for r in rows}
     headline = (
-        f"mpc tracks the course circle at {rms['nominal', 'mpc']:.4f} mm nominally (osc {rms['nominal', 'osc']:.3f}), "
-        f"{rms['friction', 'mpc']:.3f} mm with the friction it is not told (osc {rms['friction', 'osc']:.3f}), "
-        f"{rms['friction', 'mpc_offset_free']:.4f} mm offset-free "
-        f"(osc_adaptive {rms['friction', 'osc_adaptive']:.3f}); "
+        f"mpc tracks the course circle at {rms['nominal', 'mpc']:.3g} mm nominally (osc {rms['nominal', 'osc']:.3g}), "
+        f"{rms['friction', 'mpc']:.3g} mm with the friction it is not told (osc {rms['friction', 'osc']:.4g}), "
+        f"{rms['friction', 'mpc_offset_free']:.3g} mm offset-free "
+        f"(osc_adaptive {rms['friction', 'osc_adaptive']:.3g}); "
         f"{median['nominal', 'mpc'] / 1e3:.2f} ms median per control step, an episode in {wall['nominal', 'mpc']:.1f} s"
     )
     return headline, "\n".join(lines)

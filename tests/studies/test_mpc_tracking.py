@@ -1,0 +1,23 @@
+"""studies/mpc_tracking runs end to end on a tiny budget; the package's MPC weights are its page's choice."""
+
+import json
+
+import pytest
+from study_runs import ROOT, page, run_module
+
+from puma_gym.baselines.mpc import MpcWeights
+from studies.mpc_tracking.report import chosen
+
+
+@pytest.mark.heavy  # a script in a subprocess, seconds
+def test_mpc_tracking(tmp_path):
+    run_module("studies.mpc_tracking", "--validation", "1", "--test", "1", "--grid-values", "1", "--jobs", "1",
+               "--policies", "osc", "mpc_offset_free", "--out", str(tmp_path))  # fmt: skip
+    text = page(tmp_path, "mpc_tracking")
+    assert "(chosen)" in text and "| mpc_offset_free | friction | 1 |" in text
+
+
+def test_the_default_weights_are_the_ones_chosen_on_validation_references():
+    records = json.loads((ROOT / "docs" / "results" / "mpc_tracking.json").read_text())["records"]
+    best = chosen(records)
+    assert (best["position"], best["velocity"]) == (MpcWeights().position, MpcWeights().velocity)

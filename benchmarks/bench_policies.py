@@ -87,7 +87,9 @@ def measure(args: Args) -> dict[str, Any]:
     for name, policy in policies.items():
         one = per_observation_us(policy, samples, 1, args)
         many = per_observation_us(policy, tiled, args.batch, args)
-        rows.append({"policy": name, "analytic": isinstance(policy, ControllerPolicy), "one_us": one, "batch_us": many})
+        learned = name in POLICIES and POLICIES[name].model is None  # a residual agent: acts every 10 steps
+        rows.append({"policy": name, "analytic": isinstance(policy, ControllerPolicy), "learned": learned,
+                     "one_us": one, "batch_us": many})  # fmt: skip
     return {"args": asdict(args), "policies": rows}
 
 
@@ -109,7 +111,8 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
             rows.append(f"| {name} | - | - | - | - |")
             continue
         one, many = figures[name]
-        learned = not (row["analytic"] or name.startswith("anchor"))
+        # Records before "learned" was kept: every policy but the analytic ones and the anchor was learned.
+        learned = row.get("learned", not (row["analytic"] or name.startswith("anchor")))
         label = f"{name} (agent every 10 steps, base every step)" if learned else name
         rows.append(
             f"| {label} | {one:.1f} | {ratio(one, sac and sac[0])} | {many:.2f} | {ratio(many, sac and sac[1])} |"

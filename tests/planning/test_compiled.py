@@ -156,3 +156,26 @@ def test_the_key_holds_the_formulas_themselves(cache):
     heavier = Puma.from_parameters(dataclasses.replace(params, mass=tuple(1.01 * m for m in params.mass)))
     PointToPointPlanner(heavier, OPTIONS)  # another robot: other numbers in the expressions, another file
     assert len(libraries(cache)) == 2
+
+
+def test_a_compiled_function_evaluates_what_casadi_does_and_falls_back_with_one_message(cache, monkeypatch):
+    """compiled_function (the MPC's model): the cached library gives CasADi's numbers; a compiler that
+    fails gives CasADi's own function back, with one warning."""
+    import casadi
+
+    x = casadi.SX.sym("x", 3)
+    function = casadi.Function("squares_and_sines", [x], [casadi.vertcat(x[0] ** 2, casadi.sin(x[1]) * x[2])])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fast = compiled.compiled_function(function, {"test": 1})
+    assert [w for w in caught if issubclass(w.category, RuntimeWarning)] == []
+    assert len(libraries(cache)) == 1 and fast is not function
+    value = np.array([0.3, -1.2, 2.5])
+    np.testing.assert_allclose(np.array(fast(value)).ravel(), np.array(function(value)).ravel(), rtol=1e-15)
+    monkeypatch.setenv("CC", "false")  # a compiler that always fails, for another key
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        slow = compiled.compiled_function(function, {"test": 2})
+    assert slow is function
+    said = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    assert len(said) == 1 and "false failed" in said[0] and said[0].endswith("virtual machine instead (slower)")

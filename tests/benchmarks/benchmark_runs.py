@@ -3,24 +3,18 @@
 Each writes its results page into a temporary folder here; only a full run writes docs/results/.
 """
 
-import subprocess
-import sys
 from pathlib import Path
+
+from in_process import run_main
 
 from benchmarks import pages
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def run(script, *args, folder="benchmarks"):
-    # A benchmark runs from the repository's root as a module of the benchmarks package, an experiment as
-    # a file (so does a benchmark that still imports _common as a file's neighbour).
-    path = ROOT / folder / script
-    module = folder == "benchmarks" and "from _common import" not in path.read_text()
-    command = ["-m", f"benchmarks.{path.stem}"] if module else [str(path)]
-    result = subprocess.run([sys.executable, *command, *args], capture_output=True, text=True, timeout=300, cwd=ROOT)
-    assert result.returncode == 0, result.stderr[-2000:]
-    return result.stdout
+def run(script, *args):
+    # A benchmark runs as a module of the benchmarks package (python -m benchmarks.<name>), here in this process.
+    return run_main(f"benchmarks.{Path(script).stem}", *args)
 
 
 def page(tmp_path, name):

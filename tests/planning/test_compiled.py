@@ -24,6 +24,9 @@ def cache(tmp_path, monkeypatch):
     monkeypatch.delenv("PUMA_GYM_COMPILE", raising=False)
     for memory in ("_SAID", "_FAILED"):
         monkeypatch.setattr(compiled, memory, set())
+    # Unoptimised C compiles several times faster; what these tests check (the cache, the keys, the
+    # fallbacks, the numbers) does not depend on it.
+    monkeypatch.setattr(compiled, "COMPILE_FLAGS", ("-fPIC", "-shared", "-O0"))
     return tmp_path / "cache"
 
 

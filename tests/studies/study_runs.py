@@ -3,9 +3,9 @@
 Each writes its results page into a temporary folder here; only a full run writes docs/results/.
 """
 
-import subprocess
-import sys
 from pathlib import Path
+
+from in_process import run_main
 
 from benchmarks import pages
 
@@ -13,11 +13,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def run_module(module, *args):
-    # A study runs from the repository's root as a module of the studies package.
-    command = [sys.executable, "-m", module, *args]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT)
-    assert result.returncode == 0, result.stderr[-2000:]
-    return result.stdout
+    # A study runs as a module of the studies package (python -m studies.<name>), here in this process.
+    return run_main(module, *args)
 
 
 def page(tmp_path, name):

@@ -8,8 +8,8 @@ pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
 
 
 def test_min_time_headroom(tmp_path):
-    # --jobs 2: the script's corrections, registered in its __main__, are sent to spawned workers.
-    run_module("studies.min_time_headroom", "--pairs", "1", "--test-pairs", "1", "--grid-values", "1", "--jobs", "2",
+    # One process: registered policies reaching spawned workers is the engine's, tested in test_registry.
+    run_module("studies.min_time_headroom", "--pairs", "1", "--test-pairs", "1", "--grid-values", "1", "--jobs", "1",
         "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "min_time_headroom")
     for row in ("| + friction feedforward | 0.2 |", "| + terminal stiffness | 1 |", "| + terminal PTOS | 0.2 |"):

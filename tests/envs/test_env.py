@@ -769,7 +769,7 @@ def test_observation_noise_is_seeded_gaussian_on_what_the_policy_sees_only():
     for env in (noisy, clean):
         env.reset(seed=5)
     actions = random_actions(3000, seed=1) * 0.2
-    deviations = []
+    deviations, robot = [], Puma()
     for action in actions:
         observation, *_ = noisy.step(action)
         clean.step(action)
@@ -777,7 +777,7 @@ def test_observation_noise_is_seeded_gaussian_on_what_the_policy_sees_only():
         np.testing.assert_array_equal(true_q, clean.unwrapped.data.qpos)  # the state is not touched
         deviations.append(np.concatenate([observation[:3] - true_q, observation[3:6] - true_qd]))
         # What follows from q is computed from the noisy q: the pose is the robot's pose of it.
-        np.testing.assert_allclose(observation[6:9], Puma().pose(observation[:3]), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(observation[6:9], robot.pose(observation[:3]), rtol=0, atol=1e-12)
     deviations = np.array(deviations)
     assert np.abs(deviations.mean(axis=0)).max() < 4 * sigma / np.sqrt(len(deviations))
     np.testing.assert_allclose(deviations.std(axis=0), sigma, rtol=0.06)

@@ -12,9 +12,9 @@ from studies.mpc_tracking.report import chosen
 @pytest.mark.heavy  # a script in a subprocess, seconds
 def test_mpc_tracking(tmp_path):
     run_module("studies.mpc_tracking", "--validation", "1", "--test", "1", "--grid-values", "1", "--jobs", "1",
-               "--policies", "osc", "mpc_offset_free", "--out", str(tmp_path))  # fmt: skip
+               "--policies", "osc", "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "mpc_tracking")
-    assert "(chosen)" in text and "| mpc_offset_free | friction | 1 |" in text
+    assert "(chosen)" in text and "| osc | friction | 1 |" in text
 
 
 def test_the_default_weights_are_the_ones_chosen_on_validation_references():

@@ -174,8 +174,8 @@ class TrackingMpc(RowMemory, PredictsTorque):
         weighted[-6:] = self._terminal @ gains[-6:]
         hessian = gains.T @ weighted + np.eye(3 * n)
         gradient = weighted.T @ free  # the state weight is symmetric
-        low = (-limits[None] - commands.T).ravel() / np.tile(limits, n)
-        high = (limits[None] - commands.T).ravel() / np.tile(limits, n)
+        scale = np.tile(limits, n)  # the corrections are torques over their limits
+        low, high = (-limits[None] - commands.T).ravel() / scale, (limits[None] - commands.T).ravel() / scale
         corrections = -scipy.linalg.cho_solve(scipy.linalg.cho_factor(hessian), gradient)
         failed = False
         if np.any(corrections < low) or np.any(corrections > high):

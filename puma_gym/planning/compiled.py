@@ -174,46 +174,17 @@ def _load(name: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, A
 
 
 def _compile(name: str, nlp: dict[str, casadi.MX], options: dict[str, Any], path: Path) -> None:
-    """Generate and compile the library into ``path`` (written whole or not at all, replacing any)."""
-    command = compiler()
-    if command is None:
-        raise CompileError("no C compiler found (install gcc, or set CC)")
+    """Generate and compile the solver's library into ``path`` (written whole or not at all, replacing any)."""
     try:
-        work = Path(tempfile.mkdtemp(prefix="build-", dir=path.parent))
-    except OSError as error:
-        raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
-    try:
-        source = work / f"{name}.c"
-        try:
-            # Not expanded: the MX graph keeps a mapped function a loop in C (expanded, its N copies
-            # take minutes to compile).
-            generator = casadi.nlpsol(name, "ipopt", nlp, options)
-            # What generate_dependencies writes (the oracle and the functions IPOPT calls), into our
-            # folder rather than the working directory.
-            code = casadi.CodeGenerator(source.name, {"with_header": False})
-            code.add(generator.oracle())
-            for dependency in generator.get_function():
-                code.add(generator.get_function(dependency))
-            code.generate(f"{work}{os.sep}")
-        except RuntimeError as error:
-            raise CompileError(f"CasADi could not generate the C code ({str(error).strip()[-200:]})") from None
-        built = work / path.name
-        try:
-            result = subprocess.run(
-                [*command, *COMPILE_FLAGS, str(source), "-o", str(built)],
-                capture_output=True,
-                text=True,
-                timeout=COMPILE_TIMEOUT,
-            )
-        except (OSError, subprocess.TimeoutExpired) as error:
-            raise CompileError(f"the C compiler {command[0]} did not run ({error})") from None
-        if result.returncode != 0:
-            raise CompileError(f"the C compiler {command[0]} failed: {result.stderr.strip()[-300:]}")
-        os.replace(built, path)  # atomic: a process that loads it meanwhile sees the old file or the new
-    except OSError as error:
-        raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+        # Not expanded: the MX graph keeps a mapped function a loop in C (expanded, its N copies
+        # take minutes to compile).
+        generator = casadi.nlpsol(name, "ipopt", nlp, options)
+    except RuntimeError as error:
+        raise CompileError(f"CasADi could not generate the C code ({str(error).strip()[-200:]})") from None
+    # What generate_dependencies writes (the oracle and the functions IPOPT calls), into our folder
+    # rather than the working directory.
+    functions = [generator.oracle(), *(generator.get_function(d) for d in generator.get_function())]
+    _build(name, functions, path)
 
 
 def compiled_function(function: casadi.Function, key: dict[str, Any]) -> casadi.Function:
@@ -259,7 +230,8 @@ _FUNCTION_FALLBACK = "; the function is evaluated in CasADi's virtual machine in
 
 
 def _build(name: str, functions: list[casadi.Function], path: Path) -> None:
-    """Generate ``functions``' C code and compile it into ``path`` (written whole or not at all)."""
+    """Generate ``functions``' C code and compile it into ``path`` (written whole or not at all,
+    replacing any); a ``CompileError`` saying why it could not."""
     command = compiler()
     if command is None:
         raise CompileError("no C compiler found (install gcc, or set CC)")
@@ -269,10 +241,13 @@ def _build(name: str, functions: list[casadi.Function], path: Path) -> None:
         raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
     try:
         source = work / f"{name}.c"
-        code = casadi.CodeGenerator(source.name, {"with_header": False})
-        for function in functions:
-            code.add(function)
-        code.generate(f"{work}{os.sep}")
+        try:
+            code = casadi.CodeGenerator(source.name, {"with_header": False})
+            for function in functions:
+                code.add(function)
+            code.generate(f"{work}{os.sep}")
+        except RuntimeError as error:
+            raise CompileError(f"CasADi could not generate the C code ({str(error).strip()[-200:]})") from None
         built = work / path.name
         try:
             result = subprocess.run(
@@ -285,7 +260,9 @@ def _build(name: str, functions: list[casadi.Function], path: Path) -> None:
             raise CompileError(f"the C compiler {command[0]} did not run ({error})") from None
         if result.returncode != 0:
             raise CompileError(f"the C compiler {command[0]} failed: {result.stderr.strip()[-300:]}")
-        os.replace(built, path)
+        os.replace(built, path)  # atomic: a process that loads it meanwhile sees the old file or the new
+    except OSError as error:
+        raise CompileError(f"the cache folder {path.parent} is not writable ({error.strerror})") from None
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

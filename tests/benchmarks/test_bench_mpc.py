@@ -1,12 +1,12 @@
 """benchmarks/bench_mpc.py runs end to end on a tiny budget (its figures are not tested)."""
 
 import pytest
-from benchmark_runs import page, run
+from script_runs import page, run_main
 
-pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
+pytestmark = pytest.mark.heavy  # scripts run end to end, seconds each
 
 
 def test_bench_mpc(tmp_path):
-    run("bench_mpc.py", "--laps", "0.05", "--out", str(tmp_path))
+    run_main("benchmarks.bench_mpc", "--laps", "0.05", "--out", str(tmp_path))
     text = page(tmp_path, "mpc")
     assert "| friction | mpc_offset_free |" in text and "| nominal | mpc told the friction |" in text

@@ -1,15 +1,15 @@
 """benchmarks/bench_vector.py runs end to end on a tiny budget (its figures are not tested)."""
 
 import pytest
-from benchmark_runs import page, run
+from script_runs import page, run_main
 
-pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
+pytestmark = pytest.mark.heavy  # scripts run end to end, seconds each
 
 
 def test_bench_vector(tmp_path):
     pytest.importorskip("stable_baselines3")
-    run(
-        "bench_vector.py",
+    run_main(
+        "benchmarks.bench_vector",
         "--steps",
         "500",
         "--repeat",

@@ -2,14 +2,14 @@
 corrections act as they are built to."""
 
 import pytest
-from study_runs import page, run_module
+from script_runs import page, run_main
 
-pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
+pytestmark = pytest.mark.heavy  # scripts run end to end, seconds each
 
 
 def test_min_time_headroom(tmp_path):
     # One process: registered policies reaching spawned workers is the engine's, tested in test_registry.
-    run_module("studies.min_time_headroom", "--pairs", "1", "--test-pairs", "1", "--grid-values", "1", "--jobs", "1",
+    run_main("studies.min_time_headroom", "--pairs", "1", "--test-pairs", "1", "--grid-values", "1", "--jobs", "1",
         "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "min_time_headroom")
     for row in ("| + friction feedforward | 0.2 |", "| + terminal stiffness | 1 |", "| + terminal PTOS | 0.2 |"):

@@ -3,11 +3,11 @@
 import json
 
 import pytest
-from study_runs import page, run_module
+from script_runs import page, run_main
 
 from benchmarks import pages
 
-pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
+pytestmark = pytest.mark.heavy  # scripts run end to end, seconds each
 
 
 def test_plan_residual_study(tmp_path):
@@ -16,10 +16,10 @@ def test_plan_residual_study(tmp_path):
     # on one test pair, in this process (--jobs 1: seconds, not minutes of spawning); then the page from the runs.
     args = ["--timesteps", "2", "--eval-every", "1", "--eval-pairs", "1", "--test-pairs", "1", "--seeds", "0", "1",
             "--jobs", "1", "--out", str(tmp_path / "runs"), "--docs", str(tmp_path)]  # fmt: skip
-    run_module("studies.min_time_plan_residual", "train", *args)
+    run_main("studies.min_time_plan_residual", "train", *args)
     sidecar = json.loads((tmp_path / "runs" / "plan_residual_seed1" / "best_model.json").read_text())
     assert sidecar["friction_scales"] == [0.0, 1.0] and sidecar["acts_on"] == "plan"
-    run_module("studies.min_time_plan_residual", "report", *args)
+    run_main("studies.min_time_plan_residual", "report", *args)
     text = page(tmp_path, "min_time_plan_residual")  # the render of its records
     for row in ("| friction | time_optimal_adaptive |", "| nominal | plan residual SAC on time_optimal |"):
         assert row in text

@@ -3,15 +3,15 @@
 import json
 
 import pytest
-from study_runs import ROOT, page, run_module
+from script_runs import ROOT, page, run_main
 
 from puma_gym.baselines.mpc import MpcWeights
 from studies.mpc_tracking.report import chosen
 
 
-@pytest.mark.heavy  # a script in a subprocess, seconds
+@pytest.mark.heavy  # a script run end to end, seconds
 def test_mpc_tracking(tmp_path):
-    run_module("studies.mpc_tracking", "--validation", "1", "--test", "1", "--grid-values", "1", "--jobs", "1",
+    run_main("studies.mpc_tracking", "--validation", "1", "--test", "1", "--grid-values", "1", "--jobs", "1",
                "--policies", "osc", "--out", str(tmp_path))  # fmt: skip
     text = page(tmp_path, "mpc_tracking")
     assert "(chosen)" in text and "| osc | friction | 1 |" in text

@@ -3,11 +3,11 @@
 import json
 
 import pytest
-from study_runs import page, run_module
+from script_runs import page, run_main
 
 from benchmarks import pages
 
-pytestmark = pytest.mark.heavy  # scripts in subprocesses, seconds each
+pytestmark = pytest.mark.heavy  # scripts run end to end, seconds each
 
 
 def test_robustness_sweep_study(tmp_path):
@@ -25,7 +25,7 @@ def test_robustness_sweep_study(tmp_path):
         "--out",
         str(tmp_path),
     ]
-    run_module("studies.robustness_sweep", *args)
+    run_main("studies.robustness_sweep", *args)
     text = page(tmp_path, "sweep")
     assert "| PumaReach-v0 | 20 mrad | joint_pd |" in text and "| joint_pd | " in text
     assert (tmp_path / "sweep_PumaReach-v0.png").is_file()

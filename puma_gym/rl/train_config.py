@@ -16,6 +16,7 @@ from puma_gym.baselines.registry import make_policy
 from puma_gym.config import option
 from puma_gym.envs.arguments import RANGES
 from puma_gym.envs.random_friction import RandomFriction
+from puma_gym.envs.random_plant import RandomPlant, check_plant_ranges, draw_plant
 from puma_gym.registration import ENV_IDS, REGISTRATIONS
 from puma_gym.rl.error_view import check_error_gain
 from puma_gym.rl.residual_wrapper import ResidualWrapper
@@ -30,6 +31,8 @@ VALIDATION_FRICTION_POINTS = 3
 # The splits a training run may read: it learns on train and chooses its checkpoint on validation.
 # The test split is for the figures a study reports, so a run that would read it is refused.
 TRAINING_SPLITS = ("train", "validation")
+# Mixed into a validation episode's index, so that its plant (plant_ranges) is not the training draws'.
+_VALIDATION_PLANT_SALT = 0x56414C  # "VAL"
 
 
 def refuse_test_split(env_id: str, env_kwargs: dict[str, Any], what: str) -> None:
@@ -56,6 +59,12 @@ class TrainConfig:
         None,
         "LOW HIGH: draw friction_scale per training episode uniformly from [LOW, HIGH] (tracking tasks; "
         "the checkpoint is chosen at its ends and middle)",
+    )
+    plant_ranges: dict[str, tuple[float, float]] | None = option(
+        None,
+        "{axis: (low, high)}: draw every named plant axis (envs.random_plant.PLANT_AXES) per training episode "
+        "(tracking tasks; each validation episode at its own plant drawn from the same ranges)",
+        cli=False,
     )
     timesteps: int = option(100_000, "agent steps")
     seed: int = option(0, "seed of SAC, the env resets and the action noise")
@@ -93,6 +102,8 @@ class TrainConfig:
         self.friction_scale = FRICTION_SCALE.check(self.friction_scale, "friction_scale")
         if self.friction_range is not None:
             self._check_friction_range()
+        if self.plant_ranges is not None:
+            self._check_plant_ranges()
         registration = REGISTRATIONS[self.env_id]
         if self.bank and not registration.has_bank:
             banked = [env_id for env_id, r in REGISTRATIONS.items() if r.has_bank]
@@ -134,6 +145,25 @@ class TrainConfig:
             raise ValueError("friction_range trains on one env (n_envs=1): the vector env's arms share one friction")
         self.friction_range = (low, high)
 
+    def _check_plant_ranges(self) -> None:
+        self.plant_ranges = check_plant_ranges(self.plant_ranges, "plant_ranges")
+        if self.friction_range is not None or self.friction_scale != 0.0:
+            raise ValueError(
+                "give plant_ranges or friction_scale / friction_range, not both (the ranges draw the plant)"
+            )
+        if self.min_time:
+            raise ValueError(f"plant_ranges is for the tracking tasks: {self.env_id}'s optimum depends on the plant")
+        if self.n_envs != 1:
+            raise ValueError("plant_ranges trains on one env (n_envs=1): the vector env's arms share one plant")
+        both = sorted(set(self.plant_ranges) & set(self.env_kwargs))
+        if both:
+            raise ValueError(f"give {both} in plant_ranges or in env_kwargs, not both")
+
+    def validation_plant(self, episode: int) -> dict[str, float | int]:
+        """The plant validation episode ``episode`` runs at: drawn from ``plant_ranges`` by its index
+        alone, so every checkpoint of every seed is chosen on the same plants."""
+        return draw_plant(self.plant_ranges, np.random.default_rng([episode, _VALIDATION_PLANT_SALT]))
+
     @property
     def validation_friction(self) -> tuple[float, ...]:
         """The friction scales every validation seed is run at: the range's ends and middle, or the run's one scale."""
@@ -152,6 +182,8 @@ class TrainConfig:
         """The plant in words: nominal (no friction), friction (the documented one), or friction<scale>x."""
         if self.friction_range is not None:
             return f"friction{self.friction_range[0]:g}-{self.friction_range[1]:g}x"
+        if self.plant_ranges is not None:
+            return "random_plant"
         if self.friction_scale == 0.0:
             return "nominal"
         return "friction" if self.friction_scale == 1.0 else f"friction{self.friction_scale:g}x"
@@ -187,18 +219,24 @@ class TrainConfig:
 
     def evaluation_env(self) -> gym.Env:
         """The env the checkpoints are chosen on: the task's own reward, the validation episodes."""
-        env = self._randomised(gym.make(self.env_id, **self.env_arguments("validation")))
+        env = self._randomised(self.env_arguments("validation"))
         return wrap(env, self.base, self.scale, self.action_repeat, self.observe_disturbance, self.error_gain)
 
     def evaluation_episodes(self) -> list[dict[str, Any]]:
         """The ``reset`` keyword arguments of each validation episode: the bank's validation episodes
         0 .. eval_episodes - 1 (goal pairs or references), or the evaluation seeds; with
-        ``friction_range``, each of them at every scale of ``validation_friction``."""
+        ``friction_range``, each of them at every scale of ``validation_friction``; with
+        ``plant_ranges``, episode k at its own ``validation_plant(k)``."""
         if self.bank:
             option = REGISTRATIONS[self.env_id].episode_option
             episodes = [{"seed": 0, "options": {option: k}} for k in range(self.eval_episodes)]
         else:
             episodes = [{"seed": seed} for seed in self.eval_seeds]
+        if self.plant_ranges is not None:
+            return [
+                {**episode, "options": {**episode.get("options", {}), "plant": self.validation_plant(k)}}
+                for k, episode in enumerate(episodes)
+            ]
         if self.friction_range is None:
             return episodes
         return [
@@ -211,11 +249,16 @@ class TrainConfig:
         """The training env: the train episodes (``env_arguments("train")``) in a ``ResidualWrapper``
         around ``base``, with the env's own reward: on the minimum-time task minus the time (-dt per
         control step, so -dt per agent step, the mean over its repeat)."""
-        env = self._randomised(gym.make(self.env_id, **self.env_arguments("train")))
+        env = self._randomised(self.env_arguments("train"))
         return wrap(env, self.base, self.scale, self.action_repeat, self.observe_disturbance, self.error_gain)
 
-    def _randomised(self, env: gym.Env) -> gym.Env:
-        """``env``, with ``friction_range`` its friction drawn per episode (``RandomFriction``)."""
+    def _randomised(self, arguments: dict[str, Any]) -> gym.Env:
+        """The env ``arguments`` make; with ``friction_range`` its friction drawn per episode
+        (``RandomFriction``), with ``plant_ranges`` its plant (``RandomPlant``)."""
+        if self.plant_ranges is not None:
+            fixed = {name: value for name, value in arguments.items() if name not in self.plant_ranges}
+            return RandomPlant(self.env_id, self.plant_ranges, **fixed)
+        env = gym.make(self.env_id, **arguments)
         return env if self.friction_range is None else RandomFriction(env, *self.friction_range)
 
     def make_vec_env(self) -> Any:

@@ -163,6 +163,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "env_id": config.env_id,
         "env_kwargs": {"friction_scale": config.friction_scale, **config.env_kwargs},
         "friction_range": None if config.friction_range is None else list(config.friction_range),
+        "plant_ranges": None if config.plant_ranges is None else {a: list(r) for a, r in config.plant_ranges.items()},
         "base_policy": config.base,
         "scale": config.scale,
         "observe_disturbance": config.observe_disturbance,

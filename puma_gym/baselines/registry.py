@@ -155,13 +155,23 @@ def _goal_policy(plan: MotionBuilder, controller_type: type[Controller] | None) 
     return build
 
 
-def _oracle_policy(env: gym.Env) -> GoalPolicy:
-    """``time_optimal`` planned on the plant ``env`` runs: told its friction scale, its torque limit
-    scale and its payload (the env's ``robot`` carries it), not its action delay."""
-    config = arm_config(env)
-    settings = config.settings
-    plan = goal_policies.plant_motion_builder(settings.friction_scale, settings.torque_limit_scale)
-    return GoalPolicy(config.robot, config.dt, plan, clock=config.objective.clock)
+def _min_time_plan(oracle: bool = False) -> Callable[..., GoalPolicy]:
+    """``time_optimal``: the minimum-time motion planned on a declared model (its friction scale, its
+    payload and its motors' torque limit scale), the nominal one unless ``model`` says otherwise; the
+    oracle's is the plant the env runs (told all three, not its action delay)."""
+
+    def build(env: gym.Env, model: Any = None) -> GoalPolicy:
+        from puma_gym.baselines.declared_model import PLANT, DeclaredModel
+
+        config = arm_config(env)
+        declared = DeclaredModel.checked(PLANT if oracle else model, config.settings)
+        clock = config.objective.clock
+        if declared == DeclaredModel():  # the nominal model: the plan of the nominal robot, as time_optimal's
+            return GoalPolicy(config.nominal_robot, config.dt, goal_policies.min_time_goal_motion, clock=clock)
+        plan = goal_policies.plant_motion_builder(declared.friction_scale, declared.torque_limit_scale)
+        return GoalPolicy(declared.robot(config.settings.xml_file), config.dt, plan, clock=clock)
+
+    return build
 
 
 def _adaptive_plan(env: gym.Env) -> AdaptivePlanPolicy:
@@ -292,13 +302,14 @@ POLICIES: dict[str, PolicySpec] = {
     ),
     # The minimum-time task: a motion planned at the episode's start, tracked (goal_policies).
     "time_optimal": PolicySpec(
-        _goal_policy(goal_policies.min_time_goal_motion, None),
+        _min_time_plan(),
         "the CasADi minimum-time motion at 98 % of the torque limits, zero-order-hold feedforward "
-        "+ computed-torque feedback, clipped to the limits",
+        "+ computed-torque feedback, clipped to the limits; on the nominal model or a declared one",
         objective=MIN_TIME,
+        declares_model=True,
     ),
     "time_optimal_oracle": PolicySpec(
-        _oracle_policy,
+        _min_time_plan(oracle=True),
         "time_optimal planned on the episode's plant: told its friction, payload and torque limit scale "
         "(not its action delay), the upper bound of what model knowledge gives",
         objective=MIN_TIME,

@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from puma_gym.baselines import TorquePolicy, make_policy
+from puma_gym.baselines.protocol import ReportsFallbacks
 from puma_gym.evaluation.protocols import CONDITIONS, EpisodeSpec, condition_episode
 from puma_gym.registration import ENV_IDS, REGISTRATIONS, Registration
 from puma_gym.tasks.objectives import Objective
@@ -95,6 +96,9 @@ class Episode:
     start: np.ndarray | None = None  # (3,) rad, the joint angles at the reset (row 0 is after one step)
     joint_limits: np.ndarray | None = None  # (3, 2) rad, the model's [low, high] per joint
     index: int | None = None  # the bank's episode (a reference or a pair), None off a bank
+    fallbacks: int | None = (
+        None  # control steps the policy's solver failed at (its fallback law acted); None: it solves nothing
+    )
 
     @property
     def saturated_steps(self) -> int:
@@ -169,6 +173,7 @@ class _Recording:
     lengths: np.ndarray  # (arms,) the steps of each arm's episode (up to its end, or N)
     time_to_goal: np.ndarray  # (arms,) s, the last step's info["time_to_goal"], NaN where it has none
     wall_time: float  # s, policy and env together, per arm
+    fallbacks: np.ndarray | None = None  # (arms,) the policy's solver fallbacks (a ReportsFallbacks), else None
 
 
 def _arm_values(info: dict[str, Any], key: str, arms: int, batched: bool) -> np.ndarray:
@@ -233,6 +238,9 @@ def _record(
         elif done:
             break
     wall_time = (time.perf_counter() - start) / arms
+    fallbacks = np.asarray(policy.fallback_counts()) if isinstance(policy, ReportsFallbacks) else None
+    if fallbacks is not None and fallbacks.shape != (arms,):
+        fallbacks = None  # a policy that reports nothing for these rows (never called on them)
     per_arm = (lambda values: np.array(values)) if batched else (lambda values: np.array(values)[:, None])
     ends = per_arm(ends)
     lengths = np.where(ends.any(axis=0), ends.argmax(axis=0) + 1, len(ends))
@@ -247,6 +255,7 @@ def _record(
         lengths=lengths,
         time_to_goal=time_to_goal,
         wall_time=wall_time,
+        fallbacks=fallbacks,
     )
 
 
@@ -303,6 +312,7 @@ def _episodes(
                 start=np.array(first_observations[arm, layout["q"]], dtype=float),
                 joint_limits=joint_limits,
                 index=indices[arm],
+                fallbacks=None if recording.fallbacks is None else int(recording.fallbacks[arm]),
             )
         )
     return episodes

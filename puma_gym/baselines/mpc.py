@@ -137,6 +137,10 @@ class TrackingMpc(RowMemory, PredictsTorque):
         """QPs that failed since the rows' episodes began (summed over the rows)."""
         return 0 if self._memory is None else int(self._memory.fallbacks.sum())
 
+    def fallback_counts(self) -> np.ndarray:
+        """Per row of the last batch, the QPs that failed since its episode began, (n,) (empty before a call)."""
+        return np.zeros(0, dtype=np.int64) if self._memory is None else self._memory.fallbacks.copy()
+
     # ---------------------------------------------------------------- one row's plan
     def _linearised(self, q_ref: np.ndarray, qd_ref: np.ndarray, qdd_ref: np.ndarray, disturbance: np.ndarray):
         """The preview: reference states (n + 1, 6), the commands the model needs along it (3, n)

@@ -63,6 +63,16 @@ class TorquePolicy(Policy, Protocol):
     ) -> tuple[np.ndarray, Any, np.ndarray]: ...
 
 
+@runtime_checkable
+class ReportsFallbacks(Protocol):
+    """A policy that solves a problem at each control step and can fail to (the MPC's QP): per row of
+    its last batch, the control steps since the row's episode began at which it fell back on its
+    fallback law instead of the solver's answer, (n,) ints. The rollout puts it in the episode's
+    record as ``fallbacks``."""
+
+    def fallback_counts(self) -> np.ndarray: ...
+
+
 class PredictsTorque:
     """What a ``TorquePolicy`` class inherits: ``predict`` is its ``predict_torque`` with the torque
     dropped, SB3's signature and calling convention (one observation or a batch)."""

@@ -63,6 +63,8 @@ def episode_row(record: dict[str, Any], objective: Objective) -> dict[str, Any]:
         "saturated_steps": int(record["saturated_steps"]),
         "joint_limit_steps": int(record["joint_limit_steps"]),
     }
+    if record.get("fallbacks") is not None:  # a policy that solves a problem at each step: how often it failed
+        row["fallbacks"] = int(record["fallbacks"])
     own = {name: record[name] for name in objective.record_fields}
     return row | {name: value if isinstance(value, str) else number(value) for name, value in own.items()}
 

@@ -26,7 +26,7 @@ COLUMNS = ("key", "status", *IDENTITY, *METRICS, "unit", "wall_time", "worker", 
 _TYPES = {"key": "TEXT PRIMARY KEY", "status": "TEXT NOT NULL"}
 _TEXT = {"condition", "task", "policy", "unit", "worker", "error"}
 _INTEGER = {"seed", "index", "policy_seed", "diverged", "steps", "steps_after_start", "saturated_steps",
-            "joint_limit_steps"}  # fmt: skip
+            "joint_limit_steps", "fallbacks"}  # fmt: skip
 _QUOTED = {"index": '"index"'}  # an SQL keyword
 
 

@@ -25,7 +25,9 @@ from puma_gym.tasks.transient import after_start
 # The per-episode figures a record holds, in the task's display unit (errors) or as counts.
 TRACKING_METRICS = ("rms_error", "rms_after_start", "max_error", "final_error")
 MIN_TIME_METRICS = ("time_to_goal", "optimal_time", "nominal_optimal_time", "gap", "nominal_gap", "score")
-COUNTS = ("steps", "steps_after_start", "saturated_steps", "joint_limit_steps")
+# ``fallbacks``: control steps at which the policy's solver failed and its fallback law acted
+# (``baselines.protocol.ReportsFallbacks``; None for a policy that solves nothing).
+COUNTS = ("steps", "steps_after_start", "saturated_steps", "joint_limit_steps", "fallbacks")
 METRICS = (
     *TRACKING_METRICS,
     "success",
@@ -86,6 +88,7 @@ def episode_record(episode: Episode) -> dict[str, Any]:
         "steps_after_start": None,
         "saturated_steps": episode.saturated_steps,
         "joint_limit_steps": episode.joint_limit_steps,
+        "fallbacks": episode.fallbacks,
         "wall_time": float(episode.wall_time),
         **dict.fromkeys(MIN_TIME_METRICS),
     }

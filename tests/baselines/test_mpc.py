@@ -178,3 +178,33 @@ def test_make_policy_refuses_a_model_for_a_policy_not_built_on_one():
         make_policy("joint_pd", env, model={"friction_scale": 1.0})
     with pytest.raises(ValueError, match=r"model\['payload'\] must be"):
         make_policy("mpc", env, model={"payload": -1.0})
+
+
+class _FailingSolver:
+    """A QP solver that answers and says it failed: the MPC must fall back and count it."""
+
+    def __init__(self, solver):
+        self.solver = solver
+
+    def __call__(self, **arguments):
+        return self.solver(**arguments)
+
+    def stats(self):
+        return {"success": False}
+
+
+def test_a_failed_qp_falls_back_and_the_episode_record_counts_it():
+    from puma_gym.evaluation.summaries import episode_record
+    from puma_gym.rollout import run_episode
+
+    env_kwargs = {"torque_limit_scale": 0.3}  # the bounds bind: the QP is asked, and here it fails
+    policy = TrackingMpc(Puma(), 0.002, DeclaredModel(torque_limit_scale=0.3))
+    policy._qp = _FailingSolver(policy._qp)
+    episode = run_episode("PumaCircle-v0", "mpc", 0, max_steps=300, policy=policy, env_kwargs=env_kwargs)
+    assert episode.fallbacks == policy.fallbacks > 0
+    assert np.all(np.abs(episode.demanded_torque) <= policy.torque_limits * (1 + 1e-9))  # the clipped fallback
+    assert episode_record(episode)["fallbacks"] == episode.fallbacks
+    solved = run_episode("PumaCircle-v0", "mpc", 0, max_steps=300, env_kwargs=env_kwargs,
+                         policy=TrackingMpc(Puma(), 0.002, DeclaredModel(torque_limit_scale=0.3)))  # fmt: skip
+    assert solved.fallbacks == 0
+    assert run_episode("PumaCircle-v0", "osc", 0, max_steps=10).fallbacks is None  # solves nothing

@@ -12,6 +12,8 @@ goals from home (the task's ``goal="random"`` draws). Measured in one run:
   imports excluded), best of ``--repeat`` processes: with the compiled library cached, in CasADi's
   virtual machine (``PUMA_GYM_COMPILE=0``, the fallback), and the first ever (an empty cache: the
   library generated and compiled, once per machine and problem);
+- FATROP: the same problem written in stages (``PointToPointOptions(solver="fatrop")``), compiled and
+  cached the same way, its warm solves interleaved with IPOPT's and its cold first plan (cached);
 - the anchors: toppra on home -> ready along the straight joint line at the same torque limits, in
   the same run (a simpler problem: one given path), and CasADi's VM for the compiled path. The page
   gives a warm solve as its ratio to toppra's time and the compiled path's speed-up over the VM.
@@ -48,6 +50,7 @@ from puma_gym.planning.toppra_reference import toppra_duration
 
 HOME, READY = (np.array(keyframes()[name]) for name in ("home", "ready"))
 PLANTS = {"nominal": 0.0, "friction": 1.0}
+FATROP = "FATROP, compiled"  # the path label of FATROP's rows
 COLD = """
 import json, sys, time
 import numpy as np
@@ -56,7 +59,8 @@ from puma_gym.config import parse
 from puma_gym.planning.point_to_point import PointToPointOptions, PointToPointPlanner
 robot = Puma()
 start = time.perf_counter()
-planner = PointToPointPlanner(robot, PointToPointOptions(torque_margin=1.0, velocity_limits=False, friction_scale={f}))
+options = PointToPointOptions(torque_margin=1.0, velocity_limits=False, friction_scale={f}, solver={solver!r})
+planner = PointToPointPlanner(robot, options)
 built = time.perf_counter()
 plan = planner.solve(np.array({home}), np.array({ready}))
 done = time.perf_counter()
@@ -71,7 +75,7 @@ class Args:
     out: str = ""  # folder for the results page (default docs/results, and README's headline)
 
 
-def options(friction: float, **extra: float) -> PointToPointOptions:
+def options(friction: float, **extra: object) -> PointToPointOptions:
     return PointToPointOptions(torque_margin=1.0, velocity_limits=False, friction_scale=friction, **extra)
 
 
@@ -84,7 +88,7 @@ def random_goals(count: int) -> list[np.ndarray]:
     return goals
 
 
-def planner(friction: float, compiled: bool, **extra: float) -> PointToPointPlanner:
+def planner(friction: float, compiled: bool, **extra: object) -> PointToPointPlanner:
     """The planner on the compiled path (refused if it fell back: its times would be mislabelled) or in
     CasADi's VM; the caller's own ``PUMA_GYM_COMPILE`` is left as it was."""
     saved = os.environ.get("PUMA_GYM_COMPILE")
@@ -106,8 +110,9 @@ def planner(friction: float, compiled: bool, **extra: float) -> PointToPointPlan
 
 def warm(subjects: dict[str, PointToPointPlanner], reference: PointToPointPlanner, goals: list, repeat: int) -> dict:
     """Warm solves of home -> each goal by each subject, interleaved (each round alternates which goes
-    first): {subject: {"seconds": each goal's time (s) in every round, "iterations": each goal's IPOPT
-    iterations, "errors": each goal's relative error of the duration vs ``reference``}}."""
+    first): {subject: {"seconds": each goal's time (s) in every round, "iterations": each goal's solver
+    iterations, "errors": each goal's relative error of the duration vs ``reference``, "differences":
+    the same signed (negative: shorter than the reference)}}."""
     names = list(subjects)
     seconds = {name: [[] for _ in goals] for name in names}
     plans: dict[str, list] = {name: [None] * len(goals) for name in names}
@@ -123,6 +128,7 @@ def warm(subjects: dict[str, PointToPointPlanner], reference: PointToPointPlanne
             "seconds": seconds[name],
             "iterations": [plan.iterations for plan in plans[name]],
             "errors": [abs(plan.duration / optimum - 1) for plan, optimum in zip(plans[name], exact)],
+            "differences": [plan.duration / optimum - 1 for plan, optimum in zip(plans[name], exact)],
         }
         for name in names
     }
@@ -136,9 +142,9 @@ def warm_figures(solves: dict) -> dict[str, float]:
             "error": max(solves["errors"])}  # fmt: skip
 
 
-def cold(friction: float, repeat: int, environment: dict[str, str]) -> list[dict]:
-    """Each of ``repeat`` new processes' first plan: build and build + solve (s), the duration."""
-    code = COLD.format(f=friction, home=HOME.tolist(), ready=READY.tolist())
+def cold(friction: float, repeat: int, environment: dict[str, str], solver: str = "ipopt") -> list[dict]:
+    """Each of ``repeat`` new processes' first plan with ``solver``: build and build + solve (s), the duration."""
+    code = COLD.format(f=friction, home=HOME.tolist(), ready=READY.tolist(), solver=solver)
     runs = []
     for _ in range(repeat):
         result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
@@ -153,7 +159,11 @@ def measure(args: Args) -> dict[str, Any]:
     warms = []
     for plant, friction in PLANTS.items():
         reference = planner(friction, True, tolerance=1e-8)
-        subjects = {"compiled": planner(friction, True), "CasADi VM": planner(friction, False)}
+        subjects = {
+            "compiled": planner(friction, True),
+            "CasADi VM": planner(friction, False),
+            FATROP: planner(friction, True, solver="fatrop"),
+        }
         for subject in subjects.values():
             subject.solve(HOME, READY)  # warm
         homes = warm(subjects, reference, [READY], args.repeat)
@@ -171,13 +181,14 @@ def measure(args: Args) -> dict[str, Any]:
     colds = []
     with tempfile.TemporaryDirectory() as empty:
         cases = (
-            ("compiled, cached (the usual case)", {"PUMA_GYM_COMPILE": "1"}),
-            ("CasADi VM (no compiler: the fallback)", {"PUMA_GYM_COMPILE": "0"}),
-            ("compiled, first ever (empty cache: generate and compile)", {"PUMA_GYM_CACHE_DIR": empty}),
+            ("compiled, cached (the usual case)", {"PUMA_GYM_COMPILE": "1"}, "ipopt"),
+            ("CasADi VM (no compiler: the fallback)", {"PUMA_GYM_COMPILE": "0"}, "ipopt"),
+            ("compiled, first ever (empty cache: generate and compile)", {"PUMA_GYM_CACHE_DIR": empty}, "ipopt"),
+            (f"{FATROP}, cached", {"PUMA_GYM_COMPILE": "1"}, "fatrop"),
         )
-        for label, environment in cases:
+        for label, environment, solver in cases:
             repeats = 1 if "first ever" in label else args.repeat
-            colds.append({"case": label, "runs": cold(0.0, repeats, environment)})
+            colds.append({"case": label, "runs": cold(0.0, repeats, environment, solver)})
     line = np.linspace(HOME, READY, 5)
     grid = np.linspace(0.0, 1.0, 101)
     runs = [toppra_duration(Puma(), JointPath(line), grid, torque_margin=1.0, velocity_limits=False)
@@ -212,14 +223,17 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         )
     toppra_time = min(elapsed for _, elapsed in records["toppra"])
     fast, slow = figures[("nominal", "compiled")]["median"], figures[("nominal", "CasADi VM")]["median"]
-    cached, fallback, first = colds
-    worst_error = max(f["error"] for f in figures.values())
+    cached, fallback, first = colds[:3]
+    # Records from before the FATROP rows render as they did.
+    fatrop = any(path == FATROP for _, path in figures)
+    worst_error = max(f["error"] for (_, path), f in figures.items() if path != FATROP)
 
     lines = [
         f"CasADi {records['casadi']} with IPOPT (adaptive barrier, tolerance 1e-6), 100 intervals, the minimum-time "
         f"task's problem (full torque limits, no velocity limits). Compiled: the NLP's functions as C "
         f"({records['compile']}), cached in {records['cache_dir']}; CasADi VM: the same NLP expanded and evaluated "
-        f"by CasADi (what runs without a compiler). Random goals: {args['goals']}, from home.",
+        f"by CasADi (what runs without a compiler). Random goals: {args['goals']}, from home."
+        + (f" {FATROP}: {FATROP_TEXT}" if fatrop else ""),
         "",
         f"| plant | path | home -> ready, warm, best of {args['repeat']} (ms) | iterations | random goals, warm, the "
         f"median of each goal's best of {args['repeat']} (ms) | iterations | duration vs tolerance 1e-8, worst | "
@@ -237,7 +251,8 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         "solve's wall time): the rest is IPOPT's (barrier updates, the KKT system's factorisation and solves), "
         "which compiling does not touch; it is why the compiled path is only somewhat faster. Also measured on "
         "the way, by hand (docs/planning.md): IPOPT's other barrier strategies, a better first guess, a looser "
-        "tolerance, fatrop and fewer intervals; none made a warm solve much faster at the accuracy asked for.",
+        f"tolerance{'' if fatrop else ', fatrop'} and fewer intervals; none made a warm solve much faster at the "
+        "accuracy asked for.",
         "",
         f"Anchor, the same run: toppra, home -> ready along the straight joint line (101 grid points), best of "
         f"{args['repeat']}: {1e3 * toppra_time:.1f} ms (a simpler problem: the path is given). A warm solve home -> "
@@ -245,8 +260,11 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         f"CasADi's VM; compiling makes it {slow / fast:.2f}x faster than the VM, and a process's first plan "
         f"{fallback / cached:.1f}x faster ({cached:.3f} s once the library is cached, {fallback:.3f} s without a "
         f"compiler; {first:.1f} s the first time on a machine). The duration found is within "
-        f"{100 * worst_error:.4f} % of the tolerance-1e-8 solve's (the worst over every row).",
+        f"{100 * worst_error:.4f} % of the tolerance-1e-8 solve's (the worst over every "
+        f"{'IPOPT ' if fatrop else ''}row).",
     ]
+    if fatrop:
+        lines += ["", fatrop_paragraph(records, figures, colds)]
     headline = (
         f"a warm minimum-time solve (home -> ready) takes {1e3 * fast:.1f} ms compiled, {fast / toppra_time:.1f}x "
         f"toppra's time on one given path ({1e3 * toppra_time:.1f} ms) and {slow / fast:.2f}x faster than CasADi's VM "
@@ -254,6 +272,33 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         f"without a compiler, {first:.1f} s the first time on a machine)"
     )
     return headline, "\n".join(lines)
+
+
+# What the page says of FATROP's rows, beside the intro's account of IPOPT's.
+FATROP_TEXT = (
+    "the same problem written in stages (the duration a state that every stage carries, each stage's "
+    "dynamics followed by its torque bounds) and solved by FATROP (tolerance 1e-6), which factorises the KKT "
+    "system stage by stage; its functions compiled and cached the same way."
+)
+
+
+def fatrop_paragraph(records: dict[str, Any], figures: dict, colds: list[float]) -> str:
+    """FATROP against IPOPT (both compiled) in the same run: warm home -> ready, random goals, a process's
+    first plan (``colds``: the cold cases' best totals, s, IPOPT's cached first and FATROP's last), durations."""
+    rows = {(row["plant"], row["path"]): warm_figures(row["goals"]) for row in records["warm"]}
+    differences = [d for row in records["warm"] if row["path"] == FATROP
+                   for d in (*row["home"]["differences"], *row["goals"]["differences"])]  # fmt: skip
+    home, ipopt_home = figures[("nominal", FATROP)]["median"], figures[("nominal", "compiled")]["median"]
+    goals, ipopt_goals = rows[("nominal", FATROP)], rows[("nominal", "compiled")]
+    return (
+        f"FATROP against IPOPT, both compiled: a warm solve home -> ready (nominal) takes {1e3 * home:.1f} ms "
+        f"against {1e3 * ipopt_home:.1f} ms ({ipopt_home / home:.2f}x faster); the random goals (nominal) a median "
+        f"{1e3 * goals['median']:.1f} ms against {1e3 * ipopt_goals['median']:.1f} ms (max "
+        f"{1e3 * goals['max']:.1f} against {1e3 * ipopt_goals['max']:.1f}); a process's first plan "
+        f"{colds[-1]:.3f} s against {colds[0]:.3f} s. Its durations differ from the tolerance-1e-8 IPOPT "
+        f"solve's by {100 * min(differences):+.4f} % to {100 * max(differences):+.4f} %: a negative difference "
+        "is a motion shorter than IPOPT's own, another local optimum (the problem is not convex)."
+    )
 
 
 def main() -> None:

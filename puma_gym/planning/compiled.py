@@ -1,12 +1,12 @@
-"""IPOPT solvers whose NLP functions are compiled C, built once per machine and cached on disk.
+"""NLP solvers (IPOPT, FATROP) whose NLP functions are compiled C, built once per machine and cached on disk.
 
 CasADi evaluates an NLP's functions (constraints, their Jacobian, the Lagrangian's Hessian) in its
 virtual machine, and builds them anew in every process: for the minimum-time planner about 0.4 s
-of symbolic work before the first solve. ``ipopt_solver`` instead generates the functions' C code
+of symbolic work before the first solve. ``nlp_solver`` instead generates the functions' C code
 (``generate_dependencies``), compiles it once into a shared library in the cache folder and loads
 it (a few ms) in every later process. The file is named by a key of everything the code depends
 on (the NLP's own expressions, by their serialisation: every formula and number in them; CasADi's
-version; the compile flags; the platform), so a changed model, formula or problem builds its own
+version; the solver, if not IPOPT; the compile flags; the platform), so a changed model, formula or problem builds its own
 and an old one is never loaded for it. One process compiles a library at a time (a lock file
 beside it); the others wait for it and load it.
 
@@ -87,45 +87,57 @@ def library_path(name: str, nlp: dict[str, casadi.MX], key: dict[str, Any]) -> P
     return cache_dir() / "casadi" / f"{name}-{hashlib.sha256(text.encode()).hexdigest()[:20]}.so"
 
 
-def ipopt_solver(name: str, nlp: dict[str, casadi.MX], options: dict[str, Any], key: dict[str, Any]) -> casadi.Function:
-    """``casadi.nlpsol(name, "ipopt", nlp, options)``, its functions compiled and cached.
+def nlp_solver(
+    name: str, plugin: str, nlp: dict[str, casadi.MX], options: dict[str, Any], key: dict[str, Any]
+) -> casadi.Function:
+    """``casadi.nlpsol(name, plugin, nlp, options)``, its functions compiled and cached.
 
-    ``key`` names the problem in the file's key (the NLP's own expressions are in it anyway, by
-    ``fingerprint``); ``options`` are IPOPT's and CasADi's solver options. Falls back to CasADi's
-    expanded evaluation of ``nlp`` (the same problem) with one ``RuntimeWarning`` per cause and
-    process when the compiled library cannot be had; a key that failed is not tried again in the
-    process.
+    ``plugin`` is CasADi's name of the solver ("ipopt", "fatrop"); ``key`` names the problem in the
+    file's key (the NLP's own expressions are in it anyway, by ``fingerprint``); ``options`` are the
+    solver's and CasADi's options. Falls back to CasADi's expanded evaluation of ``nlp`` (the same
+    problem) with one ``RuntimeWarning`` per cause and process when the compiled library cannot be
+    had; a key that failed is not tried again in the process.
     """
     if os.environ.get("PUMA_GYM_COMPILE", "1") != "0":
         try:
-            path = library_path(name, nlp, key)
+            # Another solver is in the key: each plugin generates its own set of functions (FATROP's
+            # Hessian and Jacobian are not IPOPT's), so one's library cannot serve the other. IPOPT's
+            # key is the one it always had, so that the libraries cached on a machine stay valid.
+            path = library_path(name, nlp, key if plugin == "ipopt" else {**key, "solver": plugin})
         except RuntimeError as error:  # Path.home() without a home folder
             _say(f"no cache folder ({error}); set PUMA_GYM_CACHE_DIR{_FALLBACK}")
             path = None
         if path is not None and path not in _FAILED:
-            solver = _compiled(name, path, nlp, options)
+            solver = _compiled(name, plugin, path, nlp, options)
             if solver is not None:
                 return solver
             _FAILED.add(path)
-    return casadi.nlpsol(name, "ipopt", nlp, {**options, "expand": True})
+    return casadi.nlpsol(name, plugin, nlp, {**options, "expand": True})
 
 
-def _compiled(name: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, Any]) -> casadi.Function | None:
+def ipopt_solver(name: str, nlp: dict[str, casadi.MX], options: dict[str, Any], key: dict[str, Any]) -> casadi.Function:
+    """``nlp_solver`` with IPOPT: ``casadi.nlpsol(name, "ipopt", nlp, options)``, compiled and cached."""
+    return nlp_solver(name, "ipopt", nlp, options, key)
+
+
+def _compiled(
+    name: str, plugin: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, Any]
+) -> casadi.Function | None:
     """The solver of the library at ``path``, compiled first if it is missing or does not load; None
     (and a message) if it cannot be had."""
     try:
         if path.exists():
             try:
-                return _load(name, path, nlp, options)
+                return _load(name, plugin, path, nlp, options)
             except CompileError as broken:  # corrupt, truncated, another problem's: built anew, replacing it
                 _say(f"the cached planner library {path} does not load ({broken}); rebuilding it")
         before = _modified(path)
         with _locked(path):
             # Another process may have built it (replaced the file) while this one waited for the lock.
             if path.exists() and _modified(path) != before:
-                return _load(name, path, nlp, options)
-            _compile(name, nlp, options, path)
-            return _load(name, path, nlp, options)
+                return _load(name, plugin, path, nlp, options)
+            _compile(name, plugin, nlp, options, path)
+            return _load(name, plugin, path, nlp, options)
     except CompileError as why:
         _say(f"{why}{_FALLBACK}")
     except OSError as error:  # the cache folder changed under us (a file removed, a disk full)
@@ -160,9 +172,9 @@ def _locked(path: Path) -> Iterator[None]:
         handle.close()  # releases the lock
 
 
-def _load(name: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, Any]) -> casadi.Function:
+def _load(name: str, plugin: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, Any]) -> casadi.Function:
     try:
-        solver = casadi.nlpsol(name, "ipopt", str(path), options)
+        solver = casadi.nlpsol(name, plugin, str(path), options)
     except RuntimeError as error:
         raise CompileError(str(error).strip().splitlines()[-1][:200]) from None
     # A library of another problem would load too: its sizes must be this one's.
@@ -173,15 +185,15 @@ def _load(name: str, path: Path, nlp: dict[str, casadi.MX], options: dict[str, A
     return solver
 
 
-def _compile(name: str, nlp: dict[str, casadi.MX], options: dict[str, Any], path: Path) -> None:
+def _compile(name: str, plugin: str, nlp: dict[str, casadi.MX], options: dict[str, Any], path: Path) -> None:
     """Generate and compile the solver's library into ``path`` (written whole or not at all, replacing any)."""
     try:
         # Not expanded: the MX graph keeps a mapped function a loop in C (expanded, its N copies
         # take minutes to compile).
-        generator = casadi.nlpsol(name, "ipopt", nlp, options)
+        generator = casadi.nlpsol(name, plugin, nlp, options)
     except RuntimeError as error:
         raise CompileError(f"CasADi could not generate the C code ({str(error).strip()[-200:]})") from None
-    # What generate_dependencies writes (the oracle and the functions IPOPT calls), into our folder
+    # What generate_dependencies writes (the oracle and the functions the solver calls), into our folder
     # rather than the working directory.
     functions = [generator.oracle(), *(generator.get_function(d) for d in generator.get_function())]
     _build(name, functions, path)

@@ -160,7 +160,7 @@ _LONGEST_CUBIC_DOUBLINGS = 8
 
 @dataclass(frozen=True)
 class SolverOutcome:
-    """What an IPOPT call returned, and the failure to report if it did not solve."""
+    """What a solver call returned, and the failure to report if it did not solve."""
 
     status: PlanStatus
     message: str
@@ -197,18 +197,52 @@ def ipopt_options(max_iterations: int, tolerance: float) -> dict[str, object]:
     }
 
 
-def solve_nlp(solver, **arguments: np.ndarray) -> SolverOutcome:
-    """Call a CasADi ``nlpsol`` (built with error_on_fail=False) and read its statistics.
+def fatrop_options(max_iterations: int, tolerance: float, equality: list[bool]) -> dict[str, object]:
+    """The options of ``casadi.nlpsol(..., "fatrop", ...)`` for a stage-wise NLP: its stages found from the
+    constraint Jacobian's sparsity (``equality`` tags each constraint: True for the dynamics' gaps and
+    the other equalities), quiet, no exception on failure."""
+    return {
+        "structure_detection": "auto",
+        "equality": equality,
+        "print_time": False,
+        "error_on_fail": False,
+        "fatrop": {"print_level": 0, "max_iter": max_iterations, "tol": tolerance},
+    }
 
-    A solve that IPOPT calls acceptable but that violates a constraint or bound by more than
-    ``VIOLATION_TOLERANCE`` is reported as FAILED.
+
+def solver_status(stats: dict[str, object], iteration_limit: int | None = None) -> tuple[PlanStatus, str]:
+    """The status and message of a CasADi ``nlpsol``'s ``stats()``: IPOPT's return status by its name;
+    FATROP's integer flag, 0 when it converged. FATROP gives one flag for every other ending, so a solve
+    that stopped at ``iteration_limit`` (its ``max_iter``) is told apart by its iterations."""
+    return_status = stats.get("return_status", "unknown")
+    if "fatrop" not in stats:
+        return PlanStatus.from_ipopt(str(return_status)), str(return_status)
+    if return_status == 0:
+        return PlanStatus.SOLVED, "FATROP converged"
+    iterations = int(stats.get("iter_count", 0))
+    if iteration_limit is not None and iterations >= iteration_limit:
+        return PlanStatus.MAX_ITERATIONS, f"FATROP stopped at its iteration limit ({iteration_limit})"
+    return PlanStatus.FAILED, f"FATROP stopped after {iterations} iterations (return flag {return_status})"
+
+
+def solve_nlp(solver, iteration_limit: int | None = None, **arguments: np.ndarray) -> SolverOutcome:
+    """Call a CasADi ``nlpsol`` (built with error_on_fail=False) and read its statistics
+    (``solver_status``; ``iteration_limit``: the solver's ``max_iter``).
+
+    A solve that the solver calls acceptable but that violates a constraint or bound by more than
+    ``VIOLATION_TOLERANCE`` is reported as FAILED, and so is one in which the solver raised (FATROP
+    does, error_on_fail or not, when a function returns NaN): the error's last line is the message.
     """
     start = time.perf_counter()
-    solution = solver(**arguments)
+    try:
+        solution = solver(**arguments)
+    except RuntimeError as error:
+        elapsed = time.perf_counter() - start
+        message = f"the solver raised: {str(error).strip().splitlines()[-1][:200]}"
+        return SolverOutcome(PlanStatus.FAILED, message, 0, elapsed, np.zeros(0))
     elapsed = time.perf_counter() - start
     stats = solver.stats()
-    return_status = stats.get("return_status", "unknown")
-    status = PlanStatus.from_ipopt(return_status)
+    status, return_status = solver_status(stats, iteration_limit)
     values = np.array(solution["x"]).ravel()
     if status is PlanStatus.SOLVED and all_finite(values):
         g = np.array(solution["g"]).ravel()

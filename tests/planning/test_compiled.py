@@ -1,6 +1,7 @@
 """The planner's compiled NLP: the same plans as CasADi's own evaluation, cached, and every way it can
 be missing falling back to that evaluation with one clear message."""
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -30,11 +31,11 @@ def cache(tmp_path, monkeypatch):
     return tmp_path / "cache"
 
 
-def plan(**environment):
+def plan(options=OPTIONS):
     """Build the planner and solve home -> ready; (result, the warnings it raised)."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = PointToPointPlanner(Puma(), OPTIONS).solve(HOME, READY)
+        result = PointToPointPlanner(Puma(), options).solve(HOME, READY)
     return result, [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
 
 
@@ -58,6 +59,18 @@ def test_the_compiled_nlp_plans_what_casadi_evaluates(cache, monkeypatch):
     for result in (fast, reference):
         assert np.all(np.abs(result.tau) <= limits * (1 + 1e-6))
         np.testing.assert_array_equal(result.q[[0, -1]], [HOME, READY])
+
+
+def test_fatrop_has_its_own_library_and_plans_what_casadi_evaluates(cache, monkeypatch):
+    fatrop = dataclasses.replace(OPTIONS, solver="fatrop")
+    ipopt, _ = plan()
+    fast, said = plan(fatrop)
+    assert said == [] and len(libraries(cache)) == 2  # the solver is in the key
+    monkeypatch.setenv("PUMA_GYM_COMPILE", "0")
+    reference, said = plan(fatrop)
+    assert said == [] and fast.success and reference.success
+    assert fast.duration == pytest.approx(reference.duration, rel=1e-7)
+    assert fast.duration == pytest.approx(ipopt.duration, rel=1e-3)  # tests/planning/test_fatrop.py's bound
 
 
 def test_the_planner_reports_its_last_solves_statistics(cache):

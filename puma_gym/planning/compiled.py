@@ -6,8 +6,8 @@ of symbolic work before the first solve. ``nlp_solver`` instead generates the fu
 (``generate_dependencies``), compiles it once into a shared library in the cache folder and loads
 it (a few ms) in every later process. The file is named by a key of everything the code depends
 on (the NLP's own expressions, by their serialisation: every formula and number in them; CasADi's
-version; the solver, if not IPOPT; the compile flags; the platform), so a changed model, formula or problem builds its own
-and an old one is never loaded for it. One process compiles a library at a time (a lock file
+version; the solver, if not IPOPT; the compile flags; the platform), so a changed model, formula or
+problem builds its own and an old one is never loaded for it. One process compiles a library at a time (a lock file
 beside it); the others wait for it and load it.
 
 Anything in the way (no C compiler, an unwritable cache folder, a failed compile, a file that does

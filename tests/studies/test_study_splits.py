@@ -65,3 +65,16 @@ def test_the_tracking_residual_study_trains_on_train_references_and_chooses_on_v
         assert config.env_arguments("train")["split"] == "train"
         assert config.evaluation_env().unwrapped.spec.kwargs["split"] == "validation"
         assert all(set(e["options"]) <= {"index", "friction_scale"} for e in config.evaluation_episodes())
+
+
+def test_the_break_even_study_trains_on_train_references_and_chooses_on_validation_ones_at_drawn_plants():
+    from studies.break_even.axes import TRAINING_RANGES
+    from studies.break_even.training import TrainingArgs, training_configs
+
+    configs = training_configs(TrainingArgs())
+    assert len(configs) == 3 and {c.seed for c in configs} == {0, 1, 2}
+    for config in configs:
+        assert config.bank and config.env_id == "PumaTrack-v0" and config.plant_ranges == TRAINING_RANGES
+        assert config.make_env().unwrapped.spec.kwargs["split"] == "train"
+        assert config.evaluation_env().unwrapped.spec.kwargs["split"] == "validation"
+        assert all(set(e["options"]) == {"index", "plant"} for e in config.evaluation_episodes())

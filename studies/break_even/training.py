@@ -67,8 +67,11 @@ def train_all(args: TrainingArgs) -> dict[str, Any]:
 
     configs = training_configs(args)
     start = time.perf_counter()
-    with policy_pool(args.jobs, {SETTINGS["base"]}) as pool:
-        results = list(pool.map(train, configs))
+    if args.jobs == 1:  # one at a time: in this process, without a worker's imports
+        results = [train(config) for config in configs]
+    else:
+        with policy_pool(args.jobs, {SETTINGS["base"]}) as pool:
+            results = list(pool.map(train, configs))
     runs = [
         {
             "policy": LEARNED,

@@ -242,7 +242,13 @@ def render(records: dict[str, Any]) -> tuple[str, str]:
         lines.append("Control steps at which an MPC's QP failed and its fallback acted: " + ", ".join(counts) + ".")
     lines.append("")
     lines += training_lines(records)
-    counts = f"{len(seeds)} seeds, {references} test references"
+    base = records["learned_settings"]["base"]
+    counts = {}
+    for mine in learned:
+        counts[mine] = f"{len(seeds)} seeds, {references} test references"
+        if (mine, "nominal") in tabled and (base, "nominal") in tabled:
+            ours, theirs = (float(np.mean(tabled[p, "nominal"][0])) for p in (mine, base))
+            counts[mine] += f"; nominal plant {ours:.3g} mm, {base} {theirs:.3g}"
     return headline(results, learned, others, axes, counts), "\n".join(lines)
 
 
@@ -291,7 +297,7 @@ def training_lines(records: dict[str, Any]) -> list[str]:
     return lines
 
 
-def headline(results: dict, learned: list[str], others: list[str], axes: list[str], counts: str) -> str:
+def headline(results: dict, learned: list[str], others: list[str], axes: list[str], counts: dict[str, str]) -> str:
     """Per pair of the learned policy and a model-based one, the axes where the learned one becomes
     the better, each at its break-even value with its interval; "never on this grid" where it does on none."""
     parts = []
@@ -305,8 +311,8 @@ def headline(results: dict, learned: list[str], others: list[str], axes: list[st
                 for axis in axes
                 if results[mine, other, axis]["point"] is not None
             ]
-            against.append(f"{other} " + (", ".join(where) if where else NEVER))
-        parts.append(f"where {mine} ({counts}) becomes better than each model-based tracker: " + "; ".join(against))
+            against.append(f"{other} at " + ", ".join(where) if where else f"{other} {NEVER}")
+        parts.append(f"{mine} ({counts[mine]}) becomes better than " + "; ".join(against))
     return "; ".join(parts)
 
 

@@ -228,3 +228,26 @@ def report(config: TrainConfig) -> str:
             f"  model {result['model']} (+ sidecar .json), learning curve {result['learning_curve']}",
         ]
     )
+
+
+def run_trainings(configs: list[TrainConfig], jobs: int) -> list[dict[str, Any]]:
+    """``train`` of every config, in their order, ``jobs`` at a time on spawned workers (one: in
+    this process, without a worker's imports)."""
+    if jobs == 1:
+        return [train(config) for config in configs]
+    from puma_gym.baselines.policy_workers import policy_pool
+
+    with policy_pool(jobs, {config.base for config in configs}) as pool:
+        return list(pool.map(train, configs))
+
+
+def run_summary(result: dict[str, Any]) -> dict[str, Any]:
+    """What a study keeps of one ``train`` result: the chosen model and where, its validation score
+    and the untrained one's, the minutes it took."""
+    return {
+        "model": result["model"],
+        "chosen_at": result["best"]["steps"],
+        "validation_score": result["best"]["score"],
+        "untrained_validation_score": result["untrained"]["score"],
+        "minutes": result["minutes"],
+    }

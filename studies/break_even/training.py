@@ -62,26 +62,17 @@ def training_configs(args: TrainingArgs) -> list[TrainConfig]:
 
 def train_all(args: TrainingArgs) -> dict[str, Any]:
     """Run every seed, ``args.jobs`` at a time; write (``training.json`` in ``args.out``) and return what each chose."""
-    from puma_gym.baselines.policy_workers import policy_pool
-    from puma_gym.rl.training import train  # the rl extra
+    from puma_gym.rl.training import run_summary, run_trainings  # the rl extra
 
     configs = training_configs(args)
     start = time.perf_counter()
-    if args.jobs == 1:  # one at a time: in this process, without a worker's imports
-        results = [train(config) for config in configs]
-    else:
-        with policy_pool(args.jobs, {SETTINGS["base"]}) as pool:
-            results = list(pool.map(train, configs))
+    results = run_trainings(configs, args.jobs)
     runs = [
         {
             "policy": LEARNED,
             "seed": config.seed,
-            "model": result["model"],
+            **run_summary(result),
             "learning_curve": [[row["steps"], row["score"]] for row in result["history"]],
-            "chosen_at": result["best"]["steps"],
-            "validation_score": result["best"]["score"],
-            "untrained_validation_score": result["untrained"]["score"],
-            "minutes": result["minutes"],
         }
         for config, result in zip(configs, results)
     ]

@@ -73,24 +73,18 @@ def policy_of(config: TrainConfig) -> str:
 
 def train_all(args: TrainingArgs) -> dict[str, Any]:
     """Run every training, ``args.jobs`` at a time; write and return what each run chose."""
-    from puma_gym.baselines.policy_workers import policy_pool
-    from puma_gym.rl.training import train  # the rl extra
+    from puma_gym.rl.training import run_summary, run_trainings  # the rl extra
 
     configs = training_configs(args)
     start = time.perf_counter()
-    with policy_pool(args.jobs, {config.base for config in configs}) as pool:
-        results = list(pool.map(train, configs))
+    results = run_trainings(configs, args.jobs)
     runs = [
         {
             "policy": policy_of(config),
             "seed": config.seed,
             "config": {k: v for k, v in asdict(config).items() if k != "progress"},
-            "model": result["model"],
+            **run_summary(result),
             "learning_curve": result["learning_curve"],
-            "chosen_at": result["best"]["steps"],
-            "validation_score": result["best"]["score"],
-            "untrained_validation_score": result["untrained"]["score"],
-            "minutes": result["minutes"],
         }
         for config, result in zip(configs, results)
     ]
